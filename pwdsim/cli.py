@@ -1,0 +1,181 @@
+"""The ``pwdsim`` command line: parse, call the library, render, map errors to exit statuses.
+
+The only module that imports typer. Results go to stdout (``--json`` without markup),
+diagnostics and progress to stderr. Exit statuses: 0 success, 1 a problem in the user's
+input or files (each reported as one plain line), 2 a usage error (typer's), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Any, Callable, Optional
+
+import typer
+from rich.console import Console
+
+from pwdsim import __version__
+from pwdsim.errors import ProfileError, PwdsimError
+
+app = typer.Typer(
+    name="pwdsim",
+    help="Simulate a social robot's follow-up questions to people living with dementia, "
+    "and learn how often, and how hard, to ask.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+stdout = Console(highlight=False, soft_wrap=False)
+stderr = Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+def _fail(message: str) -> None:
+    """One plain line (or several) on stderr; never markup-interpreted."""
+    stderr.print(message, markup=False)
+
+
+def _reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:
+    """Map the project's own errors to exit status 1, Ctrl-C to 130, in one place."""
+
+    @functools.wraps(command)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return command(*args, **kwargs)
+        except ProfileError as exc:
+            for diagnostic in exc.diagnostics:
+                _fail(diagnostic.format())
+            raise typer.Exit(1) from None
+        except PwdsimError as exc:
+            _fail(str(exc) if str(exc).startswith(("error", "/")) or ":" in str(exc).split(" ")[0]
+                  else f"error: {exc}")
+            raise typer.Exit(1) from None
+        except KeyboardInterrupt:
+            _fail("interrupted")
+            raise typer.Exit(130) from None
+
+    return wrapper
+
+
+def _print_json(document: Any) -> None:
+    sys.stdout.write(json.dumps(document, indent=2, allow_nan=False) + "\n")
+
+
+def _version(value: bool) -> None:
+    if value:
+        sys.stdout.write(f"pwdsim {__version__}\n")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit."),
+    ] = False,
+) -> None:
+    """pwdsim: simulated robot dialogues for people living with dementia."""
+
+
+JsonOption = Annotated[bool, typer.Option("--json", help="Print a JSON document on stdout instead of tables.")]
+
+
+@app.command()
+@_reports_errors
+def validate(
+    paths: Annotated[
+        Optional[list[str]],
+        typer.Argument(help="Profile files, folders of *.yaml/*.yml, or built-in names. "
+                       "Default: ./users if it exists, else the built-in profiles.",
+                       show_default=False),
+    ] = None,
+    strict: Annotated[bool, typer.Option("--strict", help="Treat warnings as errors.")] = False,
+    as_json: JsonOption = False,
+) -> None:
+    """Check user profiles: every problem, with its file, line and column."""
+    from pwdsim.builtin import builtin_profiles
+    from pwdsim.check import check_paths
+    from pwdsim.report import validation_json, validation_summary
+
+    if not paths:
+        paths = ["users"] if Path("users").is_dir() else list(builtin_profiles().values())
+    reports = check_paths(paths)
+    if not reports:
+        _fail(f"error: no *.yaml or *.yml files in {', '.join(map(str, paths))}")
+        raise typer.Exit(1)
+    for report in reports:
+        for diagnostic in report.diagnostics:
+            if diagnostic.severity != "waived" or not as_json:
+                _fail(diagnostic.format())
+    if as_json:
+        _print_json(validation_json(reports, strict))
+    else:
+        stdout.print(validation_summary(reports, strict))
+    if any(r.status(strict) == "error" for r in reports):
+        raise typer.Exit(1)
+
+
+@app.command()
+@_reports_errors
+def show(
+    profile: Annotated[str, typer.Argument(help="A profile file or a built-in name.")],
+    as_json: JsonOption = False,
+) -> None:
+    """Show a profile's response probabilities as the paper prints them."""
+    from pwdsim.check import load_profile
+    from pwdsim.report import profile_json, profile_tables
+
+    loaded = load_profile(profile)
+    if as_json:
+        _print_json(profile_json(loaded))
+        return
+    for table in profile_tables(loaded):
+        stdout.print(table)
+
+
+@app.command()
+@_reports_errors
+def schema() -> None:
+    """Print the JSON Schema (draft-07) of the profile format, for editors."""
+    from pwdsim.schema import profile_schema_text
+
+    sys.stdout.write(profile_schema_text())
+
+
+@app.command()
+@_reports_errors
+def new(
+    name: Annotated[str, typer.Argument(help="The new profile's name; it is written to NAME.yaml.")],
+    base: Annotated[
+        Optional[str],
+        typer.Option("--from", help="Start from this profile's numbers (file or built-in name). "
+                     "Default: the built-in 'moderate'.", show_default=False),
+    ] = None,
+    out: Annotated[
+        Optional[Path],
+        typer.Option("--out", help="Where to write it. Default: NAME.yaml here.", show_default=False),
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
+) -> None:
+    """Write a commented profile to start from; it validates as written."""
+    import re
+
+    from pwdsim.atomic import write_atomic
+    from pwdsim.check import load_profile
+    from pwdsim.template import DEFAULT_BASE, profile_template
+
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
+        _fail(f"error: '{name[:40]}' is not a valid profile name; use letters, digits, '-', '_' "
+              "and '.', starting with a letter or digit")
+        raise typer.Exit(1)
+    target = out or Path(f"{name}.yaml")
+    write_atomic(target, profile_template(name, load_profile(base or DEFAULT_BASE)), overwrite=force)
+    _fail(f"wrote {target}; edit it, then run: pwdsim validate {target}")
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app()

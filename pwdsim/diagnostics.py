@@ -1,0 +1,242 @@
+"""Diagnostics: one problem found in a file, reported the way a compiler reports one.
+
+``FILE:LINE:COL: error: WHERE: MESSAGE``, with 1-based line and column of the offending key or
+value. Also the translation of pydantic's validation errors into such diagnostics, in plain words
+and without ever rendering the user's input into a message (a few hundred bytes of YAML can
+expand into gigabytes of text).
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+Severity = Literal["error", "warning", "waived"]
+
+#: Where a dotted path such as ``responses.high.easy.relevant`` sits in a file:
+#: path tuple -> (line, column) of its key, and of its value. Both 1-based.
+Path = tuple[str | int, ...]
+
+
+@dataclass(frozen=True)
+class Positions:
+    """Line and column of every key and value of a parsed YAML document."""
+
+    keys: dict[Path, tuple[int, int]] = field(default_factory=dict)
+    values: dict[Path, tuple[int, int]] = field(default_factory=dict)
+
+    def of_key(self, path: Path) -> tuple[int, int]:
+        """The key's position, else the closest enclosing one that is known."""
+        return self._nearest(self.keys, path)
+
+    def of_value(self, path: Path) -> tuple[int, int]:
+        """The value's position, else the closest enclosing one that is known."""
+        return self._nearest(self.values, path)
+
+    def _nearest(self, table: dict[Path, tuple[int, int]], path: Path) -> tuple[int, int]:
+        for end in range(len(path), -1, -1):
+            found = table.get(path[:end]) or self.keys.get(path[:end])
+            if found:
+                return found
+        return (1, 1)
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """One problem in one file. ``where`` is the dotted path of the key, or '' for the file."""
+
+    file: str
+    line: int
+    col: int
+    severity: Severity
+    where: str
+    message: str
+    rule: str | None = None
+
+    def format(self) -> str:
+        where = f"{self.where}: " if self.where else ""
+        return f"{self.file}:{self.line}:{self.col}: {self.severity}: {where}{self.message}"
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "file": self.file,
+            "line": self.line,
+            "col": self.col,
+            "severity": self.severity,
+            "where": self.where,
+            "message": self.message,
+            "rule": self.rule,
+        }
+
+
+def dotted(path: Path) -> str:
+    """``('responses', 'high', 'easy')`` -> ``responses.high.easy``; list items as ``[2]``."""
+    out = ""
+    for part in path:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def did_you_mean(word: str, known: list[str]) -> str:
+    """`` (did you mean 'high'?)`` where a known name is close to ``word``, else ''."""
+    close = difflib.get_close_matches(word.lower(), known, n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def short(value: Any, limit: int = 24) -> str:
+    """A short, safe rendering of a scalar the user wrote, for a message; never a container."""
+    if isinstance(value, (dict, list, tuple)):
+        return "a mapping" if isinstance(value, dict) else "a list"
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    text = repr(value) if isinstance(value, str) else str(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def lookup(data: Any, path: Path) -> Any:
+    """The value at ``path`` in nested dicts and lists, or ``None`` where there is none."""
+    for part in path:
+        if isinstance(data, dict) and part in data:
+            data = data[part]
+        elif isinstance(data, list) and isinstance(part, int) and 0 <= part < len(data):
+            data = data[part]
+        else:
+            return None
+    return data
+
+
+def _model_fields(model: type, path: Path) -> list[str]:
+    """The keys a pydantic model allows at ``path`` (for did-you-mean), or [] if unknown."""
+    from pydantic import BaseModel
+
+    current: Any = model
+    for part in path:
+        if not (isinstance(current, type) and issubclass(current, BaseModel)):
+            return []
+        info = current.model_fields.get(str(part))
+        if info is None:
+            return []
+        current = _inner_model(info.annotation)
+    if isinstance(current, type) and issubclass(current, BaseModel):
+        return list(current.model_fields)
+    return []
+
+
+def _inner_model(annotation: Any) -> Any:
+    """The BaseModel inside ``X | None`` or ``Annotated[X, ...]``, else the annotation."""
+    from typing import get_args
+
+    from pydantic import BaseModel
+
+    for arg in (annotation, *get_args(annotation)):
+        if isinstance(arg, type) and issubclass(arg, BaseModel):
+            return arg
+    return annotation
+
+
+def from_validation_error(
+    exc: Any, *, file: str, data: Any, positions: Positions, model: type
+) -> list[Diagnostic]:
+    """Translate a pydantic ``ValidationError`` into diagnostics with file positions.
+
+    ``data`` is what was validated (to read offending scalars back, safely); ``model`` is the
+    root model (to list the keys allowed where an unknown key was found).
+    """
+    out: list[Diagnostic] = []
+    seen: set[tuple[Path, str]] = set()
+    for err in exc.errors(include_input=False, include_url=False, include_context=True):
+        loc: Path = tuple(p for p in err["loc"] if not (isinstance(p, str) and "[" in p))
+        loc = _strip_union_branches(loc)
+        message = _message(err, loc, data, model)
+        key = (loc, message)
+        if key in seen:
+            continue
+        seen.add(key)
+        if err["type"] in ("extra_forbidden", "missing"):
+            line, col = positions.of_key(loc)
+        else:
+            line, col = positions.of_value(loc)
+        where = loc[:-1] if err["type"] == "missing" else loc
+        out.append(Diagnostic(file, line, col, "error", dotted(where), message))
+    out.sort(key=lambda d: (d.line, d.col))
+    return out
+
+
+def _strip_union_branches(loc: Path) -> Path:
+    """pydantic adds the union branch to a location (``..., 'float', ...``); drop it."""
+    branches = {"float", "int", "str", "bool", "function-after", "constrained-float", "tagged-union"}
+    return tuple(p for p in loc if not (isinstance(p, str) and p in branches))
+
+
+def _message(err: dict[str, Any], loc: Path, data: Any, model: type) -> str:
+    kind = err["type"]
+    ctx = err.get("ctx") or {}
+    value = lookup(data, loc)
+    name = str(loc[-1]) if loc else ""
+    if kind == "extra_forbidden":
+        allowed = _model_fields(model, loc[:-1])
+        hint = did_you_mean(name, allowed)
+        listing = f"; allowed here: {', '.join(allowed)}" if allowed and not hint else ""
+        return f"unknown key '{name}'{hint}{listing}"
+    if kind == "missing":
+        return f"missing required key '{name}'"
+    if kind in ("float_type", "int_type", "float_parsing", "int_parsing"):
+        what = "a whole number" if kind.startswith("int") else "a number"
+        return f"expected {what}, found {_kind_of(value)}"
+    if kind == "finite_number":
+        return "must be a finite number, not NaN or infinity"
+    if kind in ("greater_than_equal", "greater_than", "less_than_equal", "less_than"):
+        bound = ctx.get("ge", ctx.get("gt", ctx.get("le", ctx.get("lt"))))
+        words = {
+            "greater_than_equal": "at least",
+            "greater_than": "more than",
+            "less_than_equal": "at most",
+            "less_than": "less than",
+        }[kind]
+        text = f"{short(value)} is out of range: it must be {words} {bound}"
+        if (
+            kind == "less_than_equal"
+            and bound == 1
+            and isinstance(value, (int, float))
+            and 2 <= value <= 100
+        ):
+            text += f"; it looks like a percentage: write {value / 100:g} for {value:g}%"
+        return text
+    if kind in ("literal_error", "enum"):
+        expected = ctx.get("expected", "")
+        options = [o.strip().strip("'") for o in str(expected).replace(" or ", ", ").split(",")]
+        options = [o for o in options if o]
+        hint = did_you_mean(str(value), options) if isinstance(value, str) else ""
+        return f"{short(value)} is not allowed here{hint}; use one of {', '.join(options)}"
+    if kind in ("string_type",):
+        return f"expected text, found {_kind_of(value)}"
+    if kind == "string_too_short":
+        return f"is too short: write at least {ctx.get('min_length')} characters"
+    if kind == "string_pattern_mismatch":
+        return "use only letters, digits, '-', '_' and '.', starting with a letter or digit"
+    if kind in ("dict_type", "model_type", "model_attributes_type"):
+        return f"expected a mapping of keys, found {_kind_of(value)}"
+    if kind in ("tuple_type", "list_type"):
+        return f"expected a list, found {_kind_of(value)}"
+    if kind == "too_short":
+        return "must not be empty"
+    if kind == "value_error":
+        return str(ctx.get("error", err["msg"]))
+    return str(err["msg"])
+
+
+def _kind_of(value: Any) -> str:
+    if isinstance(value, bool):
+        return f"the boolean {short(value)}"
+    if isinstance(value, str):
+        return f"the text {short(value)}"
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    return short(value)
