@@ -148,14 +148,17 @@ def from_validation_error(
     out: list[Diagnostic] = []
     seen: set[tuple[Path, str]] = set()
     for err in exc.errors(include_input=False, include_url=False, include_context=True):
+        is_key = err["loc"][-1:] == ("[key]",)
         loc: Path = tuple(p for p in err["loc"] if not (isinstance(p, str) and "[" in p))
         loc = _strip_union_branches(loc)
+        if is_key:
+            err = {**err, "type": "extra_key"}
         message = _message(err, loc, data, model)
         key = (loc, message)
         if key in seen:
             continue
         seen.add(key)
-        if err["type"] in ("extra_forbidden", "missing"):
+        if err["type"] in ("extra_forbidden", "missing", "extra_key"):
             line, col = positions.of_key(loc)
         else:
             line, col = positions.of_value(loc)
@@ -181,6 +184,10 @@ def _message(err: dict[str, Any], loc: Path, data: Any, model: type) -> str:
         hint = did_you_mean(name, allowed)
         listing = f"; allowed here: {', '.join(allowed)}" if allowed and not hint else ""
         return f"unknown key '{name}'{hint}{listing}"
+    if kind == "extra_key":
+        expected = [o.strip().strip("'") for o in
+                    str(ctx.get("expected", "")).replace(" or ", ", ").split(",") if o.strip()]
+        return f"unknown name '{name}'{did_you_mean(name, expected)}; use one of {', '.join(expected)}"
     if kind == "missing":
         return f"missing required key '{name}'"
     if kind in ("float_type", "int_type", "float_parsing", "int_parsing"):

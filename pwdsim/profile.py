@@ -8,7 +8,7 @@ unknown keys); the paper's modelling rules, which compare cells, live in ``pwdsi
 
 from __future__ import annotations
 
-import math
+from decimal import Decimal
 from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, model_validator
@@ -24,6 +24,12 @@ Probability = Annotated[float, Field(strict=True, ge=0, le=1, allow_inf_nan=Fals
 
 #: The named modelling rules a profile may waive (see ``pwdsim.check``).
 RuleName = Literal["difficulty-order", "engagement-order"]
+
+
+def _rest(relevant: float, irrelevant: float) -> Decimal:
+    """``1 - relevant - irrelevant``, summed exactly on the numbers as written (their shortest
+    decimal form), so that 1 - 0.7 - 0.2 is 0.1 and not 0.09999999999999998."""
+    return 1 - Decimal(repr(float(relevant))) - Decimal(repr(float(irrelevant)))
 
 
 class _Strict(BaseModel):
@@ -43,27 +49,25 @@ class Rates(_Strict):
 
     @model_validator(mode="after")
     def _sums_to_one(self) -> Rates:
-        if self.relevant + self.irrelevant > 1 + SUM_TOLERANCE:
+        rest = _rest(self.relevant, self.irrelevant)
+        if rest < -SUM_TOLERANCE:
             raise ValueError(
-                f"relevant + irrelevant is {math.fsum((self.relevant, self.irrelevant)):.6g}, "
-                "more than 1; lower one of them so that they sum to at most 1"
+                f"relevant + irrelevant is {1 - rest:g}, more than 1; "
+                "lower one of them so that they sum to at most 1"
             )
-        if self.none is not None:
-            total = math.fsum((self.relevant, self.irrelevant, self.none))
-            if abs(total - 1) > SUM_TOLERANCE:
-                raise ValueError(
-                    f"relevant + irrelevant + none is {total:.6g}, not 1; "
-                    f"none should be {1 - math.fsum((self.relevant, self.irrelevant)):.6g} "
-                    "(or leave it out and it is computed)"
-                )
+        if self.none is not None and abs(Decimal(repr(self.none)) - rest) > SUM_TOLERANCE:
+            raise ValueError(
+                f"relevant + irrelevant + none is {1 - rest + Decimal(repr(self.none)):g}, not 1; "
+                f"none should be {max(rest, Decimal(0)):g} (or leave it out and it is computed)"
+            )
         return self
 
     @property
     def no_response(self) -> float:
-        """The probability of no response, given or computed."""
+        """The probability of no response, given or computed as 1 - relevant - irrelevant."""
         if self.none is not None:
             return float(self.none)
-        return max(0.0, 1.0 - math.fsum((self.relevant, self.irrelevant)))
+        return max(0.0, float(_rest(self.relevant, self.irrelevant)))
 
     def triple(self) -> tuple[float, float, float]:
         """``(relevant, irrelevant, none)`` as floats, ``none`` filled in."""
