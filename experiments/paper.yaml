@@ -1,0 +1,35 @@
+# The paper's experiment written out: Yuan et al., "A Simulated Experiment to Explore Robotic
+# Dialogue Strategies for People with Dementia". Every field of pwdsim's Settings, each with
+# where the paper gives it. `pwdsim train --experiment experiments/paper.yaml` runs it; a test
+# keeps this file equal to the defaults (pwdsim.settings.Settings()).
+
+# Section II.A, "Action": the follow-up rates 0.1, 0.4, 0.7 or 1.0.
+rates: [0.1, 0.4, 0.7, 1.0]
+# Section II.A, "Action" and Table I: easy, moderately difficult and difficult questions.
+difficulties: [easy, moderate, difficult]
+# Section II.A, "Reward": QuestionDifficulty is 1, 2 or 3 for easy, moderate, difficult.
+difficulty_values: {easy: 1, moderate: 2, difficult: 3}
+# Section II.A, "Reward": each outcome's reward is base + per_difficulty x QuestionDifficulty.
+rewards:
+  no_follow_up: {base: 0.0, per_difficulty: 0.0}   # Q -> NF: 0
+  relevant: {base: 0.0, per_difficulty: 1.0}       # Q -> RR: +1 x QuestionDifficulty
+  irrelevant: {base: 0.5, per_difficulty: 0.0}     # Q -> IR: +0.5
+  none: {base: 0.0, per_difficulty: -0.2}          # Q -> NR: -0.2 x QuestionDifficulty
+# Section II.C: off-policy Q-learning (the paper compares it with random action selection).
+agent: q-learning
+# Section II.C: the epsilon-greedy policy, epsilon = 0.1.
+epsilon: 0.1
+# Section II.C: a learning rate of 0.03.
+alpha: 0.03
+# Section II.A: one-step episodic tasks; the paper gives no discount, and with one step
+# it has no effect (1.0 is undiscounted).
+gamma: 1.0
+# Section II.C: each epoch is composed of 150 episodes.
+episodes_per_epoch: 150
+# Section III (Results) and Fig. 3: the learning processes during epochs 1-100.
+epochs: 100
+# Not in the paper, which shows one run: pwdsim's number of independent replicas, so that
+# every curve has a confidence interval.
+seeds: 100
+# Not in the paper: the root seed from which replica k's generator is derived.
+seed: 0
