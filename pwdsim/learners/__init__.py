@@ -1,0 +1,64 @@
+"""The registry of learners: the agents a run can train, each a small module of this package.
+
+The registry itself imports nothing heavy (no numba), so that ``pwdsim.settings`` can take the
+learners' names from it; a learner's module, which holds compiled code, is imported only when a
+run simulates (``load``).
+
+A learner module defines (see ``q_learning`` for the model to copy):
+
+- ``Params``: a ``NamedTuple`` class of its hyperparameters, its own class: the compiled kernel
+  finds the learner's functions by the type of the parameters it is given;
+- ``params(settings) -> Params``: its hyperparameters, read from the settings;
+- ``N_STATS``: how many floats of private memory it keeps per (state, action) besides its
+  value estimates ``q`` (0 for Q-learning; counts or posterior parameters for UCB or Thompson
+  sampling);
+- ``select(q, stats, s, params, rng) -> int`` and
+  ``update(q, stats, s, a, r, s2, done, params) -> float``, compiled with
+  ``numba.njit(cache=True, inline="always")``. ``q``: (S, A), ``stats``: (S, A, N_STATS);
+  ``update`` changes ``q`` and ``stats`` in place and returns the change it made to
+  ``q[s, a]`` (the paper's "Q-value update"). Every random draw comes from ``rng``.
+
+Adding a learner: write its module and add a ``LearnerSpec`` below; ``pwdsim.learners.
+dispatch`` finds it from here. (The kernel cannot take the functions as arguments: numba does
+not cache a function that takes functions, and recompiling in every worker costs seconds.)
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from types import ModuleType
+
+
+@dataclass(frozen=True)
+class LearnerSpec:
+    """One registered learner: its name in settings, its module, and a line about it."""
+
+    name: str
+    module: str
+    description: str
+
+
+LEARNERS: dict[str, LearnerSpec] = {
+    spec.name: spec
+    for spec in (
+        LearnerSpec(
+            "q-learning",
+            "pwdsim.learners.q_learning",
+            "Off-policy Q-learning, epsilon-greedy (the paper's agent).",
+        ),
+        LearnerSpec(
+            "random",
+            "pwdsim.learners.uniform",
+            "Uniformly random actions with the same Q update (the paper's baseline).",
+        ),
+    )
+}
+
+#: The learners' names, in registry order.
+LEARNER_NAMES: tuple[str, ...] = tuple(LEARNERS)
+
+
+def load(name: str) -> ModuleType:
+    """The module of the learner called ``name``; ``KeyError`` if there is none."""
+    return importlib.import_module(LEARNERS[name].module)

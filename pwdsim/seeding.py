@@ -1,0 +1,28 @@
+"""The one seeding helper: replica ``k`` of a run gets its own generator, whatever else runs.
+
+Replica ``k`` of root seed ``seed`` uses ``SeedSequence(entropy=seed, spawn_key=(k,))``, which
+is ``SeedSequence(seed).spawn(n)[k]`` for every ``n > k``. So a replica's stream depends only on
+the root seed and its index: not on how many replicas run, nor how they are split into chunks
+or across processes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def check_seed(seed: int) -> int:
+    """``seed`` if it is a non-negative int; ``ValueError`` otherwise."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"a seed must be a non-negative integer, not {seed!r}")
+    return int(seed)
+
+
+def replica_sequence(seed: int, k: int) -> np.random.SeedSequence:
+    """The seed sequence of replica ``k`` (0-based) of root seed ``seed``."""
+    return np.random.SeedSequence(entropy=check_seed(seed), spawn_key=(int(k),))
+
+
+def replica_generator(seed: int, k: int) -> np.random.Generator:
+    """The generator (PCG64) of replica ``k`` of root seed ``seed``."""
+    return np.random.Generator(np.random.PCG64(replica_sequence(seed, k)))

@@ -1,0 +1,202 @@
+"""The compiled kernel and learners: sampling, a scalar reference, convergence, invariants."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings as hsettings, strategies as st
+from scipy import stats
+
+import pwdsim
+from pwdsim.kernel import count_outcomes
+from pwdsim.mdp import QUESTION, compile_model
+from pwdsim.profile import Profile
+from pwdsim.replicas import KERNEL_METRICS, make_job, run_chunk, run_replica
+from pwdsim.seeding import replica_generator
+from pwdsim.settings import Settings
+from pwdsim.solve import solution_of
+
+#: Two-sided false-alarm rate of each statistical test below: the tolerances are the normal
+#: or chi-square critical values at this rate, not tuned to the seeds used.
+FALSE_ALARM = 1e-4
+Z = stats.norm.ppf(1 - FALSE_ALARM / 2)  # 3.89
+
+
+def _model(user="moderate", level="medium", **overrides):
+    settings = Settings(**overrides)
+    return compile_model(pwdsim.load_profile(user), level, settings), settings
+
+
+def test_sampled_outcomes_match_the_profile():
+    """Chi-square goodness of fit of 20,000 sampled outcomes per action (12 actions, outcomes
+    NF/RR/IR/NR), against P[Q, a]. The sum of the 12 statistics is chi-square with sum of
+    (cells with positive probability - 1) degrees of freedom under the null; it must stay
+    below that distribution's 1 - FALSE_ALARM quantile. Cells of probability 0 must get 0."""
+    model, _ = _model("mci", "low")
+    cum = make_job(model, Settings()).cum
+    rng = np.random.default_rng(20240611)
+    n = 20_000
+    chi2, df = 0.0, 0
+    for a in range(model.n_actions):
+        counts = np.zeros(model.n_states, dtype=np.int64)
+        count_outcomes(cum, QUESTION, a, n, rng, counts)
+        p = model.transition[QUESTION, a]
+        assert (counts[p == 0] == 0).all()
+        expected = n * p[p > 0]
+        chi2 += float(((counts[p > 0] - expected) ** 2 / expected).sum())
+        df += int((p > 0).sum()) - 1
+    assert chi2 < stats.chi2.ppf(1 - FALSE_ALARM, df)
+
+
+# ---- a scalar pure-Python reference that draws the same stream -------------------------------
+
+
+def _greedy(q_row, rng):
+    best = max(q_row)
+    tied = [a for a, v in enumerate(q_row) if v == best]
+    if len(tied) == 1:
+        return tied[0]
+    return tied[min(int(rng.random() * len(tied)), len(tied) - 1)]
+
+
+def reference_replica(model, settings, rng):
+    """Plain-Python Q-learning / random learner on ``model``: same draws, same arithmetic."""
+    n_a = model.n_actions
+    cum = make_job(model, settings).cum.tolist()
+    reward = model.reward.tolist()
+    terminal = model.terminal.tolist()
+    q = [[0.0] * n_a for _ in range(model.n_states)]
+    alpha, gamma, eps = float(settings.alpha), float(settings.gamma), float(settings.epsilon)
+    out = {m: [] for m in KERNEL_METRICS}
+    greedy = []
+    for _ in range(settings.epochs):
+        out["v_question"].append(max(q[QUESTION]))
+        total = updates = absolute = 0.0
+        for _ in range(settings.episodes_per_epoch):
+            s, ret, discount = QUESTION, 0.0, 1.0
+            while not terminal[s]:
+                if settings.agent == "random":
+                    a = min(int(rng.random() * n_a), n_a - 1)
+                elif rng.random() < eps:
+                    a = min(int(rng.random() * n_a), n_a - 1)
+                else:
+                    a = _greedy(q[s], rng)
+                u, s2 = rng.random(), 0
+                while u >= cum[s][a][s2]:
+                    s2 += 1
+                r = reward[s][a][s2]
+                target = r
+                if not terminal[s2]:
+                    target += gamma * max(q[s2])
+                change = alpha * (target - q[s][a])
+                q[s][a] += change
+                updates += change
+                absolute += abs(change)
+                ret += discount * r
+                discount *= gamma
+                s = s2
+            total += ret
+        out["average_return"].append(total / settings.episodes_per_epoch)
+        out["sum_updates"].append(updates)
+        out["sum_abs_updates"].append(absolute)
+        greedy.append(int(np.argmax(q[QUESTION])))
+    return out, greedy, q
+
+
+@pytest.mark.parametrize("agent", ["q-learning", "random"])
+def test_kernel_equals_scalar_reference_bit_for_bit(agent):
+    model, settings = _model("moderate", "high", agent=agent, epochs=6, episodes_per_epoch=40)
+    run = run_replica(make_job(model, settings), replica_generator(7, 3))
+    out, greedy, q = reference_replica(model, settings, replica_generator(7, 3))
+    for m in KERNEL_METRICS:
+        assert run.curves[m].tolist() == out[m], m
+    assert run.greedy.tolist() == greedy
+    assert run.q.tolist() == q
+
+
+# ---- convergence, within derived tolerances --------------------------------------------------
+
+
+def test_random_learner_return_is_the_mean_of_q_star():
+    """Under uniform actions every episode's return is i.i.d. with mean mean_a Q*(a) and
+    variance sigma^2 = E[r^2] - mean^2 (r over the mixture of the 12 actions' outcomes), so the
+    mean over N replicas x E epochs x 150 episodes has standard error sigma / sqrt(N E 150):
+    the tolerance is Z of them (Z at FALSE_ALARM)."""
+    model, settings = _model("moderate", "medium", agent="random", seeds=40, epochs=20)
+    chunk = run_chunk(make_job(model, settings), 0, settings.seeds)
+    p, r = model.transition[QUESTION], model.reward[QUESTION]
+    mean = (p * r).sum() / model.n_actions
+    sigma = math.sqrt((p * r**2).sum() / model.n_actions - mean**2)
+    n = settings.seeds * settings.epochs * settings.episodes_per_epoch
+    q_star = solution_of(model, settings.gamma).q
+    assert mean == pytest.approx(q_star.mean(), abs=1e-14)
+    assert abs(chunk.curves["average_return"].mean() - mean) < Z * sigma / math.sqrt(n)
+
+
+def test_q_learning_v_question_converges_to_max_q_star():
+    """mci / high: Q*(1.0, D) = 2.55, 0.76 above the next action. A constant-step estimate
+    Q <- Q + alpha (r - Q) of i.i.d. rewards of variance s^2 has stationary variance
+    alpha / (2 - alpha) s^2 (the weights alpha (1-alpha)^k have squares summing to that); here
+    s^2 = 0.82 * 9 + 0.18 * 0.25 - 2.55^2 = 0.9225, so its sd is 0.1185 and the gap is 6.4 sd:
+    max_a Q(a) is the best action's estimate up to a negligible chance. After 15,000 episodes
+    its start-up bias (1 - alpha)^(about 13,000) vanishes. The mean final V of N independent
+    replicas is then within Z sd / sqrt(N) of 2.55."""
+    model, settings = _model("mci", "high", seeds=200)
+    chunk = run_chunk(make_job(model, settings), 0, settings.seeds)
+    q_star = solution_of(model, settings.gamma).q
+    variance = 0.82 * 9 + 0.18 * 0.25 - 2.55**2
+    sd = math.sqrt(settings.alpha / (2 - settings.alpha) * variance)
+    assert q_star.max() == pytest.approx(2.55, abs=1e-12)
+    assert abs(chunk.final_v.mean() - q_star.max()) < Z * sd / math.sqrt(settings.seeds)
+    assert (chunk.final_action == int(np.argmax(q_star))).all()
+
+
+# ---- invariants of the learners (hypothesis) -------------------------------------------------
+
+_probability = st.floats(0, 1, allow_nan=False)
+_reward = st.floats(-5, 5, allow_nan=False).map(lambda x: round(x, 3))
+
+
+@st.composite
+def _cases(draw):
+    rows = {}
+    for d in ("easy", "moderate", "difficult"):
+        rel = draw(_probability)
+        rows[d] = {"relevant": rel, "irrelevant": (1 - rel) * draw(_probability)}
+    profile = Profile.model_validate(
+        {"name": "h", "cognition": "mci", "responses": {"high": rows}}
+    )
+    outcome = st.fixed_dictionaries({"base": _reward, "per_difficulty": _reward})
+    settings = Settings(
+        agent=draw(st.sampled_from(["q-learning", "random"])),
+        alpha=draw(st.floats(0.001, 1.0)),
+        epsilon=draw(_probability),
+        epochs=3,
+        episodes_per_epoch=draw(st.integers(1, 30)),
+        rewards=draw(st.fixed_dictionaries({k: outcome for k in (
+            "no_follow_up", "relevant", "irrelevant", "none")})),
+    )
+    return profile, settings, draw(st.integers(0, 2**32))
+
+
+@hsettings(max_examples=60, deadline=None)
+@given(_cases())
+def test_learner_invariants(case):
+    """On one-step episodes with alpha <= 1 each update is a convex combination of the old
+    estimate and a reward, so Q stays in the hull of its start (0) and the rewards; the
+    changes summed over the run equal Q_end - Q_start summed over actions (up to rounding)."""
+    profile, settings, seed = case
+    model = compile_model(profile, "high", settings)
+    run = run_replica(make_job(model, settings), np.random.default_rng(seed))
+    r = model.reward[QUESTION]
+    lo, hi = min(0.0, r.min()), max(0.0, r.max())
+    slack = 1e-12 * (1 + max(abs(lo), abs(hi)))
+    assert (run.q[QUESTION] >= lo - slack).all() and (run.q[QUESTION] <= hi + slack).all()
+    assert (run.q[model.terminal] == 0).all()
+    total = run.curves["sum_updates"].sum()
+    scale = 1 + run.curves["sum_abs_updates"].sum()
+    assert total == pytest.approx(run.q.sum(), abs=1e-12 * scale)
+    assert (run.curves["sum_abs_updates"] >= np.abs(run.curves["sum_updates"])).all()
+    assert (run.greedy >= 0).all() and (run.greedy < model.n_actions).all()

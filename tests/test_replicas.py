@@ -1,0 +1,108 @@
+"""Replicas: seeding, determinism, and results independent of batch, chunk and worker count."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pwdsim
+from pwdsim.errors import SettingsError
+from pwdsim.experiment import METRICS, train
+from pwdsim.seeding import replica_sequence
+from pwdsim.settings import Settings
+
+SMALL = dict(epochs=12, episodes_per_epoch=50)
+
+
+def _train(seeds, seed=0, **kwargs):
+    settings = Settings(seeds=seeds, seed=seed, **SMALL)
+    return train(pwdsim.load_profile("moderate"), settings, "high", keep_curves=True, **kwargs)
+
+
+def _same(a, b, n):
+    """Replicas 0..n-1 of level results ``a`` and ``b`` are identical."""
+    assert np.array_equal(a.final_action[:n], b.final_action[:n])
+    assert np.array_equal(a.final_v[:n], b.final_v[:n])
+    assert np.array_equal(a.converged_epoch[:n], b.converged_epoch[:n])
+    for m in METRICS:
+        assert np.array_equal(a.per_replica[m][:n], b.per_replica[m][:n]), m
+
+
+def test_replica_seed_is_the_spawned_child():
+    root = np.random.SeedSequence(12345)
+    children = root.spawn(20)
+    for k in (0, 7, 19):
+        assert replica_sequence(12345, k).generate_state(4).tolist() == (
+            children[k].generate_state(4).tolist()
+        )
+
+
+def test_same_seed_same_results_different_seed_different():
+    a, b, c = _train(6).levels[0], _train(6).levels[0], _train(6, seed=1).levels[0]
+    _same(a, b, 6)
+    for m in METRICS:
+        assert np.array_equal(a.curves[m].mean, b.curves[m].mean)
+    assert not np.array_equal(a.per_replica["average_return"], c.per_replica["average_return"])
+
+
+def test_prefix_property_across_batch_and_chunk_sizes():
+    alone = _train(10).levels[0]
+    for n, chunk in ((10, 3), (25, 4), (25, 7), (1, 1)):
+        big = _train(n, chunk_size=chunk).levels[0]
+        _same(big, alone, min(n, 10))
+    # a different chunking changes aggregates in the last bits at most
+    a, b = _train(25, chunk_size=4).levels[0], _train(25, chunk_size=7).levels[0]
+    for m in METRICS:
+        np.testing.assert_allclose(a.curves[m].mean, b.curves[m].mean, rtol=1e-12, atol=1e-12)
+
+
+def test_one_and_two_workers_agree_exactly():
+    one = _train(30, workers=1, chunk_size=8).levels[0]
+    two = _train(30, workers=2, chunk_size=8).levels[0]
+    _same(one, two, 30)
+    for m in METRICS:
+        for part in ("mean", "low", "high"):
+            assert np.array_equal(getattr(one.curves[m], part), getattr(two.curves[m], part))
+
+
+def test_progress_reaches_the_total():
+    calls = []
+    _train(9, chunk_size=4, progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(48, 108), (96, 108), (108, 108)]
+
+
+def test_all_levels_and_summaries():
+    settings = Settings(seeds=8, **SMALL)
+    result = train(pwdsim.load_profile("severe"), settings)
+    assert [lv.engagement for lv in result.levels] == ["high", "medium", "low"]
+    assert result.profile_name == "severe" and result.agent == "q-learning"
+    level = result.levels[0]
+    shares = level.policy_shares()
+    assert sum(s for _, s in shares) == pytest.approx(1.0)
+    assert [s for _, s in shares] == sorted((s for _, s in shares), reverse=True)
+    median, q1, q3 = level.convergence_summary()
+    assert 1 <= q1 <= median <= q3 <= settings.epochs
+    assert level.per_replica is None
+    assert set(level.curves) == set(METRICS)
+    for curve in level.curves.values():
+        assert curve.mean.shape == curve.low.shape == curve.high.shape == (settings.epochs,)
+    assert (level.final_regret >= 0).all()
+    np.testing.assert_allclose(
+        level.curves["regret"].mean, level.solution.v_star - level.curves["average_return"].mean,
+        atol=1e-12,
+    )
+
+
+@pytest.mark.parametrize("workers", [0, -1, 1.5, True])
+def test_bad_workers_are_a_settings_error(workers):
+    with pytest.raises(SettingsError, match="workers must be a whole number of at least 1"):
+        _train(2, workers=workers)
+
+
+def test_missing_level_is_a_settings_error():
+    moderate = pwdsim.load_profile("moderate")
+    profile = moderate.model_copy(
+        update={"responses": moderate.responses.model_copy(update={"low": None})}
+    )
+    with pytest.raises(SettingsError, match="has no 'low' engagement level"):
+        train(profile, Settings(seeds=2, **SMALL), "low")
