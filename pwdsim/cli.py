@@ -176,6 +176,169 @@ def new(
     _fail(f"wrote {target}; edit it, then run: pwdsim validate {target}")
 
 
+# ---- the simulation ---------------------------------------------------------------------------
+
+EngagementOption = Annotated[
+    str,
+    typer.Option("--engagement", "-e", help="An engagement level (high, medium, low), or 'all' for "
+                 "every level the profile has."),
+]
+AgentOption = Annotated[
+    Optional[str],
+    typer.Option("--agent", help="The learner: q-learning (the paper's) or random (its baseline). "
+                 "Default: q-learning.", show_default=False),
+]
+SeedsOption = Annotated[
+    Optional[int],
+    typer.Option("--seeds", help="Independent replicas. Default: 100.", show_default=False),
+]
+SeedOption = Annotated[
+    Optional[int], typer.Option("--seed", help="Root seed. Default: 0.", show_default=False)
+]
+ExperimentOption = Annotated[
+    Optional[Path],
+    typer.Option("--experiment", help="An experiment file of settings (see experiments/paper.yaml); "
+                 "options given here override it.", show_default=False),
+]
+WorkersOption = Annotated[
+    Optional[int],
+    typer.Option("--workers", help="Processes to run replicas in. Default: the machine's cores for "
+                 "large runs, one for small ones.", show_default=False),
+]
+QuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
+
+
+def _levels(profile: Any, engagement: str) -> str | None:
+    """The library's ``engagement`` argument: None for every level the profile has."""
+    return None if engagement == "all" else engagement
+
+
+def _train_all(profiles: list[Any], settings: Any, engagement: str, workers: int | None,
+               quiet: bool) -> list[Any]:
+    """Train every profile, with one progress bar over all of them on stderr (a terminal only)."""
+    from pwdsim.experiment import train
+
+    if quiet or not stderr.is_terminal:
+        return [train(p, settings, _levels(p, engagement), workers=workers) for p in profiles]
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+    columns = ("{task.description}", BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+    results = []
+    with Progress(*columns, console=stderr, transient=True) as bar:
+        for profile in profiles:
+            task = bar.add_task(f"{profile.name}: replica-epochs", total=None)
+
+            def advance(done: int, total: int, task: int = task) -> None:
+                bar.update(task, completed=done, total=total)
+
+            results.append(train(profile, settings, _levels(profile, engagement), workers=workers,
+                                 progress=advance))
+    return results
+
+
+@app.command()
+@_reports_errors
+def solve(
+    profile: Annotated[str, typer.Argument(help="A profile file or a built-in name.")],
+    engagement: EngagementOption = "all",
+    experiment: ExperimentOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """The exact optimum: Q*(Question, a) of every action, the best highlighted."""
+    from pwdsim.check import load_profile
+    from pwdsim.report_runs import solution_json, solution_table
+    from pwdsim.settings import load_settings
+    from pwdsim.solve import solve as solve_profile
+
+    settings = load_settings(experiment)
+    loaded = load_profile(profile)
+    solutions = solve_profile(loaded, settings, _levels(loaded, engagement))
+    if as_json:
+        _print_json(solution_json(loaded, solutions))
+        return
+    for solution in solutions:
+        stdout.print(solution_table(loaded, solution, settings))
+
+
+@app.command()
+@_reports_errors
+def train(
+    profile: Annotated[str, typer.Argument(help="A profile file or a built-in name.")],
+    engagement: EngagementOption = "all",
+    agent: AgentOption = None,
+    seeds: SeedsOption = None,
+    seed: SeedOption = None,
+    epochs: Annotated[Optional[int], typer.Option("--epochs", help="Epochs per replica. Default: 100.",
+                                                  show_default=False)] = None,
+    episodes_per_epoch: Annotated[Optional[int], typer.Option(
+        "--episodes-per-epoch", help="Episodes per epoch. Default: 150.", show_default=False)] = None,
+    epsilon: Annotated[Optional[float], typer.Option(
+        "--epsilon", help="Exploration rate of epsilon-greedy, in [0, 1]. Default: 0.1.",
+        show_default=False)] = None,
+    alpha: Annotated[Optional[float], typer.Option(
+        "--alpha", help="Learning rate, in (0, 1]. Default: 0.03.", show_default=False)] = None,
+    experiment: ExperimentOption = None,
+    workers: WorkersOption = None,
+    quiet: QuietOption = False,
+    as_json: JsonOption = False,
+) -> None:
+    """Train a learner against a simulated user: learned policy, curves, convergence."""
+    from pwdsim.check import load_profile
+    from pwdsim.report_runs import training_json, training_view
+    from pwdsim.settings import load_settings
+
+    settings = load_settings(
+        experiment, agent=agent, seeds=seeds, seed=seed, epochs=epochs,
+        episodes_per_epoch=episodes_per_epoch, epsilon=epsilon, alpha=alpha,
+    )
+    loaded = load_profile(profile)
+    (result,) = _train_all([loaded], settings, engagement, workers, quiet)
+    if as_json:
+        _print_json(training_json(result))
+    else:
+        stdout.print(training_view(result))
+
+
+@app.command()
+@_reports_errors
+def table(
+    profiles: Annotated[
+        Optional[list[str]],
+        typer.Argument(help="Profile files or built-in names, shown in cognition order.",
+                       show_default=False),
+    ] = None,
+    all_profiles: Annotated[bool, typer.Option("--all", help="Every built-in profile.")] = False,
+    agent: AgentOption = None,
+    seeds: SeedsOption = None,
+    seed: SeedOption = None,
+    experiment: ExperimentOption = None,
+    workers: WorkersOption = None,
+    quiet: QuietOption = False,
+    as_json: JsonOption = False,
+) -> None:
+    """The paper's Table VI: the learned policy per user and engagement level."""
+    from pwdsim.builtin import builtin_profiles
+    from pwdsim.check import load_profile
+    from pwdsim.report_runs import policy_json, policy_table
+    from pwdsim.settings import load_settings
+    from pwdsim.vocab import COGNITION_LEVELS
+
+    names = list(profiles or [])
+    if all_profiles:
+        names += [n for n in builtin_profiles() if n not in names]
+    if not names:
+        raise typer.BadParameter("give one or more profiles, or --all for the built-in ones",
+                                 param_hint="PROFILES")
+    settings = load_settings(experiment, agent=agent, seeds=seeds, seed=seed)
+    loaded = sorted((load_profile(n) for n in names),
+                    key=lambda p: COGNITION_LEVELS.index(p.cognition))
+    results = _train_all(loaded, settings, "all", workers, quiet)
+    if as_json:
+        _print_json(policy_json(results, loaded))
+    else:
+        stdout.print(policy_table(results, loaded))
+
+
 def main() -> None:
     """Console-script entry point."""
     app()

@@ -1,0 +1,230 @@
+"""Renderables and JSON documents for the simulation commands (solve, train, table).
+
+Pure functions over the library's results: nothing here prints, simulates or reads files.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+from rich.console import Group
+from rich.table import Table
+from rich.text import Text
+
+from pwdsim.vocab import DIFFICULTY_LETTERS
+
+#: The metrics of a training curve, with the label a table gives them.
+METRIC_LABELS = {
+    "average_return": "average return",
+    "v_question": "V(Question)",
+    "sum_updates": "sum of Q updates",
+    "sum_abs_updates": "sum of |Q updates|",
+    "regret": "regret (V* - return)",
+}
+
+#: Policy shares below this are left out of a Table VI cell (they are in the JSON).
+SHARE_SHOWN = 0.005
+
+
+def label(action: tuple[float, str]) -> str:
+    """``(1.0, 'difficult')`` -> ``[1.0, D]``, as the paper writes a policy."""
+    rate, difficulty = action
+    return f"[{rate:.1f}, {DIFFICULTY_LETTERS[difficulty]}]"
+
+
+def _number(x: float) -> float | None:
+    """A float for JSON: NaN (an interval of one replica) becomes null."""
+    x = float(x)
+    return None if math.isnan(x) else x
+
+
+def _action(action: tuple[float, str], **extra: Any) -> dict[str, Any]:
+    return {"rate": action[0], "difficulty": action[1], **extra}
+
+
+# ---- solve ---------------------------------------------------------------------------------
+
+
+def solution_table(profile: Any, solution: Any, settings: Any) -> Table:
+    """Q*(Question, a) of every action: rows follow-up rates, columns difficulties; the optimal
+    action(s) highlighted, and the gap to the best non-optimal action in the caption."""
+    table = Table(
+        title=f"{profile.name} ({profile.cognition}), {solution.engagement} engagement: Q*(Question, a)",
+        title_justify="left",
+        caption=Text(f"optimal: {', '.join(label(solution.actions[a]) for a in solution.optimal)}"
+                     f" = {solution.q[solution.optimal[0]]:.4f}; next best is {solution.gap:.4f} lower"),
+        caption_justify="left",
+    )
+    table.add_column("rate \\ difficulty")
+    for difficulty in settings.difficulties:
+        table.add_column(difficulty, justify="right")
+    for rate in settings.rates:
+        cells = []
+        for difficulty in settings.difficulties:
+            a = solution.actions.index((float(rate), difficulty))
+            style = "bold green" if a in solution.optimal else ""
+            cells.append(Text(f"{solution.q[a]:+.4f}", style=style))
+        table.add_row(f"{float(rate):.1f}", *cells)
+    return table
+
+
+def solution_json(profile: Any, solutions: Sequence[Any]) -> dict[str, Any]:
+    """``{"profile", "levels": [{"engagement", "actions", "optimal", "gap"}]}``."""
+    return {
+        "profile": profile.name,
+        "levels": [
+            {
+                "engagement": s.engagement,
+                "actions": [_action(act, value=float(s.q[a])) for a, act in enumerate(s.actions)],
+                "optimal": [_action(s.actions[a], value=float(s.q[a])) for a in s.optimal],
+                "gap": _number(s.gap),
+            }
+            for s in solutions
+        ],
+    }
+
+
+# ---- train ---------------------------------------------------------------------------------
+
+
+def shares_text(level: Any, limit: int = 3) -> str:
+    """``[1.0, M] 74% · [1.0, D] 25%``: the learned policies, most common first."""
+    shares = [(a, s) for a, s in level.policy_shares() if s >= SHARE_SHOWN][:limit]
+    if len(shares) == 1 and shares[0][1] == 1.0:
+        return label(level.solution.actions[shares[0][0]])
+    return " · ".join(f"{label(level.solution.actions[a])} {s:.0%}" for a, s in shares)
+
+
+def training_table(result: Any, level: Any) -> Table:
+    """One level of a training run: the learned policy beside the exact optimum, the last
+    epoch's metrics with 95% intervals, and the convergence epoch."""
+    s = result.settings
+    solution = level.solution
+    optimal = ", ".join(label(solution.actions[a]) for a in solution.optimal)
+    median, q1, q3 = level.convergence_summary()
+    table = Table(
+        title=f"{result.profile_name}, {level.engagement} engagement: {result.agent}, "
+        f"{s.seeds} replica{'s' if s.seeds != 1 else ''} x {s.epochs} epochs x "
+        f"{s.episodes_per_epoch} episodes",
+        title_justify="left",
+        caption=Text(f"exact optimum {optimal} (V* = {solution.q[solution.optimal[0]]:.4f}); "
+                     f"learned {shares_text(level)}; greedy policy settled by epoch {median:g} "
+                     f"(IQR {q1:g}-{q3:g})"),
+        caption_justify="left",
+    )
+    table.add_column(f"epoch {s.epochs}")
+    table.add_column("mean", justify="right")
+    table.add_column("95% interval", justify="right")
+    for metric, name in METRIC_LABELS.items():
+        curve = level.curves.get(metric)
+        if curve is None:
+            continue
+        low, high = curve.low[-1], curve.high[-1]
+        interval = "-" if math.isnan(low) else f"{low:+.4f} .. {high:+.4f}"
+        table.add_row(name, f"{curve.mean[-1]:+.4f}", interval)
+    return table
+
+
+def training_view(result: Any) -> Group:
+    """Every level of a training run, one table each."""
+    return Group(*(training_table(result, level) for level in result.levels))
+
+
+def training_json(result: Any) -> dict[str, Any]:
+    """The ``pwdsim train --json`` document (see docs/experiment.md for its fields)."""
+    return {
+        "profile": result.profile_name,
+        "agent": result.agent,
+        "seeds": result.settings.seeds,
+        "settings": result.settings.model_dump(mode="json"),
+        "levels": [_level_json(level) for level in result.levels],
+    }
+
+
+def _level_json(level: Any) -> dict[str, Any]:
+    actions = level.solution.actions
+    return {
+        "engagement": level.engagement,
+        "optimal": [_action(actions[a], value=float(level.solution.q[a])) for a in level.solution.optimal],
+        "learned": [_action(actions[a], share=float(s)) for a, s in level.policy_shares()],
+        "curves": {
+            metric: {
+                "mean": [_number(x) for x in curve.mean],
+                "low": [_number(x) for x in curve.low],
+                "high": [_number(x) for x in curve.high],
+            }
+            for metric, curve in level.curves.items()
+        },
+        "replicas": [
+            {
+                "replica": k,
+                "action": _action(actions[int(a)]),
+                "final_v": float(v),
+                "converged_epoch": int(c),
+            }
+            for k, (a, v, c) in enumerate(zip(level.final_action, level.final_v, level.converged_epoch))
+        ],
+    }
+
+
+# ---- table (the paper's Table VI) -------------------------------------------------------------
+
+
+def policy_cell(level: Any) -> Text:
+    """A Table VI cell: the learned policy (with shares when there are several replicas), and
+    a mark where the most common learned policy is not exactly optimal."""
+    text = Text(shares_text(level))
+    top = level.policy_shares()[0][0]
+    if top not in level.solution.optimal:
+        optimal = ", ".join(label(level.solution.actions[a]) for a in level.solution.optimal)
+        text.append(f"\n✗ optimum {optimal}", style="bold red")
+    return text
+
+
+def policy_table(results: Sequence[Any], profiles: Sequence[Any]) -> Table:
+    """The paper's Table VI: rows engagement levels, columns users in cognition order."""
+    agent = results[0].agent if results else ""
+    seeds = results[0].settings.seeds if results else 0
+    table = Table(
+        title=f"Learned policy ({agent}, {seeds} replica{'s' if seeds != 1 else ''} each)",
+        title_justify="left",
+        caption=Text("[rate, difficulty]: E easy, M moderate, D difficult. ✗: the most common "
+                     "learned policy is not the exact optimum."),
+        caption_justify="left",
+    )
+    table.add_column("engagement")
+    for profile in profiles:
+        table.add_column(f"{profile.name} ({profile.cognition})" if profile.name != profile.cognition
+                         else profile.name)
+    levels = [lvl for lvl in ("high", "medium", "low")
+              if any(lvl in p.levels for p in profiles)]
+    for engagement in levels:
+        cells: list[Text | str] = []
+        for result in results:
+            found = [lv for lv in result.levels if lv.engagement == engagement]
+            cells.append(policy_cell(found[0]) if found else "-")
+        table.add_row(engagement.capitalize(), *cells)
+    return table
+
+
+def policy_json(results: Sequence[Any], profiles: Sequence[Any]) -> dict[str, Any]:
+    """``{"seeds", "agent", "rows": [{"profile", "cognition", "engagement", "optimal", "learned"}]}``."""
+    rows = []
+    for result, profile in zip(results, profiles):
+        for level in result.levels:
+            actions = level.solution.actions
+            rows.append({
+                "profile": profile.name,
+                "cognition": profile.cognition,
+                "engagement": level.engagement,
+                "optimal": [_action(actions[a], value=float(level.solution.q[a]))
+                            for a in level.solution.optimal],
+                "learned": [_action(actions[a], share=float(s)) for a, s in level.policy_shares()],
+            })
+    return {
+        "seeds": results[0].settings.seeds if results else 0,
+        "agent": results[0].agent if results else None,
+        "rows": rows,
+    }
