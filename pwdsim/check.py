@@ -132,9 +132,8 @@ def check_together(reports: Sequence[Report]) -> None:
                         lower.diagnostics.append(_rule_diag(
                             lower, (*cell, "relevant"), "error", "cognition-relevant",
                             f"relevant rate {mine.relevant:g} is higher than {theirs.relevant:g} "
-                            f"of {higher.profile.name} ({higher.profile.cognition}), whose "
-                            f"cognition is higher; {lower.profile.cognition} should respond "
-                            "relevantly no more often",
+                            f"of {_who(higher.profile)}, whose cognition is higher; "
+                            f"{lower.profile.cognition} should respond relevantly no more often",
                         ))
                     if (
                         lower.profile.cognition != most_severe
@@ -143,12 +142,18 @@ def check_together(reports: Sequence[Report]) -> None:
                         lower.diagnostics.append(_rule_diag(
                             lower, (*cell, "irrelevant"), "warning", "cognition-irrelevant",
                             f"irrelevant rate {mine.irrelevant:g} is lower than "
-                            f"{theirs.irrelevant:g} of {higher.profile.name} "
-                            f"({higher.profile.cognition}); the paper expects irrelevant "
-                            "responses to rise as cognition falls",
+                            f"{theirs.irrelevant:g} of {_who(higher.profile)}; the paper expects "
+                            "irrelevant responses to rise as cognition falls",
                         ))
     for report in reports:
         report.diagnostics.sort(key=lambda d: (d.line, d.col))
+
+
+def _who(profile: Any) -> str:
+    """``mci`` or ``alice (mci)``: a profile named in a message, its cognition once."""
+    if profile.name == profile.cognition:
+        return profile.name
+    return f"{profile.name} ({profile.cognition})"
 
 
 def expand(paths: Iterable[str | Path]) -> list[tuple[Path, str]]:

@@ -29,8 +29,10 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 
-stdout = Console(highlight=False, soft_wrap=False)
-stderr = Console(stderr=True, highlight=False, soft_wrap=True)
+# Neither console reads markup or emoji codes in what it prints: file names and keys that users
+# wrote ("[/x].yaml", ":smile:") are printed as written.
+stdout = Console(highlight=False, soft_wrap=False, emoji=False)
+stderr = Console(stderr=True, highlight=False, soft_wrap=True, emoji=False)
 
 
 def _fail(message: str) -> None:

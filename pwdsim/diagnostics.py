@@ -55,8 +55,11 @@ class Diagnostic:
     rule: str | None = None
 
     def format(self) -> str:
+        """One line, always: a key such as ``"a\\nb"`` is shown escaped, never as a line break."""
         where = f"{self.where}: " if self.where else ""
-        return f"{self.file}:{self.line}:{self.col}: {self.severity}: {where}{self.message}"
+        text = f"{self.file}:{self.line}:{self.col}: {self.severity}: {where}{self.message}"
+        return text if text.isprintable() else "".join(
+            c if c.isprintable() else repr(c)[1:-1] for c in text)
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -74,8 +77,14 @@ def dotted(path: Path) -> str:
     """``('responses', 'high', 'easy')`` -> ``responses.high.easy``; list items as ``[2]``."""
     out = ""
     for part in path:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+        part = part if isinstance(part, int) else clip(str(part))
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else part)
     return out
+
+
+def clip(text: str, limit: int = 40) -> str:
+    """A key the user wrote, cut to ``limit`` characters for a message (keys can be huge)."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def did_you_mean(word: str, known: list[str]) -> str:
@@ -178,7 +187,7 @@ def _message(err: dict[str, Any], loc: Path, data: Any, model: type) -> str:
     kind = err["type"]
     ctx = err.get("ctx") or {}
     value = lookup(data, loc)
-    name = str(loc[-1]) if loc else ""
+    name = clip(str(loc[-1])) if loc else ""
     if kind == "extra_forbidden":
         allowed = _model_fields(model, loc[:-1])
         hint = did_you_mean(name, allowed)
@@ -203,7 +212,7 @@ def _message(err: dict[str, Any], loc: Path, data: Any, model: type) -> str:
             "less_than_equal": "at most",
             "less_than": "less than",
         }[kind]
-        text = f"{short(value)} is out of range: it must be {words} {bound}"
+        text = f"{short(value)} is out of range: it must be {words} {bound:g}"
         if (
             kind == "less_than_equal"
             and bound == 1
@@ -219,7 +228,8 @@ def _message(err: dict[str, Any], loc: Path, data: Any, model: type) -> str:
         hint = did_you_mean(str(value), options) if isinstance(value, str) else ""
         return f"{short(value)} is not allowed here{hint}; use one of {', '.join(options)}"
     if kind in ("string_type",):
-        return f"expected text, found {_kind_of(value)}"
+        quote = "; put it in quotes to make it text" if isinstance(value, (int, float)) else ""
+        return f"expected text, found {_kind_of(value)}{quote}"
     if kind == "string_too_short":
         return f"is too short: write at least {ctx.get('min_length')} characters"
     if kind == "string_pattern_mismatch":

@@ -29,7 +29,7 @@ def validation_summary(reports: Sequence[Any], strict: bool = False) -> Table:
         status = report.status(strict)
         waived = sum(d.severity == "waived" for d in report.diagnostics)
         table.add_row(
-            report.file,
+            Text(report.file),
             report.profile.name if report.profile is not None else "-",
             Text(status, style=_STATUS_STYLE[status]),
             str(len(report.errors)),

@@ -89,12 +89,12 @@ def solution_json(profile: Any, solutions: Sequence[Any]) -> dict[str, Any]:
 # ---- train ---------------------------------------------------------------------------------
 
 
-def shares_text(level: Any, limit: int = 3) -> str:
+def shares_text(level: Any, limit: int = 3, sep: str = " · ") -> str:
     """``[1.0, M] 74% · [1.0, D] 25%``: the learned policies, most common first."""
     shares = [(a, s) for a, s in level.policy_shares() if s >= SHARE_SHOWN][:limit]
     if len(shares) == 1 and shares[0][1] == 1.0:
         return label(level.solution.actions[shares[0][0]])
-    return " · ".join(f"{label(level.solution.actions[a])} {s:.0%}" for a, s in shares)
+    return sep.join(f"{label(level.solution.actions[a])} {s:.0%}" for a, s in shares)
 
 
 def training_table(result: Any, level: Any) -> Table:
@@ -175,7 +175,7 @@ def _level_json(level: Any) -> dict[str, Any]:
 def policy_cell(level: Any) -> Text:
     """A Table VI cell: the learned policy (with shares when there are several replicas), and
     a mark where the most common learned policy is not exactly optimal."""
-    text = Text(shares_text(level))
+    text = Text(shares_text(level, sep="\n"))
     top = level.policy_shares()[0][0]
     if top not in level.solution.optimal:
         optimal = ", ".join(label(level.solution.actions[a]) for a in level.solution.optimal)
@@ -188,6 +188,7 @@ def policy_table(results: Sequence[Any], profiles: Sequence[Any]) -> Table:
     agent = results[0].agent if results else ""
     seeds = results[0].settings.seeds if results else 0
     table = Table(
+        show_lines=True,
         title=f"Learned policy ({agent}, {seeds} replica{'s' if seeds != 1 else ''} each)",
         title_justify="left",
         caption=Text("[rate, difficulty]: E easy, M moderate, D difficult. ✗: the most common "

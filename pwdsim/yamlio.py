@@ -25,7 +25,7 @@ from yaml.reader import Reader
 from yaml.resolver import BaseResolver
 from yaml.scanner import Scanner
 
-from pwdsim.diagnostics import Diagnostic, Path as KeyPath, Positions, dotted
+from pwdsim.diagnostics import Diagnostic, Path as KeyPath, Positions, clip, dotted
 from pwdsim.errors import ProfileError
 
 #: Profiles are a few kilobytes; anything this large is refused before it is parsed.
@@ -89,7 +89,8 @@ class _Loader(Reader, Scanner, Parser, Composer, _CoreResolver):
             )
         self._depth += 1
         if self._depth > MAX_DEPTH:
-            raise _Refused(event.start_mark, f"nested more than {MAX_DEPTH} levels deep")
+            raise _Refused(event.start_mark, f"nested more than {MAX_DEPTH} levels deep; "
+                           "check for an unclosed [ or {")
         try:
             return super().compose_node(parent, index)
         finally:
@@ -223,12 +224,15 @@ def _build(node: Node, path: KeyPath, pos: Positions, out: list[Diagnostic], nam
                 key = str(key_node.value)
             child = (*path, key)
             if key in first_seen:
-                out.append(_at(name, key_node, child, f"duplicate key '{key}' (first given on line "
+                out.append(_at(name, key_node, child, f"duplicate key '{clip(key)}' (first given on line "
                                f"{first_seen[key]}); keep one of them"))
                 continue
             first_seen[key] = key_node.start_mark.line + 1
             pos.keys[child] = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
-            pos.values[child] = (value_node.start_mark.line + 1, value_node.start_mark.column + 1)
+            # A block mapping or list starts on the line after its key: point at the key.
+            block = isinstance(value_node, (MappingNode, SequenceNode)) and not value_node.flow_style
+            mark = key_node.start_mark if block else value_node.start_mark
+            pos.values[child] = (mark.line + 1, mark.column + 1)
             result[key] = _build(value_node, child, pos, out, name)
         return result
     if isinstance(node, SequenceNode):

@@ -1,0 +1,44 @@
+"""The docs keep up with the code: every command has help text and is documented."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+import typer
+
+from conftest import ROOT
+from pwdsim.cli import app
+
+COMMANDS = sorted(info.name or info.callback.__name__ for info in app.registered_commands)
+DOCS = "\n".join(p.read_text(encoding="utf-8") for p in (ROOT / "docs").glob("*.md"))
+
+
+def test_the_commands_are_the_ones_documented_here():
+    assert COMMANDS == ["new", "schema", "show", "solve", "table", "train", "validate"]
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_command_has_help(run, command):
+    result = run(command, "--help")
+    assert result.exit_code == 0
+    info = next(i for i in app.registered_commands if (i.name or i.callback.__name__) == command)
+    assert info.callback.__doc__ and len(info.callback.__doc__.strip()) > 20
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_every_command_appears_in_docs(command):
+    assert re.search(rf"`pwdsim {command}\b", DOCS), f"docs/ never shows `pwdsim {command}`"
+
+
+def test_readme_gives_the_two_set_up_commands():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "pip install . && pwdsim table --all" in readme
+    assert "pip install '.[test]' && pytest" in readme
+    assert "pytest" in (ROOT / ".ci" / "run").read_text(encoding="utf-8")
+
+
+def test_typer_is_imported_by_the_cli_only():
+    offenders = [p.name for p in (ROOT / "pwdsim").rglob("*.py")
+                 if p.name != "cli.py" and re.search(r"^\s*(import|from) typer", p.read_text(), re.M)]
+    assert offenders == [] and typer
