@@ -17,7 +17,7 @@ import typer
 from rich.console import Console
 
 from pwdsim import __version__
-from pwdsim.errors import ProfileError, PwdsimError
+from pwdsim.errors import PwdsimError
 
 app = typer.Typer(
     name="pwdsim",
@@ -47,13 +47,9 @@ def _reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return command(*args, **kwargs)
-        except ProfileError as exc:
-            for diagnostic in exc.diagnostics:
-                _fail(diagnostic.format())
-            raise typer.Exit(1) from None
         except PwdsimError as exc:
-            _fail(str(exc) if str(exc).startswith(("error", "/")) or ":" in str(exc).split(" ")[0]
-                  else f"error: {exc}")
+            for line in exc.lines():
+                _fail(line)
             raise typer.Exit(1) from None
         except KeyboardInterrupt:
             _fail("interrupted")

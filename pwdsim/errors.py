@@ -1,8 +1,16 @@
-"""The project's own exceptions. The CLI maps each to an exit status in one place."""
+"""The project's own exceptions. The CLI maps each to an exit status in one place.
+
+Each error knows the lines a user is shown (``lines()``): one problem a line, in the form
+``FILE:LINE:COL: error: ...`` where a file is at fault, else ``error: ...``.
+"""
 
 
 class PwdsimError(Exception):
     """Base class of every error pwdsim reports to a user as a message, not a traceback."""
+
+    def lines(self) -> list[str]:
+        """What a user is shown: one problem a line."""
+        return [f"error: {self}"]
 
 
 class ProfileError(PwdsimError):
@@ -14,9 +22,22 @@ class ProfileError(PwdsimError):
         more = len(self.diagnostics) - 1
         super().__init__(first + (f" (and {more} more)" if more > 0 else ""))
 
+    def lines(self) -> list[str]:
+        return [d.format() for d in self.diagnostics]
+
 
 class SettingsError(PwdsimError):
-    """Experiment settings are invalid: a bad option value, or a bad experiment file."""
+    """Experiment settings are invalid: a bad option value, or a bad experiment file.
+
+    ``problems``, when given, are complete lines (``FILE:LINE:COL: error: ...`` or
+    ``error: --option: ...``), one a problem; the message is then their first."""
+
+    def __init__(self, message: str = "", *, problems: list[str] | None = None):
+        self.problems = list(problems or [])
+        super().__init__(message or (self.problems[0] if self.problems else "invalid settings"))
+
+    def lines(self) -> list[str]:
+        return self.problems or super().lines()
 
 
 class ResultsError(PwdsimError):

@@ -19,11 +19,11 @@ def read_experiment_file(path: Path) -> tuple[dict[str, Any], Positions]:
     try:
         data, positions = read_yaml(path, empty=EMPTY_EXPERIMENT)
     except ProfileError as exc:
-        raise SettingsError(_lines(exc.diagnostics)) from None
+        raise SettingsError(problems=exc.lines()) from None
     if not isinstance(data, dict):
-        raise SettingsError(
+        raise SettingsError(problems=[
             f"{path}:1:1: error: the top level must be a mapping of settings such as 'epochs: 100'"
-        )
+        ])
     return data, positions
 
 
@@ -55,8 +55,4 @@ def settings_from(
             lines.append(f"error: {option}: {diag.message}")
         else:
             lines.append(diag.format())
-    raise SettingsError("\n".join(lines))
-
-
-def _lines(diagnostics) -> str:
-    return "\n".join(d.format() for d in diagnostics)
+    raise SettingsError(problems=lines)
