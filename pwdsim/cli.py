@@ -7,9 +7,11 @@ input or files (each reported as one plain line), 2 a usage error (typer's), 130
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any, Callable, Optional
 
@@ -211,27 +213,67 @@ def _levels(profile: Any, engagement: str) -> str | None:
     return None if engagement == "all" else engagement
 
 
+OutDirOption = Annotated[
+    Optional[Path],
+    typer.Option("--out", help="A folder to write the result files to: metrics.csv, policy.csv, "
+                 "summary.json and run.json (see docs/results.md).", show_default=False),
+]
+ForceOption = Annotated[bool, typer.Option("--force", help="Replace the files of an existing --out.")]
+
+
+@contextlib.contextmanager
+def _progress(quiet: bool, description: str) -> Iterator[Callable[[int, int], None] | None]:
+    """A ``progress(done, total)`` callback drawing one bar on stderr (a terminal only, and not
+    with ``--quiet``): replica-epochs done, their rate, time spent and left; else ``None``."""
+    if quiet or not stderr.is_terminal:
+        yield None
+        return
+    from rich.progress import Progress
+
+    from pwdsim.report_results import progress_columns
+
+    with Progress(*progress_columns(), console=stderr, transient=True) as bar:
+        task = bar.add_task(description, total=None)
+
+        def advance(done: int, total: int) -> None:
+            bar.update(task, completed=done, total=total)
+
+        yield advance
+
+
+def _argv() -> list[str]:
+    return ["pwdsim", *sys.argv[1:]]
+
+
+def _run(command: str, sources: list[Any], settings: Any, engagement: str, workers: int | None,
+         quiet: bool, *, agents: list[str] | None = None, keep_curves: bool = False) -> Any:
+    """Train every profile source with every agent under one progress bar: a ``Run``."""
+    from pwdsim.results import run_experiment
+
+    names = ", ".join(s.name for s in sources)
+    with _progress(quiet, f"{command} {names[:40]}") as progress:
+        return run_experiment(sources, settings, agents=agents, engagement=_levels(None, engagement),
+                              command=command, argv=_argv(), workers=workers,
+                              keep_curves=keep_curves, progress=progress)
+
+
+def _write_results(out: Path, run: Any, summary: Any, force: bool,
+                   extra: dict[str, bytes] | None = None) -> None:
+    """Write the run's results folder, and say so on stderr."""
+    from pwdsim.results import result_files, write_results
+
+    files = result_files(run, summary, extra)
+    write_results(out, files, force=force)
+    _fail(f"wrote {out}: {', '.join(files)}; replay it with: pwdsim rerun {out}")
+
+
 def _train_all(profiles: list[Any], settings: Any, engagement: str, workers: int | None,
                quiet: bool) -> list[Any]:
     """Train every profile, with one progress bar over all of them on stderr (a terminal only)."""
-    from pwdsim.experiment import train
+    from pwdsim.results import profile_source
 
-    if quiet or not stderr.is_terminal:
-        return [train(p, settings, _levels(p, engagement), workers=workers) for p in profiles]
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
-
-    columns = ("{task.description}", BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
-    results = []
-    with Progress(*columns, console=stderr, transient=True) as bar:
-        for profile in profiles:
-            task = bar.add_task(f"{profile.name}: replica-epochs", total=None)
-
-            def advance(done: int, total: int, task: int = task) -> None:
-                bar.update(task, completed=done, total=total)
-
-            results.append(train(profile, settings, _levels(profile, engagement), workers=workers,
-                                 progress=advance))
-    return results
+    run = _run("train", [profile_source(p) for p in profiles], settings, engagement, workers, quiet)
+    return list(run.results)
 
 
 @app.command()
@@ -277,24 +319,31 @@ def train(
         "--alpha", help="Learning rate, in (0, 1]. Default: 0.03.", show_default=False)] = None,
     experiment: ExperimentOption = None,
     workers: WorkersOption = None,
+    out: OutDirOption = None,
+    force: ForceOption = False,
     quiet: QuietOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """Train a learner against a simulated user: learned policy, curves, convergence."""
-    from pwdsim.check import load_profile
     from pwdsim.report_runs import training_json, training_view
+    from pwdsim.results import check_results_folder, profile_source
     from pwdsim.settings import load_settings
 
     settings = load_settings(
         experiment, agent=agent, seeds=seeds, seed=seed, epochs=epochs,
         episodes_per_epoch=episodes_per_epoch, epsilon=epsilon, alpha=alpha,
     )
-    loaded = load_profile(profile)
-    (result,) = _train_all([loaded], settings, engagement, workers, quiet)
+    source = profile_source(profile)
+    if out is not None:
+        check_results_folder(out, force=force)
+    run = _run("train", [source], settings, engagement, workers, quiet, keep_curves=out is not None)
+    (result,) = run.results
     if as_json:
         _print_json(training_json(result))
     else:
         stdout.print(training_view(result))
+    if out is not None:
+        _write_results(out, run, training_json(result), force)
 
 
 @app.command()
@@ -311,15 +360,35 @@ def table(
     seed: SeedOption = None,
     experiment: ExperimentOption = None,
     workers: WorkersOption = None,
+    out: OutDirOption = None,
+    force: ForceOption = False,
     quiet: QuietOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """The paper's Table VI: the learned policy per user and engagement level."""
-    from pwdsim.builtin import builtin_profiles
-    from pwdsim.check import load_profile
     from pwdsim.report_runs import policy_json, policy_table
+    from pwdsim.results import check_results_folder
     from pwdsim.settings import load_settings
-    from pwdsim.vocab import COGNITION_LEVELS
+
+    names = _profile_names(profiles, all_profiles)
+    settings = load_settings(experiment, agent=agent, seeds=seeds, seed=seed)
+    sources = _profile_sources(names)
+    loaded = [s.profile for s in sources]
+    if out is not None:
+        check_results_folder(out, force=force)
+    run = _run("table", sources, settings, "all", workers, quiet, keep_curves=out is not None)
+    results = list(run.results)
+    if as_json:
+        _print_json(policy_json(results, loaded))
+    else:
+        stdout.print(policy_table(results, loaded))
+    if out is not None:
+        _write_results(out, run, policy_json(results, loaded), force)
+
+
+def _profile_names(profiles: list[str] | None, all_profiles: bool) -> list[str]:
+    """The profiles given, and every built-in one with ``--all``; a usage error for none."""
+    from pwdsim.builtin import builtin_profiles
 
     names = list(profiles or [])
     if all_profiles:
@@ -327,14 +396,103 @@ def table(
     if not names:
         raise typer.BadParameter("give one or more profiles, or --all for the built-in ones",
                                  param_hint="PROFILES")
-    settings = load_settings(experiment, agent=agent, seeds=seeds, seed=seed)
-    loaded = sorted((load_profile(n) for n in names),
-                    key=lambda p: COGNITION_LEVELS.index(p.cognition))
-    results = _train_all(loaded, settings, "all", workers, quiet)
-    if as_json:
-        _print_json(policy_json(results, loaded))
+    return names
+
+
+def _profile_sources(names: list[str]) -> list[Any]:
+    """The profiles, read with their text for the run record, in cognition order."""
+    from pwdsim.results import profile_source
+    from pwdsim.vocab import COGNITION_LEVELS
+
+    return sorted((profile_source(n) for n in names),
+                  key=lambda s: COGNITION_LEVELS.index(s.profile.cognition))
+
+
+#: The learners ``pwdsim plot`` draws by default: the paper's Fig. 3 shows both.
+PLOT_AGENTS = ("q-learning", "random")
+
+
+@app.command()
+@_reports_errors
+def plot(
+    profiles: Annotated[
+        Optional[list[str]],
+        typer.Argument(help="Profile files or built-in names, one colour each, in cognition order.",
+                       show_default=False),
+    ] = None,
+    out: Annotated[Path, typer.Option(
+        "--out", help="The figure: a .png, .svg or .pdf file; or a folder (a name without one of "
+        "those extensions) to hold figure.png, figure.pdf and the result files.",
+        show_default=False)] = ...,  # type: ignore[assignment]
+    all_profiles: Annotated[bool, typer.Option("--all", help="Every built-in profile.")] = False,
+    agents: Annotated[Optional[list[str]], typer.Option(
+        "--agent", help="A learner to draw; repeat for several (solid, dashed, ...). "
+        "Default: q-learning and random.", show_default=False)] = None,
+    engagement: EngagementOption = "all",
+    seeds: SeedsOption = None,
+    seed: SeedOption = None,
+    epochs: Annotated[Optional[int], typer.Option("--epochs", help="Epochs per replica. Default: 100.",
+                                                  show_default=False)] = None,
+    episodes_per_epoch: Annotated[Optional[int], typer.Option(
+        "--episodes-per-epoch", help="Episodes per epoch. Default: 150.", show_default=False)] = None,
+    experiment: ExperimentOption = None,
+    title: Annotated[Optional[str], typer.Option(
+        "--title", help="The figure's title. Default: the users, learners and settings.",
+        show_default=False)] = None,
+    workers: WorkersOption = None,
+    force: ForceOption = False,
+    quiet: QuietOption = False,
+) -> None:
+    """Draw the paper's Fig. 3: learning curves per engagement level, mean and 95% band."""
+    from pwdsim.figures import figure_bytes, learning_curves, plot_target, require_matplotlib
+    from pwdsim.results import check_results_folder
+    from pwdsim.settings import load_settings
+
+    require_matplotlib()
+    names = _profile_names(profiles, all_profiles)
+    chosen = list(dict.fromkeys(agents or PLOT_AGENTS))
+    settings = load_settings(experiment, agent=chosen[0], seeds=seeds, seed=seed, epochs=epochs,
+                             episodes_per_epoch=episodes_per_epoch)
+    sources = _profile_sources(names)
+    to_folder = plot_target(out, force=force) == "folder"
+    if to_folder:
+        check_results_folder(out, force=force)
+    run = _run("plot", sources, settings, engagement, workers, quiet, agents=chosen,
+               keep_curves=to_folder)
+    figure = learning_curves(run.results, title=title)
+    if to_folder:
+        from pwdsim.report_runs import training_json
+
+        figures = {f"figure.{fmt}": figure_bytes(figure, fmt) for fmt in ("png", "pdf")}
+        _write_results(out, run, {"runs": [training_json(r) for r in run.results]}, force, figures)
     else:
-        stdout.print(policy_table(results, loaded))
+        from pwdsim.figures import save_figure
+
+        save_figure(figure, out, overwrite=force)
+        _fail(f"wrote {out}")
+
+
+@app.command()
+@_reports_errors
+def rerun(
+    folder: Annotated[Path, typer.Argument(help="A results folder written by train, table or plot "
+                                           "with --out.")],
+    workers: WorkersOption = None,
+    quiet: QuietOption = False,
+    as_json: JsonOption = False,
+) -> None:
+    """Replay a saved run from its run.json; exit 0 if every number of metrics.csv is identical."""
+    from pwdsim.record import rerun as replay_folder
+    from pwdsim.report_results import rerun_json, rerun_view
+
+    with _progress(quiet, f"rerun {str(folder)[:40]}") as progress:
+        report = replay_folder(folder, workers=workers, progress=progress, on_note=_fail)
+    if as_json:
+        _print_json(rerun_json(report))
+    else:
+        stdout.print(rerun_view(report), soft_wrap=True)  # lines whole, to copy and search
+    if not report.identical:
+        raise typer.Exit(1)
 
 
 def main() -> None:

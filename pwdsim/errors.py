@@ -41,4 +41,17 @@ class SettingsError(PwdsimError):
 
 
 class ResultsError(PwdsimError):
-    """A results folder or run record cannot be written or read."""
+    """A results folder or run record cannot be written or read.
+
+    ``problems``, when given, are complete lines (``FILE: error: FIELD: ...``), one a problem."""
+
+    def __init__(self, message: str = "", *, problems: list[str] | None = None):
+        self.problems = list(problems or [])
+        super().__init__(message or (self.problems[0] if self.problems else "invalid results"))
+
+    def lines(self) -> list[str]:
+        return self.problems or super().lines()
+
+
+class DependencyError(PwdsimError):
+    """An optional dependency a command needs is not installed; the message says how to."""

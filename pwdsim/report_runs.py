@@ -117,14 +117,54 @@ def training_table(result: Any, level: Any) -> Table:
     table.add_column(f"epoch {s.epochs}")
     table.add_column("mean", justify="right")
     table.add_column("95% interval", justify="right")
+    table.add_column(f"epochs 1-{s.epochs}", no_wrap=True, min_width=min(SPARK_WIDTH, s.epochs))
     for metric, name in METRIC_LABELS.items():
         curve = level.curves.get(metric)
         if curve is None:
             continue
         low, high = curve.low[-1], curve.high[-1]
         interval = "-" if math.isnan(low) else f"{low:+.4f} .. {high:+.4f}"
-        table.add_row(name, f"{curve.mean[-1]:+.4f}", interval)
+        table.add_row(name, f"{curve.mean[-1]:+.4f}", interval,
+                      sparkline(curve.mean, curve.low, curve.high))
     return table
+
+
+#: The bars of a sparkline, lowest first.
+SPARK_BARS = "▁▂▃▄▅▆▇█"
+#: Bars in a sparkline, each the mean of a run of consecutive epochs.
+SPARK_WIDTH = 20
+#: A sparkline's scale spans at least this many times the curve's mean 95% interval width.
+SPARK_NOISE_SPAN = 2.0
+
+
+def sparkline(mean: Any, low: Any = None, high: Any = None, width: int = SPARK_WIDTH) -> str:
+    """A curve as a line of ``width`` bars (one per epoch when there are fewer epochs).
+
+    ``mean``, ``low``, ``high``: (E,), the curve and its 95% interval. Each bar is the mean
+    of a run of consecutive epochs, scaled between the lowest and highest bar; the scale
+    spans at least ``SPARK_NOISE_SPAN`` times the curve's mean interval width, so that a curve which only wanders
+    within its own uncertainty (learning has settled, or never started) draws as a nearly
+    flat line instead of as noise blown up to full height.
+    """
+    import numpy as np
+
+    mean = np.asarray(mean, dtype=np.float64)
+    if mean.size == 0 or np.isnan(mean).all():
+        return ""
+    bins = [chunk for chunk in np.array_split(mean, min(width, mean.size)) if chunk.size]
+    values = np.array([np.nanmean(chunk) if not np.isnan(chunk).all() else np.nan for chunk in bins])
+    lo, hi = np.nanmin(values), np.nanmax(values)
+    if low is not None and high is not None:
+        widths = np.asarray(high, dtype=np.float64) - np.asarray(low, dtype=np.float64)
+        noise = SPARK_NOISE_SPAN * float(np.nanmean(widths)) if not np.isnan(widths).all() else 0.0
+        if hi - lo < noise:
+            middle = (hi + lo) / 2
+            lo, hi = middle - noise / 2, middle + noise / 2
+    top = len(SPARK_BARS) - 1
+    if hi - lo <= 0:
+        return SPARK_BARS[top // 2] * len(values)
+    levels = np.clip(np.rint((values - lo) / (hi - lo) * top), 0, top)
+    return "".join(" " if np.isnan(v) else SPARK_BARS[int(v)] for v in levels)
 
 
 def training_view(result: Any) -> Group:
