@@ -6,11 +6,18 @@ Each error knows the lines a user is shown (``lines()``): one problem a line, in
 
 
 class PwdsimError(Exception):
-    """Base class of every error pwdsim reports to a user as a message, not a traceback."""
+    """Base class of every error pwdsim reports to a user as a message, not a traceback.
+
+    ``problems``, when given, are complete lines (``FILE:LINE:COL: error: ...`` or
+    ``error: --option: ...``), one a problem; the message is then their first."""
+
+    def __init__(self, message: str = "", *, problems: list[str] | None = None):
+        self.problems = list(problems or [])
+        super().__init__(message or (self.problems[0] if self.problems else type(self).__doc__))
 
     def lines(self) -> list[str]:
         """What a user is shown: one problem a line."""
-        return [f"error: {self}"]
+        return self.problems or [f"error: {self}"]
 
 
 class ProfileError(PwdsimError):
@@ -20,37 +27,16 @@ class ProfileError(PwdsimError):
         self.diagnostics = list(diagnostics)
         first = self.diagnostics[0].format() if self.diagnostics else "invalid profile"
         more = len(self.diagnostics) - 1
-        super().__init__(first + (f" (and {more} more)" if more > 0 else ""))
-
-    def lines(self) -> list[str]:
-        return [d.format() for d in self.diagnostics]
+        super().__init__(first + (f" (and {more} more)" if more > 0 else ""),
+                         problems=[d.format() for d in self.diagnostics])
 
 
 class SettingsError(PwdsimError):
-    """Experiment settings are invalid: a bad option value, or a bad experiment file.
-
-    ``problems``, when given, are complete lines (``FILE:LINE:COL: error: ...`` or
-    ``error: --option: ...``), one a problem; the message is then their first."""
-
-    def __init__(self, message: str = "", *, problems: list[str] | None = None):
-        self.problems = list(problems or [])
-        super().__init__(message or (self.problems[0] if self.problems else "invalid settings"))
-
-    def lines(self) -> list[str]:
-        return self.problems or super().lines()
+    """Experiment settings are invalid: a bad option value, or a bad experiment file."""
 
 
 class ResultsError(PwdsimError):
-    """A results folder or run record cannot be written or read.
-
-    ``problems``, when given, are complete lines (``FILE: error: FIELD: ...``), one a problem."""
-
-    def __init__(self, message: str = "", *, problems: list[str] | None = None):
-        self.problems = list(problems or [])
-        super().__init__(message or (self.problems[0] if self.problems else "invalid results"))
-
-    def lines(self) -> list[str]:
-        return self.problems or super().lines()
+    """A results folder or run record cannot be written or read."""
 
 
 class DependencyError(PwdsimError):

@@ -75,7 +75,7 @@ def test_train_renders_every_level(run):
         (("--seeds", "0"), "--seeds: 0 is out of range: it must be at least 1"),
         (("--epochs", "0"), "--epochs"),
         (("--episodes-per-epoch", "0"), "--episodes-per-epoch"),
-        (("--agent", "sarsa"), "--agent: 'sarsa' is not allowed here"),
+        (("--agent", "q-lerning"), "--agent: 'q-lerning' is not allowed here (did you mean 'q-learning'?)"),
         (("--engagement", "hgh"), "unknown engagement level"),
     ],
 )
