@@ -1,14 +1,15 @@
 """Episodes per second of pwdsim's engine against a plain-Python reference, and peak memory.
 
 Run: ``python benchmarks/bench_engine.py [--replicas N] [--reference-replicas M]
-[--memory-replicas K]``. Both sides train Q-learning (epsilon 0.1, alpha 0.03, the paper's
+[--memory-replicas K] [--learner-replicas L] [--only-learners]``. Both sides train Q-learning (epsilon 0.1, alpha 0.03, the paper's
 100 epochs x 150 episodes) on user "moderate" at high engagement. The reference is the loop
 such an experiment is usually written as: one Python iteration per episode, drawing with
 ``random.random()``; it runs fewer replicas and is scaled to episodes per second. The engine's
 compile (or cache load) is excluded by a warm-up run; each figure is the best of
 ``--repeat`` timings, so that a burst of other load on the machine does not set it. The memory figure is the peak of Python
 and numpy allocations (tracemalloc) during a large run in one process, and the process's peak
-resident size.
+resident size. Every learner of ``pwdsim.learners`` is then timed the same way on one core
+(``--learner-replicas`` replicas each), beside Q-learning's episodes per second.
 """
 
 from __future__ import annotations
@@ -82,6 +83,23 @@ def bench_engine(settings, workers):
     return settings.seeds * settings.epochs * settings.episodes_per_epoch / elapsed
 
 
+def bench_learners(settings, replicas, repeat):
+    """Episodes per second of every registered learner on one core, best of ``repeat``, each
+    timed right after Q-learning so that a change in the machine's load shows in the ratio."""
+    from pwdsim.learners import LEARNER_NAMES
+
+    rows = []
+    for agent in LEARNER_NAMES:
+        per = settings.model_copy(update={"agent": agent, "seeds": replicas})
+        train(pwdsim.load_profile(USER), per.model_copy(update={"seeds": 2, "epochs": 2}), LEVEL,
+              workers=1)  # compile or load the cache
+        paper = settings.model_copy(update={"agent": "q-learning", "seeds": replicas})
+        q = max(bench_engine(paper, 1) for _ in range(repeat))
+        mine = max(bench_engine(per, 1) for _ in range(repeat))
+        rows.append((agent, mine, q))
+    return rows
+
+
 def peak_memory(settings):
     tracemalloc.start()
     start = time.perf_counter()
@@ -100,12 +118,33 @@ def main():
     parser.add_argument("--reference-replicas", type=int, default=20)
     parser.add_argument("--memory-replicas", type=int, default=100_000)
     parser.add_argument("--repeat", type=int, default=3, help="best of this many timings")
+    parser.add_argument("--learner-replicas", type=int, default=1000)
+    parser.add_argument("--only-learners", action="store_true", help="time the learners only")
     args = parser.parse_args()
     paper = Settings()
     print(f"python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
           f"{os.cpu_count()} cores")
     train(pwdsim.load_profile(USER), Settings(seeds=4, epochs=2), LEVEL, workers=1)  # warm-up
+    if args.only_learners:
+        args.memory_replicas = 0
+    else:
+        engine_figures(args, paper)
+    if args.learner_replicas:
+        print(f"learners, 1 core, {args.learner_replicas} replicas each (best of {args.repeat}):")
+        for agent, eps, q in bench_learners(paper, args.learner_replicas, args.repeat):
+            print(f"  {agent:20s} {eps:>12,.0f} episodes/s; q-learning {q:>12,.0f}; "
+                  f"{q / eps:.2f}x slower")
+    if args.memory_replicas:
+        traced, rss, elapsed, shares = peak_memory(
+            paper.model_copy(update={"seeds": args.memory_replicas})
+        )
+        print(f"memory, {args.memory_replicas:,} replicas, 1 worker, {elapsed:.0f} s: "
+              f"peak traced allocations {traced:.1f} MiB, peak resident size {rss:.0f} MiB "
+              f"(top policies {shares})")
 
+
+def engine_figures(args, paper):
+    """The engine against the plain-Python reference, on one core and on all."""
     best = lambda f, *a: max(f(*a) for _ in range(args.repeat))  # noqa: E731
     ref = best(bench_reference, paper, args.reference_replicas)
     print(f"reference (plain Python, {args.reference_replicas} replicas): {ref:,.0f} episodes/s")
@@ -117,13 +156,6 @@ def main():
         many = best(bench_engine, paper.model_copy(update={"seeds": args.replicas}), cores)
         print(f"pwdsim, {cores} cores ({args.replicas} replicas, worker start-up included): "
               f"{many:,.0f} episodes/s, {many / ref:.1f}x")
-    if args.memory_replicas:
-        traced, rss, elapsed, shares = peak_memory(
-            paper.model_copy(update={"seeds": args.memory_replicas})
-        )
-        print(f"memory, {args.memory_replicas:,} replicas, 1 worker, {elapsed:.0f} s: "
-              f"peak traced allocations {traced:.1f} MiB, peak resident size {rss:.0f} MiB "
-              f"(top policies {shares})")
 
 
 if __name__ == "__main__":

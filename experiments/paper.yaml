@@ -21,6 +21,11 @@ agent: q-learning
 epsilon: 0.1
 # Section II.C: a learning rate of 0.03.
 alpha: 0.03
+# Not in the paper: the hyperparameters of pwdsim's other learners (docs/learners.md); the
+# paper's q-learning ignores them.
+epsilon_decay_scale: 150.0   # epsilon-decay: explore with probability min(1, 150 / t)
+ucb_c: 2.0                   # ucb1: bonus (reward range) x sqrt(2 ln t / n), Auer et al.'s UCB1
+thompson_prior: 1.0          # thompson, thompson-structured: Dirichlet(1, ..., 1) prior
 # Section II.A: one-step episodic tasks; the paper gives no discount, and with one step
 # it has no effect (1.0 is undiscounted).
 gamma: 1.0

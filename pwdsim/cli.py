@@ -185,8 +185,9 @@ EngagementOption = Annotated[
 ]
 AgentOption = Annotated[
     Optional[str],
-    typer.Option("--agent", help="The learner: q-learning (the paper's) or random (its baseline). "
-                 "Default: q-learning.", show_default=False),
+    typer.Option("--agent", help="The learner: q-learning (the paper's), random (its baseline), "
+                 "sarsa, expected-sarsa, epsilon-decay, ucb1, thompson or thompson-structured "
+                 "(docs/learners.md). Default: q-learning.", show_default=False),
 ]
 SeedsOption = Annotated[
     Optional[int],
@@ -442,6 +443,9 @@ def plot(
     workers: WorkersOption = None,
     force: ForceOption = False,
     quiet: QuietOption = False,
+    compare: Annotated[bool, typer.Option(
+        "--compare", help="Draw learners side by side instead: cumulative regret and correct-policy "
+        "rate over epochs, one line per learner (default: every learner).")] = False,
 ) -> None:
     """Draw the paper's Fig. 3: learning curves per engagement level, mean and 95% band."""
     from pwdsim.figures import figure_bytes, learning_curves, plot_target, require_matplotlib
@@ -450,7 +454,9 @@ def plot(
 
     require_matplotlib()
     names = _profile_names(profiles, all_profiles)
-    chosen = list(dict.fromkeys(agents or PLOT_AGENTS))
+    from pwdsim.learners import LEARNER_NAMES
+
+    chosen = list(dict.fromkeys(agents or (LEARNER_NAMES if compare else PLOT_AGENTS)))
     settings = load_settings(experiment, agent=chosen[0], seeds=seeds, seed=seed, epochs=epochs,
                              episodes_per_epoch=episodes_per_epoch)
     sources = _profile_sources(names)
@@ -459,7 +465,13 @@ def plot(
         check_results_folder(out, force=force)
     run = _run("plot", sources, settings, engagement, workers, quiet, agents=chosen,
                keep_curves=to_folder)
-    figure = learning_curves(run.results, title=title)
+    if compare:
+        from pwdsim.compare import comparison_of
+        from pwdsim.figures_compare import compare_figure
+
+        figure = compare_figure(comparison_of(run), title=title)
+    else:
+        figure = learning_curves(run.results, title=title)
     if to_folder:
         from pwdsim.report_runs import training_json
 
@@ -493,6 +505,56 @@ def rerun(
         stdout.print(rerun_view(report), soft_wrap=True)  # lines whole, to copy and search
     if not report.identical:
         raise typer.Exit(1)
+
+
+@app.command()
+@_reports_errors
+def compare(
+    profiles: Annotated[
+        Optional[list[str]],
+        typer.Argument(help="Profile files or built-in names, in cognition order.", show_default=False),
+    ] = None,
+    all_profiles: Annotated[bool, typer.Option("--all", help="Every built-in profile.")] = False,
+    agents: Annotated[Optional[str], typer.Option(
+        "--agents", help="Comma-separated learners to compare, e.g. q-learning,thompson-structured. "
+        "Default: every learner.", show_default=False)] = None,
+    engagement: EngagementOption = "all",
+    seeds: SeedsOption = None,
+    seed: SeedOption = None,
+    epochs: Annotated[Optional[int], typer.Option("--epochs", help="Epochs per replica. Default: 100.",
+                                                  show_default=False)] = None,
+    episodes_per_epoch: Annotated[Optional[int], typer.Option(
+        "--episodes-per-epoch", help="Episodes per epoch. Default: 150.", show_default=False)] = None,
+    experiment: ExperimentOption = None,
+    workers: WorkersOption = None,
+    out: OutDirOption = None,
+    force: ForceOption = False,
+    quiet: QuietOption = False,
+    as_json: JsonOption = False,
+) -> None:
+    """Compare learners on the same people: correct policy, regret, return, epoch optimal."""
+    from pwdsim.compare import comparison_of, parse_agents
+    from pwdsim.report_compare import compare_json, compare_view
+    from pwdsim.results import check_results_folder
+    from pwdsim.settings import load_settings
+
+    chosen = parse_agents(agents)
+    names = _profile_names(profiles, all_profiles)
+    settings = load_settings(experiment, agent=chosen[0], seeds=seeds, seed=seed, epochs=epochs,
+                             episodes_per_epoch=episodes_per_epoch)
+    sources = _profile_sources(names)
+    if out is not None:
+        check_results_folder(out, force=force)
+    run = _run("compare", sources, settings, engagement, workers, quiet, agents=list(chosen),
+               keep_curves=out is not None)
+    comparison = comparison_of(run)
+    document = compare_json(comparison)
+    if as_json:
+        _print_json(document)
+    else:
+        stdout.print(compare_view(comparison))
+    if out is not None:
+        _write_results(out, run, document, force)
 
 
 def main() -> None:

@@ -22,18 +22,22 @@ from collections.abc import Callable, Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
 from multiprocessing import get_context
+from statistics import NormalDist
 
 import numpy as np
 
 from pwdsim.errors import SettingsError
 from pwdsim.mdp import check_engagement, compile_model
-from pwdsim.metrics import policy_regret, return_regret
+from pwdsim.metrics import (
+    cumulative_regret, median_epoch, policy_regret, return_regret, wilson_interval,
+)
 from pwdsim.replicas import KERNEL_METRICS, ChunkResult, Job, make_job, run_chunk
 from pwdsim.solve import Solution, solution_of
-from pwdsim.stats import Curve, Moments
+from pwdsim.stats import CONFIDENCE, Curve, Moments
 
-#: The per-epoch metrics a run reports: the kernel's, and the regret V*(start) - return.
-METRICS: tuple[str, ...] = (*KERNEL_METRICS, "regret")
+#: The per-epoch metrics a run reports: the kernel's; the regret V*(start) - return; the
+#: cumulative regret of the choices; the share of replicas whose greedy action is optimal.
+METRICS: tuple[str, ...] = (*KERNEL_METRICS, "regret", "cumulative_regret", "correct_policy")
 
 #: Replicas per chunk: the unit of work sent to a worker and of progress reports.
 CHUNK_SIZE = 128
@@ -57,7 +61,14 @@ class LevelResult:
     ``final_action`` (N,) the greedy action at the end (ties to the lowest index);
     ``final_v`` (N,) ``max Q(start, .)`` at the end; ``converged_epoch`` (N,) the first epoch
     (1-based) from which the greedy action never changes; ``final_regret`` (N,) ``V* -
-    Q*(final_action)``; ``per_replica[metric]`` (N, E) when the run kept curves, else None.
+    Q*(final_action)``; ``per_replica[metric]`` (N, E) when the run kept curves, else None;
+    ``optimal_epoch`` (N,) float, the first epoch (1-based) from which the greedy action is
+    exactly optimal and stays so (``inf`` when it is not optimal at the end).
+
+    ``curves["correct_policy"]`` is the share of replicas whose greedy action is exactly
+    optimal at the end of each epoch, with Wilson's score interval (not Student's t, which
+    collapses to a point at a share of 1); ``curves["cumulative_regret"]`` sums
+    ``choice_regret`` over every episode so far.
     """
 
     engagement: str
@@ -68,6 +79,7 @@ class LevelResult:
     converged_epoch: np.ndarray
     final_regret: np.ndarray
     per_replica: dict[str, np.ndarray] | None
+    optimal_epoch: np.ndarray | None = None
 
     @property
     def n_replicas(self) -> int:
@@ -84,6 +96,15 @@ class LevelResult:
         """Median, first and third quartile of ``converged_epoch``."""
         q1, median, q3 = np.percentile(self.converged_epoch, [25, 50, 75])
         return float(median), float(q1), float(q3)
+
+    def correct_rate(self) -> float:
+        """The share of replicas whose greedy action at the end is exactly optimal."""
+        return float(np.isin(self.final_action, self.solution.optimal).mean())
+
+    def median_optimal_epoch(self) -> float:
+        """The median first epoch from which the greedy action stays optimal (``inf`` when
+        fewer than half the replicas end optimal; see ``pwdsim.metrics.median_epoch``)."""
+        return median_epoch(self.optimal_epoch)
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,7 +161,8 @@ def train(
             solution = solution_of(model, float(settings.gamma))
             job = make_job(model, settings)
             chunks = _run_chunks(job, n, chunk_size, pool, n_workers)
-            results.append(_aggregate(level, solution, chunks, n, job.epochs, keep_curves, report))
+            results.append(_aggregate(level, solution, chunks, n, job.epochs, keep_curves, report,
+                                      episodes=job.episodes))
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
@@ -203,16 +225,23 @@ def _aggregate(
     epochs: int,
     keep_curves: bool,
     report: Callable[[ChunkResult], None],
+    *,
+    episodes: int,
 ) -> LevelResult:
     """Merge the chunks of one level into its ``LevelResult``."""
     moments = {m: Moments.empty(epochs) for m in METRICS}
     final_action = np.empty(n, dtype=np.int64)
     final_v = np.empty(n)
     converged = np.empty(n, dtype=np.int64)
+    optimal_epoch = np.empty(n)
+    correct_count = np.zeros(epochs, dtype=np.int64)
     per_replica = {m: np.empty((n, epochs)) for m in METRICS} if keep_curves else None
     for chunk in chunks:
         values = dict(chunk.curves)
         values["regret"] = return_regret(solution.v_star, values["average_return"])
+        values["cumulative_regret"] = cumulative_regret(values["choice_regret"], episodes)
+        values["correct_policy"] = chunk.correct.astype(np.float64)
+        correct_count += chunk.correct.sum(axis=0)
         rows = slice(chunk.start, chunk.start + chunk.final_action.shape[0])
         for m in METRICS:
             moments[m] = moments[m].add(values[m])
@@ -221,14 +250,20 @@ def _aggregate(
         final_action[rows] = chunk.final_action
         final_v[rows] = chunk.final_v
         converged[rows] = chunk.converged_epoch
+        optimal_epoch[rows] = chunk.optimal_epoch
         report(chunk)
+    curves = {m: moments[m].curve() for m in METRICS}
+    z = NormalDist().inv_cdf(1 - (1 - CONFIDENCE) / 2)  # 1.96
+    low, high = wilson_interval(correct_count, n, z)
+    curves["correct_policy"] = Curve(correct_count / n, low, high)
     return LevelResult(
         engagement=level,
         solution=solution,
-        curves={m: moments[m].curve() for m in METRICS},
+        curves=curves,
         final_action=final_action,
         final_v=final_v,
         converged_epoch=converged,
         final_regret=policy_regret(solution.q, final_action),
         per_replica=per_replica,
+        optimal_epoch=optimal_epoch,
     )

@@ -43,6 +43,7 @@ def sample_row(cum_row, u):
 def run_epochs(
     params, cum, reward, terminal, start_cum, fixed_start, report_state, max_steps,
     gamma, episodes, q, stats, rng, out_return, out_v, out_updates, out_abs, out_greedy,
+    gap, out_choice_regret,
 ):
     """Train a learner for ``E = out_return.shape[0]`` epochs of ``episodes`` episodes.
     S states, A actions.
@@ -53,12 +54,15 @@ def run_epochs(
     (then one ``rng.random()`` draws it each episode); ``report_state`` the state whose value is
     reported (V(Question)); ``max_steps`` the longest episode; ``gamma`` the discount of the
     reported return. ``q`` (S, A) and ``stats`` (S, A, N_STATS) are the learner's memory,
-    changed in place.
+    changed in place. ``gap`` (S, A): ``V*(s) - Q*(s, a)``, what each choice forgoes against
+    the exact optimum (0 for optimal actions and at terminal states).
 
     Outputs, per epoch, filled in place: ``out_return`` (E,) the mean return of its episodes;
     ``out_v`` (E,) ``max q[report_state]`` at its start; ``out_updates`` and ``out_abs`` (E,)
     the sum of the learner's changes to ``q`` and of their absolute values; ``out_greedy`` (E,)
-    ``argmax q[report_state]`` at its end, ties to the lowest index.
+    ``argmax q[report_state]`` at its end, ties to the lowest index; ``out_choice_regret`` (E,)
+    the mean over its episodes of ``sum_t gamma^t gap[s_t, a_t]``, whose expectation is
+    ``V*(start) - E[return]`` (the regret decomposition), without the outcomes' noise.
 
     Draws per step: the learner's, then one ``rng.random()`` for the next state.
     """
@@ -67,6 +71,7 @@ def run_epochs(
         total = 0.0
         updates = 0.0
         absolute = 0.0
+        forgone = 0.0
         for _ in range(episodes):
             s = fixed_start
             if s < 0:
@@ -82,6 +87,7 @@ def run_epochs(
                 updates += change
                 absolute += abs(change)
                 ret += discount * r
+                forgone += discount * gap[s, a]
                 discount *= gamma
                 s = s2
                 steps += 1
@@ -89,6 +95,7 @@ def run_epochs(
         out_return[e] = total / episodes
         out_updates[e] = updates
         out_abs[e] = absolute
+        out_choice_regret[e] = forgone / episodes
         out_greedy[e] = np.argmax(q[report_state])
 
 

@@ -14,11 +14,14 @@ import numpy as np
 
 from pwdsim.learners import load as load_learner
 from pwdsim.mdp import DialogueModel, cumulative
-from pwdsim.metrics import convergence_epoch
+from pwdsim.metrics import convergence_epoch, optimal_from_epoch
 from pwdsim.seeding import replica_generator
+from pwdsim.solve import OPTIMAL_TOLERANCE, value_iteration
 
 #: The per-epoch metrics the kernel records, in the order of its outputs.
-KERNEL_METRICS: tuple[str, ...] = ("average_return", "v_question", "sum_updates", "sum_abs_updates")
+KERNEL_METRICS: tuple[str, ...] = (
+    "average_return", "v_question", "sum_updates", "sum_abs_updates", "choice_regret",
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -27,7 +30,9 @@ class Job:
 
     ``cum`` (S, A, S) cumulative transitions; ``reward`` (S, A, S); ``terminal`` (S,) bool;
     ``start_cum`` (S,); ``fixed_start`` the certain start state or -1; ``params`` the learner's
-    hyperparameters; ``seed`` the root seed.
+    hyperparameters; ``seed`` the root seed; ``gap`` (S, A) ``V*(s) - Q*(s, a)`` of the exact
+    solution; ``optimal`` (A,) bool, the exactly optimal actions in ``report_state``;
+    ``q0`` (S, A) and ``stats0`` (S, A, k) the learner's memory before its first episode.
     """
 
     learner: str
@@ -43,6 +48,10 @@ class Job:
     epochs: int
     episodes: int
     seed: int
+    gap: np.ndarray
+    optimal: np.ndarray
+    q0: np.ndarray
+    stats0: np.ndarray
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -50,11 +59,22 @@ class Job:
 
 
 def make_job(model: DialogueModel, settings) -> Job:
-    """The job of training ``settings.agent`` on ``model`` with ``settings``."""
+    """The job of training ``settings.agent`` on ``model`` with ``settings``.
+
+    A learner's ``params(settings, model)`` may read the model's structure (the known rewards,
+    each action's rate and difficulty); it may raise ``SettingsError`` for a model it cannot
+    learn. The exact solution is computed here once, for the regret and the correct policy.
+    """
     certain = np.flatnonzero(model.start == 1.0)
+    q_star = value_iteration(model, float(settings.gamma))
+    best = q_star.max(axis=1, keepdims=True)
+    start_row = q_star[model.start_state]
+    learner = load_learner(settings.agent)
+    params = learner.params(settings, model)
+    q0, stats0 = initial_memory(learner, params, model)
     return Job(
         learner=settings.agent,
-        params=load_learner(settings.agent).params(settings),
+        params=params,
         cum=cumulative(model.transition),
         reward=np.array(model.reward, dtype=np.float64),
         terminal=np.array(model.terminal, dtype=np.bool_),
@@ -66,6 +86,10 @@ def make_job(model: DialogueModel, settings) -> Job:
         epochs=int(settings.epochs),
         episodes=int(settings.episodes_per_epoch),
         seed=int(settings.seed),
+        gap=np.where(model.terminal[:, None], 0.0, best - q_star),
+        optimal=start_row >= start_row.max() - OPTIMAL_TOLERANCE,
+        q0=q0,
+        stats0=stats0,
     )
 
 
@@ -84,31 +108,73 @@ def run_replica(job: Job, rng: np.random.Generator) -> ReplicaRun:
     """Train one replica of ``job`` on ``rng`` (its state advances)."""
     from pwdsim.kernel import run_epochs
 
-    learner = load_learner(job.learner)
-    n_s, n_a = job.shape
-    q = np.zeros((n_s, n_a))
-    stats = np.zeros((n_s, n_a, learner.N_STATS))
+    q, stats = job.q0.copy(), job.stats0.copy()
     out = {m: np.empty(job.epochs) for m in KERNEL_METRICS}
     greedy = np.empty(job.epochs, dtype=np.int64)
-    run_epochs(
+    args = (
         job.params, job.cum, job.reward, job.terminal, job.start_cum,
         job.fixed_start, job.report_state, job.max_steps, job.gamma, job.episodes, q, stats,
-        rng, *out.values(), greedy,
+        rng, out["average_return"], out["v_question"], out["sum_updates"],
+        out["sum_abs_updates"], greedy, job.gap, out["choice_regret"],
     )
+    _compiled_for(run_epochs, args)(*args)
     return ReplicaRun(out, greedy, q, stats)
+
+
+def initial_memory(learner, params, model: DialogueModel) -> tuple[np.ndarray, np.ndarray]:
+    """A learner's memory before its first episode: ``q`` (S, A) and ``stats`` (S, A, k).
+
+    The learner's own ``memory(params, model)`` when it has one (a Bayesian learner starts
+    from its prior, with ``q`` its prior mean), else zeros with ``k = N_STATS``.
+    """
+    shape = (model.n_states, model.n_actions)
+    if hasattr(learner, "memory"):
+        q, stats = learner.memory(params, model)
+        return np.array(q, dtype=np.float64, order="C"), np.array(stats, dtype=np.float64, order="C")
+    return np.zeros(shape), np.zeros((*shape, learner.N_STATS))
+
+
+#: The kernel compiled for each learner's argument types, in this process.
+_EXACT: dict[tuple, object] = {}
+
+
+def _compiled_for(dispatcher, args):
+    """The version of ``dispatcher`` compiled for exactly the types of ``args`` (from numba's
+    cache if it can), called directly.
+
+    Calling the dispatcher would let numba reuse a version compiled for another learner whose
+    ``Params`` has the same field types (it converts one named tuple into the other), and so
+    run the wrong learner: SARSA's, Expected SARSA's and Q-learning's ``Params`` are all three
+    floats (a test runs them in one process and checks each against its textbook self).
+    Cached per ``Params`` class and argument classes: ``make_job`` always builds the same
+    array kinds (C-contiguous, writeable).
+    """
+    from numba import typeof
+
+    key = (type(args[0]), tuple(type(a) for a in args[1:]))
+    if key not in _EXACT:
+        signature = tuple(typeof(a) for a in args)
+        if signature not in dispatcher.overloads:
+            dispatcher.compile(signature)
+        _EXACT[key] = dispatcher.overloads[signature].entry_point
+    return _EXACT[key]
 
 
 @dataclass(frozen=True, eq=False)
 class ChunkResult:
     """Replicas ``start..start+n-1``: ``curves[metric]`` (n, E); ``final_action`` (n,) the
     greedy action at the end (ties to the lowest index); ``final_v`` (n,) ``max Q(start, .)``
-    at the end; ``converged_epoch`` (n,) 1-based."""
+    at the end; ``converged_epoch`` (n,) 1-based; ``correct`` (n, E) bool, whether the greedy
+    action at the end of each epoch is exactly optimal; ``optimal_epoch`` (n,) float, the
+    first epoch (1-based) from which it stays optimal, ``inf`` if it is not optimal at the end."""
 
     start: int
     curves: dict[str, np.ndarray]
     final_action: np.ndarray
     final_v: np.ndarray
     converged_epoch: np.ndarray
+    correct: np.ndarray
+    optimal_epoch: np.ndarray
 
 
 def run_chunk(job: Job, start: int, stop: int) -> ChunkResult:
@@ -123,4 +189,6 @@ def run_chunk(job: Job, start: int, stop: int) -> ChunkResult:
             curves[m][i] = run.curves[m]
         greedy[i] = run.greedy
         final_v[i] = run.q[job.report_state].max()
-    return ChunkResult(start, curves, greedy[:, -1].copy(), final_v, convergence_epoch(greedy))
+    correct = job.optimal[greedy]
+    return ChunkResult(start, curves, greedy[:, -1].copy(), final_v, convergence_epoch(greedy),
+                       correct, optimal_from_epoch(correct))

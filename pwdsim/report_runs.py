@@ -22,6 +22,8 @@ METRIC_LABELS = {
     "sum_updates": "sum of Q updates",
     "sum_abs_updates": "sum of |Q updates|",
     "regret": "regret (V* - return)",
+    "cumulative_regret": "cumulative regret",
+    "correct_policy": "correct-policy rate",
 }
 
 #: Policy shares below this are left out of a Table VI cell (they are in the JSON).

@@ -79,8 +79,9 @@ class Settings(_Strict):
     rewards: Rewards = Field(default=Rewards(), description="Reward of each outcome.")
     agent: Agent = Field(
         default="q-learning",
-        description="The learner: q-learning (epsilon-greedy) or random (uniform actions, "
-        "same Q update).",
+        description="The learner (docs/learners.md): q-learning (the paper's, epsilon-greedy), "
+        "random (uniform actions, same Q update), sarsa, expected-sarsa, epsilon-decay, ucb1, "
+        "thompson or thompson-structured.",
     )
     epsilon: Annotated[Number, Field(ge=0, le=1)] = Field(
         default=0.1, description="Exploration rate of epsilon-greedy: a uniform action with "
@@ -88,6 +89,19 @@ class Settings(_Strict):
     )
     alpha: Annotated[Number, Field(gt=0, le=1)] = Field(
         default=0.03, description="Learning rate of the Q update."
+    )
+    epsilon_decay_scale: Annotated[Number, Field(gt=0)] = Field(
+        default=150.0, description="epsilon-decay: the t-th decision in a state explores with "
+        "probability min(1, epsilon_decay_scale / t); with 150, every action of the first epoch "
+        "is uniform and 1% of the last epoch's are."
+    )
+    ucb_c: Annotated[Number, Field(ge=0)] = Field(
+        default=2.0, description="ucb1: the bonus of an action tried n times after t decisions "
+        "is (reward range) x sqrt(ucb_c ln t / n); 2 is Auer et al.'s UCB1."
+    )
+    thompson_prior: Annotated[Number, Field(gt=0)] = Field(
+        default=1.0, description="thompson, thompson-structured: the Dirichlet prior's "
+        "concentration on each outcome (1: uniform over the outcome probabilities)."
     )
     gamma: Annotated[Number, Field(ge=0, le=1)] = Field(
         default=1.0, description="Discount factor (no effect on the paper's one-step episodes)."

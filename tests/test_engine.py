@@ -65,6 +65,7 @@ def reference_replica(model, settings, rng):
     """Plain-Python Q-learning / random learner on ``model``: same draws, same arithmetic."""
     n_a = model.n_actions
     cum = make_job(model, settings).cum.tolist()
+    gap = make_job(model, settings).gap.tolist()  # V*(s) - Q*(s, a)
     reward = model.reward.tolist()
     terminal = model.terminal.tolist()
     q = [[0.0] * n_a for _ in range(model.n_states)]
@@ -73,7 +74,7 @@ def reference_replica(model, settings, rng):
     greedy = []
     for _ in range(settings.epochs):
         out["v_question"].append(max(q[QUESTION]))
-        total = updates = absolute = 0.0
+        total = updates = absolute = forgone = 0.0
         for _ in range(settings.episodes_per_epoch):
             s, ret, discount = QUESTION, 0.0, 1.0
             while not terminal[s]:
@@ -95,12 +96,14 @@ def reference_replica(model, settings, rng):
                 updates += change
                 absolute += abs(change)
                 ret += discount * r
+                forgone += discount * gap[s][a]
                 discount *= gamma
                 s = s2
             total += ret
         out["average_return"].append(total / settings.episodes_per_epoch)
         out["sum_updates"].append(updates)
         out["sum_abs_updates"].append(absolute)
+        out["choice_regret"].append(forgone / settings.episodes_per_epoch)
         greedy.append(int(np.argmax(q[QUESTION])))
     return out, greedy, q
 

@@ -8,10 +8,17 @@ A learner module defines (see ``q_learning`` for the model to copy):
 
 - ``Params``: a ``NamedTuple`` class of its hyperparameters, its own class: the compiled kernel
   finds the learner's functions by the type of the parameters it is given;
-- ``params(settings) -> Params``: its hyperparameters, read from the settings;
+- ``params(settings, model=None) -> Params``: its hyperparameters, read from the settings,
+  and what it may know of the compiled model (``pwdsim.mdp.DialogueModel``): the rewards, the
+  structure of the actions; never the response probabilities it is to learn. It raises
+  ``SettingsError`` for a model it cannot learn;
 - ``N_STATS``: how many floats of private memory it keeps per (state, action) besides its
   value estimates ``q`` (0 for Q-learning; counts or posterior parameters for UCB or Thompson
-  sampling);
+  sampling); or, instead, ``memory(params, model) -> (q, stats)``, its memory before the first
+  episode (a prior, with ``q`` its mean, and any known constants it wants at hand);
+- ``Params`` should hold numbers only: the kernel passes it to every inlined ``select`` and
+  ``update``, and an array inside it costs two atomic reference counts per call (measured:
+  they nearly doubled a Thompson sampler's decision time); put arrays into ``stats`` instead;
 - ``select(q, stats, s, params, rng) -> int`` and
   ``update(q, stats, s, a, r, s2, done, params) -> float``, compiled with
   ``numba.njit(cache=True, inline="always")``. ``q``: (S, A), ``stats``: (S, A, N_STATS);
@@ -51,6 +58,36 @@ LEARNERS: dict[str, LearnerSpec] = {
             "random",
             "pwdsim.learners.uniform",
             "Uniformly random actions with the same Q update (the paper's baseline).",
+        ),
+        LearnerSpec(
+            "sarsa",
+            "pwdsim.learners.sarsa",
+            "On-policy SARSA, epsilon-greedy, constant step (Q-learning on one step).",
+        ),
+        LearnerSpec(
+            "expected-sarsa",
+            "pwdsim.learners.expected_sarsa",
+            "Expected SARSA, epsilon-greedy, constant step (Q-learning on one step).",
+        ),
+        LearnerSpec(
+            "epsilon-decay",
+            "pwdsim.learners.epsilon_decay",
+            "Epsilon-greedy with epsilon = min(1, c / t) and sample-average estimates.",
+        ),
+        LearnerSpec(
+            "ucb1",
+            "pwdsim.learners.ucb1",
+            "UCB1: sample averages plus a confidence bonus scaled to the reward range.",
+        ),
+        LearnerSpec(
+            "thompson",
+            "pwdsim.learners.thompson",
+            "Thompson sampling, a Dirichlet posterior over each action's outcomes.",
+        ),
+        LearnerSpec(
+            "thompson-structured",
+            "pwdsim.learners.thompson_structured",
+            "Thompson sampling of the responses per difficulty, shared by all rates.",
         ),
     )
 }

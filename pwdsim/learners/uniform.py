@@ -23,7 +23,7 @@ class Params(NamedTuple):
     gamma: float
 
 
-def params(settings) -> Params:
+def params(settings, model=None) -> Params:
     """The hyperparameters from the settings."""
     return Params(float(settings.alpha), float(settings.gamma))
 
