@@ -207,6 +207,13 @@ WorkersOption = Annotated[
                  "large runs, one for small ones.", show_default=False),
 ]
 QuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
+EpochsOption = Annotated[
+    Optional[int], typer.Option("--epochs", help="Epochs per replica. Default: 100.", show_default=False)
+]
+EpisodesOption = Annotated[
+    Optional[int],
+    typer.Option("--episodes-per-epoch", help="Episodes per epoch. Default: 150.", show_default=False),
+]
 
 
 def _levels(profile: Any, engagement: str) -> str | None:
@@ -309,10 +316,8 @@ def train(
     agent: AgentOption = None,
     seeds: SeedsOption = None,
     seed: SeedOption = None,
-    epochs: Annotated[Optional[int], typer.Option("--epochs", help="Epochs per replica. Default: 100.",
-                                                  show_default=False)] = None,
-    episodes_per_epoch: Annotated[Optional[int], typer.Option(
-        "--episodes-per-epoch", help="Episodes per epoch. Default: 150.", show_default=False)] = None,
+    epochs: EpochsOption = None,
+    episodes_per_epoch: EpisodesOption = None,
     epsilon: Annotated[Optional[float], typer.Option(
         "--epsilon", help="Exploration rate of epsilon-greedy, in [0, 1]. Default: 0.1.",
         show_default=False)] = None,
@@ -432,10 +437,8 @@ def plot(
     engagement: EngagementOption = "all",
     seeds: SeedsOption = None,
     seed: SeedOption = None,
-    epochs: Annotated[Optional[int], typer.Option("--epochs", help="Epochs per replica. Default: 100.",
-                                                  show_default=False)] = None,
-    episodes_per_epoch: Annotated[Optional[int], typer.Option(
-        "--episodes-per-epoch", help="Episodes per epoch. Default: 150.", show_default=False)] = None,
+    epochs: EpochsOption = None,
+    episodes_per_epoch: EpisodesOption = None,
     experiment: ExperimentOption = None,
     title: Annotated[Optional[str], typer.Option(
         "--title", help="The figure's title. Default: the users, learners and settings.",
@@ -521,10 +524,8 @@ def compare(
     engagement: EngagementOption = "all",
     seeds: SeedsOption = None,
     seed: SeedOption = None,
-    epochs: Annotated[Optional[int], typer.Option("--epochs", help="Epochs per replica. Default: 100.",
-                                                  show_default=False)] = None,
-    episodes_per_epoch: Annotated[Optional[int], typer.Option(
-        "--episodes-per-epoch", help="Episodes per epoch. Default: 150.", show_default=False)] = None,
+    epochs: EpochsOption = None,
+    episodes_per_epoch: EpisodesOption = None,
     experiment: ExperimentOption = None,
     workers: WorkersOption = None,
     out: OutDirOption = None,

@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 from numba import njit
 
-from pwdsim.learners.tabular import greedy_uniform_ties, uniform_index
+from pwdsim.learners.tabular import epsilon_greedy
 
 N_STATS = 0
 
@@ -37,9 +37,7 @@ def params(settings, model=None) -> Params:
 @njit(cache=True, inline="always")
 def select(q, stats, s, params, rng):
     """An epsilon-greedy action in state ``s`` (``q``: (S, A)), as Q-learning draws it."""
-    if rng.random() < params.epsilon:
-        return uniform_index(rng, q.shape[1])
-    return greedy_uniform_ties(q, s, rng)
+    return epsilon_greedy(q, s, params.epsilon, rng)
 
 
 @njit(cache=True, inline="always")

@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 from numba import njit
 
-from pwdsim.learners.tabular import greedy_uniform_ties, q_update, uniform_index
+from pwdsim.learners.tabular import epsilon_greedy, q_update
 
 N_STATS = 0
 
@@ -34,9 +34,7 @@ def params(settings, model=None) -> Params:
 @njit(cache=True, inline="always")
 def select(q, stats, s, params, rng):
     """An epsilon-greedy action in state ``s``. ``q``: (S, A); ``stats``: (S, A, 0), unused."""
-    if rng.random() < params.epsilon:
-        return uniform_index(rng, q.shape[1])
-    return greedy_uniform_ties(q, s, rng)
+    return epsilon_greedy(q, s, params.epsilon, rng)
 
 
 @njit(cache=True, inline="always")

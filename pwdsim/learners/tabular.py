@@ -19,6 +19,16 @@ def uniform_index(rng, n):
 
 
 @njit(cache=True, inline="always")
+def epsilon_greedy(q, s, epsilon, rng):
+    """With probability ``epsilon`` a uniform action among all of ``q[s]`` (the greedy one
+    included), else a greedy one, ties broken uniformly at random. ``q``: (S, A). Draws one
+    ``rng.random()``, then one more when exploring or when several actions tie for greedy."""
+    if rng.random() < epsilon:
+        return uniform_index(rng, q.shape[1])
+    return greedy_uniform_ties(q, s, rng)
+
+
+@njit(cache=True, inline="always")
 def greedy_uniform_ties(q, s, rng):
     """A greedy action of ``q[s]`` (``q``: (S, A)), ties broken uniformly at random.
 
