@@ -16,7 +16,7 @@ from rich.text import Text
 from pwdsim.report_runs import label
 
 #: How a column's best value is marked (besides bold), so that it shows without colour too.
-BEST_MARK = " *"
+BEST_MARK = "*"
 
 #: The curves a results folder keeps for ``pwdsim plot --compare``.
 PLOTTED = ("cumulative_regret", "correct_policy")
@@ -58,7 +58,7 @@ def compare_table(row: Any, seeds: int) -> Table:
     table.add_column("regret", justify="right")
     table.add_column("95% interval", justify="right", no_wrap=True)
     table.add_column("return", justify="right")
-    table.add_column("optimal from", justify="right")
+    table.add_column("optimal\nfrom", justify="right")
     summaries = row.summaries()
     best = [
         _best([s.correct_rate for s in summaries], higher=True),
@@ -67,8 +67,8 @@ def compare_table(row: Any, seeds: int) -> Table:
         _best([s.median_epoch_optimal for s in summaries], higher=False),
     ]
     for i, s in enumerate(summaries):
-        interval = "-" if s.regret_ci is None else f"{s.regret_ci[0]:.1f}-{s.regret_ci[1]:.1f}"
-        cells = [f"{s.correct_rate:.1%}", f"{s.regret_mean:.1f}", f"{s.last_return:+.4f}",
+        interval = "-" if s.regret_ci is None else f"{s.regret_ci[0]:.0f}-{s.regret_ci[1]:.0f}"
+        cells = [f"{s.correct_rate:.1%}", f"{s.regret_mean:.1f}", f"{s.last_return:+.3f}",
                  _epoch(s.median_epoch_optimal)]
         marked = [Text(c + BEST_MARK, style="bold") if i in b and not (k == 3 and c == "never")
                   else Text(c) for k, (c, b) in enumerate(zip(cells, best))]
