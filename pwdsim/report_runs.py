@@ -125,10 +125,20 @@ def training_table(result: Any, level: Any) -> Table:
         if curve is None:
             continue
         low, high = curve.low[-1], curve.high[-1]
-        interval = "-" if math.isnan(low) else f"{low:+.4f} .. {high:+.4f}"
-        table.add_row(name, f"{curve.mean[-1]:+.4f}", interval,
+        shown = _percent if metric == "correct_policy" else _signed
+        interval = "-" if math.isnan(low) else f"{shown(low)} .. {shown(high)}"
+        table.add_row(name, shown(curve.mean[-1]), interval,
                       sparkline(curve.mean, curve.low, curve.high))
     return table
+
+
+def _signed(x: float) -> str:
+    """Four decimals for values of the rewards' size, one for sums in the thousands."""
+    return f"{x:+.4f}" if abs(x) < 100 else f"{x:+.1f}"
+
+
+def _percent(x: float) -> str:
+    return f"{x:.1%}"
 
 
 #: The bars of a sparkline, lowest first.
