@@ -41,8 +41,15 @@ def check_folder(folder: Path, *, overwrite: bool = False) -> None:
     ``overwrite``; refuse a path that is a file. Called before a long run, so that it is not
     wasted, and again by ``write_folder``."""
     folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise ResultsError(f"{folder} is a file, not a folder; give a folder name for the results")
+    try:
+        if folder.exists() and not folder.is_dir():
+            raise ResultsError(f"{folder} is a file, not a folder; give a folder name for the results")
+        above = next((p for p in folder.absolute().parents if p.exists()), None)
+    except (OSError, ValueError) as exc:
+        raise ResultsError(f"{folder} is not a usable folder name: "
+                           f"{getattr(exc, 'strerror', None) or exc}") from None
+    if above is not None and not above.is_dir():
+        raise ResultsError(f"{folder} cannot be made: {above} is a file, not a folder")
     if folder.is_dir() and not overwrite:
         held = sorted(p.name for p in folder.iterdir())
         if held:

@@ -32,6 +32,15 @@ def resolve_profile(spec: str | Path) -> Path:
     A name that is neither is returned as a path, so that reading it reports "no such file".
     """
     path = Path(spec)
-    if path.exists() or path.suffix in (".yaml", ".yml") or len(path.parts) > 1:
+    if path.suffix in (".yaml", ".yml") or len(path.parts) > 1 or _exists(path):
         return path
     return builtin_profiles().get(str(spec), path)
+
+
+def _exists(path: Path) -> bool:
+    """``path.exists()``, but False for a path the system refuses to look up (a name over 255
+    bytes, a NUL byte), which Python 3.11 raises for; reading it then reports the reason."""
+    try:
+        return path.exists()
+    except (OSError, ValueError):
+        return False

@@ -165,12 +165,16 @@ def expand(paths: Iterable[str | Path]) -> list[tuple[Path, str]]:
     seen: set[Path] = set()
     for spec in paths:
         path = resolve_profile(spec)
-        if path.is_dir():
-            files = sorted([*path.glob("*.yaml"), *path.glob("*.yml")])
-        else:
-            files = [path]
+        try:
+            is_dir = path.is_dir()
+        except (OSError, ValueError):  # a name the system refuses: reading it says why
+            is_dir = False
+        files = sorted([*path.glob("*.yaml"), *path.glob("*.yml")]) if is_dir else [path]
         for file in files:
-            key = file.resolve() if file.exists() else file
+            try:
+                key = file.resolve() if file.exists() else file
+            except (OSError, ValueError):
+                key = file
             if key not in seen:
                 seen.add(key)
                 out.append((file, str(file)))

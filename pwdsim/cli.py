@@ -53,6 +53,15 @@ def _reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:
             for line in exc.lines():
                 _fail(line)
             raise typer.Exit(1) from None
+        except BrokenPipeError:
+            raise typer.Exit(1) from None  # the reader of stdout went away: nothing to say to it
+        except OSError as exc:
+            where = f"{exc.filename}: " if exc.filename else ""
+            _fail(f"error: {where}{exc.strerror or exc}")
+            raise typer.Exit(1) from None
+        except MemoryError:
+            _fail("error: not enough memory for this run; lower --seeds or --epochs")
+            raise typer.Exit(1) from None
         except KeyboardInterrupt:
             _fail("interrupted")
             raise typer.Exit(130) from None
@@ -78,6 +87,13 @@ def _main(
     ] = False,
 ) -> None:
     """pwdsim: simulated robot dialogues for people living with dementia."""
+
+
+def _default(field: str) -> str:
+    """``Default: X.`` for a help text, read from the one settings object (never repeated)."""
+    from pwdsim.settings import Settings
+
+    return f"Default: {Settings.model_fields[field].default}."
 
 
 JsonOption = Annotated[bool, typer.Option("--json", help="Print a JSON document on stdout instead of tables.")]
@@ -187,14 +203,14 @@ AgentOption = Annotated[
     Optional[str],
     typer.Option("--agent", help="The learner: q-learning (the paper's), random (its baseline), "
                  "sarsa, expected-sarsa, epsilon-decay, ucb1, thompson or thompson-structured "
-                 "(docs/learners.md). Default: q-learning.", show_default=False),
+                 "(docs/learners.md). " + _default("agent"), show_default=False),
 ]
 SeedsOption = Annotated[
     Optional[int],
-    typer.Option("--seeds", help="Independent replicas. Default: 100.", show_default=False),
+    typer.Option("--seeds", help="Independent replicas. " + _default("seeds"), show_default=False),
 ]
 SeedOption = Annotated[
-    Optional[int], typer.Option("--seed", help="Root seed. Default: 0.", show_default=False)
+    Optional[int], typer.Option("--seed", help="Root seed. " + _default("seed"), show_default=False)
 ]
 ExperimentOption = Annotated[
     Optional[Path],
@@ -208,11 +224,11 @@ WorkersOption = Annotated[
 ]
 QuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
 EpochsOption = Annotated[
-    Optional[int], typer.Option("--epochs", help="Epochs per replica. Default: 100.", show_default=False)
+    Optional[int], typer.Option("--epochs", help="Epochs per replica. " + _default("epochs"), show_default=False)
 ]
 EpisodesOption = Annotated[
     Optional[int],
-    typer.Option("--episodes-per-epoch", help="Episodes per epoch. Default: 150.", show_default=False),
+    typer.Option("--episodes-per-epoch", help="Episodes per epoch. " + _default("episodes_per_epoch"), show_default=False),
 ]
 
 
@@ -319,10 +335,10 @@ def train(
     epochs: EpochsOption = None,
     episodes_per_epoch: EpisodesOption = None,
     epsilon: Annotated[Optional[float], typer.Option(
-        "--epsilon", help="Exploration rate of epsilon-greedy, in [0, 1]. Default: 0.1.",
+        "--epsilon", help="Exploration rate of epsilon-greedy, in [0, 1]. " + _default("epsilon"),
         show_default=False)] = None,
     alpha: Annotated[Optional[float], typer.Option(
-        "--alpha", help="Learning rate, in (0, 1]. Default: 0.03.", show_default=False)] = None,
+        "--alpha", help="Learning rate, in (0, 1]. " + _default("alpha"), show_default=False)] = None,
     experiment: ExperimentOption = None,
     workers: WorkersOption = None,
     out: OutDirOption = None,

@@ -110,7 +110,7 @@ def lookup(data: Any, path: Path) -> Any:
     for part in path:
         if isinstance(data, dict) and part in data:
             data = data[part]
-        elif isinstance(data, list) and isinstance(part, int) and 0 <= part < len(data):
+        elif isinstance(data, (list, tuple)) and isinstance(part, int) and 0 <= part < len(data):
             data = data[part]
         else:
             return None
@@ -162,6 +162,8 @@ def from_validation_error(
         loc = _strip_union_branches(loc)
         if is_key:
             err = {**err, "type": "extra_key"}
+        if err["type"] == "too_short" and lookup(data, loc):
+            continue  # the list was given; its items' own errors say what is wrong
         message = _message(err, loc, data, model)
         key = (loc, message)
         if key in seen:
@@ -212,7 +214,8 @@ def _message(err: dict[str, Any], loc: Path, data: Any, model: type) -> str:
             "less_than_equal": "at most",
             "less_than": "less than",
         }[kind]
-        text = f"{short(value)} is out of range: it must be {words} {bound:g}"
+        shown = f"{bound:,}" if isinstance(bound, int) else f"{bound:g}"
+        text = f"{short(value)} is out of range: it must be {words} {shown}"
         if (
             kind == "less_than_equal"
             and bound == 1

@@ -266,7 +266,7 @@ def profile_notes(replayable: Replayable) -> list[str]:
             notes.append(f"profile '{source.name}': {path} is no longer there (moved or deleted); "
                          "replaying the content recorded in run.json")
             continue
-        except (OSError, UnicodeDecodeError):
+        except (OSError, ValueError):  # ValueError: undecodable, or a NUL byte in the path
             notes.append(f"profile '{source.name}': {path} cannot be read now; replaying the "
                          "content recorded in run.json")
             continue
@@ -285,45 +285,43 @@ def version_notes(record: RunRecord) -> list[str]:
 
 
 def compare_metrics(recorded: str, replayed: str) -> tuple[int, int, list[Difference]]:
-    """Compare two ``metrics.csv`` texts cell by cell: (numbers compared, numbers that
-    differ, the first ``DIFFERENCES_KEPT`` differences). A missing or extra row counts each
-    of its numbers as different."""
+    """Compare two ``metrics.csv`` texts: (numbers compared, numbers that differ, the first
+    ``DIFFERENCES_KEPT`` differences).
+
+    The numbers compared are the metric cells of every row either text has. A row whose keys
+    (profile, engagement, agent, replica, epoch) differ, or that one text lacks, counts all its
+    numbers as different, once; otherwise each metric cell is compared as text (the numbers
+    are written repr-exact, so equal text is equal bits). A different header makes the columns
+    incomparable: every number counts as different."""
     old, new = recorded.splitlines(), replayed.splitlines()
     header = new[0].split(",") if new else []
     n_keys = len(METRICS_KEYS)
-    n_numbers = len(header) - n_keys
+    n_numbers = max(len(header) - n_keys, 0)
+    n_rows = max(len(old), len(new)) - 1
+    compared = max(n_rows, 0) * n_numbers
+    if not old or old[0] != (new[0] if new else ""):
+        return compared, max(compared, 1), [
+            Difference(1, (), "header", old[0] if old else "(empty)", new[0] if new else "")
+        ]
     kept: list[Difference] = []
     different = 0
-
-    def keep(diff: Difference) -> None:
-        if len(kept) < DIFFERENCES_KEPT:
-            kept.append(diff)
-
-    if not old or old[0] != (new[0] if new else ""):
-        keep(Difference(1, (), "header", old[0] if old else "", new[0] if new else ""))
-        different += 1
-    for i in range(1, max(len(old), len(new))):
-        a = old[i] if i < len(old) else None
-        b = new[i] if i < len(new) else None
+    for i in range(1, n_rows + 1):
+        a = old[i].split(",") if i < len(old) else None
+        b = new[i].split(",") if i < len(new) else None
         if a == b:
             continue
-        if a is None or b is None:
-            present = (a if a is not None else b).split(",")
+        if a is None or b is None or a[:n_keys] != b[:n_keys] or len(a) != len(b):
             different += n_numbers
-            keep(Difference(i + 1, tuple(present[:n_keys]), "row",
-                            "(missing)" if a is None else a, "(missing)" if b is None else b))
+            if len(kept) < DIFFERENCES_KEPT:
+                shown = lambda cells: "(missing)" if cells is None else ",".join(cells)  # noqa: E731
+                kept.append(Difference(i + 1, tuple((b or a)[:n_keys]), "row", shown(a), shown(b)))
             continue
-        cells_a, cells_b = a.split(","), b.split(",")
-        if len(cells_a) != len(cells_b):
-            different += n_numbers
-            keep(Difference(i + 1, tuple(cells_b[:n_keys]), "row",
-                            f"{len(cells_a)} cells", f"{len(cells_b)} cells"))
-            continue
-        for column, x, y in zip(header, cells_a, cells_b):
+        for column, x, y in zip(header[n_keys:], a[n_keys:], b[n_keys:]):
             if x != y:
                 different += 1
-                keep(Difference(i + 1, tuple(cells_b[:n_keys]), column, x, y))
-    return (len(new) - 1) * n_numbers, different, kept
+                if len(kept) < DIFFERENCES_KEPT:
+                    kept.append(Difference(i + 1, tuple(b[:n_keys]), column, x, y))
+    return compared, different, kept
 
 
 def rerun(folder: Path, *, workers: int | None = None,

@@ -106,16 +106,19 @@ class Settings(_Strict):
     gamma: Annotated[Number, Field(ge=0, le=1)] = Field(
         default=1.0, description="Discount factor (no effect on the paper's one-step episodes)."
     )
-    episodes_per_epoch: Annotated[StrictInt, Field(ge=1)] = Field(
-        default=150, description="Episodes in one epoch; metrics are reported per epoch."
+    # The upper bounds keep a run's arrays allocatable and its counters inside 64 bits:
+    # per replica the engine keeps epochs x metrics floats, per run 24 bytes a replica.
+    episodes_per_epoch: Annotated[StrictInt, Field(ge=1, le=10**9)] = Field(
+        default=150, description="Episodes in one epoch; metrics are reported per epoch "
+        "(at most 10^9)."
     )
-    epochs: Annotated[StrictInt, Field(ge=1)] = Field(
-        default=100, description="Epochs in one replica."
+    epochs: Annotated[StrictInt, Field(ge=1, le=10**6)] = Field(
+        default=100, description="Epochs in one replica (at most 10^6)."
     )
-    seeds: Annotated[StrictInt, Field(ge=1)] = Field(
-        default=100, description="Independent replicas of the experiment."
+    seeds: Annotated[StrictInt, Field(ge=1, le=10**7)] = Field(
+        default=100, description="Independent replicas of the experiment (at most 10^7)."
     )
-    seed: Annotated[StrictInt, Field(ge=0)] = Field(
+    seed: Annotated[StrictInt, Field(ge=0, lt=2**128)] = Field(
         default=0, description="Root seed; replica k uses the k-th child of this seed."
     )
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import re
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -150,9 +151,12 @@ def _read_text(path: Path, name: str) -> str:
         return ProfileError([Diagnostic(name, 1, 1, "error", "", message)])
 
     try:
-        if path.is_dir():
+        info = path.stat()
+        if stat.S_ISDIR(info.st_mode):
             raise fail("is a folder, not a file")
-        size = path.stat().st_size
+        if not stat.S_ISREG(info.st_mode):
+            raise fail("is not a regular file (a pipe or a device); give the path of a file")
+        size = info.st_size
         if size > MAX_BYTES:
             raise fail(f"is {size:,} bytes; pwdsim reads files of at most {MAX_BYTES:,} bytes")
         with path.open("rb") as handle:
@@ -163,6 +167,8 @@ def _read_text(path: Path, name: str) -> str:
         raise fail("cannot be read: permission denied") from None
     except OSError as exc:
         raise fail(f"cannot be read: {exc.strerror or exc}") from None
+    except ValueError:
+        raise fail("is not a valid path: it holds a NUL byte") from None
     if len(raw) > MAX_BYTES:
         raise fail(f"is larger than {MAX_BYTES:,} bytes; pwdsim reads files of at most that size")
     if b"\x00" in raw:

@@ -195,3 +195,28 @@ def test_messages_never_render_large_input(run, write):
     huge = "x" * 100_000
     line, _, message = only_problem(run, write(GOOD.replace("relevant: 0.63", f"relevant: {huge}")))
     assert line == 6 and len(message) < 300
+
+
+def test_a_name_too_long_for_the_system_is_one_line(run):
+    line, _, message = only_problem(run, "a" * 300)
+    assert line == 1 and "too long" in message.lower()
+
+
+def test_a_named_pipe_is_refused_not_waited_on(run, tmp_path):
+    import os
+
+    pipe = tmp_path / "pipe.yaml"
+    os.mkfifo(pipe)
+    line, _, message = only_problem(run, pipe)
+    assert line == 1 and "not a regular file" in message
+
+
+def test_an_unforeseen_os_error_is_one_line_exit_1(run, monkeypatch):
+    import pwdsim.schema
+
+    def full(*_):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(pwdsim.schema, "profile_schema_text", full)
+    result = run("schema")
+    assert result.exit_code == 1 and result.stderr == "error: No space left on device\n"

@@ -316,3 +316,39 @@ def test_a_profile_made_in_python_is_recorded_as_yaml_and_replays(tmp_path):
     assert replayable.sources[0].profile == profile and replayable.sources[0].path is None
     assert metrics_csv(replay(replayable)) == (tmp_path / "r" / "metrics.csv").read_text()
     assert np.isfinite(ran.results[0].levels[0].per_replica["average_return"]).all()
+
+
+def test_compare_metrics_counts_rows_and_cells_once():
+    """Numbers compared are the metric cells of every row either file has; a missing, extra or
+    re-keyed row counts its numbers once; key cells are never counted as numbers."""
+    from pwdsim.record import METRICS_KEYS, compare_metrics
+
+    header = ",".join([*METRICS_KEYS, "m1", "m2"])
+    rows = [f"p,high,q-learning,{r},{e},0.{r}{e},1.{r}{e}" for r in range(2) for e in (1, 2)]
+    text = "\n".join([header, *rows]) + "\n"
+    assert compare_metrics(text, text) == (8, 0, [])
+    one = text.replace("0.01,", "0.5,", 1)
+    compared, different, diffs = compare_metrics(one, text)
+    assert (compared, different) == (8, 1) and diffs[0].column == "m1"
+    extra = text + "p,high,q-learning,9,9,1.0,2.0\n"
+    assert compare_metrics(extra, text)[:2] == (10, 2)
+    swapped = "\n".join([header, rows[1], rows[0], *rows[2:]]) + "\n"
+    assert compare_metrics(swapped, text)[:2] == (8, 4)
+    assert compare_metrics("", text)[:2] == (8, 8)
+    assert compare_metrics("\x00binary", text)[1] == 8
+
+
+def test_an_out_folder_under_a_file_is_refused_before_the_run(run, tmp_path):
+    (tmp_path / "afile").write_text("x")
+    result = run("train", "moderate", "--seeds", "2", "--epochs", "2", "--quiet",
+                 "--out", tmp_path / "afile" / "run")
+    assert result.exit_code == 1
+    assert "is a file, not a folder" in result.stderr
+    assert result.stdout == "", "refused before training, so nothing was printed"
+
+
+def test_huge_settings_are_refused_with_the_bound(run):
+    result = run("train", "moderate", "--seeds", "99999999999999999999999", "--quiet")
+    assert result.exit_code == 1
+    assert result.stderr == ("error: --seeds: 99999999999999999999999 is out of range: it must be "
+                             "at most 10,000,000\n")
