@@ -90,10 +90,11 @@ def _main(
 
 
 def _default(field: str) -> str:
-    """``Default: X.`` for a help text, read from the one settings object (never repeated)."""
-    from pwdsim.settings import Settings
+    """``Default: X.`` for a help text, read from where the defaults are written once
+    (``pwdsim.defaults``, which Settings uses too; importing it builds no model)."""
+    from pwdsim.defaults import DEFAULTS
 
-    return f"Default: {Settings.model_fields[field].default}."
+    return f"Default: {DEFAULTS[field]}."
 
 
 JsonOption = Annotated[bool, typer.Option("--json", help="Print a JSON document on stdout instead of tables.")]

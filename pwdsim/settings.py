@@ -14,6 +14,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, model_validator
 
 from pwdsim.learners import LEARNER_NAMES
+from pwdsim.defaults import DEFAULTS
 from pwdsim.vocab import DIFFICULTIES, Difficulty
 
 #: The learners a run can use: the names in ``pwdsim.learners.LEARNERS``.
@@ -78,17 +79,17 @@ class Settings(_Strict):
     )
     rewards: Rewards = Field(default=Rewards(), description="Reward of each outcome.")
     agent: Agent = Field(
-        default="q-learning",
+        default=DEFAULTS["agent"],
         description="The learner (docs/learners.md): q-learning (the paper's, epsilon-greedy), "
         "random (uniform actions, same Q update), sarsa, expected-sarsa, epsilon-decay, ucb1, "
         "thompson or thompson-structured.",
     )
     epsilon: Annotated[Number, Field(ge=0, le=1)] = Field(
-        default=0.1, description="Exploration rate of epsilon-greedy: a uniform action with "
+        default=DEFAULTS["epsilon"], description="Exploration rate of epsilon-greedy: a uniform action with "
         "this probability."
     )
     alpha: Annotated[Number, Field(gt=0, le=1)] = Field(
-        default=0.03, description="Learning rate of the Q update."
+        default=DEFAULTS["alpha"], description="Learning rate of the Q update."
     )
     epsilon_decay_scale: Annotated[Number, Field(gt=0)] = Field(
         default=150.0, description="epsilon-decay: the t-th decision in a state explores with "
@@ -104,22 +105,22 @@ class Settings(_Strict):
         "concentration on each outcome (1: uniform over the outcome probabilities)."
     )
     gamma: Annotated[Number, Field(ge=0, le=1)] = Field(
-        default=1.0, description="Discount factor (no effect on the paper's one-step episodes)."
+        default=DEFAULTS["gamma"], description="Discount factor (no effect on the paper's one-step episodes)."
     )
     # The upper bounds keep a run's arrays allocatable and its counters inside 64 bits:
     # per replica the engine keeps epochs x metrics floats, per run 24 bytes a replica.
     episodes_per_epoch: Annotated[StrictInt, Field(ge=1, le=10**9)] = Field(
-        default=150, description="Episodes in one epoch; metrics are reported per epoch "
+        default=DEFAULTS["episodes_per_epoch"], description="Episodes in one epoch; metrics are reported per epoch "
         "(at most 10^9)."
     )
     epochs: Annotated[StrictInt, Field(ge=1, le=10**6)] = Field(
-        default=100, description="Epochs in one replica (at most 10^6)."
+        default=DEFAULTS["epochs"], description="Epochs in one replica (at most 10^6)."
     )
     seeds: Annotated[StrictInt, Field(ge=1, le=10**7)] = Field(
-        default=100, description="Independent replicas of the experiment (at most 10^7)."
+        default=DEFAULTS["seeds"], description="Independent replicas of the experiment (at most 10^7)."
     )
     seed: Annotated[StrictInt, Field(ge=0, lt=2**128)] = Field(
-        default=0, description="Root seed; replica k uses the k-th child of this seed."
+        default=DEFAULTS["seed"], description="Root seed; replica k uses the k-th child of this seed."
     )
 
     @model_validator(mode="after")
