@@ -29,7 +29,13 @@ def gamma_variate(rng, shape):
         boost = rng.random() ** (1.0 / shape)
         shape += 1.0
     d = shape - 1.0 / 3.0
-    c = 1.0 / math.sqrt(9.0 * d)
+    return _accepted(rng, d, 1.0 / math.sqrt(9.0 * d)) * boost
+
+
+@njit(cache=True, inline="always")
+def _accepted(rng, d, c):
+    """Marsaglia and Tsang's proposal-and-acceptance loop for ``d = shape - 1/3 >= 2/3``,
+    ``c = 1 / sqrt(9 d)``: a Gamma(``d + 1/3``, 1) variate."""
     while True:
         x = rng.standard_normal()
         v = 1.0 + c * x
@@ -39,9 +45,9 @@ def gamma_variate(rng, shape):
         u = rng.random()
         x2 = x * x
         if u < 1.0 - _SQUEEZE * x2 * x2:
-            return d * v * boost
+            return d * v
         if math.log(u) < 0.5 * x2 + d * (1.0 - v + math.log(v)):
-            return d * v * boost
+            return d * v
 
 
 @njit(cache=True, inline="always")
@@ -60,15 +66,4 @@ def gamma_prepared(rng, shape, d, c):
     them in its memory)."""
     if shape < 1.0:
         return gamma_variate(rng, shape)
-    while True:
-        x = rng.standard_normal()
-        v = 1.0 + c * x
-        if v <= 0.0:
-            continue
-        v = v * v * v
-        u = rng.random()
-        x2 = x * x
-        if u < 1.0 - _SQUEEZE * x2 * x2:
-            return d * v
-        if math.log(u) < 0.5 * x2 + d * (1.0 - v + math.log(v)):
-            return d * v
+    return _accepted(rng, d, c)
