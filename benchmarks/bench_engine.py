@@ -8,8 +8,9 @@ such an experiment is usually written as: one Python iteration per episode, draw
 compile (or cache load) is excluded by a warm-up run; each figure is the best of
 ``--repeat`` timings, so that a burst of other load on the machine does not set it. The memory figure is the peak of Python
 and numpy allocations (tracemalloc) during a large run in one process, and the process's peak
-resident size. Every learner of ``pwdsim.learners`` is then timed the same way on one core
-(``--learner-replicas`` replicas each), beside Q-learning's episodes per second.
+resident size. Every learner of ``pwdsim.learners`` is then timed on one core
+(``--learner-replicas`` replicas each) in timings alternating with Q-learning's, and reported
+with the median ratio of the pairs (``bench_learners`` says why).
 """
 
 from __future__ import annotations
@@ -84,19 +85,26 @@ def bench_engine(settings, workers):
 
 
 def bench_learners(settings, replicas, repeat):
-    """Episodes per second of every registered learner on one core, best of ``repeat``, each
-    timed right after Q-learning so that a change in the machine's load shows in the ratio."""
+    """Every registered learner's episodes per second on one core, against Q-learning's.
+
+    The machine's speed drifts (here, Q-learning's rate has varied twofold between one
+    minute and the next), so each learner's timings alternate with Q-learning's, ``repeat``
+    pairs in a row, and its ratio is the median of the pairs' ratios: a pair shares the
+    machine's state of the moment. Returns ``(agent, best episodes/s, Q-learning's best in
+    the same pairs, median ratio)`` per learner."""
     from pwdsim.learners import LEARNER_NAMES
 
+    profile = pwdsim.load_profile(USER)
+    paper = settings.model_copy(update={"agent": "q-learning", "seeds": replicas})
     rows = []
     for agent in LEARNER_NAMES:
         per = settings.model_copy(update={"agent": agent, "seeds": replicas})
-        train(pwdsim.load_profile(USER), per.model_copy(update={"seeds": 2, "epochs": 2}), LEVEL,
+        train(profile, per.model_copy(update={"seeds": 2, "epochs": 2}), LEVEL,
               workers=1)  # compile or load the cache
-        paper = settings.model_copy(update={"agent": "q-learning", "seeds": replicas})
-        q = max(bench_engine(paper, 1) for _ in range(repeat))
-        mine = max(bench_engine(per, 1) for _ in range(repeat))
-        rows.append((agent, mine, q))
+        pairs = [(bench_engine(paper, 1), bench_engine(per, 1)) for _ in range(repeat)]
+        ratios = sorted(q / mine for q, mine in pairs)
+        rows.append((agent, max(m for _, m in pairs), max(q for q, _ in pairs),
+                     ratios[len(ratios) // 2]))
     return rows
 
 
@@ -130,10 +138,11 @@ def main():
     else:
         engine_figures(args, paper)
     if args.learner_replicas:
-        print(f"learners, 1 core, {args.learner_replicas} replicas each (best of {args.repeat}):")
-        for agent, eps, q in bench_learners(paper, args.learner_replicas, args.repeat):
+        print(f"learners, 1 core, {args.learner_replicas} replicas each, {args.repeat} timings "
+              "alternating with q-learning's (best episodes/s; median of the pairs' ratios):")
+        for agent, eps, q, ratio in bench_learners(paper, args.learner_replicas, args.repeat):
             print(f"  {agent:20s} {eps:>12,.0f} episodes/s; q-learning {q:>12,.0f}; "
-                  f"{q / eps:.2f}x slower")
+                  f"{ratio:.2f}x its time per episode")
     if args.memory_replicas:
         traced, rss, elapsed, shares = peak_memory(
             paper.model_copy(update={"seeds": args.memory_replicas})

@@ -203,7 +203,8 @@ EngagementOption = Annotated[
 AgentOption = Annotated[
     Optional[str],
     typer.Option("--agent", help="The learner: q-learning (the paper's), random (its baseline), "
-                 "sarsa, expected-sarsa, epsilon-decay, ucb1, thompson or thompson-structured "
+                 "sarsa, expected-sarsa, epsilon-decay, ucb1, thompson, thompson-structured or "
+                 "thompson-ordered "
                  "(docs/learners.md). " + _default("agent"), show_default=False),
 ]
 SeedsOption = Annotated[

@@ -82,7 +82,7 @@ class Settings(_Strict):
         default=DEFAULTS["agent"],
         description="The learner (docs/learners.md): q-learning (the paper's, epsilon-greedy), "
         "random (uniform actions, same Q update), sarsa, expected-sarsa, epsilon-decay, ucb1, "
-        "thompson or thompson-structured.",
+        "thompson, thompson-structured or thompson-ordered.",
     )
     epsilon: Annotated[Number, Field(ge=0, le=1)] = Field(
         default=DEFAULTS["epsilon"], description="Exploration rate of epsilon-greedy: a uniform action with "
@@ -101,8 +101,15 @@ class Settings(_Strict):
         "is (reward range) x sqrt(ucb_c ln t / n); 2 is Auer et al.'s UCB1."
     )
     thompson_prior: Annotated[Number, Field(gt=0)] = Field(
-        default=1.0, description="thompson, thompson-structured: the Dirichlet prior's "
-        "concentration on each outcome (1: uniform over the outcome probabilities)."
+        default=1.0, description="thompson, thompson-structured, thompson-ordered: the "
+        "Dirichlet prior's concentration on each outcome (1: uniform over the outcome "
+        "probabilities)."
+    )
+    thompson_exact_below: Annotated[Number, Field(ge=0)] = Field(
+        default=50.0, description="thompson-structured, thompson-ordered: a posterior with fewer "
+        "pseudo-counts (prior plus responses) is drawn exactly, by gamma variates; from this "
+        "many on, from the normal with its mean and covariance, which it approaches, at a third "
+        "of the cost (0: always the normal; a huge value: always exact)."
     )
     gamma: Annotated[Number, Field(ge=0, le=1)] = Field(
         default=DEFAULTS["gamma"], description="Discount factor (no effect on the paper's one-step episodes)."

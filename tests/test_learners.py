@@ -185,20 +185,20 @@ def test_thompson_draws_are_dirichlet_draws():
 
 def test_structured_posterior_pools_every_rate_of_a_difficulty():
     """Responses RR, RR, NR to difficult questions asked at rates 1.0 and 0.4, and one step
-    without a follow-up: every difficult action's posterior is Dirichlet(3, 1, 2) over (RR,
-    IR, NR) (prior 1) and its Q is rate * (3 * 3 + 0.5 - 2 * 0.6) / 6; NF teaches nothing;
-    easy and moderate actions keep the prior."""
+    without a follow-up: the difficult questions' posterior (row 2 of the memory) is
+    Dirichlet(3, 1, 2) over (RR, IR, NR) (prior 1) and every difficult action's Q is rate * (3
+    * 3 + 0.5 - 2 * 0.6) / 6; NF teaches nothing; easy and moderate actions keep the prior."""
     model, settings = _model(agent="thompson-structured")
     job = make_job(model, settings)
     q, memory = job.q0.copy(), job.stats0.copy()
     p = job.params
     for a, s2 in ((11, 2), (5, 2), (11, 4), (8, 1)):
         thompson_structured.update(q, memory, QUESTION, a, 0.0, s2, True, p)
+    assert memory[QUESTION, :3, :3].tolist() == [[1, 1, 1], [1, 1, 1], [3, 1, 2]]
     for rate_index, rate in enumerate(settings.rates):
         difficult = rate_index * 3 + 2
-        assert memory[QUESTION, difficult, :3].tolist() == [3, 1, 2]
         assert q[QUESTION, difficult] == pytest.approx(rate * (9 + 0.5 - 1.2) / 6)
-        assert memory[QUESTION, rate_index * 3, :3].tolist() == [1, 1, 1]
+        assert q[QUESTION, difficult - 1] == job.q0[QUESTION, difficult - 1]
         assert q[QUESTION, rate_index * 3] == pytest.approx(rate * (1 + 0.5 - 0.2) / 3)
 
 

@@ -89,6 +89,11 @@ LEARNERS: dict[str, LearnerSpec] = {
             "pwdsim.learners.thompson_structured",
             "Thompson sampling of the responses per difficulty, shared by all rates.",
         ),
+        LearnerSpec(
+            "thompson-ordered",
+            "pwdsim.learners.thompson_ordered",
+            "Structured Thompson sampling that keeps the paper's difficulty order.",
+        ),
     )
 }
 

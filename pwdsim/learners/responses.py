@@ -1,0 +1,375 @@
+"""The posterior over a person's responses per difficulty, shared by the structured samplers.
+
+``thompson_structured`` and ``thompson_ordered`` both learn, for each difficulty d, the
+probabilities ``theta_d`` of a relevant, irrelevant and no response to a follow-up of that
+difficulty, with a Dirichlet posterior, and value action (rate, d) as ``(1 - rate) R_NF + rate
+* sum_o theta_d[o] R_o(d)``. This module holds what they share: the memory layout, the draw of
+``theta_d``, the choice of an action under a draw, the count of a response and, for the
+ordered sampler, the weighted isotonic regression that imposes the paper's difficulty order.
+
+Draws. A posterior with fewer than ``exact_below`` pseudo-counts (prior plus responses) is
+drawn exactly, as normalised gamma variates (``pwdsim.learners.posterior``); from that many on,
+``(theta_R, theta_N)`` is drawn from the normal distribution with the Dirichlet's mean and
+covariance (two standard normals), which the posterior approaches as its counts grow
+(Bernstein-von Mises) and which costs a third of the gamma variates' time. The exact draws
+are kept for small counts because there a normal's thin tails under-explore (measured: with
+normal draws throughout, the correct-policy rate of the two close cells, mci/low and
+moderate/high, fell to 97-98% over 300 seeds).
+
+One draw per response. A step without a follow-up leaves the posterior as it was; the learner
+then keeps the action of its last draw (``stats[s, 0, COMMIT]``) until a response arrives, so
+that it draws once per response, not once per episode: Thompson sampling over what it learns
+from. At a low rate this spends fewer episodes on the high rates a draw proposes (measured in
+severe/high: a third less regret than a fresh draw every episode) and draws 1/rate times less
+often.
+
+Memory, ``stats[Question, a, :]`` (the kernel's (S, A, N_STATS) array; only row Question is
+used):
+
+- ``0:3``: in row d (the action of the first rate and difficulty d), the Dirichlet
+  parameters of difficulty d over (relevant, irrelevant, none), and ``GAMMA_D``, ``GAMMA_C``
+  their gamma constants; in every row a, a's rate, its reward without a follow-up and each
+  response's reward;
+- in the first ``n_difficulties`` rows (row d for difficulty d): ``NORMAL``, the five
+  constants of d's normal approximation (``refresh_normal``, recomputed when d's counts
+  change rather than at every draw); ``CEILING``, the highest value any action of d can have
+  (at its best rate, every response the best-rewarded one); scratch ``THETA_R``, ``THETA_N``
+  and ``DRAWN`` (the draw of d, and whether it was drawn), and ``ESTIMATE`` (the
+  ``(theta_R, theta_N)`` behind d's ``q``, so that an update recomputes only the difficulties
+  it moved);
+- ``stats[Question, 0, COMMIT]``: 1 + the action of the last draw, 0 when a new draw is due.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from pwdsim.errors import SettingsError
+from pwdsim.learners.posterior import gamma_constants, gamma_prepared
+from pwdsim.mdp import IRRELEVANT, NO_FOLLOW_UP, NO_RESPONSE, QUESTION, RELEVANT, STATES
+from pwdsim.vocab import DIFFICULTIES
+
+#: The responses to a follow-up, in the order of ``theta_d``.
+RESPONSES = (RELEVANT, IRRELEVANT, NO_RESPONSE)
+
+N_STATS = 26
+RATE, REWARD_NONE, REWARD, GAMMA_D, GAMMA_C = 3, 4, 5, 8, 11
+COMMIT, THETA_R, THETA_N, NORMAL, CEILING, DRAWN, ESTIMATE = 14, 15, 16, 17, 22, 23, 24
+
+#: How many joint draws the ordered sampler tries before projecting one onto the order.
+ORDER_TRIES = 8
+
+
+def grid(model) -> tuple[int, int, list[str]]:
+    """``(n_rates, n_difficulties, difficulties)`` of ``model``, which must be the paper's
+    one-step dialogue with its actions a rate-major grid of (rate, difficulty) pairs
+    (``SettingsError`` otherwise, naming ``thompson`` as the learner for other models)."""
+    if model is None or tuple(model.states) != STATES or model.start_state != QUESTION:
+        raise SettingsError(
+            "the structured Thompson samplers assume the paper's one-step dialogue (states "
+            f"{', '.join(STATES)}); use thompson for other models"
+        )
+    rates = list(dict.fromkeys(rate for rate, _ in model.actions))
+    difficulties = list(dict.fromkeys(d for _, d in model.actions))
+    if list(model.actions) != [(r, d) for r in rates for d in difficulties]:
+        raise SettingsError("the structured Thompson samplers need the actions as a rate-major "
+                            "grid of (rate, difficulty) pairs, as pwdsim.mdp.compile_model "
+                            "makes them")
+    return len(rates), len(difficulties), difficulties
+
+
+def check_difficulty_order(difficulties) -> None:
+    """Raise ``SettingsError`` unless ``difficulties`` run from easier to harder."""
+    ranks = [DIFFICULTIES.index(d) for d in difficulties]
+    if ranks != sorted(ranks):
+        raise SettingsError("thompson-ordered needs the difficulties listed from easier to "
+                            f"harder ({', '.join(DIFFICULTIES)}); the settings list "
+                            f"{', '.join(difficulties)}")
+
+
+def memory(prior: float, model) -> tuple[np.ndarray, np.ndarray]:
+    """The prior: ``stats`` (S, A, N_STATS) with ``prior`` for every response of every
+    difficulty (in row d) and the actions' known rates and rewards (from ``model``); ``q``
+    (S, A) the prior mean value of each action in Question (0 elsewhere)."""
+    stats = np.zeros((model.n_states, model.n_actions, N_STATS))
+    n_d = len(dict.fromkeys(d for _, d in model.actions))
+    row = stats[QUESTION]
+    row[:n_d, : len(RESPONSES)] = prior
+    row[:, RATE] = [rate for rate, _ in model.actions]
+    reward = np.asarray(model.reward)[QUESTION]
+    row[:, REWARD_NONE] = reward[:, NO_FOLLOW_UP]
+    row[:, REWARD:GAMMA_D] = reward[:, list(RESPONSES)]
+    refresh_constants(stats)
+    best_response = row[:, REWARD:GAMMA_D].max(axis=1)
+    ceiling = np.maximum(row[:, REWARD_NONE], best_response)  # linear in the rate: an end wins
+    for d in range(n_d):
+        row[d, CEILING] = ceiling[d::n_d].max()
+    row[:n_d, ESTIMATE] = row[:n_d, 0] / row[:n_d, : len(RESPONSES)].sum(axis=1)
+    row[:n_d, ESTIMATE + 1] = row[:n_d, 2] / row[:n_d, : len(RESPONSES)].sum(axis=1)
+    q = np.zeros((model.n_states, model.n_actions))
+    difficulty = np.arange(model.n_actions) % n_d
+    estimate = row[difficulty, ESTIMATE], row[difficulty, ESTIMATE + 1]
+    response = (estimate[0] * row[:, REWARD] + (1 - estimate[0] - estimate[1]) * row[:, REWARD + 1]
+                + estimate[1] * row[:, REWARD + 2])
+    q[QUESTION] = row[:, REWARD_NONE] + row[:, RATE] * (response - row[:, REWARD_NONE])
+    return q, stats
+
+
+def refresh_constants(stats: np.ndarray) -> None:
+    """Recompute, in place, the gamma constants of every Dirichlet parameter in ``stats`` and
+    the normal constants of every row (after setting parameters by hand)."""
+    d = np.maximum(stats[..., : len(RESPONSES)], 1.0) - 1.0 / 3.0
+    stats[..., GAMMA_D:GAMMA_C] = d
+    stats[..., GAMMA_C:COMMIT] = 1.0 / np.sqrt(9.0 * d)
+    for s in range(stats.shape[0]):
+        for row in range(stats.shape[1]):
+            if stats[s, row, : len(RESPONSES)].sum() > 0:
+                refresh_normal(stats, s, row)
+
+
+@njit(cache=True, inline="always")
+def refresh_normal(stats, s, d):
+    """Recompute difficulty ``d``'s normal approximation from its Dirichlet parameters: the
+    means of ``theta_R`` and ``theta_N``, the sd of ``theta_R``, and the regression slope and
+    residual sd of ``theta_N`` on it, from the Dirichlet's covariance ``(diag(m) - m m^T) /
+    (alpha_0 + 1)``."""
+    a_r = stats[s, d, 0]
+    a_n = stats[s, d, 2]
+    total = a_r + stats[s, d, 1] + a_n
+    m_r = a_r / total
+    m_n = a_n / total
+    scale = 1.0 / (total + 1.0)
+    var_r = m_r * (1.0 - m_r) * scale
+    var_n = m_n * (1.0 - m_n) * scale
+    sd_r = math.sqrt(var_r)
+    slope = -m_r * m_n * scale / sd_r if sd_r > 0.0 else 0.0  # cov / sd_r
+    stats[s, d, NORMAL] = m_r
+    stats[s, d, NORMAL + 1] = sd_r
+    stats[s, d, NORMAL + 2] = m_n
+    stats[s, d, NORMAL + 3] = slope
+    stats[s, d, NORMAL + 4] = math.sqrt(max(var_n - slope * slope, 0.0))
+
+
+@njit(cache=True, inline="always")
+def is_exact(stats, s, d, exact_below):
+    """Whether difficulty ``d``'s posterior has fewer than ``exact_below`` pseudo-counts."""
+    return stats[s, d, 0] + stats[s, d, 1] + stats[s, d, 2] < exact_below
+
+
+@njit(cache=True, inline="always")
+def draw_normal(stats, s, d, rng):
+    """A draw of difficulty ``d``'s ``(theta_R, theta_N)`` from the normal with its
+    Dirichlet's mean and covariance (two standard normals)."""
+    z_r = rng.standard_normal()
+    z_n = rng.standard_normal()
+    theta_r = stats[s, d, NORMAL] + stats[s, d, NORMAL + 1] * z_r
+    return theta_r, (stats[s, d, NORMAL + 2] + stats[s, d, NORMAL + 3] * z_r
+                     + stats[s, d, NORMAL + 4] * z_n)
+
+
+@njit(cache=True)
+def draw_exact(stats, s, d, rng):
+    """An exact draw of difficulty ``d``'s ``(theta_R, theta_N)``: three normalised gamma
+    variates. A function of its own, not inlined: inlined, its
+    acceptance loops made the normal draws beside them four times slower (measured: 110
+    against 27 ns for three normal draws)."""
+    x_r = gamma_prepared(rng, stats[s, d, 0], stats[s, d, GAMMA_D], stats[s, d, GAMMA_C])
+    x_i = gamma_prepared(rng, stats[s, d, 1], stats[s, d, GAMMA_D + 1], stats[s, d, GAMMA_C + 1])
+    x_n = gamma_prepared(rng, stats[s, d, 2], stats[s, d, GAMMA_D + 2], stats[s, d, GAMMA_C + 2])
+    x = x_r + x_i + x_n
+    return x_r / x, x_n / x
+
+
+@njit(cache=True, inline="always")
+def is_ordered(stats, s, n_d):
+    """Whether, among the difficulties drawn (``DRAWN``), ``theta_R`` never rises and
+    ``theta_N`` never falls with difficulty."""
+    previous = -1
+    for d in range(n_d):
+        if stats[s, d, DRAWN] == 0.0:
+            continue
+        if previous >= 0 and (stats[s, d, THETA_R] > stats[s, previous, THETA_R]
+                              or stats[s, d, THETA_N] < stats[s, previous, THETA_N]):
+            return False
+        previous = d
+    return True
+
+
+@njit(cache=True, inline="always")
+def isotonic(stats, s, n_d, col, sign):
+    """Weighted isotonic regression of ``stats[s, :n_d, col]`` in place, by pooling adjacent
+    violators: non-decreasing in d for ``sign = 1``, non-increasing for ``sign = -1``; each
+    difficulty weighs its pseudo-counts (its posterior's precision, up to a constant). There
+    are at most three difficulties (``pwdsim.vocab.DIFFICULTIES``), so the pooling is written
+    out for them, in registers. Returns whether it pooled any."""
+    if n_d < 2:
+        return False
+    x0 = sign * stats[s, 0, col]
+    x1 = sign * stats[s, 1, col]
+    x2 = sign * stats[s, 2, col] if n_d == 3 else math.inf
+    if x0 <= x1 <= x2:
+        return False
+    w0 = stats[s, 0, 0] + stats[s, 0, 1] + stats[s, 0, 2]
+    w1 = stats[s, 1, 0] + stats[s, 1, 1] + stats[s, 1, 2]
+    w2 = stats[s, 2, 0] + stats[s, 2, 1] + stats[s, 2, 2] if n_d == 3 else 0.0
+    if x0 > x1:
+        x0 = x1 = (w0 * x0 + w1 * x1) / (w0 + w1)
+        if x1 > x2:
+            x0 = x1 = x2 = (w0 * x0 + w1 * x1 + w2 * x2) / (w0 + w1 + w2)
+    else:  # x1 > x2
+        x1 = x2 = (w1 * x1 + w2 * x2) / (w1 + w2)
+        if x0 > x1:
+            x0 = x1 = x2 = (w0 * x0 + (w1 + w2) * x1) / (w0 + w1 + w2)
+    stats[s, 0, col] = sign * x0
+    stats[s, 1, col] = sign * x1
+    if n_d == 3:
+        stats[s, 2, col] = sign * x2
+    return True
+
+
+@njit(cache=True, inline="always")
+def response_value(stats, s, d, theta_r, theta_n):
+    """The expected reward of a response to a question of difficulty ``d`` under ``(theta_R,
+    theta_N)``: ``theta_R R_R + theta_I R_I + theta_N R_N``, ``theta_I = 1 - theta_R -
+    theta_N``. (A response's reward depends on the difficulty only: row d's serve every rate.)"""
+    return (theta_r * stats[s, d, REWARD] + (1.0 - theta_r - theta_n) * stats[s, d, REWARD + 1]
+            + theta_n * stats[s, d, REWARD + 2])
+
+
+@njit(cache=True, inline="always")
+def action_value(stats, s, a, response):
+    """Action a's value when a response is worth ``response``: ``(1 - rate) R_NF + rate *
+    response``."""
+    none = stats[s, a, REWARD_NONE]
+    return none + stats[s, a, RATE] * (response - none)
+
+
+@njit(cache=True, inline="always")
+def best_of(stats, s, n_rates, n_d, d, theta_r, theta_n, best, choice):
+    """``(best, choice)`` after considering every rate of difficulty ``d`` under the draw
+    ``(theta_r, theta_n)``: the highest value, and the lowest action index of any tie."""
+    response = response_value(stats, s, d, theta_r, theta_n)
+    for k in range(n_rates):
+        a = k * n_d + d
+        v = action_value(stats, s, a, response)
+        if v > best or (v == best and a < choice):
+            best = v
+            choice = a
+    return best, choice
+
+
+@njit(cache=True, inline="always")
+def select(stats, s, n_rates, n_d, exact_below, ordered, rng):
+    """The action of the last draw if no response has come since, else of a new draw: the
+    action of highest value under it, the lowest index of any ties.
+
+    Unordered, the difficulties drawn from their normal approximation come first; one whose
+    posterior is drawn exactly is drawn only if its ``CEILING`` (its best value under any
+    response probabilities) exceeds the best value so far, since otherwise it cannot be
+    chosen: the same choice, without its three gamma variates (a rarely asked difficulty,
+    whose small posterior is drawn exactly, is often out of reach).
+
+    ``ordered``: a joint draw, accepted when in the difficulty order, by up to
+    ``ORDER_TRIES`` tries, the last drawing every difficulty and projected onto the order if
+    it is not. Difficulties out of reach of the normal draws are skipped as above and the
+    order is checked among those drawn: this leaves out how a skipped difficulty's order
+    constraint would have reweighted the others, which is slight because its posterior is
+    wide (few responses) where theirs are narrow; it saves the many tries such a wide
+    posterior takes to land in order (measured on moderate/high: from 19.8 to ... times
+    Q-learning's time per episode).
+    """
+    kept = stats[s, 0, COMMIT]
+    if kept > 0.0:
+        return int(kept) - 1
+    best = -math.inf
+    choice = 0
+    if ordered:
+        for attempt in range(ORDER_TRIES):
+            last = attempt == ORDER_TRIES - 1
+            best = -math.inf
+            choice = 0
+            for d in range(n_d):
+                stats[s, d, DRAWN] = 0.0
+                if not is_exact(stats, s, d, exact_below):
+                    theta_r, theta_n = draw_normal(stats, s, d, rng)
+                    stats[s, d, THETA_R] = theta_r
+                    stats[s, d, THETA_N] = theta_n
+                    stats[s, d, DRAWN] = 1.0
+                    best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n, best, choice)
+            for d in range(n_d):
+                if is_exact(stats, s, d, exact_below) and (last or stats[s, d, CEILING] >= best):
+                    theta_r, theta_n = draw_exact(stats, s, d, rng)
+                    stats[s, d, THETA_R] = theta_r
+                    stats[s, d, THETA_N] = theta_n
+                    stats[s, d, DRAWN] = 1.0
+                    best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n, best, choice)
+            if is_ordered(stats, s, n_d):
+                break
+            if last:
+                isotonic(stats, s, n_d, THETA_R, -1.0)
+                isotonic(stats, s, n_d, THETA_N, 1.0)
+                best = -math.inf
+                for d in range(n_d):
+                    best, choice = best_of(stats, s, n_rates, n_d, d, stats[s, d, THETA_R],
+                                           stats[s, d, THETA_N], best, choice)
+    else:
+        for d in range(n_d):
+            if not is_exact(stats, s, d, exact_below):
+                theta_r, theta_n = draw_normal(stats, s, d, rng)
+                best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n, best, choice)
+        for d in range(n_d):
+            if is_exact(stats, s, d, exact_below) and stats[s, d, CEILING] >= best:
+                theta_r, theta_n = draw_exact(stats, s, d, rng)
+                best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n, best, choice)
+    stats[s, 0, COMMIT] = choice + 1.0
+    return choice
+
+
+@njit(cache=True, inline="always")
+def update(q, stats, s, a, s2, n_rates, n_d, exact_below, ordered):
+    """Count the response ``s2`` (if there was a follow-up) in the posterior of a's difficulty,
+    call for a new draw, and set ``q`` to the posterior mean values (``ordered``: of the
+    isotonic regression of the means, for every difficulty); returns the sum of the changes
+    to ``q``."""
+    if s2 == RELEVANT:
+        o = 0
+    elif s2 == IRRELEVANT:
+        o = 1
+    elif s2 == NO_RESPONSE:
+        o = 2
+    else:
+        return 0.0
+    stats[s, 0, COMMIT] = 0.0
+    d = a % n_d
+    stats[s, d, o] += 1.0
+    if is_exact(stats, s, d, exact_below):
+        stats[s, d, GAMMA_D + o], stats[s, d, GAMMA_C + o] = gamma_constants(stats[s, d, o])
+    else:  # (the gamma constants are only read below exact_below, which counts never recross)
+        refresh_normal(stats, s, d)
+    for e in range(n_d):  # the posterior means
+        if ordered or e == d:
+            total = stats[s, e, 0] + stats[s, e, 1] + stats[s, e, 2]
+            stats[s, e, THETA_R] = stats[s, e, 0] / total
+            stats[s, e, THETA_N] = stats[s, e, 2] / total
+    if ordered:
+        isotonic(stats, s, n_d, THETA_R, -1.0)
+        isotonic(stats, s, n_d, THETA_N, 1.0)
+    change = 0.0
+    for e in range(n_d):
+        theta_r = stats[s, e, THETA_R]
+        theta_n = stats[s, e, THETA_N]
+        if (e != d and not ordered) or (theta_r == stats[s, e, ESTIMATE]
+                                        and theta_n == stats[s, e, ESTIMATE + 1]):
+            continue  # its estimate, and so its actions' q, did not move
+        stats[s, e, ESTIMATE] = theta_r
+        stats[s, e, ESTIMATE + 1] = theta_n
+        response = response_value(stats, s, e, theta_r, theta_n)
+        for k in range(n_rates):
+            b = k * n_d + e
+            value = action_value(stats, s, b, response)
+            change += value - q[s, b]
+            q[s, b] = value
+    return change

@@ -1,0 +1,236 @@
+"""The structured Thompson samplers' draws, and the ordered sampler: its estimate by hand, its
+draws against the restricted posterior, its assumption and what happens when it fails.
+
+Statistical tests compare a share of n draws with a reference share estimated from n draws of
+numpy's own samplers: both binomial, so they must agree within Z standard errors of the
+difference, ``Z sqrt(2 p (1 - p) / n)``, at a false-alarm rate of 1e-4 per test (as in
+``test_learners``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numba import njit
+from scipy import stats as scipy_stats
+
+import pwdsim
+from pwdsim.errors import SettingsError
+from pwdsim.learners import responses, thompson_ordered, thompson_structured
+from pwdsim.mdp import QUESTION, compile_model
+from pwdsim.profile import Profile
+from pwdsim.replicas import make_job, run_chunk
+from pwdsim.settings import Settings
+
+FALSE_ALARM = 1e-4
+Z = scipy_stats.norm.ppf(1 - FALSE_ALARM / 2)
+N_DRAWS = 20_000
+VALUES = np.array([1.0, 2.0, 3.0])  # the paper's difficulty values: E, M, D
+
+
+def _job(agent, **overrides):
+    settings = Settings(agent=agent, **overrides)
+    model = compile_model(pwdsim.load_profile("moderate"), "high", settings)
+    return model, make_job(model, settings)
+
+
+def _with_posteriors(job, alphas):
+    """The job's prior memory with difficulty d's Dirichlet parameters set to ``alphas[d]``."""
+    q, memory = job.q0.copy(), job.stats0.copy()
+    memory[QUESTION, :3, :3] = alphas
+    responses.refresh_constants(memory)
+    return q, memory
+
+
+def _choices(module, job, q, memory, seed):
+    """``N_DRAWS`` fresh decisions of ``module`` (the commitment cleared before each)."""
+    rng = np.random.default_rng(seed)
+    out = np.empty(N_DRAWS, dtype=np.int64)
+    for i in range(N_DRAWS):
+        memory[QUESTION, 0, responses.COMMIT] = 0.0
+        out[i] = module.select(q, memory, QUESTION, job.params, rng)
+    return out
+
+
+def _values(theta, model):
+    """Action values (n, A) of response draws ``theta`` (n, 3, 3) over (RR, IR, NR)."""
+    rewards = np.stack([VALUES, np.full(3, 0.5), -0.2 * VALUES], axis=1)  # (3 difficulties, 3)
+    response = (theta * rewards).sum(axis=2)  # (n, 3)
+    rates = np.array([rate for rate, _ in model.actions])
+    return rates * response[:, np.arange(len(rates)) % 3]
+
+
+def _agree(share, reference):
+    p = max(min(reference, 1 - 1 / N_DRAWS), 1 / N_DRAWS)
+    return abs(share - reference) < Z * math.sqrt(2 * p * (1 - p) / N_DRAWS)
+
+
+# ---- the ordered estimate and update, by hand ----------------------------------------------
+
+
+def test_ordered_estimate_is_the_isotonic_regression_of_the_means():
+    """Ten no-responses to easy questions and one relevant response to a moderate one (prior
+    1): the posterior means of theta_R are 1/13, 2/4, 1/3 for E, M, D, which rise with
+    difficulty; pooling them weighted by pseudo-counts (13, 4, 3) gives (1 + 2 + 1) / 20 = 0.2
+    for all three. theta_N: 11/13, 1/4, 1/3 fall, and pool to (11 + 1 + 1) / 20 = 0.65. So
+    theta_I = 0.15 and Q(rate, d) = rate (0.2 v + 0.15 * 0.5 - 0.65 * 0.2 v) = rate (0.07 v +
+    0.075), for v = 1, 2, 3. The changes reported sum to the change of Q."""
+    model, job = _job("thompson-ordered")
+    q, memory = job.q0.copy(), job.stats0.copy()
+    total = 0.0
+    for _ in range(10):
+        total += thompson_ordered.update(q, memory, QUESTION, 0, 0.0, 4, True, job.params)
+    total += thompson_ordered.update(q, memory, QUESTION, 7, 0.0, 2, True, job.params)
+    assert memory[QUESTION, :3, :3].tolist() == [[1, 1, 11], [2, 1, 1], [1, 1, 1]]
+    rates = np.array([rate for rate, _ in model.actions])
+    expected = rates * (0.07 * VALUES[np.arange(12) % 3] + 0.075)
+    np.testing.assert_allclose(q[QUESTION], expected, rtol=1e-12)
+    assert total == pytest.approx((q - job.q0).sum())
+
+
+def test_structured_estimate_is_the_posterior_mean_without_the_order():
+    """The same responses to thompson-structured: each difficulty keeps its own posterior
+    mean, (1 - 0.2 * 11) / 13 per easy question asked, and the difficult ones the prior's."""
+    model, job = _job("thompson-structured")
+    q, memory = job.q0.copy(), job.stats0.copy()
+    for _ in range(10):
+        thompson_structured.update(q, memory, QUESTION, 0, 0.0, 4, True, job.params)
+    thompson_structured.update(q, memory, QUESTION, 7, 0.0, 2, True, job.params)
+    assert q[QUESTION, 9] == pytest.approx((1 + 0.5 - 0.2 * 11) / 13)
+    assert q[QUESTION, 10] == pytest.approx((2 * 2 + 0.5 - 0.4) / 4)
+    assert q[QUESTION, 11] == job.q0[QUESTION, 11]
+
+
+@pytest.mark.parametrize("module", [thompson_structured, thompson_ordered])
+def test_a_draw_is_kept_until_a_response_arrives(module):
+    """No follow-up teaches nothing, so the action of the last draw stands (and no random
+    number is drawn); a response calls for a new draw."""
+    model, job = _job(module.__name__.rsplit(".", 1)[1].replace("_", "-"))
+    q, memory = job.q0.copy(), job.stats0.copy()
+    rng = np.random.default_rng(5)
+    a = module.select(q, memory, QUESTION, job.params, rng)
+    state = rng.bit_generator.state
+    module.update(q, memory, QUESTION, a, 0.0, 1, True, job.params)  # NF
+    assert module.select(q, memory, QUESTION, job.params, rng) == a
+    assert rng.bit_generator.state == state
+    module.update(q, memory, QUESTION, a, 0.0, 4, True, job.params)  # a response
+    assert memory[QUESTION, 0, responses.COMMIT] == 0.0
+    module.select(q, memory, QUESTION, job.params, rng)
+    assert rng.bit_generator.state != state
+
+
+# ---- the draws ------------------------------------------------------------------------------
+
+
+@njit
+def _normal_draws(memory, d, n, rng):
+    out = np.empty((n, 2))
+    for i in range(n):
+        out[i] = responses.draw_normal(memory, QUESTION, d, rng)
+    return out
+
+
+def test_normal_draws_have_the_dirichlet_mean_and_covariance():
+    """From ``thompson_exact_below`` pseudo-counts on, (theta_R, theta_N) is drawn from the
+    normal with the Dirichlet's mean alpha / alpha_0 and covariance (diag(m) - m m^T) /
+    (alpha_0 + 1). Each sample mean is within Z standard errors, sqrt(var / n), and each
+    sample covariance within Z sqrt((var_i var_j + cov^2) / n) (the normal's)."""
+    model, job = _job("thompson-structured")
+    alpha = np.array([30.0, 12.0, 18.0])
+    _, memory = _with_posteriors(job, [alpha, alpha, alpha])
+    n = 200_000
+    draws = _normal_draws(memory, 1, n, np.random.default_rng(2))
+    m = alpha[[0, 2]] / alpha.sum()
+    cov = (np.diag(m) - np.outer(m, m)) / (alpha.sum() + 1)
+    cov[0, 1] = cov[1, 0] = -m[0] * m[1] / (alpha.sum() + 1)
+    assert (np.abs(draws.mean(axis=0) - m) < Z * np.sqrt(np.diag(cov) / n)).all()
+    sample = np.cov(draws.T)
+    tolerance = Z * np.sqrt((np.outer(np.diag(cov), np.diag(cov)) + cov ** 2) / n)
+    assert (np.abs(sample - cov) < tolerance).all()
+
+
+def test_structured_choices_are_those_of_drawing_every_difficulty():
+    """Easy questions below 50 pseudo-counts (drawn exactly, three gamma variates), moderate
+    and difficult ones above (normal draws). The sampler skips the easy draw whenever the
+    others' best value is above anything an easy question can be worth (1); its choices must
+    be those of drawing everything: numpy's Dirichlet for easy, the normal for the others."""
+    model, job = _job("thompson-structured")
+    alphas = np.array([[3.0, 2.0, 2.0], [90.0, 20.0, 90.0], [60.0, 40.0, 100.0]])
+    q, memory = _with_posteriors(job, alphas)
+    chosen = _choices(thompson_structured, job, q, memory, seed=7)
+    rng = np.random.default_rng(8)
+    theta = np.empty((N_DRAWS, 3, 3))
+    theta[:, 0] = rng.dirichlet(alphas[0], N_DRAWS)
+    for d in (1, 2):
+        c = memory[QUESTION, d, responses.NORMAL:responses.NORMAL + 5]
+        z = rng.standard_normal((N_DRAWS, 2))
+        r, nr = c[0] + c[1] * z[:, 0], c[2] + c[3] * z[:, 0] + c[4] * z[:, 1]
+        theta[:, d] = np.stack([r, 1 - r - nr, nr], axis=1)
+    reference = _values(theta, model).argmax(axis=1)
+    easy = lambda a: (a % 3 == 0).mean()  # noqa: E731
+    assert 0.05 < easy(reference) < 0.95  # the easy draw matters in this case
+    for share in (easy, lambda a: (a == 10).mean(), lambda a: (a == 11).mean()):
+        assert _agree(share(chosen), share(reference))
+
+
+def test_ordered_draws_are_draws_of_the_posterior_restricted_to_the_order():
+    """Every difficulty below 50 pseudo-counts: a decision draws all three exactly and accepts
+    them when theta_R falls and theta_N rises with difficulty. The share of decisions for
+    [1.0, D] must be that of numpy's Dirichlet draws kept when in order (and the restriction
+    must matter here: without it the share is many standard errors away). Where all 8 tries
+    fail, the last is projected onto the order instead, which moves the share by less than
+    (1 - acceptance)^8 = 0.004, against a tolerance of 0.019."""
+    model, job = _job("thompson-ordered")
+    alphas = np.array([[20.0, 4.0, 4.0], [10.0, 4.0, 6.0], [9.0, 3.0, 9.0]])
+    q, memory = _with_posteriors(job, alphas)
+    chosen = _choices(thompson_ordered, job, q, memory, seed=9)
+    rng = np.random.default_rng(10)
+    theta = np.stack([rng.dirichlet(a, 8 * N_DRAWS) for a in alphas], axis=1)
+    ordered = ((np.diff(theta[:, :, 0], axis=1) <= 0) & (np.diff(theta[:, :, 2], axis=1) >= 0)).all(axis=1)
+    assert ordered.mean() > 0.5  # all 8 tries fail in under 1 decision in 250: a bias < 0.004
+    restricted = _values(theta[ordered][:N_DRAWS], model).argmax(axis=1)
+    free = _values(theta[:N_DRAWS], model).argmax(axis=1)
+    p_restricted, p_free = (restricted == 11).mean(), (free == 11).mean()
+    assert not _agree(p_free, p_restricted)
+    assert _agree((chosen == 11).mean(), p_restricted)
+
+
+# ---- the ordered sampler's assumption, and what happens when it fails -----------------------
+
+
+def _contrary_person() -> Profile:
+    """Someone who answers 65% of easy questions, leaves 85% of moderate ones unanswered, yet
+    talks about difficult ones (off the point, 90% irrelevant, never silent): against the
+    difficulty order, which the profile waives. Q*(1.0, D) = 0.3 + 0.45 = 0.75 is optimal;
+    Q*(1.0, E) = 0.6 + 0.025 - 0.07 = 0.555 next."""
+    rows = {"easy": {"relevant": 0.6, "irrelevant": 0.05},
+            "moderate": {"relevant": 0.05, "irrelevant": 0.1},
+            "difficult": {"relevant": 0.1, "irrelevant": 0.9}}
+    return Profile.model_validate({
+        "name": "contrary", "cognition": "mci", "responses": {"high": rows},
+        "waivers": {"difficulty-order": "talks about open questions, not about yes/no ones"},
+    })
+
+
+def test_ordered_sampler_is_fooled_when_a_person_breaks_the_difficulty_order():
+    """The ordered sampler believes that difficult questions go unanswered at least as often
+    as moderate ones, so what it learns of the unanswered moderate questions caps what it
+    expects of difficult ones; for this person the cap is wrong, and it settles on [1.0, E]
+    in most replicas (70% of 400 in a trial run: here at least 40% of 40 is asked, 4 sd below
+    that), while thompson-structured, which does not assume the order, finds [1.0, D] in
+    every one (400 of 400 in the same trial)."""
+    settings = Settings(seeds=40, epochs=40)
+    model = compile_model(_contrary_person(), "high", settings)
+    optimal = model.actions.index((1.0, "difficult"))
+    runs = {agent: run_chunk(make_job(model, settings.model_copy(update={"agent": agent})), 0, 40)
+            for agent in ("thompson-ordered", "thompson-structured")}
+    assert (runs["thompson-ordered"].final_action != optimal).mean() >= 0.4
+    assert (runs["thompson-structured"].final_action == optimal).all()
+
+
+def test_ordered_sampler_refuses_difficulties_out_of_order():
+    settings = Settings(agent="thompson-ordered", difficulties=("moderate", "easy"))
+    model = compile_model(pwdsim.load_profile("mci"), "high", settings)
+    with pytest.raises(SettingsError, match="from easier to harder"):
+        make_job(model, settings)
