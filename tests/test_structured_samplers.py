@@ -217,15 +217,15 @@ def test_ordered_sampler_is_fooled_when_a_person_breaks_the_difficulty_order():
     """The ordered sampler believes that difficult questions go unanswered at least as often
     as moderate ones, so what it learns of the unanswered moderate questions caps what it
     expects of difficult ones; for this person the cap is wrong, and it settles on [1.0, E]
-    in most replicas (70% of 400 in a trial run: here at least 40% of 40 is asked, 4 sd below
-    that), while thompson-structured, which does not assume the order, finds [1.0, D] in
-    every one (400 of 400 in the same trial)."""
+    (in 400 of 400 replicas in a trial run; here 90% of 40 is asked), while
+    thompson-structured, which does not assume the order, finds [1.0, D] in every one (400 of
+    400 in the same trial)."""
     settings = Settings(seeds=40, epochs=40)
     model = compile_model(_contrary_person(), "high", settings)
     optimal = model.actions.index((1.0, "difficult"))
     runs = {agent: run_chunk(make_job(model, settings.model_copy(update={"agent": agent})), 0, 40)
             for agent in ("thompson-ordered", "thompson-structured")}
-    assert (runs["thompson-ordered"].final_action != optimal).mean() >= 0.4
+    assert (runs["thompson-ordered"].final_action != optimal).mean() >= 0.9
     assert (runs["thompson-structured"].final_action == optimal).all()
 
 

@@ -12,8 +12,8 @@ learner never has to ask one to find that out.
 **It fails when a person breaks the order** (a profile that waives ``difficulty-order``: say
 someone who leaves moderate questions unanswered but talks about difficult ones): what it
 learns of the easier question caps what it expects of the harder one, and it can settle on
-the wrong question. A test builds such a person: it ends wrong in 70% of replicas, where
-``thompson-structured`` is right in all. It also
+the wrong question. A test builds such a person: it ends wrong in every replica of a trial of
+400, where ``thompson-structured`` is right in every one. It also
 inherits ``thompson-structured``'s failure when responses depend on the rate.
 
 Prior: independent ``Dirichlet(alpha0, alpha0, alpha0)`` per difficulty (``alpha0 =
