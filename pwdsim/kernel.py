@@ -6,17 +6,52 @@ state is not terminal, the learner selects an action, the next state is drawn fr
 assumes one step or one kind of learner; every random draw comes from the generator passed in.
 This module imports numba; only the engine imports it, and only when a run simulates.
 
-numba checks this file's timestamp only to decide whether its on-disk cache is stale; the
-learners are inlined here, so after editing a learner module touch this file (or delete the
-``*.nbi``/``*.nbc`` files) to recompile.
+numba checks this file's timestamp only to decide whether its on-disk cache is stale, but
+the learners are inlined here: ``drop_stale_cache`` (run at import) deletes this module's
+cached machine code when the learners' sources have changed since it was written, so an
+edited learner is never run from an old compilation.
 """
 
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
+
 import numpy as np
 from numba import njit
 
+from pwdsim import learners
 from pwdsim.learners import dispatch
+
+#: Where the fingerprint of the sources inlined into the cached kernel is kept, in its cache.
+FINGERPRINT = "kernel.inlined.sha256"
+
+
+def drop_stale_cache(cache_dir: Path, sources: list[Path], prefix: str = "kernel.") -> bool:
+    """Delete the cached ``prefix*.nbi``/``.nbc`` files in ``cache_dir`` unless the
+    fingerprint stored beside them is that of ``sources`` (their bytes, in order), then store
+    it; returns whether anything was deleted. Never raises for the file system: a cache that
+    cannot be read or written is left to numba (which then recompiles or does not cache)."""
+    digest = hashlib.sha256()
+    for path in sources:
+        digest.update(path.read_bytes())
+    stamp = digest.hexdigest()
+    marker = cache_dir / FINGERPRINT
+    try:
+        if marker.read_text() == stamp:
+            return False
+    except OSError:
+        pass
+    dropped = False
+    try:
+        for path in [*cache_dir.glob(prefix + "*.nbi"), *cache_dir.glob(prefix + "*.nbc")]:
+            path.unlink()
+            dropped = True
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        marker.write_text(stamp)
+    except OSError:
+        pass
+    return dropped
 
 
 @njit(cache=True, inline="always")
@@ -105,3 +140,17 @@ def count_outcomes(cum, s, a, n, rng, counts):
     adding them to ``counts`` (S,) int64. ``cum``: (S, A, S). For testing the sampler."""
     for _ in range(n):
         counts[sample_next(cum, s, a, rng.random())] += 1
+
+
+def _inlined_sources() -> list[Path]:
+    """The learner modules compiled into ``run_epochs`` (the whole ``pwdsim.learners``
+    package), in a stable order."""
+    return sorted(Path(learners.__file__).parent.glob("*.py"))
+
+
+try:  # numba's cache location is not public API; without it, fall back to numba's own check
+    _cache_dir = Path(run_epochs._cache._cache_path)
+except AttributeError:  # pragma: no cover - a numba that keeps its cache elsewhere
+    _cache_dir = None
+if _cache_dir is not None:
+    drop_stale_cache(_cache_dir, _inlined_sources())

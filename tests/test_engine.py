@@ -203,3 +203,31 @@ def test_learner_invariants(case):
     assert total == pytest.approx(run.q.sum(), abs=1e-12 * scale)
     assert (run.curves["sum_abs_updates"] >= np.abs(run.curves["sum_updates"])).all()
     assert (run.greedy >= 0).all() and (run.greedy < model.n_actions).all()
+
+
+def test_a_learner_edit_drops_the_cached_kernel(tmp_path):
+    """numba checks only kernel.py's timestamp, but the learners are compiled into the kernel:
+    the cache is dropped when their sources change, and kept when they do not."""
+    from pwdsim.kernel import FINGERPRINT, drop_stale_cache
+
+    source = tmp_path / "learner.py"
+    source.write_text("x = 1\n")
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    cached = [cache / "kernel.run_epochs-42.py311.nbi", cache / "kernel.run_epochs-42.py311.1.nbc"]
+    other = cache / "mdp.cumulative-9.py311.nbi"
+    for path in [*cached, other]:
+        path.write_bytes(b"machine code")
+    assert drop_stale_cache(cache, [source])  # no fingerprint yet: dropped
+    assert not any(p.exists() for p in cached) and other.exists()
+    assert (cache / FINGERPRINT).exists()
+    for path in cached:
+        path.write_bytes(b"machine code")
+    assert not drop_stale_cache(cache, [source])  # unchanged sources: kept
+    assert all(p.exists() for p in cached)
+    source.write_text("x = 2\n")
+    assert drop_stale_cache(cache, [source])  # an edited learner: dropped
+    assert not any(p.exists() for p in cached)
+    unwritable = tmp_path / "file"
+    unwritable.write_text("")
+    assert drop_stale_cache(unwritable / "cache", [source]) is False  # never raises
