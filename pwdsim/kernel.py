@@ -6,10 +6,11 @@ state is not terminal, the learner selects an action, the next state is drawn fr
 assumes one step or one kind of learner; every random draw comes from the generator passed in.
 This module imports numba; only the engine imports it, and only when a run simulates.
 
-numba checks this file's timestamp only to decide whether its on-disk cache is stale, but
-the learners are inlined here: ``drop_stale_cache`` (run at import) deletes this module's
-cached machine code when the learners' sources have changed since it was written, so an
-edited learner is never run from an old compilation.
+numba checks each function's own file's timestamp only to decide whether its on-disk cache is
+stale, but the learners are inlined here, and their helpers call one another across modules:
+``drop_stale_cache`` (run at import) deletes the cached machine code of this module and of
+the learners when any of their sources has changed since it was written, so an edited learner
+is never run from an old compilation.
 """
 
 from __future__ import annotations
@@ -20,37 +21,38 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from pwdsim import learners
 from pwdsim.learners import dispatch
 
-#: Where the fingerprint of the sources inlined into the cached kernel is kept, in its cache.
-FINGERPRINT = "kernel.inlined.sha256"
+#: The file, in each cache folder, holding the fingerprint of the sources its code was built from.
+FINGERPRINT = "pwdsim-sources.sha256"
 
 
-def drop_stale_cache(cache_dir: Path, sources: list[Path], prefix: str = "kernel.") -> bool:
-    """Delete the cached ``prefix*.nbi``/``.nbc`` files in ``cache_dir`` unless the
-    fingerprint stored beside them is that of ``sources`` (their bytes, in order), then store
-    it; returns whether anything was deleted. Never raises for the file system: a cache that
-    cannot be read or written is left to numba (which then recompiles or does not cache)."""
+def drop_stale_cache(cache_dirs: list[Path], sources: list[Path]) -> bool:
+    """Delete every cached ``*.nbi``/``*.nbc`` file in ``cache_dirs`` unless the fingerprint
+    stored in each is that of ``sources`` (their bytes, in order), then store it; returns
+    whether anything was deleted. Never raises for the file system or a damaged fingerprint:
+    a cache that cannot be read or written is left to numba (which then recompiles or does
+    not cache)."""
     digest = hashlib.sha256()
     for path in sources:
         digest.update(path.read_bytes())
-    stamp = digest.hexdigest()
-    marker = cache_dir / FINGERPRINT
-    try:
-        if marker.read_text() == stamp:
-            return False
-    except OSError:
-        pass
+    stamp = digest.hexdigest().encode()
     dropped = False
-    try:
-        for path in [*cache_dir.glob(prefix + "*.nbi"), *cache_dir.glob(prefix + "*.nbc")]:
-            path.unlink()
-            dropped = True
-        cache_dir.mkdir(parents=True, exist_ok=True)
-        marker.write_text(stamp)
-    except OSError:
-        pass
+    for cache_dir in cache_dirs:
+        marker = cache_dir / FINGERPRINT
+        try:
+            if marker.read_bytes() == stamp:
+                continue
+        except OSError:
+            pass
+        try:
+            for path in [*cache_dir.glob("*.nbi"), *cache_dir.glob("*.nbc")]:
+                path.unlink()
+                dropped = True
+            cache_dir.mkdir(parents=True, exist_ok=True)
+            marker.write_bytes(stamp)
+        except OSError:
+            pass
     return dropped
 
 
@@ -142,15 +144,23 @@ def count_outcomes(cum, s, a, n, rng, counts):
         counts[sample_next(cum, s, a, rng.random())] += 1
 
 
-def _inlined_sources() -> list[Path]:
-    """The learner modules compiled into ``run_epochs`` (the whole ``pwdsim.learners``
-    package), in a stable order."""
-    return sorted(Path(learners.__file__).parent.glob("*.py"))
+def _compiled_sources() -> list[Path]:
+    """The sources whose code numba compiles into this kernel or caches beside it: the whole
+    ``pwdsim.learners`` package and the modules whose constants it freezes in (``pwdsim.mdp``,
+    ``pwdsim.vocab``), in a stable order."""
+    package = Path(__file__).parent
+    return [*sorted((package / "learners").glob("*.py")), package / "mdp.py", package / "vocab.py"]
 
 
-try:  # numba's cache location is not public API; without it, fall back to numba's own check
-    _cache_dir = Path(run_epochs._cache._cache_path)
-except AttributeError:  # pragma: no cover - a numba that keeps its cache elsewhere
-    _cache_dir = None
-if _cache_dir is not None:
-    drop_stale_cache(_cache_dir, _inlined_sources())
+def _cache_dirs() -> list[Path]:
+    """The cache folders of this module's and the learners' compiled functions (numba's cache
+    location is not public API: without it, numba's own timestamp check is all there is)."""
+    from pwdsim.learners import posterior
+
+    try:
+        return [Path(run_epochs._cache._cache_path), Path(posterior.gamma_variate._cache._cache_path)]
+    except AttributeError:  # pragma: no cover - a numba that keeps its cache elsewhere
+        return []
+
+
+drop_stale_cache(_cache_dirs(), _compiled_sources())

@@ -205,29 +205,34 @@ def test_learner_invariants(case):
     assert (run.greedy >= 0).all() and (run.greedy < model.n_actions).all()
 
 
-def test_a_learner_edit_drops_the_cached_kernel(tmp_path):
-    """numba checks only kernel.py's timestamp, but the learners are compiled into the kernel:
-    the cache is dropped when their sources change, and kept when they do not."""
+def test_a_learner_edit_drops_the_cached_code(tmp_path):
+    """numba checks only each function's own file, but the learners are compiled into the
+    kernel and call one another: every cache folder is dropped when the sources change, and
+    kept when they do not; a damaged fingerprint or an unwritable folder raises nothing."""
     from pwdsim.kernel import FINGERPRINT, drop_stale_cache
 
     source = tmp_path / "learner.py"
     source.write_text("x = 1\n")
-    cache = tmp_path / "cache"
-    cache.mkdir()
-    cached = [cache / "kernel.run_epochs-42.py311.nbi", cache / "kernel.run_epochs-42.py311.1.nbc"]
-    other = cache / "mdp.cumulative-9.py311.nbi"
+    folders = [tmp_path / "pwdsim", tmp_path / "learners"]
+    cached = []
+    for folder in folders:
+        folder.mkdir()
+        cached += [folder / "kernel.run_epochs-42.py311.nbi", folder / "posterior.g-9.py311.1.nbc"]
+    other = folders[0] / "notes.txt"
     for path in [*cached, other]:
         path.write_bytes(b"machine code")
-    assert drop_stale_cache(cache, [source])  # no fingerprint yet: dropped
+    assert drop_stale_cache(folders, [source])  # no fingerprint yet: dropped
     assert not any(p.exists() for p in cached) and other.exists()
-    assert (cache / FINGERPRINT).exists()
+    assert all((folder / FINGERPRINT).exists() for folder in folders)
     for path in cached:
         path.write_bytes(b"machine code")
-    assert not drop_stale_cache(cache, [source])  # unchanged sources: kept
+    assert not drop_stale_cache(folders, [source])  # unchanged sources: kept
     assert all(p.exists() for p in cached)
     source.write_text("x = 2\n")
-    assert drop_stale_cache(cache, [source])  # an edited learner: dropped
+    assert drop_stale_cache(folders, [source])  # an edited learner: dropped everywhere
     assert not any(p.exists() for p in cached)
+    (folders[0] / FINGERPRINT).write_bytes(b"\xff\xfe not text")
+    assert not drop_stale_cache(folders, [source])  # damaged: rewritten, nothing to drop
     unwritable = tmp_path / "file"
     unwritable.write_text("")
-    assert drop_stale_cache(unwritable / "cache", [source]) is False  # never raises
+    assert drop_stale_cache([unwritable / "cache"], [source]) is False

@@ -89,6 +89,22 @@ def test_ordered_estimate_is_the_isotonic_regression_of_the_means():
     assert total == pytest.approx((q - job.q0).sum())
 
 
+def test_ordered_estimate_pools_only_the_violators():
+    """Ten relevant responses to easy questions and two to difficult ones: theta_R means
+    11/13, 1/3, 3/5 (moderate below difficult: pooled, (1 + 3) / 8 = 0.5 each; easy above
+    stays) and theta_N means 1/13, 1/3, 1/5 (pooled, (1 + 1) / 8 = 0.25). So Q(rate, M) =
+    rate (0.5 * 2 + 0.25 * 0.5 - 0.25 * 0.4) = 1.025 rate, Q(rate, D) = 1.475 rate, and easy
+    keeps its own posterior mean, Q(rate, E) = rate (11 + 0.5 - 0.2) / 13."""
+    model, job = _job("thompson-ordered")
+    q, memory = job.q0.copy(), job.stats0.copy()
+    for a, n in ((9, 10), (11, 2)):
+        for _ in range(n):
+            thompson_ordered.update(q, memory, QUESTION, a, 0.0, 2, True, job.params)
+    rates = np.array([rate for rate, _ in model.actions])
+    expected = rates * np.array([11.3 / 13, 1.025, 1.475])[np.arange(12) % 3]
+    np.testing.assert_allclose(q[QUESTION], expected, rtol=1e-12)
+
+
 def test_structured_estimate_is_the_posterior_mean_without_the_order():
     """The same responses to thompson-structured: each difficulty keeps its own posterior
     mean, (1 - 0.2 * 11) / 13 per easy question asked, and the difficult ones the prior's."""
@@ -138,9 +154,9 @@ def test_normal_draws_have_the_dirichlet_mean_and_covariance():
     sample covariance within Z sqrt((var_i var_j + cov^2) / n) (the normal's)."""
     model, job = _job("thompson-structured")
     alpha = np.array([30.0, 12.0, 18.0])
-    _, memory = _with_posteriors(job, [alpha, alpha, alpha])
+    _, memory = _with_posteriors(job, [[60.0, 1.0, 1.0], [1.0, 1.0, 60.0], alpha])
     n = 200_000
-    draws = _normal_draws(memory, 1, n, np.random.default_rng(2))
+    draws = _normal_draws(memory, 2, n, np.random.default_rng(2))
     m = alpha[[0, 2]] / alpha.sum()
     cov = (np.diag(m) - np.outer(m, m)) / (alpha.sum() + 1)
     cov[0, 1] = cov[1, 0] = -m[0] * m[1] / (alpha.sum() + 1)
@@ -153,10 +169,11 @@ def test_normal_draws_have_the_dirichlet_mean_and_covariance():
 def test_structured_choices_are_those_of_drawing_every_difficulty():
     """Easy questions below 50 pseudo-counts (drawn exactly, three gamma variates), moderate
     and difficult ones above (normal draws). The sampler skips the easy draw whenever the
-    others' best value is above anything an easy question can be worth (1); its choices must
-    be those of drawing everything: numpy's Dirichlet for easy, the normal for the others."""
+    others' best value is above anything an easy question can be worth (1), here in about
+    half the decisions; its choices must be those of drawing everything: numpy's Dirichlet
+    for easy, the normal for the others."""
     model, job = _job("thompson-structured")
-    alphas = np.array([[3.0, 2.0, 2.0], [90.0, 20.0, 90.0], [60.0, 40.0, 100.0]])
+    alphas = np.array([[5.0, 1.0, 1.0], [20.0, 15.0, 20.0], [22.0, 8.0, 22.0]])
     q, memory = _with_posteriors(job, alphas)
     chosen = _choices(thompson_structured, job, q, memory, seed=7)
     rng = np.random.default_rng(8)
@@ -167,7 +184,10 @@ def test_structured_choices_are_those_of_drawing_every_difficulty():
         z = rng.standard_normal((N_DRAWS, 2))
         r, nr = c[0] + c[1] * z[:, 0], c[2] + c[3] * z[:, 0] + c[4] * z[:, 1]
         theta[:, d] = np.stack([r, 1 - r - nr, nr], axis=1)
-    reference = _values(theta, model).argmax(axis=1)
+    values = _values(theta, model)
+    reference = values.argmax(axis=1)
+    skipped = values[:, [1, 2, 4, 5, 7, 8, 10, 11]].max(axis=1) > 1.0
+    assert 0.3 < skipped.mean() < 0.7
     easy = lambda a: (a % 3 == 0).mean()  # noqa: E731
     assert 0.05 < easy(reference) < 0.95  # the easy draw matters in this case
     for share in (easy, lambda a: (a == 10).mean(), lambda a: (a == 11).mean()):

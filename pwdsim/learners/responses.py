@@ -275,11 +275,13 @@ def select(stats, s, n_rates, n_d, exact_below, ordered, rng):
     ``ordered``: a joint draw, accepted when in the difficulty order, by up to
     ``ORDER_TRIES`` tries, the last drawing every difficulty and projected onto the order if
     it is not. Difficulties out of reach of the normal draws are skipped as above and the
-    order is checked among those drawn: this leaves out how a skipped difficulty's order
-    constraint would have reweighted the others, which is slight because its posterior is
-    wide (few responses) where theirs are narrow; it saves the many tries such a wide
-    posterior takes to land in order (measured on moderate/high: from 19.8 to ... times
-    Q-learning's time per episode).
+    order is checked among those drawn. This is an approximation: it leaves out how a skipped
+    difficulty's order constraint would have reweighted the others, and since skipping
+    depends on how good the other draws are, it leans slightly towards optimistic draws (in a
+    case built to stress it, a wide easy posterior of which only 7% of draws were in order,
+    a choice share of 0.9982 against 0.9945 for drawing everything). It saves the many tries
+    a wide posterior takes to land in order: on moderate/high, without it, the sampler took
+    about 20 times Q-learning's time per episode, with it about 4.
     """
     kept = stats[s, 0, COMMIT]
     if kept > 0.0:

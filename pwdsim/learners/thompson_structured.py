@@ -19,10 +19,10 @@ Prior: ``theta_d ~ Dirichlet(alpha0, alpha0, alpha0)`` over (relevant, irrelevan
 ``alpha0 = thompson_prior`` (default 1). Posterior: ``Dirichlet(alpha0 + counts_d)``, the
 responses seen to questions of difficulty d; a step without a follow-up teaches nothing.
 
-Behaviour: draw ``theta_d`` for each difficulty, in difficulty order (exactly below
-``thompson_exact_below`` pseudo-counts, else from the posterior's normal approximation), take
-the action maximising its value under the draw (the first of any ties), and keep it until a
-response arrives: one draw per response (``pwdsim.learners.responses`` says why). ``Q[Question,
+Behaviour: draw ``theta_d`` for each difficulty (from the posterior's normal approximation
+from ``thompson_exact_below`` pseudo-counts on, first; then exactly, for the others that can
+still win), take the action maximising its value under the draw (the lowest index of any
+ties), and keep it until a response arrives: one draw per response (``pwdsim.learners.responses`` says why). ``Q[Question,
 a]`` holds the posterior mean value of every action (the prior mean before any data); the
 engine reports the recommended action from it.
 
