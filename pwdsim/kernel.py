@@ -158,7 +158,8 @@ def _cache_dirs() -> list[Path]:
     from pwdsim.learners import posterior
 
     try:
-        return [Path(run_epochs._cache._cache_path), Path(posterior.gamma_variate._cache._cache_path)]
+        return [Path(run_epochs._cache._cache_path),
+                Path(posterior.gamma_variate._cache._cache_path)]
     except AttributeError:  # pragma: no cover - a numba that keeps its cache elsewhere
         return []
 

@@ -207,7 +207,8 @@ def test_ordered_draws_are_draws_of_the_posterior_restricted_to_the_order():
     chosen = _choices(thompson_ordered, job, q, memory, seed=9)
     rng = np.random.default_rng(10)
     theta = np.stack([rng.dirichlet(a, 8 * N_DRAWS) for a in alphas], axis=1)
-    ordered = ((np.diff(theta[:, :, 0], axis=1) <= 0) & (np.diff(theta[:, :, 2], axis=1) >= 0)).all(axis=1)
+    falls, rises = np.diff(theta[:, :, 0], axis=1) <= 0, np.diff(theta[:, :, 2], axis=1) >= 0
+    ordered = (falls & rises).all(axis=1)
     assert ordered.mean() > 0.5  # all 8 tries fail in under 1 decision in 250: a bias < 0.004
     restricted = _values(theta[ordered][:N_DRAWS], model).argmax(axis=1)
     free = _values(theta[:N_DRAWS], model).argmax(axis=1)

@@ -20,8 +20,8 @@ One draw per response. A step without a follow-up leaves the posterior as it was
 then keeps the action of its last draw (``stats[s, 0, COMMIT]``) until a response arrives, so
 that it draws once per response, not once per episode: Thompson sampling over what it learns
 from. At a low rate this spends fewer episodes on the high rates a draw proposes (measured in
-severe/high: a third less regret than a fresh draw every episode) and draws 1/rate times less
-often.
+severe/high with exact draws, 300 seeds: a regret of 41 against 54 with a fresh draw every
+episode) and draws 1/rate times less often.
 
 Memory, ``stats[Question, a, :]`` (the kernel's (S, A, N_STATS) array; only row Question is
 used):
@@ -300,14 +300,16 @@ def select(stats, s, n_rates, n_d, exact_below, ordered, rng):
                     stats[s, d, THETA_R] = theta_r
                     stats[s, d, THETA_N] = theta_n
                     stats[s, d, DRAWN] = 1.0
-                    best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n, best, choice)
+                    best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n,
+                                           best, choice)
             for d in range(n_d):
                 if is_exact(stats, s, d, exact_below) and (last or stats[s, d, CEILING] >= best):
                     theta_r, theta_n = draw_exact(stats, s, d, rng)
                     stats[s, d, THETA_R] = theta_r
                     stats[s, d, THETA_N] = theta_n
                     stats[s, d, DRAWN] = 1.0
-                    best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n, best, choice)
+                    best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n,
+                                           best, choice)
             if is_ordered(stats, s, n_d):
                 break
             if last:

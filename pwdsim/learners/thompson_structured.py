@@ -22,9 +22,9 @@ responses seen to questions of difficulty d; a step without a follow-up teaches 
 Behaviour: draw ``theta_d`` for each difficulty (from the posterior's normal approximation
 from ``thompson_exact_below`` pseudo-counts on, first; then exactly, for the others that can
 still win), take the action maximising its value under the draw (the lowest index of any
-ties), and keep it until a response arrives: one draw per response (``pwdsim.learners.responses`` says why). ``Q[Question,
-a]`` holds the posterior mean value of every action (the prior mean before any data); the
-engine reports the recommended action from it.
+ties), and keep it until a response arrives: one draw per response (``pwdsim.learners.
+responses`` says why). ``Q[Question, a]`` holds the posterior mean value of every action (the
+prior mean before any data); the engine reports the recommended action from it.
 
 Only the paper's one-step dialogue (``pwdsim.mdp.compile_model``, actions rate-major) has
 this structure: ``params`` refuses any other model with a ``SettingsError``.
