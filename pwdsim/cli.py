@@ -20,6 +20,7 @@ from rich.console import Console
 
 from pwdsim import __version__
 from pwdsim.errors import PwdsimError
+from pwdsim.learners import NAMES_TEXT
 
 app = typer.Typer(
     name="pwdsim",
@@ -202,10 +203,8 @@ EngagementOption = Annotated[
 ]
 AgentOption = Annotated[
     Optional[str],
-    typer.Option("--agent", help="The learner: q-learning (the paper's), random (its baseline), "
-                 "sarsa, expected-sarsa, epsilon-decay, ucb1, thompson, thompson-structured or "
-                 "thompson-ordered "
-                 "(docs/learners.md). " + _default("agent"), show_default=False),
+    typer.Option("--agent", help=f"The learner: {NAMES_TEXT} (docs/learners.md; q-learning is "
+                 "the paper's, random its baseline). " + _default("agent"), show_default=False),
 ]
 SeedsOption = Annotated[
     Optional[int],

@@ -13,7 +13,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, model_validator
 
-from pwdsim.learners import LEARNER_NAMES
+from pwdsim.learners import LEARNER_NAMES, NAMES_TEXT
 from pwdsim.defaults import DEFAULTS
 from pwdsim.vocab import DIFFICULTIES, Difficulty
 
@@ -80,9 +80,8 @@ class Settings(_Strict):
     rewards: Rewards = Field(default=Rewards(), description="Reward of each outcome.")
     agent: Agent = Field(
         default=DEFAULTS["agent"],
-        description="The learner (docs/learners.md): q-learning (the paper's, epsilon-greedy), "
-        "random (uniform actions, same Q update), sarsa, expected-sarsa, epsilon-decay, ucb1, "
-        "thompson, thompson-structured or thompson-ordered.",
+        description=f"The learner (docs/learners.md): {NAMES_TEXT}; q-learning is the paper's "
+        "(epsilon-greedy), random its baseline (uniform actions, same Q update).",
     )
     epsilon: Annotated[Number, Field(ge=0, le=1)] = Field(
         default=DEFAULTS["epsilon"], description="Exploration rate of epsilon-greedy: a uniform action with "

@@ -100,6 +100,9 @@ LEARNERS: dict[str, LearnerSpec] = {
 #: The learners' names, in registry order.
 LEARNER_NAMES: tuple[str, ...] = tuple(LEARNERS)
 
+#: The names as a sentence lists them, for help texts: "q-learning, random, ... or the last".
+NAMES_TEXT = ", ".join(LEARNER_NAMES[:-1]) + " or " + LEARNER_NAMES[-1]
+
 
 def load(name: str) -> ModuleType:
     """The module of the learner called ``name``; ``KeyError`` if there is none."""
