@@ -255,3 +255,14 @@ def test_ordered_sampler_refuses_difficulties_out_of_order():
     model = compile_model(pwdsim.load_profile("mci"), "high", settings)
     with pytest.raises(SettingsError, match="from easier to harder"):
         make_job(model, settings)
+
+
+def test_train_refuses_thompson_ordered_with_difficulties_out_of_order(run, tmp_path):
+    """From the command line: one line naming the learner and what to list, exit status 1."""
+    experiment = tmp_path / "reversed.yaml"
+    experiment.write_text("difficulties: [moderate, easy]\n")
+    result = run("train", "mci", "-e", "high", "--agent", "thompson-ordered", "--seeds", "2",
+                 "--epochs", "2", "--experiment", experiment)
+    assert result.exit_code == 1
+    assert "thompson-ordered needs the difficulties listed from easier to harder" in result.stderr
+    assert "Traceback" not in result.output
