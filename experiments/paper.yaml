@@ -26,7 +26,7 @@ alpha: 0.03
 epsilon_decay_scale: 150.0   # epsilon-decay: explore with probability min(1, 150 / t)
 ucb_c: 2.0                   # ucb1: bonus (reward range) x sqrt(2 ln t / n), Auer et al.'s UCB1
 thompson_prior: 1.0          # thompson, thompson-structured, thompson-ordered: Dirichlet(1, ..., 1) prior
-thompson_exact_below: 50.0   # thompson-structured, thompson-ordered: exact draws below 50 pseudo-counts
+thompson_exact_below: 50.0   # thompson, thompson-structured, thompson-ordered: exact below 50 pseudo-counts
 # Section II.A: one-step episodic tasks; the paper gives no discount, and with one step
 # it has no effect (1.0 is undiscounted).
 gamma: 1.0

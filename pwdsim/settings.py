@@ -105,10 +105,10 @@ class Settings(_Strict):
         "probabilities)."
     )
     thompson_exact_below: Annotated[Number, Field(ge=0)] = Field(
-        default=50.0, description="thompson-structured, thompson-ordered: a posterior with fewer "
-        "pseudo-counts (prior plus responses) is drawn exactly, by gamma variates; from this "
-        "many on, from the normal with its mean and covariance, which it approaches, at a third "
-        "of the cost (0: always the normal; a huge value: always exact)."
+        default=50.0, description="thompson, thompson-structured, thompson-ordered: a posterior "
+        "with fewer pseudo-counts (prior plus observations) is drawn exactly, by gamma variates; "
+        "from this many on, from the normal with its moments, which it approaches, for one or "
+        "two standard normals (0: always the normal; a huge value: always exact)."
     )
     gamma: Annotated[Number, Field(ge=0, le=1)] = Field(
         default=DEFAULTS["gamma"], description="Discount factor (no effect on the paper's one-step episodes)."

@@ -157,30 +157,113 @@ def test_thompson_posterior_is_the_dirichlet_of_prior_plus_counts():
     assert q[QUESTION, 10] == pytest.approx((0 + 2 + 0.5 - 0.4) / 4)
 
 
+def _thompson_with(alpha, **overrides):
+    """Plain thompson's job and memory with the Dirichlet parameters of actions 10 and 11 set
+    to ``alpha[a]`` over (NF, RR, IR, NR), and every other action near-certainly NF (value
+    about 0, so never chosen against these two)."""
+    model, settings = _model(agent="thompson", **overrides)
+    job = make_job(model, settings)
+    q, memory = job.q0.copy(), job.stats0.copy()
+    for a, counts in alpha.items():
+        memory[QUESTION, a, 1:5] = counts
+    memory[QUESTION, :10, 1:5] = [1e6, 1, 1, 1]
+    thompson.refresh_constants(memory)
+    return model, job, q, memory
+
+
+def _share_of_11(job, q, memory, n, seed):
+    rng = np.random.default_rng(seed)
+    chosen = np.array([thompson.select(q, memory, QUESTION, job.params, rng) for _ in range(n)])
+    assert set(np.unique(chosen)) <= {10, 11}
+    return (chosen == 11).mean()
+
+
 def test_thompson_draws_are_dirichlet_draws():
-    """With only two actions left worth considering, the share of decisions choosing [1.0, D]
-    equals P(value of a Dirichlet draw for it > the other's) which we estimate from scipy's
-    Dirichlet sampler: the two shares are binomial, and must agree within Z combined sd."""
+    """Below ``thompson_exact_below`` pseudo-counts (here 46 and 38, under 50) the draws are
+    exact: the share of decisions choosing [1.0, D] equals P(value of a Dirichlet draw for it
+    > the other's), estimated from scipy's Dirichlet sampler; the two shares are binomial, and
+    must agree within Z combined sd."""
+    alpha = {10: [1, 25, 8, 12], 11: [1, 14, 8, 15]}  # over NF, RR, IR, NR
+    model, job, q, memory = _thompson_with(alpha)
+    n = 20_000
+    p_thompson = _share_of_11(job, q, memory, n, seed=3)
+    scipy_rng = np.random.default_rng(4)
+    rewards = model.reward[QUESTION]
+    values = {a: scipy_stats.dirichlet(alpha[a]).rvs(n, random_state=scipy_rng) @ rewards[a, 1:5]
+              for a in alpha}
+    p_closed = (values[11] > values[10]).mean()
+    assert 0.2 < p_closed < 0.8  # both actions matter
+    sd = math.sqrt(2 * p_closed * (1 - p_closed) / n)
+    assert abs(p_thompson - p_closed) < Z * sd
+
+
+def test_thompson_normal_draws_have_the_dirichlet_value_moments():
+    """From ``thompson_exact_below`` pseudo-counts on, an action's value is drawn from the
+    normal with the Dirichlet value's mean and variance: for alpha over (NF, RR, IR, NR) with
+    m = alpha / alpha_0 and rewards R, mean = m.R and var = (m.R^2 - mean^2) / (alpha_0 + 1)
+    (the variance of a linear function of a Dirichlet vector). Checked exactly on the memory,
+    then the share of decisions for [1.0, D] against numpy normal draws with those moments
+    (binomial, Z combined sd)."""
+    alpha = {10: [1, 47, 8, 12], 11: [1, 30, 12, 18]}  # 68 and 61 pseudo-counts
+    model, job, q, memory = _thompson_with(alpha)
+    rewards = model.reward[QUESTION]
+    base = 5 * model.n_states
+    moments = {}
+    for a, counts in alpha.items():
+        m = np.array(counts) / sum(counts)
+        mean = m @ rewards[a, 1:5]
+        sd = math.sqrt((m @ rewards[a, 1:5] ** 2 - mean**2) / (sum(counts) + 1))
+        assert memory[QUESTION, a, base + thompson.MEAN] == pytest.approx(mean, rel=1e-12)
+        assert memory[QUESTION, a, base + thompson.SD] == pytest.approx(sd, rel=1e-9)
+        moments[a] = mean, sd
+    n = 20_000
+    p_thompson = _share_of_11(job, q, memory, n, seed=5)
+    z = np.random.default_rng(6).standard_normal((2, n))
+    draws = {a: moments[a][0] + moments[a][1] * z[i] for i, a in enumerate(alpha)}
+    p_normal = (draws[11] > draws[10]).mean()
+    assert 0.2 < p_normal < 0.8
+    sd = math.sqrt(2 * p_normal * (1 - p_normal) / n)
+    assert abs(p_thompson - p_normal) < Z * sd
+
+
+def test_thompson_skips_only_actions_that_cannot_win():
+    """An action drawn exactly is drawn only when its ceiling (its best outcome's reward)
+    reaches the best value drawn so far. With [1.0, D] near-certain at about 1.45 (normal
+    regime) and [1.0, E] wide (exact, ceiling 1), no decision may choose [1.0, E], and the
+    choices use one normal per decision and no gamma variate: the generator's state after n
+    decisions equals that after n standard normals."""
     model, settings = _model(agent="thompson")
     job = make_job(model, settings)
     q, memory = job.q0.copy(), job.stats0.copy()
-    rewards = model.reward[QUESTION]
-    alpha = {10: [1, 30, 8, 12], 11: [1, 35, 9, 16]}  # over NF, RR, IR, NR
-    for a, counts in alpha.items():
-        memory[QUESTION, a, 1:5] = counts
-    memory[QUESTION, :10, 1:5] = [1e6, 1, 1, 1]  # near-certain NF: value about 0
+    memory[QUESTION, :, 1:5] = [1e6, 1, 1, 1]
+    memory[QUESTION, 9, 1:5] = [1, 2, 1, 1]  # [1.0, E]: 5 pseudo-counts, exact
+    memory[QUESTION, 11, 1:5] = [1, 5000, 2300, 2700]  # [1.0, D]: about 1.45
     thompson.refresh_constants(memory)
-    n = 20_000
-    rng = np.random.default_rng(3)
-    chosen = np.array([thompson.select(q, memory, QUESTION, job.params, rng) for _ in range(n)])
-    assert set(np.unique(chosen)) <= {10, 11}
-    scipy_rng = np.random.default_rng(4)
-    values = {a: scipy_stats.dirichlet(alpha[a]).rvs(n, random_state=scipy_rng) @ rewards[a, 1:5]
-              for a in alpha}
-    p_thompson = (chosen == 11).mean()
-    p_closed = (values[11] > values[10]).mean()
-    sd = math.sqrt(2 * p_closed * (1 - p_closed) / n)
-    assert abs(p_thompson - p_closed) < Z * sd
+    rng, twin = np.random.default_rng(9), np.random.default_rng(9)
+    n = 2000
+    chosen = [thompson.select(q, memory, QUESTION, job.params, rng) for _ in range(n)]
+    assert set(chosen) == {11}
+    twin.standard_normal(11 * n)  # actions 0-8 and 10-11 are all in the normal regime
+    assert rng.random() == twin.random()
+
+
+def test_thompson_bootstraps_on_the_next_state_on_two_steps():
+    """On two steps an action's outcomes include a non-terminal state, whose value moves with
+    Q: then Q[s, a] is the posterior mean of R + gamma V(s') with V(s') = max Q[s'] read when
+    it updates, by hand: from the start, action 0 seen to reach the middle twice and to end
+    in T1 once, with prior 1 on each state some action leads to from the start (M, T1, T2):
+    (3 (0.2 + 0.9 V(M)) + 2 * 1.0 + 1 * 0) / 6."""
+    model = _two_step_model()
+    settings = Settings(agent="thompson", gamma=0.9)
+    job = make_job(model, settings)
+    q, memory = job.q0.copy(), job.stats0.copy()
+    q[1] = [0.5, 0.8]  # V(M) = 0.8
+    for s2 in (1, 2, 1):
+        thompson.update(q, memory, 0, 0, 0.0, s2, False, job.params)
+    assert q[0, 0] == pytest.approx((3 * (0.2 + 0.9 * 0.8) + 2 * 1.0) / 6)
+    run = run_replica(make_job(model, settings.model_copy(update={"epochs": 3})),
+                      replica_generator(0, 0))
+    assert np.isfinite(run.q).all()
 
 
 def test_structured_posterior_pools_every_rate_of_a_difficulty():

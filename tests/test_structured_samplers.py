@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings as hsettings, strategies as st
 from numba import njit
 from scipy import stats as scipy_stats
 
@@ -105,6 +106,47 @@ def test_ordered_estimate_pools_only_the_violators():
     np.testing.assert_allclose(q[QUESTION], expected, rtol=1e-12)
 
 
+def _pava(x, w):
+    """Weighted non-decreasing isotonic regression of ``x`` by pooling adjacent violators,
+    for any length: the textbook algorithm, as a reference for the sampler's."""
+    blocks = []  # [value, weight, size]
+    for xi, wi in zip(x, w):
+        blocks.append([xi, wi, 1])
+        while len(blocks) > 1 and blocks[-2][0] > blocks[-1][0]:
+            v2, w2, n2 = blocks.pop()
+            v1, w1, n1 = blocks.pop()
+            blocks.append([(w1 * v1 + w2 * v2) / (w1 + w2), w1 + w2, n1 + n2])
+    return np.concatenate([[v] * n for v, _, n in blocks])
+
+
+@hsettings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 11), st.sampled_from([1, 2, 3, 4])), max_size=80),
+       st.sampled_from([0.0, 50.0, 1e9]), st.floats(0.1, 3.0))
+def test_ordered_update_keeps_the_isotonic_regression_of_the_means(steps, exact_below, prior):
+    """After every update, whatever the responses, each difficulty's estimate is the weighted
+    isotonic regression of the posterior means (theta_R non-increasing, theta_N
+    non-decreasing in difficulty; weights the pseudo-counts), by the textbook algorithm, and
+    Q is every action's value under it: the update's shortcut, which recomputes only the
+    difficulty that moved when it stays a block of its own, must never differ from pooling
+    everything afresh."""
+    model, job = _job("thompson-ordered", thompson_exact_below=exact_below,
+                      thompson_prior=prior)
+    q, memory = job.q0.copy(), job.stats0.copy()
+    rates = np.array([rate for rate, _ in model.actions])
+    rewards = np.stack([VALUES, np.full(3, 0.5), -0.2 * VALUES], axis=1)
+    for a, s2 in steps:
+        thompson_ordered.update(q, memory, QUESTION, a, 0.0, s2, True, job.params)
+        alpha = memory[QUESTION, :3, :3]
+        m, w = alpha / alpha.sum(axis=1, keepdims=True), alpha.sum(axis=1)
+        theta_r = -_pava(-m[:, 0], w)
+        theta_n = _pava(m[:, 2], w)
+        estimate = memory[QUESTION, :3, responses.ESTIMATE:responses.ESTIMATE + 2]
+        np.testing.assert_allclose(estimate, np.stack([theta_r, theta_n], axis=1), atol=1e-12)
+        theta = np.stack([theta_r, 1 - theta_r - theta_n, theta_n], axis=1)
+        response = (theta * rewards).sum(axis=1)
+        np.testing.assert_allclose(q[QUESTION], rates * response[np.arange(12) % 3], atol=1e-12)
+
+
 def test_structured_estimate_is_the_posterior_mean_without_the_order():
     """The same responses to thompson-structured: each difficulty keeps its own posterior
     mean, (1 - 0.2 * 11) / 13 per easy question asked, and the difficult ones the prior's."""
@@ -168,10 +210,11 @@ def test_normal_draws_have_the_dirichlet_mean_and_covariance():
 
 def test_structured_choices_are_those_of_drawing_every_difficulty():
     """Easy questions below 50 pseudo-counts (drawn exactly, three gamma variates), moderate
-    and difficult ones above (normal draws). The sampler skips the easy draw whenever the
-    others' best value is above anything an easy question can be worth (1), here in about
-    half the decisions; its choices must be those of drawing everything: numpy's Dirichlet
-    for easy, the normal for the others."""
+    and difficult ones above: for them the value of a response, sum_o theta_d[o] R_o(d), is
+    drawn from the normal with its mean and variance under the Dirichlet (checked by hand).
+    The sampler skips the easy draw whenever the others' best value is above anything an easy
+    question can be worth (1), here in about half the decisions; its choices must be those of
+    drawing everything: numpy's Dirichlet for easy, the normal for the others."""
     model, job = _job("thompson-structured")
     alphas = np.array([[5.0, 1.0, 1.0], [20.0, 15.0, 20.0], [22.0, 8.0, 22.0]])
     q, memory = _with_posteriors(job, alphas)
@@ -179,12 +222,18 @@ def test_structured_choices_are_those_of_drawing_every_difficulty():
     rng = np.random.default_rng(8)
     theta = np.empty((N_DRAWS, 3, 3))
     theta[:, 0] = rng.dirichlet(alphas[0], N_DRAWS)
-    for d in (1, 2):
-        c = memory[QUESTION, d, responses.NORMAL:responses.NORMAL + 5]
-        z = rng.standard_normal((N_DRAWS, 2))
-        r, nr = c[0] + c[1] * z[:, 0], c[2] + c[3] * z[:, 0] + c[4] * z[:, 1]
-        theta[:, d] = np.stack([r, 1 - r - nr, nr], axis=1)
     values = _values(theta, model)
+    rewards = np.stack([VALUES, np.full(3, 0.5), -0.2 * VALUES], axis=1)
+    rates = np.array([rate for rate, _ in model.actions])
+    for d in (1, 2):  # the value of a response: the normal with the Dirichlet's moments, by hand
+        m = alphas[d] / alphas[d].sum()
+        mean = m @ rewards[d]
+        sd = math.sqrt((m @ rewards[d] ** 2 - mean**2) / (alphas[d].sum() + 1))
+        assert memory[QUESTION, d, responses.RESPONSE] == pytest.approx(mean, rel=1e-12)
+        assert memory[QUESTION, d, responses.RESPONSE + 1] == pytest.approx(sd, rel=1e-12)
+        response = mean + sd * rng.standard_normal(N_DRAWS)
+        actions = np.arange(d, len(rates), 3)
+        values[:, actions] = rates[actions] * response[:, None]
     reference = values.argmax(axis=1)
     skipped = values[:, [1, 2, 4, 5, 7, 8, 10, 11]].max(axis=1) > 1.0
     assert 0.3 < skipped.mean() < 0.7

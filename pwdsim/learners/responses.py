@@ -9,10 +9,12 @@ ordered sampler, the weighted isotonic regression that imposes the paper's diffi
 
 Draws. A posterior with fewer than ``exact_below`` pseudo-counts (prior plus responses) is
 drawn exactly, as normalised gamma variates (``pwdsim.learners.posterior``); from that many on,
-``(theta_R, theta_N)`` is drawn from the normal distribution with the Dirichlet's mean and
-covariance (two standard normals), which the posterior approaches as its counts grow
-(Bernstein-von Mises) and which costs a third of the gamma variates' time. The exact draws
-are kept for small counts because there a normal's thin tails under-explore (measured: with
+from the normal distribution with the Dirichlet's moments, which the posterior approaches as
+its counts grow (Bernstein-von Mises). The unordered sampler's choice depends on a draw only
+through what a response is worth, ``rho_d = sum_o theta_d[o] R_o(d)``, so it draws ``rho_d``
+(one standard normal, ``refresh_response``); the ordered one needs the pair ``(theta_R,
+theta_N)`` for its order check and draws it (two, ``refresh_normal``). The exact draws are
+kept for small counts because there a normal's thin tails under-explore (measured: with
 normal draws throughout, the correct-policy rate of the two close cells, mci/low and
 moderate/high, fell to 97-98% over 300 seeds).
 
@@ -36,7 +38,8 @@ used):
   (at its best rate, every response the best-rewarded one); scratch ``THETA_R``, ``THETA_N``
   and ``DRAWN`` (the draw of d, and whether it was drawn), and ``ESTIMATE`` (the
   ``(theta_R, theta_N)`` behind d's ``q``, so that an update recomputes only the difficulties
-  it moved);
+  it moved); ``HIGH`` and ``LOW``, the actions of d at its highest and its lowest rate;
+  ``RESPONSE``, the mean and sd of ``rho_d`` (``refresh_response``);
 - ``stats[Question, 0, COMMIT]``: 1 + the action of the last draw, 0 when a new draw is due.
 """
 
@@ -55,11 +58,12 @@ from pwdsim.vocab import DIFFICULTIES
 #: The responses to a follow-up, in the order of ``theta_d``.
 RESPONSES = (RELEVANT, IRRELEVANT, NO_RESPONSE)
 
-N_STATS = 26
+N_STATS = 30
 RATE, REWARD_NONE, REWARD, GAMMA_D, GAMMA_C = 3, 4, 5, 8, 11
 COMMIT, THETA_R, THETA_N, NORMAL, CEILING, DRAWN, ESTIMATE = 14, 15, 16, 17, 22, 23, 24
+HIGH, LOW, RESPONSE = 26, 27, 28
 
-#: How many joint draws the ordered sampler tries before projecting one onto the order.
+#: How many joint draws the ordered sampler tries before projecting one onto the order (>= 2).
 ORDER_TRIES = 8
 
 
@@ -100,6 +104,13 @@ def memory(prior: float, model) -> tuple[np.ndarray, np.ndarray]:
     row[:n_d, : len(RESPONSES)] = prior
     row[:, RATE] = [rate for rate, _ in model.actions]
     reward = np.asarray(model.reward)[QUESTION]
+    outcomes = reward[:, [NO_FOLLOW_UP, *RESPONSES]].reshape(-1, n_d, 1 + len(RESPONSES))
+    if (outcomes != outcomes[:1]).any():
+        raise SettingsError("the structured Thompson samplers need each outcome's reward to "
+                            "depend on the question's difficulty only, not on the rate")
+    rates = row[:, RATE].reshape(-1, n_d)  # (rates, difficulties)
+    row[:n_d, HIGH] = rates.argmax(axis=0) * n_d + np.arange(n_d)
+    row[:n_d, LOW] = rates.argmin(axis=0) * n_d + np.arange(n_d)
     row[:, REWARD_NONE] = reward[:, NO_FOLLOW_UP]
     row[:, REWARD:GAMMA_D] = reward[:, list(RESPONSES)]
     refresh_constants(stats)
@@ -128,6 +139,22 @@ def refresh_constants(stats: np.ndarray) -> None:
         for row in range(stats.shape[1]):
             if stats[s, row, : len(RESPONSES)].sum() > 0:
                 refresh_normal(stats, s, row)
+                refresh_response(stats, s, row)
+
+
+@njit(cache=True, inline="always")
+def refresh_means(stats, s, d):
+    """Recompute difficulty ``d``'s posterior means of ``theta_R`` and ``theta_N`` (the first
+    and third ``NORMAL`` constants) from its Dirichlet parameters; returns ``(alpha_0, m_r,
+    m_n)``."""
+    a_r = stats[s, d, 0]
+    a_n = stats[s, d, 2]
+    total = a_r + stats[s, d, 1] + a_n
+    m_r = a_r / total
+    m_n = a_n / total
+    stats[s, d, NORMAL] = m_r
+    stats[s, d, NORMAL + 2] = m_n
+    return total, m_r, m_n
 
 
 @njit(cache=True, inline="always")
@@ -136,21 +163,37 @@ def refresh_normal(stats, s, d):
     means of ``theta_R`` and ``theta_N``, the sd of ``theta_R``, and the regression slope and
     residual sd of ``theta_N`` on it, from the Dirichlet's covariance ``(diag(m) - m m^T) /
     (alpha_0 + 1)``."""
-    a_r = stats[s, d, 0]
-    a_n = stats[s, d, 2]
-    total = a_r + stats[s, d, 1] + a_n
-    m_r = a_r / total
-    m_n = a_n / total
+    total, m_r, m_n = refresh_means(stats, s, d)
     scale = 1.0 / (total + 1.0)
     var_r = m_r * (1.0 - m_r) * scale
     var_n = m_n * (1.0 - m_n) * scale
     sd_r = math.sqrt(var_r)
     slope = -m_r * m_n * scale / sd_r if sd_r > 0.0 else 0.0  # cov / sd_r
-    stats[s, d, NORMAL] = m_r
     stats[s, d, NORMAL + 1] = sd_r
-    stats[s, d, NORMAL + 2] = m_n
     stats[s, d, NORMAL + 3] = slope
     stats[s, d, NORMAL + 4] = math.sqrt(max(var_n - slope * slope, 0.0))
+
+
+@njit(cache=True, inline="always")
+def refresh_response(stats, s, d):
+    """Recompute the mean and sd of what a response to difficulty ``d`` is worth, ``rho_d =
+    sum_o theta_d[o] R_o(d)``, under d's posterior (``RESPONSE``, ``RESPONSE + 1``), from its
+    means (``NORMAL``): ``sum_o m_o R_o`` and ``(sum_o m_o R_o^2 - mean^2) / (alpha_0 + 1)``,
+    the moments of a linear function of a Dirichlet vector. The unordered sampler's choice
+    depends on a draw through ``rho_d`` only, so it draws ``rho_d`` from this normal: one
+    standard normal where the pair ``(theta_R, theta_N)`` takes two, with the same law (a
+    linear function of that pair's normal)."""
+    m_r = stats[s, d, NORMAL]
+    m_n = stats[s, d, NORMAL + 2]
+    m_i = 1.0 - m_r - m_n
+    r_r = stats[s, d, REWARD]
+    r_i = stats[s, d, REWARD + 1]
+    r_n = stats[s, d, REWARD + 2]
+    mean = m_r * r_r + m_i * r_i + m_n * r_n
+    total = stats[s, d, 0] + stats[s, d, 1] + stats[s, d, 2]
+    second = m_r * r_r * r_r + m_i * r_i * r_i + m_n * r_n * r_n
+    stats[s, d, RESPONSE] = mean
+    stats[s, d, RESPONSE + 1] = math.sqrt(max(second - mean * mean, 0.0) / (total + 1.0))
 
 
 @njit(cache=True, inline="always")
@@ -198,23 +241,17 @@ def is_ordered(stats, s, n_d):
     return True
 
 
-@njit(cache=True, inline="always")
-def isotonic(stats, s, n_d, col, sign):
-    """Weighted isotonic regression of ``stats[s, :n_d, col]`` in place, by pooling adjacent
-    violators: non-decreasing in d for ``sign = 1``, non-increasing for ``sign = -1``; each
-    difficulty weighs its pseudo-counts (its posterior's precision, up to a constant). There
-    are at most three difficulties (``pwdsim.vocab.DIFFICULTIES``), so the pooling is written
-    out for them, in registers. Returns whether it pooled any."""
-    if n_d < 2:
-        return False
-    x0 = sign * stats[s, 0, col]
-    x1 = sign * stats[s, 1, col]
-    x2 = sign * stats[s, 2, col] if n_d == 3 else math.inf
-    if x0 <= x1 <= x2:
-        return False
-    w0 = stats[s, 0, 0] + stats[s, 0, 1] + stats[s, 0, 2]
-    w1 = stats[s, 1, 0] + stats[s, 1, 1] + stats[s, 1, 2]
-    w2 = stats[s, 2, 0] + stats[s, 2, 1] + stats[s, 2, 2] if n_d == 3 else 0.0
+@njit(cache=True)
+def pooled(x0, x1, x2, w0, w1, w2, n_d):
+    """Weighted isotonic regression of ``(x0, x1, x2)`` (the first ``n_d``; ``n_d <= 3``, as
+    ``pwdsim.vocab.DIFFICULTIES``), non-decreasing, with weights ``(w0, w1, w2)``: by pooling
+    adjacent violators, written out for three points. It runs only when the pooling changes,
+    so it is kept out of line, and it takes numbers only: an out-of-line function taking the
+    memory arrays slowed the update around it from 104 to 185 ns (measured)."""
+    if n_d < 3:
+        x2 = math.inf
+    if n_d < 2 or x0 <= x1 <= x2:
+        return x0, x1, x2
     if x0 > x1:
         x0 = x1 = (w0 * x0 + w1 * x1) / (w0 + w1)
         if x1 > x2:
@@ -223,10 +260,45 @@ def isotonic(stats, s, n_d, col, sign):
         x1 = x2 = (w1 * x1 + w2 * x2) / (w1 + w2)
         if x0 > x1:
             x0 = x1 = x2 = (w0 * x0 + (w1 + w2) * x1) / (w0 + w1 + w2)
-    stats[s, 0, col] = sign * x0
-    stats[s, 1, col] = sign * x1
-    if n_d == 3:
-        stats[s, 2, col] = sign * x2
+    return x0, x1, x2
+
+
+@njit(cache=True, inline="always")
+def isotonic(stats, s, n_d, col):
+    """Impose the difficulty order on the pairs ``(stats[s, d, col], stats[s, d, col + 1])``
+    = ``(theta_R, theta_N)`` of every difficulty, in place: ``theta_R`` non-increasing and
+    ``theta_N`` non-decreasing in d, each the weighted isotonic regression (``pooled``) with
+    each difficulty weighing its pseudo-counts (its posterior's precision, up to a constant).
+    """
+    w0 = stats[s, 0, 0] + stats[s, 0, 1] + stats[s, 0, 2]
+    w1 = stats[s, 1, 0] + stats[s, 1, 1] + stats[s, 1, 2] if n_d > 1 else 0.0
+    w2 = stats[s, 2, 0] + stats[s, 2, 1] + stats[s, 2, 2] if n_d > 2 else 0.0
+    for k in range(2):
+        sign = -1.0 if k == 0 else 1.0
+        x0 = sign * stats[s, 0, col + k]
+        x1 = sign * stats[s, 1, col + k] if n_d > 1 else 0.0
+        x2 = sign * stats[s, 2, col + k] if n_d > 2 else 0.0
+        x0, x1, x2 = pooled(x0, x1, x2, w0, w1, w2, n_d)
+        stats[s, 0, col + k] = sign * x0
+        if n_d > 1:
+            stats[s, 1, col + k] = sign * x1
+        if n_d > 2:
+            stats[s, 2, col + k] = sign * x2
+
+
+@njit(cache=True, inline="always")
+def stays_alone(stats, s, n_d, d):
+    """Whether difficulty ``d``'s new posterior means (``NORMAL``) are in order with its
+    neighbours' estimates (``ESTIMATE``): then, if d was a block of its own in both isotonic
+    regressions before its count changed, it is one after, every other block keeps its
+    inputs and so its value, and d's estimate is its mean (the unique solution: each block
+    is the weighted mean of its members, and the blocks are in order)."""
+    m_r = stats[s, d, NORMAL]
+    m_n = stats[s, d, NORMAL + 2]
+    if d > 0 and (stats[s, d - 1, ESTIMATE] < m_r or stats[s, d - 1, ESTIMATE + 1] > m_n):
+        return False
+    if d < n_d - 1 and (m_r < stats[s, d + 1, ESTIMATE] or m_n > stats[s, d + 1, ESTIMATE + 1]):
+        return False
     return True
 
 
@@ -248,21 +320,80 @@ def action_value(stats, s, a, response):
 
 
 @njit(cache=True, inline="always")
-def best_of(stats, s, n_rates, n_d, d, theta_r, theta_n, best, choice):
-    """``(best, choice)`` after considering every rate of difficulty ``d`` under the draw
-    ``(theta_r, theta_n)``: the highest value, and the lowest action index of any tie."""
-    response = response_value(stats, s, d, theta_r, theta_n)
-    for k in range(n_rates):
-        a = k * n_d + d
-        v = action_value(stats, s, a, response)
-        if v > best or (v == best and a < choice):
-            best = v
-            choice = a
+def best_of(stats, s, n_d, d, response, best, choice):
+    """``(best, choice)`` after considering every rate of difficulty ``d`` when a response to
+    it is worth ``response``: the highest value, and the lowest action index of any tie. An
+    action's value is linear in its rate (``action_value``), so the best rate of d is its
+    highest when a response is worth more than no follow-up, its lowest when less, and any
+    when the same (then the first, action d); only that action is valued."""
+    none = stats[s, d, REWARD_NONE]
+    if response > none:
+        a = int(stats[s, d, HIGH])
+    elif response < none:
+        a = int(stats[s, d, LOW])
+    else:
+        a = d
+    v = action_value(stats, s, a, response)
+    if v > best or (v == best and a < choice):
+        return v, a
     return best, choice
 
 
 @njit(cache=True, inline="always")
-def select(stats, s, n_rates, n_d, exact_below, ordered, rng):
+def draw(stats, s, n_d, exact_below, ordered, every, rng):
+    """One draw: ``(best, choice)``, the highest value under it and its action (the lowest
+    index of any ties). The difficulties drawn from their normal approximation come first;
+    one drawn exactly is drawn only if its ``CEILING`` reaches the best value so far (or
+    ``every``). ``ordered``: each difficulty's draw is kept in ``THETA_R``, ``THETA_N``, and
+    ``DRAWN`` says which were drawn, for the order check."""
+    best = -math.inf
+    choice = 0
+    for d in range(n_d):
+        if ordered:
+            stats[s, d, DRAWN] = 0.0
+        if not is_exact(stats, s, d, exact_below):
+            if ordered:
+                theta_r, theta_n = draw_normal(stats, s, d, rng)
+                stats[s, d, THETA_R] = theta_r
+                stats[s, d, THETA_N] = theta_n
+                stats[s, d, DRAWN] = 1.0
+                response = response_value(stats, s, d, theta_r, theta_n)
+            else:
+                z = rng.standard_normal()
+                response = stats[s, d, RESPONSE] + stats[s, d, RESPONSE + 1] * z
+            best, choice = best_of(stats, s, n_d, d, response, best, choice)
+    for d in range(n_d):
+        if is_exact(stats, s, d, exact_below) and (every or stats[s, d, CEILING] >= best):
+            theta_r, theta_n = draw_exact(stats, s, d, rng)
+            if ordered:
+                stats[s, d, THETA_R] = theta_r
+                stats[s, d, THETA_N] = theta_n
+                stats[s, d, DRAWN] = 1.0
+            best, choice = best_of(stats, s, n_d, d, response_value(stats, s, d, theta_r, theta_n),
+                                   best, choice)
+    return best, choice
+
+
+@njit(cache=True)
+def redraw_in_order(stats, s, n_d, exact_below, rng):
+    """The choice of tries 2 to ``ORDER_TRIES`` of the ordered sampler's joint draw, after a
+    first try out of order: the first in order, else the last (which draws every difficulty)
+    projected onto the order. Not inlined: it is the rare case (1.5% of decisions on the
+    benchmark's person, counted over 3 replicas)."""
+    for attempt in range(1, ORDER_TRIES):
+        _, choice = draw(stats, s, n_d, exact_below, True, attempt == ORDER_TRIES - 1, rng)
+        if is_ordered(stats, s, n_d):
+            return choice
+    isotonic(stats, s, n_d, THETA_R)
+    best = -math.inf
+    for d in range(n_d):
+        best, choice = best_of(stats, s, n_d, d, response_value(stats, s, d, stats[s, d, THETA_R],
+                                                                stats[s, d, THETA_N]), best, choice)
+    return choice
+
+
+@njit(cache=True, inline="always")
+def select(stats, s, n_d, exact_below, ordered, rng):
     """The action of the last draw if no response has come since, else of a new draw: the
     action of highest value under it, the lowest index of any ties.
 
@@ -286,48 +417,9 @@ def select(stats, s, n_rates, n_d, exact_below, ordered, rng):
     kept = stats[s, 0, COMMIT]
     if kept > 0.0:
         return int(kept) - 1
-    best = -math.inf
-    choice = 0
-    if ordered:
-        for attempt in range(ORDER_TRIES):
-            last = attempt == ORDER_TRIES - 1
-            best = -math.inf
-            choice = 0
-            for d in range(n_d):
-                stats[s, d, DRAWN] = 0.0
-                if not is_exact(stats, s, d, exact_below):
-                    theta_r, theta_n = draw_normal(stats, s, d, rng)
-                    stats[s, d, THETA_R] = theta_r
-                    stats[s, d, THETA_N] = theta_n
-                    stats[s, d, DRAWN] = 1.0
-                    best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n,
-                                           best, choice)
-            for d in range(n_d):
-                if is_exact(stats, s, d, exact_below) and (last or stats[s, d, CEILING] >= best):
-                    theta_r, theta_n = draw_exact(stats, s, d, rng)
-                    stats[s, d, THETA_R] = theta_r
-                    stats[s, d, THETA_N] = theta_n
-                    stats[s, d, DRAWN] = 1.0
-                    best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n,
-                                           best, choice)
-            if is_ordered(stats, s, n_d):
-                break
-            if last:
-                isotonic(stats, s, n_d, THETA_R, -1.0)
-                isotonic(stats, s, n_d, THETA_N, 1.0)
-                best = -math.inf
-                for d in range(n_d):
-                    best, choice = best_of(stats, s, n_rates, n_d, d, stats[s, d, THETA_R],
-                                           stats[s, d, THETA_N], best, choice)
-    else:
-        for d in range(n_d):
-            if not is_exact(stats, s, d, exact_below):
-                theta_r, theta_n = draw_normal(stats, s, d, rng)
-                best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n, best, choice)
-        for d in range(n_d):
-            if is_exact(stats, s, d, exact_below) and stats[s, d, CEILING] >= best:
-                theta_r, theta_n = draw_exact(stats, s, d, rng)
-                best, choice = best_of(stats, s, n_rates, n_d, d, theta_r, theta_n, best, choice)
+    _, choice = draw(stats, s, n_d, exact_below, ordered, False, rng)
+    if ordered and not is_ordered(stats, s, n_d):
+        choice = redraw_in_order(stats, s, n_d, exact_below, rng)
     stats[s, 0, COMMIT] = choice + 1.0
     return choice
 
@@ -348,32 +440,47 @@ def update(q, stats, s, a, s2, n_rates, n_d, exact_below, ordered):
         return 0.0
     stats[s, 0, COMMIT] = 0.0
     d = a % n_d
+    was_alone = (stats[s, d, ESTIMATE] == stats[s, d, NORMAL]
+                 and stats[s, d, ESTIMATE + 1] == stats[s, d, NORMAL + 2])
     stats[s, d, o] += 1.0
     if is_exact(stats, s, d, exact_below):
         stats[s, d, GAMMA_D + o], stats[s, d, GAMMA_C + o] = gamma_constants(stats[s, d, o])
-    else:  # (the gamma constants are only read below exact_below, which counts never recross)
+        refresh_means(stats, s, d)
+    elif ordered:  # (the gamma constants are only read below exact_below, never recrossed)
         refresh_normal(stats, s, d)
-    for e in range(n_d):  # the posterior means
-        if ordered or e == d:
-            total = stats[s, e, 0] + stats[s, e, 1] + stats[s, e, 2]
-            stats[s, e, THETA_R] = stats[s, e, 0] / total
-            stats[s, e, THETA_N] = stats[s, e, 2] / total
-    if ordered:
-        isotonic(stats, s, n_d, THETA_R, -1.0)
-        isotonic(stats, s, n_d, THETA_N, 1.0)
+    else:
+        refresh_means(stats, s, d)
+        refresh_response(stats, s, d)
+    first, stop = d, d + 1  # the difficulties whose estimate may have moved
+    if ordered and not (was_alone and stays_alone(stats, s, n_d, d)):
+        for e in range(n_d):
+            stats[s, e, THETA_R] = stats[s, e, NORMAL]
+            stats[s, e, THETA_N] = stats[s, e, NORMAL + 2]
+        isotonic(stats, s, n_d, THETA_R)
+        first, stop = 0, n_d
+    else:
+        stats[s, d, THETA_R] = stats[s, d, NORMAL]
+        stats[s, d, THETA_N] = stats[s, d, NORMAL + 2]
     change = 0.0
-    for e in range(n_d):
+    for e in range(first, stop):
         theta_r = stats[s, e, THETA_R]
         theta_n = stats[s, e, THETA_N]
-        if (e != d and not ordered) or (theta_r == stats[s, e, ESTIMATE]
-                                        and theta_n == stats[s, e, ESTIMATE + 1]):
-            continue  # its estimate, and so its actions' q, did not move
-        stats[s, e, ESTIMATE] = theta_r
-        stats[s, e, ESTIMATE + 1] = theta_n
-        response = response_value(stats, s, e, theta_r, theta_n)
-        for k in range(n_rates):
-            b = k * n_d + e
-            value = action_value(stats, s, b, response)
-            change += value - q[s, b]
-            q[s, b] = value
+        if theta_r != stats[s, e, ESTIMATE] or theta_n != stats[s, e, ESTIMATE + 1]:
+            change += set_estimate(q, stats, s, n_rates, n_d, e, theta_r, theta_n)
+    return change
+
+
+@njit(cache=True, inline="always")
+def set_estimate(q, stats, s, n_rates, n_d, d, theta_r, theta_n):
+    """Set difficulty ``d``'s estimate to ``(theta_r, theta_n)`` and its actions' ``q`` to
+    their values under it; returns the sum of the changes to ``q``."""
+    stats[s, d, ESTIMATE] = theta_r
+    stats[s, d, ESTIMATE + 1] = theta_n
+    response = response_value(stats, s, d, theta_r, theta_n)
+    change = 0.0
+    for k in range(n_rates):
+        b = k * n_d + d
+        value = action_value(stats, s, b, response)
+        change += value - q[s, b]
+        q[s, b] = value
     return change

@@ -19,12 +19,13 @@ Prior: ``theta_d ~ Dirichlet(alpha0, alpha0, alpha0)`` over (relevant, irrelevan
 ``alpha0 = thompson_prior`` (default 1). Posterior: ``Dirichlet(alpha0 + counts_d)``, the
 responses seen to questions of difficulty d; a step without a follow-up teaches nothing.
 
-Behaviour: draw ``theta_d`` for each difficulty (from the posterior's normal approximation
-from ``thompson_exact_below`` pseudo-counts on, first; then exactly, for the others that can
-still win), take the action maximising its value under the draw (the lowest index of any
-ties), and keep it until a response arrives: one draw per response (``pwdsim.learners.
-responses`` says why). ``Q[Question, a]`` holds the posterior mean value of every action (the
-prior mean before any data); the engine reports the recommended action from it.
+Behaviour: draw ``theta_d`` for each difficulty (exactly below ``thompson_exact_below``
+pseudo-counts, for the difficulties that can still win; from that many on, the value of a
+response under it, from its normal approximation, first), take the action maximising its
+value under the draw (the lowest index of any ties), and keep it until a response arrives:
+one draw per response (``pwdsim.learners.responses`` says why). ``Q[Question, a]`` holds
+the posterior mean value of every action (the prior mean before any data); the engine
+reports the recommended action from it.
 
 Only the paper's one-step dialogue (``pwdsim.mdp.compile_model``, actions rate-major) has
 this structure: ``params`` refuses any other model with a ``SettingsError``.
@@ -67,7 +68,7 @@ def memory(params: Params, model):
 @njit(cache=True, inline="always")
 def select(q, stats, s, params, rng):
     """The action of the current posterior draw. ``q``: (S, A), ``stats``: (S, A, N_STATS)."""
-    return responses.select(stats, s, params.n_rates, params.n_difficulties,
+    return responses.select(stats, s, params.n_difficulties,
                             params.exact_below, False, rng)
 
 
