@@ -266,6 +266,69 @@ def test_thompson_bootstraps_on_the_next_state_on_two_steps():
     assert np.isfinite(run.q).all()
 
 
+def test_thompson_bootstrapped_moments_follow_the_next_state_value():
+    """When an outcome is not terminal its worth R + gamma V(s') moves with Q, so the value's
+    moments are computed at the draw: for alpha (30, 20, 10) over (M, T1, T2) after action 0
+    from the start, w = (0.2 + 0.9 V(M), 1.0, 0), m = alpha / 60: mean = m.w, sd =
+    sqrt(m.(w - mean)^2 / 61), ceiling = max w; and again after V(M) changes."""
+    model = _two_step_model()
+    job = make_job(model, Settings(agent="thompson", gamma=0.9))
+    q, memory = job.q0.copy(), job.stats0.copy()
+    memory[0, 0, 1:4] = [30, 20, 10]
+    thompson.refresh_constants(memory)
+    m = np.array([30, 20, 10]) / 60
+    for v_middle in (0.8, 2.5):
+        q[1] = [v_middle, v_middle - 1]
+        w = np.array([0.2 + 0.9 * v_middle, 1.0, 0.0])
+        mean = m @ w
+        got = thompson.live_moments(q, memory, 0, 0, 0.9)
+        assert got == pytest.approx((mean, math.sqrt(m @ (w - mean) ** 2 / 61), w.max()),
+                                    rel=1e-12)
+
+
+@hsettings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 11), st.integers(1, 4)), min_size=1, max_size=120),
+       st.floats(0.2, 3.0))
+def test_thompson_running_moments_stay_those_of_the_posterior(steps, prior):
+    """After any outcomes, each action's kept pseudo-count, mean, sd and ceiling (kept as sums
+    while counts arrive) equal those recomputed from its Dirichlet parameters, and Q is the
+    mean: the sums cannot drift from the posterior they summarise."""
+    model, settings = _model(agent="thompson", thompson_prior=prior)
+    job = make_job(model, settings)
+    q, memory = job.q0.copy(), job.stats0.copy()
+    for a, s2 in steps:
+        thompson.update(q, memory, QUESTION, a, 0.0, s2, True, job.params)
+    kept = memory[QUESTION].copy()
+    fresh = memory.copy()
+    thompson.refresh_constants(fresh)
+    base = 5 * model.n_states
+    for k in (thompson.TOTAL, thompson.MEAN, thompson.SD, thompson.CEILING):
+        np.testing.assert_allclose(kept[:, base + k], fresh[QUESTION, :, base + k], rtol=1e-12)
+    np.testing.assert_allclose(q[QUESTION], kept[:, base + thompson.MEAN], rtol=1e-12)
+
+
+def test_thompson_bootstrapped_draws_use_the_moments_of_the_moment():
+    """On two steps with the normal regime everywhere (``thompson_exact_below`` 0), the share
+    of start decisions for action 0 (whose worth moves with V(M)) equals that of numpy normal
+    draws with ``live_moments``' mean and sd against action 1's (binomial, Z combined sd),
+    for a V(M) that makes the two close."""
+    model = _two_step_model()
+    job = make_job(model, Settings(agent="thompson", gamma=0.9, thompson_exact_below=0))
+    q, memory = job.q0.copy(), job.stats0.copy()
+    memory[0, 0, 1:4] = [12, 6, 2]
+    memory[0, 1, 1:4] = [1, 1, 14]
+    thompson.refresh_constants(memory)
+    q[1] = [0.1, 0.0]  # V(M) = 0.1: action 0 worth about 0.47, action 1 about 0.44
+    n = 20_000
+    rng = np.random.default_rng(12)
+    share = np.mean([thompson.select(q, memory, 0, job.params, rng) == 0 for _ in range(n)])
+    (m0, sd0, _), (m1, sd1, _) = (thompson.live_moments(q, memory, 0, a, 0.9) for a in (0, 1))
+    z = np.random.default_rng(13).standard_normal((2, n))
+    reference = np.mean(m0 + sd0 * z[0] > m1 + sd1 * z[1])
+    assert 0.2 < reference < 0.8
+    assert abs(share - reference) < Z * math.sqrt(2 * reference * (1 - reference) / n)
+
+
 def test_structured_posterior_pools_every_rate_of_a_difficulty():
     """Responses RR, RR, NR to difficult questions asked at rates 1.0 and 0.4, and one step
     without a follow-up: the difficult questions' posterior (row 2 of the memory) is

@@ -147,6 +147,49 @@ def test_ordered_update_keeps_the_isotonic_regression_of_the_means(steps, exact_
         np.testing.assert_allclose(q[QUESTION], rates * response[np.arange(12) % 3], atol=1e-12)
 
 
+@hsettings(max_examples=30, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 11), st.sampled_from([2, 3, 4])), min_size=1,
+                max_size=200), st.sampled_from([0.0, 20.0, 50.0]))
+def test_structured_draw_constants_follow_every_response(steps, exact_below):
+    """After any responses, the constants the draws read (the means, the pair's normal, the
+    value of a response's mean and sd) equal those recomputed from the Dirichlet parameters,
+    for both samplers, in the exact and the normal regime alike: an update that forgot one
+    would leave a sampler drawing from an old posterior for ever."""
+    for module in (thompson_structured, thompson_ordered):
+        model, job = _job(f"thompson-{'ordered' if module is thompson_ordered else 'structured'}",
+                          thompson_exact_below=exact_below)
+        q, memory = job.q0.copy(), job.stats0.copy()
+        for a, s2 in steps:
+            module.update(q, memory, QUESTION, a, 0.0, s2, True, job.params)
+        fresh = memory.copy()
+        responses.refresh_constants(fresh)
+        means = [responses.NORMAL, responses.NORMAL + 2]
+        read = ([*means, responses.RESPONSE, responses.RESPONSE + 1]
+                if module is thompson_structured else list(range(responses.NORMAL,
+                                                                 responses.NORMAL + 5)))
+        moved = memory[QUESTION, :3, :3].sum(axis=1) >= max(exact_below, 0)
+        for d in range(3):
+            columns = read if moved[d] else means  # below the threshold only the means are read
+            np.testing.assert_allclose(memory[QUESTION, d, columns],
+                                       fresh[QUESTION, d, columns], rtol=1e-12, atol=1e-15)
+
+
+def test_best_of_breaks_a_tie_between_rates_to_the_first_action():
+    """When a response is worth exactly what no follow-up is (0 here), every rate of a
+    difficulty has the same value, and the first action of that difficulty (the lowest
+    index, rate 0.1) is chosen; above it the highest rate, below it the lowest."""
+    model, job = _job("thompson-structured")
+    memory = job.stats0
+    for response, expected in ((0.0, 2), (0.5, 11), (-0.5, 2)):
+        assert responses.best_of(memory, QUESTION, 3, 2, response, -math.inf, 0)[1] == expected
+    rates = np.array([rate for rate, _ in model.actions])
+    memory = memory.copy()
+    memory[QUESTION, :, responses.RATE] = rates[::-1]  # now rate 1.0 is action 2, 0.1 action 11
+    memory[QUESTION, 2, responses.HIGH], memory[QUESTION, 2, responses.LOW] = 2, 11
+    assert responses.best_of(memory, QUESTION, 3, 2, 0.5, -math.inf, 0)[1] == 2
+    assert responses.best_of(memory, QUESTION, 3, 2, -0.5, -math.inf, 0)[1] == 11
+
+
 def test_structured_estimate_is_the_posterior_mean_without_the_order():
     """The same responses to thompson-structured: each difficulty keeps its own posterior
     mean, (1 - 0.2 * 11) / 13 per easy question asked, and the difficult ones the prior's."""

@@ -15,7 +15,8 @@ max Q[s']`` (0 at a terminal s'), and take the action of the highest draw (the l
 of any ties). On the paper's one-step episodes every s' is terminal, so this is Thompson
 sampling of the 12-armed bandit; on longer dialogues it bootstraps on the posterior means of
 the next state. ``Q[s, a]`` holds the posterior mean of that value (the prior mean before any
-data), from which the engine reports the recommended action.
+data; on longer dialogues, with ``V(s')`` as of (s, a)'s last update, while each draw uses
+the current ``V``), from which the engine reports the recommended action.
 
 Draws, as in ``pwdsim.learners.responses``: a posterior with fewer than
 ``thompson_exact_below`` pseudo-counts (prior plus outcomes) is drawn exactly, as normalised
