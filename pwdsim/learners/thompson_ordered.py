@@ -72,8 +72,7 @@ def memory(params: Params, model):
 @njit(cache=True, inline="always")
 def select(q, stats, s, params, rng):
     """The action of the current joint draw. ``q``: (S, A), ``stats``: (S, A, N_STATS)."""
-    return responses.select(stats, s, params.n_difficulties,
-                            params.exact_below, True, rng)
+    return responses.select(stats, s, params.n_difficulties, params.exact_below, True, rng)
 
 
 @njit(cache=True, inline="always")
