@@ -118,8 +118,8 @@ def memory(prior: float, model) -> tuple[np.ndarray, np.ndarray]:
     ceiling = np.maximum(row[:, REWARD_NONE], best_response)  # linear in the rate: an end wins
     for d in range(n_d):
         row[d, CEILING] = ceiling[d::n_d].max()
-    row[:n_d, ESTIMATE] = row[:n_d, 0] / row[:n_d, : len(RESPONSES)].sum(axis=1)
-    row[:n_d, ESTIMATE + 1] = row[:n_d, 2] / row[:n_d, : len(RESPONSES)].sum(axis=1)
+    row[:n_d, ESTIMATE] = row[:n_d, NORMAL]  # the posterior means (refresh_constants)
+    row[:n_d, ESTIMATE + 1] = row[:n_d, NORMAL + 2]
     q = np.zeros((model.n_states, model.n_actions))
     difficulty = np.arange(model.n_actions) % n_d
     estimate = row[difficulty, ESTIMATE], row[difficulty, ESTIMATE + 1]
@@ -178,19 +178,17 @@ def refresh_normal(stats, s, d):
 def refresh_response(stats, s, d):
     """Recompute the mean and sd of what a response to difficulty ``d`` is worth, ``rho_d =
     sum_o theta_d[o] R_o(d)``, under d's posterior (``RESPONSE``, ``RESPONSE + 1``), from its
-    means (``NORMAL``): ``sum_o m_o R_o`` and ``(sum_o m_o R_o^2 - mean^2) / (alpha_0 + 1)``,
+    means: ``sum_o m_o R_o`` and ``(sum_o m_o R_o^2 - mean^2) / (alpha_0 + 1)``,
     the moments of a linear function of a Dirichlet vector. The unordered sampler's choice
     depends on a draw through ``rho_d`` only, so it draws ``rho_d`` from this normal: one
     standard normal where the pair ``(theta_R, theta_N)`` takes two, with the same law (a
-    linear function of that pair's normal)."""
-    m_r = stats[s, d, NORMAL]
-    m_n = stats[s, d, NORMAL + 2]
+    linear function of that pair's normal). Refreshes the means too (``refresh_means``)."""
+    total, m_r, m_n = refresh_means(stats, s, d)
     m_i = 1.0 - m_r - m_n
     r_r = stats[s, d, REWARD]
     r_i = stats[s, d, REWARD + 1]
     r_n = stats[s, d, REWARD + 2]
     mean = m_r * r_r + m_i * r_i + m_n * r_n
-    total = stats[s, d, 0] + stats[s, d, 1] + stats[s, d, 2]
     second = m_r * r_r * r_r + m_i * r_i * r_i + m_n * r_n * r_n
     stats[s, d, RESPONSE] = mean
     stats[s, d, RESPONSE + 1] = math.sqrt(max(second - mean * mean, 0.0) / (total + 1.0))
@@ -449,7 +447,6 @@ def update(q, stats, s, a, s2, n_rates, n_d, exact_below, ordered):
     elif ordered:  # (the gamma constants are only read below exact_below, never recrossed)
         refresh_normal(stats, s, d)
     else:
-        refresh_means(stats, s, d)
         refresh_response(stats, s, d)
     first, stop = d, d + 1  # the difficulties whose estimate may have moved
     if ordered and not (was_alone and stays_alone(stats, s, n_d, d)):
