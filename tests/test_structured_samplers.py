@@ -8,6 +8,7 @@ difference, ``Z sqrt(2 p (1 - p) / n)``, at a false-alarm rate of 1e-4 per test 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -340,6 +341,20 @@ def test_ordered_sampler_is_fooled_when_a_person_breaks_the_difficulty_order():
             for agent in ("thompson-ordered", "thompson-structured")}
     assert (runs["thompson-ordered"].final_action != optimal).mean() >= 0.9
     assert (runs["thompson-structured"].final_action == optimal).all()
+
+
+def test_structured_samplers_refuse_rewards_that_depend_on_the_rate():
+    """Their value model, and the shortcut that values only each difficulty's best rate,
+    need each outcome's reward to depend on the difficulty only; a model where no follow-up
+    at rate 0.1 is rewarded differently is refused with a message, not learned wrongly."""
+    settings = Settings(agent="thompson-structured")
+    model = compile_model(pwdsim.load_profile("moderate"), "high", settings)
+    reward = np.array(model.reward)
+    reward[QUESTION, 0, 1] = 0.3  # (0.1, easy): no follow-up worth 0.3, unlike the other rates
+    model = dataclasses.replace(model, reward=reward)
+    for agent in ("thompson-structured", "thompson-ordered"):
+        with pytest.raises(SettingsError, match="depend on the question's difficulty only"):
+            make_job(model, settings.model_copy(update={"agent": agent}))
 
 
 def test_ordered_sampler_refuses_difficulties_out_of_order():
