@@ -20,7 +20,7 @@ from rich.console import Console
 
 from pwdsim import __version__
 from pwdsim.errors import PwdsimError
-from pwdsim.learners import NAMES_TEXT
+from pwdsim.sim.learners import NAMES_TEXT
 
 app = typer.Typer(
     name="pwdsim",
@@ -92,8 +92,8 @@ def _main(
 
 def _default(field: str) -> str:
     """``Default: X.`` for a help text, read from where the defaults are written once
-    (``pwdsim.defaults``, which Settings uses too; importing it builds no model)."""
-    from pwdsim.defaults import DEFAULTS
+    (``pwdsim.sim.defaults``, which Settings uses too; importing it builds no model)."""
+    from pwdsim.sim.defaults import DEFAULTS
 
     return f"Default: {DEFAULTS[field]}."
 
@@ -114,9 +114,9 @@ def validate(
     as_json: JsonOption = False,
 ) -> None:
     """Check user profiles: every problem, with its file, line and column."""
-    from pwdsim.builtin import builtin_profiles
-    from pwdsim.check import check_paths
-    from pwdsim.report import validation_json, validation_summary
+    from pwdsim.profiles.builtin import builtin_profiles
+    from pwdsim.profiles.check import check_paths
+    from pwdsim.report.profiles import validation_json, validation_summary
 
     if not paths:
         paths = ["users"] if Path("users").is_dir() else list(builtin_profiles().values())
@@ -143,8 +143,8 @@ def show(
     as_json: JsonOption = False,
 ) -> None:
     """Show a profile's response probabilities as the paper prints them."""
-    from pwdsim.check import load_profile
-    from pwdsim.report import profile_json, profile_tables
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.report.profiles import profile_json, profile_tables
 
     loaded = load_profile(profile)
     if as_json:
@@ -158,7 +158,7 @@ def show(
 @_reports_errors
 def schema() -> None:
     """Print the JSON Schema (draft-07) of the profile format, for editors."""
-    from pwdsim.schema import profile_schema_text
+    from pwdsim.profiles.schema import profile_schema_text
 
     sys.stdout.write(profile_schema_text())
 
@@ -181,9 +181,9 @@ def new(
     """Write a commented profile to start from; it validates as written."""
     import re
 
-    from pwdsim.atomic import write_atomic
-    from pwdsim.check import load_profile
-    from pwdsim.template import DEFAULT_BASE, profile_template
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.profiles.template import DEFAULT_BASE, profile_template
+    from pwdsim.results.atomic import write_atomic
 
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
         _fail(f"error: '{name[:40]}' is not a valid profile name; use letters, digits, '-', '_' "
@@ -255,7 +255,7 @@ def _progress(quiet: bool, description: str) -> Iterator[Callable[[int, int], No
         return
     from rich.progress import Progress
 
-    from pwdsim.report_results import progress_columns
+    from pwdsim.report.results import progress_columns
 
     with Progress(*progress_columns(), console=stderr, transient=True) as bar:
         task = bar.add_task(description, total=None)
@@ -273,7 +273,7 @@ def _argv() -> list[str]:
 def _run(command: str, sources: list[Any], settings: Any, engagement: str, workers: int | None,
          quiet: bool, *, agents: list[str] | None = None, keep_curves: bool = False) -> Any:
     """Train every profile source with every agent under one progress bar: a ``Run``."""
-    from pwdsim.results import run_experiment
+    from pwdsim.sim.run import run_experiment
 
     names = ", ".join(s.name for s in sources)
     with _progress(quiet, f"{command} {names[:40]}") as progress:
@@ -285,7 +285,7 @@ def _run(command: str, sources: list[Any], settings: Any, engagement: str, worke
 def _write_results(out: Path, run: Any, summary: Any, force: bool,
                    extra: dict[str, bytes] | None = None) -> None:
     """Write the run's results folder, and say so on stderr."""
-    from pwdsim.results import result_files, write_results
+    from pwdsim.results.folder import result_files, write_results
 
     files = result_files(run, summary, extra)
     write_results(out, files, force=force)
@@ -295,7 +295,7 @@ def _write_results(out: Path, run: Any, summary: Any, force: bool,
 def _train_all(profiles: list[Any], settings: Any, engagement: str, workers: int | None,
                quiet: bool) -> list[Any]:
     """Train every profile, with one progress bar over all of them on stderr (a terminal only)."""
-    from pwdsim.results import profile_source
+    from pwdsim.sim.run import profile_source
 
     run = _run("train", [profile_source(p) for p in profiles], settings, engagement, workers, quiet)
     return list(run.results)
@@ -310,10 +310,10 @@ def solve(
     as_json: JsonOption = False,
 ) -> None:
     """The exact optimum: Q*(Question, a) of every action, the best highlighted."""
-    from pwdsim.check import load_profile
-    from pwdsim.report_runs import solution_json, solution_table
-    from pwdsim.settings import load_settings
-    from pwdsim.solve import solve as solve_profile
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.report.runs import solution_json, solution_table
+    from pwdsim.sim.settings_file import load_settings
+    from pwdsim.sim.solve import solve as solve_profile
 
     settings = load_settings(experiment)
     loaded = load_profile(profile)
@@ -348,9 +348,10 @@ def train(
     as_json: JsonOption = False,
 ) -> None:
     """Train a learner against a simulated user: learned policy, curves, convergence."""
-    from pwdsim.report_runs import training_json, training_view
-    from pwdsim.results import check_results_folder, profile_source
-    from pwdsim.settings import load_settings
+    from pwdsim.report.runs import training_json, training_view
+    from pwdsim.results.folder import check_results_folder
+    from pwdsim.sim.run import profile_source
+    from pwdsim.sim.settings_file import load_settings
 
     settings = load_settings(
         experiment, agent=agent, seeds=seeds, seed=seed, epochs=epochs,
@@ -389,9 +390,9 @@ def table(
     as_json: JsonOption = False,
 ) -> None:
     """The paper's Table VI: the learned policy per user and engagement level."""
-    from pwdsim.report_runs import policy_json, policy_table
-    from pwdsim.results import check_results_folder
-    from pwdsim.settings import load_settings
+    from pwdsim.report.runs import policy_json, policy_table
+    from pwdsim.results.folder import check_results_folder
+    from pwdsim.sim.settings_file import load_settings
 
     names = _profile_names(profiles, all_profiles)
     settings = load_settings(experiment, agent=agent, seeds=seeds, seed=seed)
@@ -411,7 +412,7 @@ def table(
 
 def _profile_names(profiles: list[str] | None, all_profiles: bool) -> list[str]:
     """The profiles given, and every built-in one with ``--all``; a usage error for none."""
-    from pwdsim.builtin import builtin_profiles
+    from pwdsim.profiles.builtin import builtin_profiles
 
     names = list(profiles or [])
     if all_profiles:
@@ -424,7 +425,7 @@ def _profile_names(profiles: list[str] | None, all_profiles: bool) -> list[str]:
 
 def _profile_sources(names: list[str]) -> list[Any]:
     """The profiles, read with their text for the run record, in cognition order."""
-    from pwdsim.results import profile_source
+    from pwdsim.sim.run import profile_source
     from pwdsim.vocab import COGNITION_LEVELS
 
     return sorted((profile_source(n) for n in names),
@@ -468,13 +469,18 @@ def plot(
         "rate over epochs, one line per learner (default: every learner).")] = False,
 ) -> None:
     """Draw the paper's Fig. 3: learning curves per engagement level, mean and 95% band."""
-    from pwdsim.figures import figure_bytes, learning_curves, plot_target, require_matplotlib
-    from pwdsim.results import check_results_folder
-    from pwdsim.settings import load_settings
+    from pwdsim.report.figures import (
+        figure_bytes,
+        learning_curves,
+        plot_target,
+        require_matplotlib,
+    )
+    from pwdsim.results.folder import check_results_folder
+    from pwdsim.sim.settings_file import load_settings
 
     require_matplotlib()
     names = _profile_names(profiles, all_profiles)
-    from pwdsim.learners import LEARNER_NAMES
+    from pwdsim.sim.learners import LEARNER_NAMES
 
     chosen = list(dict.fromkeys(agents or (LEARNER_NAMES if compare else PLOT_AGENTS)))
     settings = load_settings(experiment, agent=chosen[0], seeds=seeds, seed=seed, epochs=epochs,
@@ -486,19 +492,19 @@ def plot(
     run = _run("plot", sources, settings, engagement, workers, quiet, agents=chosen,
                keep_curves=to_folder)
     if compare:
-        from pwdsim.compare import comparison_of
-        from pwdsim.figures_compare import compare_figure
+        from pwdsim.report.figures_compare import compare_figure
+        from pwdsim.sim.compare import comparison_of
 
         figure = compare_figure(comparison_of(run), title=title)
     else:
         figure = learning_curves(run.results, title=title)
     if to_folder:
-        from pwdsim.report_runs import training_json
+        from pwdsim.report.runs import training_json
 
         figures = {f"figure.{fmt}": figure_bytes(figure, fmt) for fmt in ("png", "pdf")}
         _write_results(out, run, {"runs": [training_json(r) for r in run.results]}, force, figures)
     else:
-        from pwdsim.figures import save_figure
+        from pwdsim.report.figures import save_figure
 
         save_figure(figure, out, overwrite=force)
         _fail(f"wrote {out}")
@@ -514,8 +520,8 @@ def rerun(
     as_json: JsonOption = False,
 ) -> None:
     """Replay a saved run from its run.json; exit 0 if every number of metrics.csv is identical."""
-    from pwdsim.record import rerun as replay_folder
-    from pwdsim.report_results import rerun_json, rerun_view
+    from pwdsim.report.results import rerun_json, rerun_view
+    from pwdsim.results.rerun import rerun as replay_folder
 
     with _progress(quiet, f"rerun {str(folder)[:40]}") as progress:
         report = replay_folder(folder, workers=workers, progress=progress, on_note=_fail)
@@ -551,10 +557,10 @@ def compare(
     as_json: JsonOption = False,
 ) -> None:
     """Compare learners on the same people: correct policy, regret, return, epoch optimal."""
-    from pwdsim.compare import comparison_of, parse_agents
-    from pwdsim.report_compare import compare_json, compare_view
-    from pwdsim.results import check_results_folder
-    from pwdsim.settings import load_settings
+    from pwdsim.report.compare import compare_json, compare_view
+    from pwdsim.results.folder import check_results_folder
+    from pwdsim.sim.compare import comparison_of, parse_agents
+    from pwdsim.sim.settings_file import load_settings
 
     chosen = parse_agents(agents)
     names = _profile_names(profiles, all_profiles)

@@ -1,9 +1,4 @@
-"""Shared fixtures: a CLI runner, and a helper that writes a file and validates it.
-
-``pwdsim.kernel`` is imported before any test runs: its import checks numba's on-disk cache
-against the learners' sources (``pwdsim.kernel.drop_stale_cache``), so a test that calls a
-learner's compiled ``select`` or ``update`` directly never runs code compiled from an older
-source (numba's own check looks at the calling function's file only)."""
+"""Shared fixtures: a CLI runner, and a helper that writes a file and validates it."""
 
 from __future__ import annotations
 
@@ -12,7 +7,6 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-import pwdsim.kernel  # noqa: F401  (first: drops numba's cached code of edited learner sources)
 from pwdsim.cli import app
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from pwdsim import yamlio
+from pwdsim.profiles import yamlio
 
 GOOD = """\
 name: test
@@ -212,11 +212,11 @@ def test_a_named_pipe_is_refused_not_waited_on(run, tmp_path):
 
 
 def test_an_unforeseen_os_error_is_one_line_exit_1(run, monkeypatch):
-    import pwdsim.schema
+    import pwdsim.profiles.schema
 
     def full(*_):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(pwdsim.schema, "profile_schema_text", full)
+    monkeypatch.setattr(pwdsim.profiles.schema, "profile_schema_text", full)
     result = run("schema")
     assert result.exit_code == 1 and result.stderr == "error: No space left on device\n"

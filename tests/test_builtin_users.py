@@ -11,7 +11,7 @@ import math
 import pytest
 
 import pwdsim
-from pwdsim.builtin import builtin_profiles, data_dir
+from pwdsim.profiles.builtin import builtin_profiles, data_dir
 
 # (relevant, irrelevant, none) per engagement level, rows easy, moderate, difficult.
 PAPER = {

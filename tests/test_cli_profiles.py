@@ -7,13 +7,12 @@ import subprocess
 import sys
 
 import pytest
-
-import pwdsim
-from pwdsim.builtin import builtin_profiles, data_dir
-from pwdsim.schema import profile_schema_text
-
 from conftest import ROOT
 from test_bad_input import GOOD, problems
+
+import pwdsim
+from pwdsim.profiles.builtin import builtin_profiles
+from pwdsim.profiles.schema import profile_schema_text
 
 LOWER = (
     GOOD.replace("name: test", "name: lower")
@@ -170,7 +169,7 @@ def test_validate_does_not_import_the_simulation():
     code = (
         "import sys; from typer.testing import CliRunner; from pwdsim.cli import app;"
         "r = CliRunner().invoke(app, ['validate']); assert r.exit_code == 0, r.output;"
-        "print(sorted(m for m in ('numpy', 'numba', 'pwdsim.experiment') if m in sys.modules))"
+        "print(sorted(m for m in ('numpy', 'numba', 'pwdsim.sim.experiment') if m in sys.modules))"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert done.returncode == 0, done.stderr

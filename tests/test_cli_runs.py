@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 
 import pytest
-
 from test_bad_input import GOOD
 
 SMALL = ("--seeds", "4", "--epochs", "5", "--episodes-per-epoch", "20", "--quiet")

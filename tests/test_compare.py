@@ -9,14 +9,19 @@ import numpy as np
 import pytest
 from scipy import stats as scipy_stats
 
-from pwdsim.compare import compare, parse_agents
 from pwdsim.errors import SettingsError
-from pwdsim.experiment import train
-from pwdsim.learners import LEARNER_NAMES
-from pwdsim.metrics import cumulative_regret, median_epoch, optimal_from_epoch, wilson_interval
-from pwdsim.profile import Profile
-from pwdsim.report_compare import compare_json
-from pwdsim.settings import Settings
+from pwdsim.profiles.model import Profile
+from pwdsim.report.compare import compare_json
+from pwdsim.sim.compare import compare, parse_agents
+from pwdsim.sim.experiment import train
+from pwdsim.sim.learners import LEARNER_NAMES
+from pwdsim.sim.metrics import (
+    cumulative_regret,
+    median_epoch,
+    optimal_from_epoch,
+    wilson_interval,
+)
+from pwdsim.sim.settings import Settings
 
 FALSE_ALARM = 1e-4
 Z = scipy_stats.norm.ppf(1 - FALSE_ALARM / 2)

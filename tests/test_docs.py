@@ -6,8 +6,8 @@ import re
 
 import pytest
 import typer
-
 from conftest import ROOT
+
 from pwdsim.cli import app
 
 COMMANDS = sorted(info.name or info.callback.__name__ for info in app.registered_commands)

@@ -3,20 +3,24 @@
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings as hsettings, strategies as st
+from hypothesis import given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 from scipy import stats
 
 import pwdsim
-from pwdsim.kernel import count_outcomes
-from pwdsim.mdp import QUESTION, compile_model
-from pwdsim.profile import Profile
-from pwdsim.replicas import KERNEL_METRICS, make_job, run_chunk, run_replica
-from pwdsim.seeding import replica_generator
-from pwdsim.settings import Settings
-from pwdsim.solve import solution_of
+from pwdsim.profiles.model import Profile
+from pwdsim.sim.kernel import count_outcomes
+from pwdsim.sim.mdp import QUESTION, compile_model
+from pwdsim.sim.replicas import KERNEL_METRICS, make_job, run_chunk, run_replica
+from pwdsim.sim.seeding import replica_generator
+from pwdsim.sim.settings import Settings
+from pwdsim.sim.solve import solution_of
 
 #: Two-sided false-alarm rate of each statistical test below: the tolerances are the normal
 #: or chi-square critical values at this rate, not tuned to the seeds used.
@@ -209,7 +213,7 @@ def test_a_learner_edit_drops_the_cached_code(tmp_path):
     """numba checks only each function's own file, but the learners are compiled into the
     kernel and call one another: every cache folder is dropped when the sources change, and
     kept when they do not; a damaged fingerprint or an unwritable folder raises nothing."""
-    from pwdsim.kernel import FINGERPRINT, drop_stale_cache
+    from pwdsim.sim.jit import FINGERPRINT, drop_stale_cache
 
     source = tmp_path / "learner.py"
     source.write_text("x = 1\n")
@@ -236,3 +240,31 @@ def test_a_learner_edit_drops_the_cached_code(tmp_path):
     unwritable = tmp_path / "file"
     unwritable.write_text("")
     assert drop_stale_cache([unwritable / "cache"], [source]) is False
+
+
+def test_the_first_compiled_module_imported_drops_a_stale_cache(tmp_path):
+    """Whichever compiled module a process imports first (here a learner's helper, not the
+    kernel), numba's cached code of older sources is gone before anything can load it. Run on
+    a copy of the package, so the test never touches the real cache."""
+    import shutil
+    import subprocess
+    import sys
+
+    import pwdsim
+    from pwdsim.sim.jit import FINGERPRINT
+
+    copy = tmp_path / "pwdsim"
+    shutil.copytree(Path(pwdsim.__file__).parent, copy,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    cache = copy / "sim" / "learners" / "__pycache__"
+    cache.mkdir()
+    stale = cache / "tabular.q_update-21.py311.1.nbc"
+    stale.write_bytes(b"machine code of an older tabular.py")
+    (cache / FINGERPRINT).write_bytes(b"0" * 64)
+    script = "import pwdsim.sim.learners.tabular, pwdsim; print(pwdsim.__file__)"
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(tmp_path)})
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == str(copy / "__init__.py")
+    assert not stale.exists()
+    assert (cache / FINGERPRINT).read_bytes() != b"0" * 64

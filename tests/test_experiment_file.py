@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from pwdsim.settings import Settings
+from pwdsim.sim.settings import Settings
 
 PAPER = Path(__file__).resolve().parent.parent / "experiments" / "paper.yaml"
 

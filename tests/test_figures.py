@@ -7,15 +7,17 @@ import sys
 
 import numpy as np
 import pytest
-from hypothesis import given, settings as hsettings, strategies as st
+from hypothesis import given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 
 import pwdsim
-from pwdsim.report_runs import SPARK_BARS, SPARK_WIDTH, sparkline
-from pwdsim.results import profile_source, run_experiment
+from pwdsim.report.runs import SPARK_BARS, SPARK_WIDTH, sparkline
+from pwdsim.sim.run import profile_source, run_experiment
 
 pytest.importorskip("matplotlib")
 
-from pwdsim.figures import FIG3_METRICS, learning_curves  # noqa: E402
+from pwdsim.report.figures import FIG3_METRICS, learning_curves  # noqa: E402
 
 TINY = ("--seeds", "3", "--epochs", "4", "--episodes-per-epoch", "5", "--quiet")
 USERS = ("unimpaired", "mci", "moderate", "severe")

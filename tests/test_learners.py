@@ -8,19 +8,30 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings as hsettings, strategies as st
+from hypothesis import given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 from numba import njit
 from scipy import stats as scipy_stats
 
 import pwdsim
 from pwdsim.errors import SettingsError
-from pwdsim.learners import LEARNER_NAMES, epsilon_decay, expected_sarsa, load, posterior, sarsa
-from pwdsim.learners import thompson, thompson_structured, ucb1
-from pwdsim.mdp import QUESTION, DialogueModel, compile_model, episode_horizon
-from pwdsim.profile import Profile
-from pwdsim.replicas import KERNEL_METRICS, make_job, run_chunk, run_replica
-from pwdsim.seeding import replica_generator
-from pwdsim.settings import Settings
+from pwdsim.profiles.model import Profile
+from pwdsim.sim.learners import (
+    LEARNER_NAMES,
+    epsilon_decay,
+    expected_sarsa,
+    load,
+    posterior,
+    sarsa,
+    thompson,
+    thompson_structured,
+    ucb1,
+)
+from pwdsim.sim.mdp import QUESTION, DialogueModel, compile_model, episode_horizon
+from pwdsim.sim.replicas import KERNEL_METRICS, make_job, run_chunk, run_replica
+from pwdsim.sim.seeding import replica_generator
+from pwdsim.sim.settings import Settings
 
 #: Two-sided false-alarm rate of each statistical test below; tolerances are Z standard errors.
 FALSE_ALARM = 1e-4

@@ -10,7 +10,8 @@ import pytest
 
 import pwdsim
 from pwdsim.errors import SettingsError
-from pwdsim.mdp import (
+from pwdsim.profiles.model import Profile
+from pwdsim.sim.mdp import (
     IRRELEVANT,
     NO_FOLLOW_UP,
     NO_RESPONSE,
@@ -21,8 +22,7 @@ from pwdsim.mdp import (
     cumulative,
     episode_horizon,
 )
-from pwdsim.profile import Profile
-from pwdsim.settings import Settings
+from pwdsim.sim.settings import Settings
 
 USERS = ("unimpaired", "mci", "moderate", "severe")
 
@@ -115,8 +115,8 @@ def test_missing_level_is_a_settings_error():
 
 def test_importing_pwdsim_does_not_import_numba():
     code = (
-        "import sys, pwdsim, pwdsim.settings, pwdsim.profile, pwdsim.mdp, pwdsim.solve, "
-        "pwdsim.experiment, pwdsim.stats, pwdsim.learners, pwdsim.cli; "
+        "import sys, pwdsim, pwdsim.sim.settings, pwdsim.profiles.model, pwdsim.sim.mdp, pwdsim.sim.solve, "
+        "pwdsim.sim.experiment, pwdsim.sim.stats, pwdsim.sim.learners, pwdsim.cli; "
         "print('numba' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

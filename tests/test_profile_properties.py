@@ -22,12 +22,12 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from pwdsim.check import Report, check_data, check_file, load_profile
-from pwdsim.diagnostics import Diagnostic, dotted
 from pwdsim.errors import ProfileError
-from pwdsim.profile import SUM_TOLERANCE
+from pwdsim.profiles.check import Report, check_data, check_file, load_profile
+from pwdsim.profiles.diagnostics import Diagnostic, dotted
+from pwdsim.profiles.model import SUM_TOLERANCE
+from pwdsim.profiles.yamlio import parse_yaml
 from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
-from pwdsim.yamlio import parse_yaml
 
 SETTINGS = settings(max_examples=100, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])

@@ -7,9 +7,9 @@ import pytest
 
 import pwdsim
 from pwdsim.errors import SettingsError
-from pwdsim.experiment import METRICS, train
-from pwdsim.seeding import replica_sequence
-from pwdsim.settings import Settings
+from pwdsim.sim.experiment import METRICS, train
+from pwdsim.sim.seeding import replica_sequence
+from pwdsim.sim.settings import Settings
 
 SMALL = dict(epochs=12, episodes_per_epoch=50)
 

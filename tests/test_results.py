@@ -10,16 +10,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 import pwdsim
-from conftest import ROOT
-from pwdsim import atomic
 from pwdsim.errors import ResultsError
-from pwdsim.experiment import METRICS
-from pwdsim.record import compare_metrics, read_record
-from pwdsim.results import (
-    METRICS_KEYS, POLICY_COLUMNS, metrics_csv, policy_csv, profile_source, run_experiment,
-)
+from pwdsim.results import atomic
+from pwdsim.results.record import read_record
+from pwdsim.results.rerun import compare_metrics
+from pwdsim.results.tables import METRICS_KEYS, POLICY_COLUMNS, metrics_csv, policy_csv
+from pwdsim.sim.experiment import METRICS
+from pwdsim.sim.run import profile_source, run_experiment
 
 TINY = ("--seeds", "2", "--epochs", "3", "--episodes-per-epoch", "5", "--quiet")
 
@@ -104,7 +104,7 @@ def test_compare_metrics_finds_each_changed_number():
 
 
 def _interrupt_on(monkeypatch, function: str, nth: int) -> None:
-    """Make ``os.<function>`` in pwdsim.atomic raise KeyboardInterrupt on its nth call."""
+    """Make ``os.<function>`` in pwdsim.results.atomic raise KeyboardInterrupt on its nth call."""
     real = getattr(os, function)
     calls = {"n": 0}
 
@@ -220,12 +220,12 @@ def test_ctrl_c_while_writing_is_exit_130_and_leaves_nothing(run, tmp_path, monk
 
 
 def test_ctrl_c_during_the_run_is_exit_130(run, tmp_path, monkeypatch):
-    import pwdsim.experiment
+    import pwdsim.sim.experiment
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(pwdsim.experiment, "train", interrupted)
+    monkeypatch.setattr(pwdsim.sim.experiment, "train", interrupted)
     result = run("train", "severe", *TINY, "--out", tmp_path / "run")
     assert result.exit_code == 130 and "interrupted" in result.stderr
     assert not (tmp_path / "run").exists()
@@ -305,8 +305,8 @@ def test_rerun_of_a_folder_that_is_not_a_run(run, tmp_path):
 
 
 def test_a_profile_made_in_python_is_recorded_as_yaml_and_replays(tmp_path):
-    from pwdsim.record import replay
-    from pwdsim.results import result_files, write_results
+    from pwdsim.results.folder import result_files, write_results
+    from pwdsim.results.rerun import replay
 
     profile = pwdsim.load_profile("unimpaired")
     settings = pwdsim.Settings(seeds=2, epochs=2, episodes_per_epoch=3)
@@ -321,7 +321,8 @@ def test_a_profile_made_in_python_is_recorded_as_yaml_and_replays(tmp_path):
 def test_compare_metrics_counts_rows_and_cells_once():
     """Numbers compared are the metric cells of every row either file has; a missing, extra or
     re-keyed row counts its numbers once; key cells are never counted as numbers."""
-    from pwdsim.record import METRICS_KEYS, compare_metrics
+    from pwdsim.results.rerun import compare_metrics
+    from pwdsim.results.tables import METRICS_KEYS
 
     header = ",".join([*METRICS_KEYS, "m1", "m2"])
     rows = [f"p,high,q-learning,{r},{e},0.{r}{e},1.{r}{e}" for r in range(2) for e in (1, 2)]

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings as hsettings, strategies as st
+from hypothesis import given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 from scipy import stats
 
-from pwdsim.metrics import convergence_epoch
-from pwdsim.stats import Moments, mean_interval, t_cdf, t_quantile
+from pwdsim.sim.metrics import convergence_epoch
+from pwdsim.sim.stats import Moments, mean_interval, t_cdf, t_quantile
 
 
 @pytest.mark.parametrize("df", [1, 2, 3, 4, 5, 7, 10, 29, 30, 99, 100, 999, 10_000, 99_999])

@@ -13,17 +13,19 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings as hsettings, strategies as st
+from hypothesis import given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 from numba import njit
 from scipy import stats as scipy_stats
 
 import pwdsim
 from pwdsim.errors import SettingsError
-from pwdsim.learners import responses, thompson_ordered, thompson_structured
-from pwdsim.mdp import QUESTION, compile_model
-from pwdsim.profile import Profile
-from pwdsim.replicas import make_job, run_chunk
-from pwdsim.settings import Settings
+from pwdsim.profiles.model import Profile
+from pwdsim.sim.learners import responses, thompson_ordered, thompson_structured
+from pwdsim.sim.mdp import QUESTION, compile_model
+from pwdsim.sim.replicas import make_job, run_chunk
+from pwdsim.sim.settings import Settings
 
 FALSE_ALARM = 1e-4
 Z = scipy_stats.norm.ppf(1 - FALSE_ALARM / 2)

@@ -1,7 +1,7 @@
 """What the Gymnasium environments step through: the engine's compiled model, and its sampler.
 
 Both environments (``pwdsim.gym.env`` and ``pwdsim.gym.vector``) are built here from the same
-arguments, over ``pwdsim.mdp.compile_model``: the probabilities and rewards an agent meets
+arguments, over ``pwdsim.sim.mdp.compile_model``: the probabilities and rewards an agent meets
 through Gymnasium are the arrays the engine and the exact solver read, not a copy of them.
 Also the checks both apply to their arguments and actions, and the read-only view of the model
 both offer (``ModelAccess``).
@@ -18,7 +18,7 @@ import gymnasium
 import numpy as np
 
 from pwdsim.errors import SettingsError
-from pwdsim.mdp import DialogueModel, compile_model, cumulative
+from pwdsim.sim.mdp import DialogueModel, compile_model, cumulative
 
 
 class InvalidActionError(gymnasium.error.InvalidAction, ValueError):
@@ -31,7 +31,7 @@ class Dynamics:
 
     ``model``: the engine's ``DialogueModel``; ``settings``: the ``Settings`` it was compiled
     with; ``cum`` (S, A, S): cumulative rows of ``model.transition``, each ending in exactly 1.0
-    (``pwdsim.mdp.cumulative``, the engine's own rule); ``start_cum`` (S,): the same for
+    (``pwdsim.sim.mdp.cumulative``, the engine's own rule); ``start_cum`` (S,): the same for
     ``model.start``; ``fixed_start``: the start state when it is certain (then starting draws
     no random number, as in the engine), else -1.
     """
@@ -52,8 +52,9 @@ def resolve_settings(settings: Any = None, overrides: Mapping[str, Any] | None =
     """
     from pydantic import ValidationError
 
-    from pwdsim.diagnostics import Positions, from_validation_error
-    from pwdsim.settings import Settings, load_settings
+    from pwdsim.profiles.diagnostics import Positions, from_validation_error
+    from pwdsim.sim.settings import Settings
+    from pwdsim.sim.settings_file import load_settings
 
     if isinstance(settings, Settings) and not overrides:
         return settings
@@ -91,8 +92,8 @@ def load_dynamics(profile: Any, engagement: Any, settings: Any = None,
     Raises ``ProfileError`` for a profile that cannot be read or is invalid, ``SettingsError``
     for a bad engagement level or setting.
     """
-    from pwdsim.check import load_profile
-    from pwdsim.profile import Profile
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.profiles.model import Profile
 
     if not isinstance(profile, str | PathLike | Profile):
         raise SettingsError(
@@ -113,7 +114,7 @@ def load_dynamics(profile: Any, engagement: Any, settings: Any = None,
 
 def next_states(cum: np.ndarray, states, actions, u) -> np.ndarray:
     """The next states after ``actions`` in ``states``, for uniform draws ``u`` in [0, 1): for
-    each, the first ``j`` with ``u < cum[s, a, j]``, the engine's rule (``pwdsim.kernel.
+    each, the first ``j`` with ``u < cum[s, a, j]``, the engine's rule (``pwdsim.sim.kernel.
     sample_next``). ``cum``: (S, A, S); ``states``, ``actions``, ``u``: one shape (N,) or ();
     returns int64 of that shape.
 
@@ -144,7 +145,7 @@ class ModelAccess:
 
     @property
     def model(self) -> DialogueModel:
-        """The engine's compiled ``pwdsim.mdp.DialogueModel`` this environment samples."""
+        """The engine's compiled ``pwdsim.sim.mdp.DialogueModel`` this environment samples."""
         return self.dynamics.model
 
     @property
@@ -167,9 +168,9 @@ class ModelAccess:
         return self.model.action_label(check_action(action, self.model.n_actions))
 
     def solution(self):
-        """The exact optimum of this model (``pwdsim.solve.Solution``): ``q`` (A,) is
+        """The exact optimum of this model (``pwdsim.sim.solve.Solution``): ``q`` (A,) is
         Q*(start, a), ``v_star`` the optimal V(Question), with the settings' ``gamma``."""
-        from pwdsim.solve import solution_of
+        from pwdsim.sim.solve import solution_of
 
         return solution_of(self.model, float(self.settings.gamma))
 
@@ -214,7 +215,7 @@ def unsupported_render_mode(render_mode: str | None) -> None:
 
 
 def _builtin_names() -> str:
-    from pwdsim.builtin import builtin_profiles
+    from pwdsim.profiles.builtin import builtin_profiles
 
     return ", ".join(builtin_profiles())
 

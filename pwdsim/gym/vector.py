@@ -18,7 +18,12 @@ from gymnasium.vector.utils import batch_space
 
 from pwdsim.errors import SettingsError
 from pwdsim.gym.model import (
-    Dynamics, ModelAccess, check_actions, load_dynamics, next_states, start_states,
+    Dynamics,
+    ModelAccess,
+    check_actions,
+    load_dynamics,
+    next_states,
+    start_states,
     unsupported_render_mode,
 )
 

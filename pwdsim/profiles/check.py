@@ -1,0 +1,261 @@
+"""The profile checker: every problem in a file at once, and the paper's modelling rules.
+
+Three layers, each reporting ``Diagnostic``s with the file, line and column:
+
+1. reading the YAML strictly (``pwdsim.profiles.yamlio``);
+2. the schema (``pwdsim.profiles.model``): types, ranges, sums, unknown or missing keys;
+3. the paper's modelling rules (section II.B), errors unless a profile waives them:
+
+   - ``difficulty-order`` (rule a): at each engagement level, a harder question never raises
+     the relevant-response rate nor lowers the no-response rate;
+   - ``engagement-order`` (rule b): at each difficulty, lower engagement never raises the
+     response rate (relevant + irrelevant);
+
+   and, across profiles checked together:
+
+   - ``cognition-relevant`` (rule c, error): a lower cognition level never has a higher
+     relevant-response rate at the same engagement and difficulty;
+   - ``cognition-irrelevant`` (warning): irrelevant responses are expected to rise as cognition
+     falls, except for the most severe level; the paper's own tables break this (mci against
+     moderate at low engagement), so it only warns.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from pwdsim.errors import ProfileError
+from pwdsim.profiles.diagnostics import (
+    Diagnostic,
+    Positions,
+    dotted,
+    from_validation_error,
+)
+from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
+
+#: Rates are compared with this slack, so that 0.3 written as 0.1 + 0.2 is not a violation.
+ORDER_TOLERANCE = 1e-9
+
+RULES = {
+    "difficulty-order": "harder questions never raise the relevant-response rate nor lower the "
+    "no-response rate (the paper's third rule)",
+    "engagement-order": "lower engagement never raises the response rate, relevant + irrelevant "
+    "(the paper's second rule)",
+    "cognition-relevant": "lower cognition never has a higher relevant-response rate at the same "
+    "engagement and difficulty (the paper's first rule)",
+    "cognition-irrelevant": "irrelevant responses rise as cognition falls, except for the most "
+    "severe level (the paper's expectation, which its own tables break)",
+}
+
+
+@dataclass
+class Report:
+    """What checking one file found: the profile (if it could be built) and every diagnostic."""
+
+    file: str
+    profile: Any = None
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+    positions: Positions = field(default_factory=Positions)
+
+    @property
+    def errors(self) -> list[Diagnostic]:
+        return [d for d in self.diagnostics if d.severity == "error"]
+
+    @property
+    def warnings(self) -> list[Diagnostic]:
+        return [d for d in self.diagnostics if d.severity == "warning"]
+
+    def status(self, strict: bool = False) -> str:
+        """``error``, ``warning`` or ``ok``; with ``strict``, warnings count as errors."""
+        if self.errors or (strict and self.warnings):
+            return "error"
+        return "warning" if self.warnings else "ok"
+
+
+def check_data(data: Any, positions: Positions, file: str) -> Report:
+    """Check an already-parsed profile document: schema, then rules a and b."""
+    from pydantic import ValidationError
+
+    from pwdsim.profiles.model import Profile
+
+    report = Report(file, positions=positions)
+    if not isinstance(data, dict):
+        kind = "a list" if isinstance(data, list) else "a single value"
+        report.diagnostics.append(
+            Diagnostic(file, *positions.of_value(()), "error", "",
+                       f"the top level is {kind}; a profile is a mapping of keys "
+                       "(name:, cognition:, responses:)")
+        )
+        return report
+    try:
+        report.profile = Profile.model_validate(data)
+    except ValidationError as exc:
+        report.diagnostics += from_validation_error(
+            exc, file=file, data=data, positions=positions, model=Profile
+        )
+        return report
+    report.diagnostics += _single_profile_rules(report.profile, positions, file)
+    return report
+
+
+def check_file(path: Path | str, *, display: str | None = None) -> Report:
+    """Read and check one profile file. Never raises for a problem in the file."""
+    from pwdsim.profiles.builtin import builtin_profiles
+    from pwdsim.profiles.yamlio import NO_SUCH_FILE, read_yaml
+
+    name = display or str(path)
+    try:
+        data, positions = read_yaml(path, display=name)
+    except ProfileError as exc:
+        diagnostics = exc.diagnostics
+        if diagnostics[0].message == NO_SUCH_FILE:
+            names = ", ".join(builtin_profiles())
+            diagnostics = [replace(diagnostics[0], message=f"{NO_SUCH_FILE}, or give a built-in "
+                                   f"profile name: {names}")]
+        return Report(name, diagnostics=diagnostics)
+    return check_data(data, positions, name)
+
+
+def check_together(reports: Sequence[Report]) -> None:
+    """Apply the across-profile rules to the valid profiles among ``reports``, in place."""
+    valid = [r for r in reports if r.profile is not None]
+    rank = {c: i for i, c in enumerate(COGNITION_LEVELS)}
+    most_severe = COGNITION_LEVELS[-1]
+    for lower in valid:
+        for higher in valid:
+            if rank[lower.profile.cognition] <= rank[higher.profile.cognition]:
+                continue
+            for level in set(lower.profile.levels) & set(higher.profile.levels):
+                for difficulty in DIFFICULTIES:
+                    mine = lower.profile.level(level).rates(difficulty)
+                    theirs = higher.profile.level(level).rates(difficulty)
+                    cell = ("responses", level, difficulty)
+                    if mine.relevant > theirs.relevant + ORDER_TOLERANCE:
+                        lower.diagnostics.append(_rule_diag(
+                            lower, (*cell, "relevant"), "error", "cognition-relevant",
+                            f"relevant rate {mine.relevant:g} is higher than {theirs.relevant:g} "
+                            f"of {_who(higher.profile)}, whose cognition is higher; "
+                            f"{lower.profile.cognition} should respond relevantly no more often",
+                        ))
+                    if (
+                        lower.profile.cognition != most_severe
+                        and mine.irrelevant < theirs.irrelevant - ORDER_TOLERANCE
+                    ):
+                        lower.diagnostics.append(_rule_diag(
+                            lower, (*cell, "irrelevant"), "warning", "cognition-irrelevant",
+                            f"irrelevant rate {mine.irrelevant:g} is lower than "
+                            f"{theirs.irrelevant:g} of {_who(higher.profile)}; the paper expects "
+                            "irrelevant responses to rise as cognition falls",
+                        ))
+    for report in reports:
+        report.diagnostics.sort(key=lambda d: (d.line, d.col))
+
+
+def _who(profile: Any) -> str:
+    """``mci`` or ``alice (mci)``: a profile named in a message, its cognition once."""
+    if profile.name == profile.cognition:
+        return profile.name
+    return f"{profile.name} ({profile.cognition})"
+
+
+def expand(paths: Iterable[str | Path]) -> list[tuple[Path, str]]:
+    """The files to check for command-line arguments: paths, folders (their ``*.yaml`` and
+    ``*.yml``), or built-in names. Each with the name to show. Order kept, repeats dropped."""
+    from pwdsim.profiles.builtin import resolve_profile
+
+    out: list[tuple[Path, str]] = []
+    seen: set[Path] = set()
+    for spec in paths:
+        path = resolve_profile(spec)
+        try:
+            is_dir = path.is_dir()
+        except (OSError, ValueError):  # a name the system refuses: reading it says why
+            is_dir = False
+        files = sorted([*path.glob("*.yaml"), *path.glob("*.yml")]) if is_dir else [path]
+        for file in files:
+            try:
+                key = file.resolve() if file.exists() else file
+            except (OSError, ValueError):
+                key = file
+            if key not in seen:
+                seen.add(key)
+                out.append((file, str(file)))
+    return out
+
+
+def check_paths(paths: Iterable[str | Path]) -> list[Report]:
+    """Check every file the arguments name, then the across-profile rules on them together."""
+    reports = [check_file(path, display=name) for path, name in expand(paths)]
+    check_together(reports)
+    return reports
+
+
+def load_profile(spec: Any):
+    """A validated ``Profile`` from a path, a built-in name, or an already-loaded ``Profile``.
+
+    Raises ``ProfileError`` with every error found. Warnings are not errors here.
+    """
+    from pwdsim.profiles.builtin import resolve_profile
+    from pwdsim.profiles.model import Profile
+
+    if isinstance(spec, Profile):
+        return spec
+    path = resolve_profile(spec)
+    report = check_file(path, display=str(path) if Path(str(spec)).exists() else str(spec))
+    if report.errors:
+        raise ProfileError(report.errors)
+    return report.profile
+
+
+def _single_profile_rules(profile: Any, pos: Positions, file: str) -> list[Diagnostic]:
+    found: list[Diagnostic] = []
+    report = Report(file, profile=profile, positions=pos)
+    waived: set[str] = set()
+
+    def flag(path: tuple[str, ...], rule: str, message: str) -> None:
+        if rule in profile.waivers:
+            waived.add(rule)
+            return
+        found.append(_rule_diag(report, path, "error", rule, message))
+
+    for level in profile.levels:
+        rates = [profile.level(level).rates(d) for d in DIFFICULTIES]
+        for easier, harder, r_easy, r_hard in zip(DIFFICULTIES, DIFFICULTIES[1:], rates, rates[1:]):
+            if r_hard.relevant > r_easy.relevant + ORDER_TOLERANCE:
+                flag(("responses", level, harder, "relevant"), "difficulty-order",
+                     f"relevant rate {r_hard.relevant:g} is higher than {r_easy.relevant:g} for "
+                     f"{easier} questions; a harder question should not be answered relevantly "
+                     "more often")
+            if r_hard.no_response < r_easy.no_response - ORDER_TOLERANCE:
+                flag(("responses", level, harder), "difficulty-order",
+                     f"no-response rate {r_hard.no_response:g} is lower than "
+                     f"{r_easy.no_response:g} for {easier} questions; a harder question should "
+                     "not go unanswered less often")
+    for difficulty in DIFFICULTIES:
+        present = [lvl for lvl in ENGAGEMENT_LEVELS if lvl in profile.levels]
+        for more, less in zip(present, present[1:]):
+            a = profile.level(more).rates(difficulty)
+            b = profile.level(less).rates(difficulty)
+            if b.relevant + b.irrelevant > a.relevant + a.irrelevant + ORDER_TOLERANCE:
+                flag(("responses", less, difficulty), "engagement-order",
+                     f"response rate (relevant + irrelevant) {b.relevant + b.irrelevant:g} is "
+                     f"higher than {a.relevant + a.irrelevant:g} at {more} engagement; lower "
+                     "engagement should not bring more responses")
+    for rule in sorted(waived):
+        found.append(_rule_diag(report, ("waivers", rule), "waived", rule,
+                                f"rule waived: {profile.waivers[rule]}"))
+    return found
+
+
+def _rule_diag(report: Report, path: tuple[str, ...], severity: str, rule: str,
+               message: str) -> Diagnostic:
+    line, col = report.positions.of_value(path)
+    hint = ""
+    if severity == "error" and rule in ("difficulty-order", "engagement-order"):
+        hint = f" [rule {rule}; if this is intended, waive it under 'waivers:' with the reason]"
+    elif severity != "waived":
+        hint = f" [rule {rule}]"
+    return Diagnostic(report.file, line, col, severity, dotted(path), message + hint, rule)

@@ -1,0 +1,284 @@
+"""Reading hand-written YAML strictly, with the line and column of every key and value.
+
+PyYAML's ``safe_load`` is not strict enough for files that clinicians write by hand: it keeps
+the last of two duplicate keys silently, reads ``yes``/``no``/``on``/``off`` as booleans,
+reads ``1e-3`` as text, and expands aliases (a few hundred bytes can become gigabytes). This
+module composes the YAML node tree itself and builds plain Python values from it under
+YAML 1.2 core-schema rules, refusing what a profile never needs: anchors, aliases, tags other
+than the core ones, very deep nesting, huge files, and anything that is not UTF-8 text.
+Every problem is a ``Diagnostic``; nothing here raises anything but ``ProfileError``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import stat
+from pathlib import Path
+from typing import Any
+
+import yaml
+from yaml.composer import Composer
+from yaml.events import AliasEvent
+from yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
+from yaml.parser import Parser
+from yaml.reader import Reader
+from yaml.resolver import BaseResolver
+from yaml.scanner import Scanner
+
+from pwdsim.errors import ProfileError
+from pwdsim.profiles.diagnostics import Diagnostic, Positions, clip, dotted
+from pwdsim.profiles.diagnostics import Path as KeyPath
+
+#: Profiles are a few kilobytes; anything this large is refused before it is parsed.
+MAX_BYTES = 1 << 20
+#: Profiles nest four levels deep; this leaves room for any honest file.
+MAX_DEPTH = 32
+
+#: What an empty file is told it lacks (the experiment-file reader passes its own).
+EMPTY_PROFILE = (
+    "a profile needs at least name, cognition and responses "
+    "(`pwdsim new NAME` writes one to start from)"
+)
+
+NO_SUCH_FILE = "no such file; check the path"
+
+_CORE = "tag:yaml.org,2002:"
+_ALLOWED_TAGS = {_CORE + t for t in ("str", "int", "float", "bool", "null", "map", "seq")}
+
+
+class _CoreResolver(BaseResolver):
+    """YAML 1.2 core schema: only true/false are booleans, and 1e-3 is a number."""
+
+
+_CoreResolver.add_implicit_resolver(
+    _CORE + "bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
+_CoreResolver.add_implicit_resolver(
+    _CORE + "null", re.compile(r"^(?:~|null|Null|NULL|)$"), ["~", "n", "N", ""]
+)
+_CoreResolver.add_implicit_resolver(
+    _CORE + "int", re.compile(r"^[-+]?[0-9]+$|^0o[0-7]+$|^0x[0-9a-fA-F]+$"), list("-+0123456789")
+)
+_CoreResolver.add_implicit_resolver(
+    _CORE + "float",
+    re.compile(
+        r"^[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?$"
+        r"|^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$"
+    ),
+    list("-+.0123456789"),
+)
+
+
+class _Loader(Reader, Scanner, Parser, Composer, _CoreResolver):
+    """Composes nodes only; refuses aliases and anchors at the event where they appear."""
+
+    def __init__(self, text: str) -> None:
+        Reader.__init__(self, text)
+        Scanner.__init__(self)
+        Parser.__init__(self)
+        Composer.__init__(self)
+        _CoreResolver.__init__(self)
+        self._depth = 0
+
+    def compose_node(self, parent: Node | None, index: Any) -> Node:  # noqa: D102
+        event = self.peek_event()
+        if isinstance(event, AliasEvent) or getattr(event, "anchor", None) is not None:
+            raise _Refused(
+                event.start_mark,
+                "YAML anchors (&name) and aliases (*name) are not supported in pwdsim files; "
+                "write each value out in full",
+            )
+        self._depth += 1
+        if self._depth > MAX_DEPTH:
+            raise _Refused(event.start_mark, f"nested more than {MAX_DEPTH} levels deep; "
+                           "check for an unclosed [ or {")
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+class _Refused(Exception):
+    def __init__(self, mark: Any, message: str) -> None:
+        self.mark = mark
+        self.message = message
+
+
+def read_yaml(
+    path: Path | str, *, display: str | None = None, empty: str = EMPTY_PROFILE
+) -> tuple[Any, Positions]:
+    """Read one YAML file: its value as plain dicts, lists and scalars, and their positions.
+
+    Raises ``ProfileError`` with a ``Diagnostic`` for a missing or unreadable file, one over
+    ``MAX_BYTES``, non-UTF-8 or binary content, a syntax error, a duplicate key, an anchor,
+    alias or foreign tag, NaN-free checks aside (those belong to the schema), or an empty file.
+    """
+    path = Path(path)
+    name = display or str(path)
+    text = _read_text(path, name)
+    return parse_yaml(text, name, empty=empty)
+
+
+def parse_yaml(text: str, name: str, *, empty: str = EMPTY_PROFILE) -> tuple[Any, Positions]:
+    """Parse YAML text (see ``read_yaml``); ``name`` is the file name used in diagnostics."""
+    loader = None
+    try:
+        loader = _Loader(text)
+        node = loader.get_single_node()
+    except _Refused as exc:
+        raise _error(name, exc.mark, exc.message) from None
+    except yaml.MarkedYAMLError as exc:
+        raise _syntax_error(name, exc) from None
+    except yaml.YAMLError as exc:  # reader errors: control characters and the like
+        line, col = _offset_to_line_col(text, getattr(exc, "position", 0) or 0)
+        message = "contains a character YAML does not allow (a control character); remove it"
+        raise ProfileError([Diagnostic(name, line, col, "error", "", message)]) from None
+    finally:
+        if loader is not None:
+            loader.dispose()
+    if node is None or (isinstance(node, ScalarNode) and node.tag == _CORE + "null"):
+        raise ProfileError([Diagnostic(name, 1, 1, "error", "", f"the file is empty: {empty}")])
+    positions = Positions()
+    diagnostics: list[Diagnostic] = []
+    value = _build(node, (), positions, diagnostics, name)
+    if diagnostics:
+        raise ProfileError(diagnostics)
+    return value, positions
+
+
+def _read_text(path: Path, name: str) -> str:
+    def fail(message: str) -> ProfileError:
+        return ProfileError([Diagnostic(name, 1, 1, "error", "", message)])
+
+    try:
+        info = path.stat()
+        if stat.S_ISDIR(info.st_mode):
+            raise fail("is a folder, not a file")
+        if not stat.S_ISREG(info.st_mode):
+            raise fail("is not a regular file (a pipe or a device); give the path of a file")
+        size = info.st_size
+        if size > MAX_BYTES:
+            raise fail(f"is {size:,} bytes; pwdsim reads files of at most {MAX_BYTES:,} bytes")
+        with path.open("rb") as handle:
+            raw = handle.read(MAX_BYTES + 1)
+    except FileNotFoundError:
+        raise fail(NO_SUCH_FILE) from None
+    except PermissionError:
+        raise fail("cannot be read: permission denied") from None
+    except OSError as exc:
+        raise fail(f"cannot be read: {exc.strerror or exc}") from None
+    except ValueError:
+        raise fail("is not a valid path: it holds a NUL byte") from None
+    if len(raw) > MAX_BYTES:
+        raise fail(f"is larger than {MAX_BYTES:,} bytes; pwdsim reads files of at most that size")
+    if b"\x00" in raw:
+        line = raw[: raw.index(b"\x00")].count(b"\n") + 1
+        raise ProfileError([Diagnostic(name, line, 1, "error", "",
+                                       "contains binary data (a NUL byte); a profile is a text file")])
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        col = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise ProfileError([Diagnostic(name, line, col, "error", "",
+                                       "is not UTF-8 text; save the file with UTF-8 encoding")]) from None
+    return text
+
+
+def _offset_to_line_col(text: str, offset: int) -> tuple[int, int]:
+    line = text.count("\n", 0, offset) + 1
+    return line, offset - (text.rfind("\n", 0, offset) + 1) + 1
+
+
+def _error(name: str, mark: Any, message: str) -> ProfileError:
+    line, col = (mark.line + 1, mark.column + 1) if mark is not None else (1, 1)
+    return ProfileError([Diagnostic(name, line, col, "error", "", message)])
+
+
+def _syntax_error(name: str, exc: yaml.MarkedYAMLError) -> ProfileError:
+    mark = exc.problem_mark or exc.context_mark
+    problem = exc.problem or "invalid YAML"
+    snippet = mark.get_snippet() if mark is not None else ""
+    if "'\\t'" in problem or (snippet and "\t" in (snippet.splitlines() or [""])[0]):
+        message = "a tab character cannot indent YAML; indent with spaces"
+    else:
+        message = f"YAML syntax error: {problem}"
+        if exc.context:
+            message += f" ({exc.context})"
+    return _error(name, mark, message)
+
+
+
+
+def _build(node: Node, path: KeyPath, pos: Positions, out: list[Diagnostic], name: str) -> Any:
+    """Plain Python value of ``node``, recording positions and problems as it goes."""
+    if node.tag not in _ALLOWED_TAGS:
+        out.append(_at(name, node, path, f"the tag {node.tag.replace(_CORE, '!!')} is not "
+                       "allowed; pwdsim files hold only plain mappings, lists, text and numbers"))
+        return None
+    if isinstance(node, MappingNode):
+        result: dict[Any, Any] = {}
+        first_seen: dict[Any, int] = {}
+        for key_node, value_node in node.value:
+            if not isinstance(key_node, ScalarNode):
+                out.append(_at(name, key_node, path, "a key must be a plain name, not a mapping or list"))
+                continue
+            key = _scalar(key_node, path, out, name)
+            if isinstance(key, float) and math.isnan(key):
+                key = "nan"
+            if not isinstance(key, str):
+                key = str(key_node.value)
+            child = (*path, key)
+            if key in first_seen:
+                out.append(_at(name, key_node, child, f"duplicate key '{clip(key)}' (first given on line "
+                               f"{first_seen[key]}); keep one of them"))
+                continue
+            first_seen[key] = key_node.start_mark.line + 1
+            pos.keys[child] = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
+            # A block mapping or list starts on the line after its key: point at the key.
+            block = isinstance(value_node, (MappingNode, SequenceNode)) and not value_node.flow_style
+            mark = key_node.start_mark if block else value_node.start_mark
+            pos.values[child] = (mark.line + 1, mark.column + 1)
+            result[key] = _build(value_node, child, pos, out, name)
+        return result
+    if isinstance(node, SequenceNode):
+        items = []
+        for index, item in enumerate(node.value):
+            child = (*path, index)
+            pos.values[child] = (item.start_mark.line + 1, item.start_mark.column + 1)
+            items.append(_build(item, child, pos, out, name))
+        return items
+    return _scalar(node, path, out, name)
+
+
+def _scalar(node: ScalarNode, path: KeyPath, out: list[Diagnostic], name: str) -> Any:
+    tag = node.tag
+    text = node.value
+    if tag == _CORE + "str":
+        return text
+    if tag == _CORE + "null":
+        return None
+    if tag == _CORE + "bool":
+        return text.lower() == "true"
+    if tag == _CORE + "int":
+        try:
+            return int(text, 0) if text.lower().startswith(("0x", "0o")) else int(text)
+        except ValueError:
+            out.append(_at(name, node, path, "is not a valid whole number"))
+            return None
+    if tag == _CORE + "float":
+        lowered = text.lower().lstrip("+")
+        if lowered in (".inf", "-.inf", ".nan"):
+            return float(lowered.replace(".", ""))
+        try:
+            return float(text)
+        except ValueError:
+            out.append(_at(name, node, path, "is not a valid number"))
+            return None
+    return text
+
+
+def _at(name: str, node: Node, path: KeyPath, message: str) -> Diagnostic:
+    mark = node.start_mark
+    return Diagnostic(name, mark.line + 1, mark.column + 1, "error", dotted(path), message)

@@ -1,0 +1,136 @@
+"""Renderables and JSON documents of ``pwdsim compare``: learners side by side.
+
+Pure functions over a ``pwdsim.sim.compare.Comparison``: nothing here prints, simulates or reads
+files.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from rich.console import Group
+from rich.table import Table
+from rich.text import Text
+
+from pwdsim.report.runs import label
+
+#: How a column's best value is marked (besides bold), so that it shows without colour too.
+BEST_MARK = "*"
+
+#: The curves a results folder keeps for ``pwdsim plot --compare``.
+PLOTTED = ("cumulative_regret", "correct_policy")
+
+
+def _finite(x: float) -> float | None:
+    """A float for JSON: NaN and infinity (an undefined interval, never optimal) become null."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _best(values: list[float], higher: bool) -> set[int]:
+    """The indices of the best of ``values`` (every tie), ignoring NaN."""
+    usable = [v for v in values if not math.isnan(v)]
+    if not usable:
+        return set()
+    target = max(usable) if higher else min(usable)
+    return {i for i, v in enumerate(values) if v == target}
+
+
+def _epoch(x: float) -> str:
+    return "never" if math.isinf(x) else f"{x:g}"
+
+
+def compare_table(row: Any, seeds: int) -> Table:
+    """One profile at one level: a line per learner with its correct-policy rate, cumulative
+    regret (mean and 95% interval), last epoch's average return and median epoch at which
+    its policy became optimal; the best of each column in bold and marked ``*``."""
+    solution = row.solution
+    optimal = ", ".join(label(solution.actions[a]) for a in solution.optimal)
+    gap = "" if math.isinf(solution.gap) else f", next best {solution.gap:.4f} lower"
+    table = Table(
+        title=f"{row.profile_name}, {row.engagement} engagement: optimum {optimal} "
+        f"(V* = {solution.v_star:.4f}{gap}), {seeds} replica{'s' if seeds != 1 else ''}",
+        title_justify="left",
+    )
+    table.add_column("learner", no_wrap=True)
+    table.add_column("correct", justify="right")
+    table.add_column("regret", justify="right")
+    table.add_column("95% interval", justify="right", no_wrap=True)
+    table.add_column("return", justify="right")
+    table.add_column("optimal\nfrom", justify="right")
+    summaries = row.summaries()
+    best = [
+        _best([s.correct_rate for s in summaries], higher=True),
+        _best([s.regret_mean for s in summaries], higher=False),
+        _best([s.last_return for s in summaries], higher=True),
+        _best([s.median_epoch_optimal for s in summaries], higher=False),
+    ]
+    for i, s in enumerate(summaries):
+        interval = "-" if s.regret_ci is None else f"{s.regret_ci[0]:.0f}-{s.regret_ci[1]:.0f}"
+        cells = [f"{s.correct_rate:.1%}", f"{s.regret_mean:.1f}", f"{s.last_return:+.3f}",
+                 _epoch(s.median_epoch_optimal)]
+        marked = [Text(c + BEST_MARK, style="bold") if i in b and not (k == 3 and c == "never")
+                  else Text(c) for k, (c, b) in enumerate(zip(cells, best))]
+        table.add_row(s.agent, marked[0], marked[1], interval, marked[2], marked[3])
+    return table
+
+
+def compare_view(comparison: Any) -> Group:
+    """Every row of a comparison, one table each, and what the columns mean."""
+    seeds = int(comparison.settings.seeds)
+    s = comparison.settings
+    note = Text(
+        f"{s.epochs} epochs x {s.episodes_per_epoch} episodes. correct: share of replicas "
+        "whose recommended action at the end is exactly optimal; regret: cumulative, the sum "
+        "over every episode of V* - Q*(chosen action), mean and 95% interval; return: mean "
+        "return of the last epoch; optimal from: median first epoch from which the recommended "
+        "action stays optimal (never: not in half the replicas). *: the best in its column."
+    )
+    return Group(*(compare_table(row, seeds) for row in comparison.rows), note)
+
+
+def _summary_json(s: Any) -> dict[str, Any]:
+    return {
+        "agent": s.agent,
+        "correct_rate": s.correct_rate,
+        "regret_mean": s.regret_mean,
+        "regret_ci": None if s.regret_ci is None else [s.regret_ci[0], s.regret_ci[1]],
+        "last_return": s.last_return,
+        "median_epoch_optimal": _finite(s.median_epoch_optimal),
+    }
+
+
+def compare_json(comparison: Any, *, curves: bool = False) -> dict[str, Any]:
+    """``{"seeds", "rows": [{"profile", "engagement", "optimal", "learners": [{"agent",
+    "correct_rate", "regret_mean", "regret_ci", "last_return", "median_epoch_optimal"}]}]}``.
+
+    ``median_epoch_optimal`` is null when fewer than half the replicas end optimal. With
+    ``curves``, each learner also carries ``"curves"``: ``{metric: {"mean", "low", "high"}}``
+    over epochs for the metrics of ``PLOTTED`` (what ``pwdsim plot --compare`` draws), and
+    the document ``"settings"``.
+    """
+    rows = []
+    for row in comparison.rows:
+        actions = row.solution.actions
+        learners = []
+        for s, level in zip(row.summaries(), row.results.values()):
+            entry = _summary_json(s)
+            if curves:
+                entry["curves"] = {
+                    m: {part: [_finite(x) for x in getattr(level.curves[m], part)]
+                        for part in ("mean", "low", "high")}
+                    for m in PLOTTED
+                }
+            learners.append(entry)
+        rows.append({
+            "profile": row.profile_name,
+            "engagement": row.engagement,
+            "optimal": [{"rate": actions[a][0], "difficulty": actions[a][1],
+                         "value": float(row.solution.q[a])} for a in row.solution.optimal],
+            "learners": learners,
+        })
+    document: dict[str, Any] = {"seeds": int(comparison.settings.seeds), "rows": rows}
+    if curves:
+        document["settings"] = comparison.settings.model_dump(mode="json")
+    return document

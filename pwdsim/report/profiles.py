@@ -1,0 +1,85 @@
+"""Renderables and JSON documents for the profile commands. Pure functions: nothing prints.
+
+The simulation's reports are in ``pwdsim.report.runs``; the CLI prints what these return.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from rich.table import Table
+from rich.text import Text
+
+from pwdsim.vocab import DIFFICULTIES, OUTCOMES
+
+_STATUS_STYLE = {"ok": "green", "warning": "yellow", "error": "bold red"}
+
+
+def validation_summary(reports: Sequence[Any], strict: bool = False) -> Table:
+    """One row per file: its status and how many errors, warnings and waivers it has."""
+    table = Table(title="pwdsim validate", title_justify="left")
+    table.add_column("file")
+    table.add_column("profile")
+    table.add_column("status")
+    table.add_column("errors", justify="right")
+    table.add_column("warnings", justify="right")
+    table.add_column("waived", justify="right")
+    for report in reports:
+        status = report.status(strict)
+        waived = sum(d.severity == "waived" for d in report.diagnostics)
+        table.add_row(
+            Text(report.file),
+            report.profile.name if report.profile is not None else "-",
+            Text(status, style=_STATUS_STYLE[status]),
+            str(len(report.errors)),
+            str(len(report.warnings)),
+            str(waived),
+        )
+    return table
+
+
+def validation_json(reports: Sequence[Any], strict: bool = False) -> dict[str, Any]:
+    """``{"ok", "strict", "files": [{"file", "profile", "status", "diagnostics": [...]}]}``."""
+    files = [
+        {
+            "file": r.file,
+            "profile": r.profile.name if r.profile is not None else None,
+            "status": r.status(strict),
+            "diagnostics": [d.as_dict() for d in r.diagnostics],
+        }
+        for r in reports
+    ]
+    return {"ok": all(f["status"] != "error" for f in files), "strict": strict, "files": files}
+
+
+def profile_tables(profile: Any) -> list[Table]:
+    """The profile as the paper prints it: one table per engagement level, rows by difficulty,
+    columns relevant / irrelevant / none."""
+    tables = []
+    for level in profile.levels:
+        table = Table(title=f"{profile.name} ({profile.cognition}), {level} engagement",
+                      title_justify="left")
+        table.add_column("difficulty")
+        for outcome in OUTCOMES:
+            table.add_column(outcome, justify="right")
+        for difficulty, row in zip(DIFFICULTIES, profile.table(level)):
+            table.add_row(difficulty, *(f"{p:g}" for p in row))
+        tables.append(table)
+    return tables
+
+
+def profile_json(profile: Any) -> dict[str, Any]:
+    """``{"name", "cognition", "responses": {level: {difficulty: {outcome: p}}}}``, ``none``
+    filled in."""
+    return {
+        "name": profile.name,
+        "cognition": profile.cognition,
+        "responses": {
+            level: {
+                difficulty: dict(zip(OUTCOMES, row))
+                for difficulty, row in zip(DIFFICULTIES, profile.table(level))
+            }
+            for level in profile.levels
+        },
+    }

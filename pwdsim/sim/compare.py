@@ -1,0 +1,137 @@
+"""Comparing learners on the same simulated people: which finds the right follow-up, how fast.
+
+``compare`` trains every learner asked for on every profile and engagement level, with the
+same settings and the same replica seeds (replica k of each learner meets the same person
+with the same root seed; the learners draw differently, so their outcomes are not coupled
+draw by draw), and summarises each run by the four numbers of ``LearnerSummary``.
+Nothing here imports numba: training does, when it runs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from pwdsim.errors import SettingsError
+from pwdsim.sim.experiment import LevelResult, train
+from pwdsim.sim.learners import LEARNER_NAMES
+
+Progress = Callable[[str, int, int], None]
+
+
+@dataclass(frozen=True)
+class LearnerSummary:
+    """One learner's run at one level, in the numbers ``pwdsim compare`` prints.
+
+    ``correct_rate``: the share of replicas whose recommended action at the end is exactly
+    optimal; ``regret_mean`` and ``regret_ci``: the cumulative regret over the whole run
+    (mean over replicas, 95% Student t interval, ``None`` for one replica); ``last_return``:
+    the mean return of the last epoch; ``median_epoch_optimal``: the median first epoch from
+    which the recommended action stays optimal (``inf``: fewer than half the replicas end
+    optimal).
+    """
+
+    agent: str
+    correct_rate: float
+    regret_mean: float
+    regret_ci: tuple[float, float] | None
+    last_return: float
+    median_epoch_optimal: float
+
+
+@dataclass(frozen=True, eq=False)
+class CompareRow:
+    """One profile at one engagement level: each learner's ``LevelResult``, in the order
+    asked for."""
+
+    profile_name: str
+    cognition: str
+    engagement: str
+    results: dict[str, LevelResult]
+
+    @property
+    def solution(self):
+        return next(iter(self.results.values())).solution
+
+    def summaries(self) -> list[LearnerSummary]:
+        return [summarise(agent, level) for agent, level in self.results.items()]
+
+
+@dataclass(frozen=True, eq=False)
+class Comparison:
+    """A comparison: its settings (``agent`` aside), the learners, and one row per profile
+    and level, profiles in the order given, levels most engaged first."""
+
+    settings: object
+    agents: tuple[str, ...]
+    rows: list[CompareRow]
+
+
+def summarise(agent: str, level: LevelResult) -> LearnerSummary:
+    """The ``LearnerSummary`` of one learner's ``LevelResult``."""
+    regret = level.curves["cumulative_regret"]
+    low, high = float(regret.low[-1]), float(regret.high[-1])
+    return LearnerSummary(
+        agent=agent,
+        correct_rate=level.correct_rate(),
+        regret_mean=float(regret.mean[-1]),
+        regret_ci=None if math.isnan(low) else (low, high),
+        last_return=float(level.curves["average_return"].mean[-1]),
+        median_epoch_optimal=level.median_optimal_epoch(),
+    )
+
+
+def parse_agents(text: str | None) -> tuple[str, ...]:
+    """``"ucb1,thompson"`` -> ``("ucb1", "thompson")``; ``None`` -> every learner. Raises
+    ``SettingsError`` naming an unknown learner and the known ones."""
+    if text is None:
+        return LEARNER_NAMES
+    names = tuple(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
+    unknown = [n for n in names if n not in LEARNER_NAMES]
+    if unknown or not names:
+        raise SettingsError(
+            f"--agents: {', '.join(repr(n) for n in unknown) or 'nothing'} is not a learner; "
+            f"give a comma-separated list of {', '.join(LEARNER_NAMES)}"
+        )
+    return names
+
+
+def compare(
+    profiles: Sequence,
+    settings,
+    agents: Sequence[str] = LEARNER_NAMES,
+    engagement: str | None = None,
+    *,
+    workers: int | None = None,
+    progress: Progress | None = None,
+) -> Comparison:
+    """Train each of ``agents`` on each profile at ``engagement`` (every level when ``None``)
+    with ``settings`` (its ``agent`` replaced). ``progress(agent, done, total)`` follows each
+    training run. Raises ``SettingsError`` as ``train`` does."""
+    runs = {}
+    for agent in agents:
+        learner_settings = settings.model_copy(update={"agent": agent})
+        for j, profile in enumerate(profiles):
+            report = None if progress is None else (lambda d, t, a=agent: progress(a, d, t))
+            runs[agent, j] = train(profile, learner_settings, engagement,
+                                   workers=workers, progress=report)
+    rows = []
+    for j, profile in enumerate(profiles):
+        for i, level in enumerate(runs[agents[0], j].levels):
+            rows.append(CompareRow(profile.name, profile.cognition, level.engagement,
+                                   {a: runs[a, j].levels[i] for a in agents}))
+    return Comparison(settings, tuple(agents), rows)
+
+
+def comparison_of(run) -> Comparison:
+    """The ``Comparison`` of a ``pwdsim.sim.run.Run`` that trained several learners (its
+    results profile-major, learners in ``run.agents`` order), as ``pwdsim compare`` does."""
+    rows = []
+    for source in run.sources:
+        per_agent = {a: run.result(source.name, a) for a in run.agents}
+        first = per_agent[run.agents[0]]
+        for i, level in enumerate(first.levels):
+            rows.append(CompareRow(source.name, source.profile.cognition, level.engagement,
+                                   {a: per_agent[a].levels[i] for a in run.agents}))
+    return Comparison(run.settings, tuple(run.agents), rows)

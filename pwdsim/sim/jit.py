@@ -1,0 +1,93 @@
+"""``njit``: numba's, after making sure no compiled code of an older source can be loaded.
+
+numba decides whether a function's on-disk cache is stale from the timestamp of that
+function's own file only. pwdsim's compiled functions inline one another across modules (the
+learners into the kernel, the samplers' helpers into the learners), so an edited helper would
+leave its callers' cached machine code in place, and a run would execute the old code. Every
+compiled function of pwdsim is therefore declared through this ``njit``: before the first
+function of a cache folder is declared in a process, ``drop_stale_cache`` compares that
+folder's fingerprint of the compiled sources with the sources on disk and empties the folder
+when they differ. Whichever module is imported first (the kernel, a learner, a helper), the
+check has run before numba can load anything from that folder, since numba reads its cache
+when a function is first called, not when it is declared.
+
+This module imports numba; only the modules that compile import it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+from typing import Any, Callable
+
+import numba
+
+#: The file, in each cache folder, holding the fingerprint of the sources its code was built from.
+FINGERPRINT = "pwdsim-sources.sha256"
+
+#: The cache folders already checked in this process.
+_checked: set[Path] = set()
+
+
+def compiled_sources() -> list[Path]:
+    """The sources whose code numba compiles into pwdsim's cached functions, or whose
+    constants it freezes in: the kernel, this module, the whole ``pwdsim.sim.learners``
+    package, ``pwdsim.sim.mdp`` and ``pwdsim.vocab``, in a stable order."""
+    sim = Path(__file__).resolve().parent
+    return [sim / "jit.py", sim / "kernel.py", *sorted((sim / "learners").glob("*.py")),
+            sim / "mdp.py", sim.parent / "vocab.py"]
+
+
+def drop_stale_cache(cache_dirs: list[Path], sources: list[Path]) -> bool:
+    """Delete every cached ``*.nbi``/``*.nbc`` file in ``cache_dirs`` unless the fingerprint
+    stored in each is that of ``sources`` (their bytes, in order), then store it; returns
+    whether anything was deleted. Never raises for the file system or a damaged fingerprint:
+    a cache that cannot be read or written is left to numba (which then recompiles or does
+    not cache)."""
+    digest = hashlib.sha256()
+    for path in sources:
+        digest.update(path.read_bytes())
+    stamp = digest.hexdigest().encode()
+    dropped = False
+    for cache_dir in cache_dirs:
+        marker = cache_dir / FINGERPRINT
+        try:
+            if marker.read_bytes() == stamp:
+                continue
+        except OSError:
+            pass
+        try:
+            for path in [*cache_dir.glob("*.nbi"), *cache_dir.glob("*.nbc")]:
+                path.unlink()
+                dropped = True
+            cache_dir.mkdir(parents=True, exist_ok=True)
+            marker.write_bytes(stamp)
+        except OSError:
+            pass
+    return dropped
+
+
+def cache_dir_of(dispatcher: Any) -> Path | None:
+    """The folder where numba caches ``dispatcher``'s machine code, or None if it does not
+    cache (numba's cache location is not public API: without it, numba's own timestamp check
+    is all there is)."""
+    try:
+        return Path(dispatcher._cache._cache_path)
+    except AttributeError:  # pragma: no cover - a numba that keeps its cache elsewhere
+        return None
+
+
+def njit(*args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Any]:
+    """``numba.njit(*args, **kwargs)`` as a decorator factory (``@njit(cache=True, ...)``),
+    checking the new function's cache folder once per process (``drop_stale_cache``)."""
+    decorate = numba.njit(*args, **kwargs)
+
+    def declare(function: Callable[..., Any]) -> Any:
+        dispatcher = decorate(function)
+        folder = cache_dir_of(dispatcher)
+        if folder is not None and folder not in _checked:
+            drop_stale_cache([folder], compiled_sources())
+            _checked.add(folder)
+        return dispatcher
+
+    return declare

@@ -1,0 +1,109 @@
+"""The registry of learners: the agents a run can train, each a small module of this package.
+
+The registry itself imports nothing heavy (no numba), so that ``pwdsim.sim.settings`` can take the
+learners' names from it; a learner's module, which holds compiled code, is imported only when a
+run simulates (``load``).
+
+A learner module defines (see ``q_learning`` for the model to copy):
+
+- ``Params``: a ``NamedTuple`` class of its hyperparameters, its own class: the compiled kernel
+  finds the learner's functions by the type of the parameters it is given;
+- ``params(settings, model=None) -> Params``: its hyperparameters, read from the settings,
+  and what it may know of the compiled model (``pwdsim.sim.mdp.DialogueModel``): the rewards, the
+  structure of the actions; never the response probabilities it is to learn. It raises
+  ``SettingsError`` for a model it cannot learn;
+- ``N_STATS``: how many floats of private memory it keeps per (state, action) besides its
+  value estimates ``q`` (0 for Q-learning; counts or posterior parameters for UCB or Thompson
+  sampling); or, instead, ``memory(params, model) -> (q, stats)``, its memory before the first
+  episode (a prior, with ``q`` its mean, and any known constants it wants at hand);
+- ``Params`` should hold numbers only: the kernel passes it to every inlined ``select`` and
+  ``update``, and an array inside it costs two atomic reference counts per call (measured:
+  they nearly doubled a Thompson sampler's decision time); put arrays into ``stats`` instead;
+- ``select(q, stats, s, params, rng) -> int`` and
+  ``update(q, stats, s, a, r, s2, done, params) -> float``, compiled with
+  ``numba.njit(cache=True, inline="always")``. ``q``: (S, A), ``stats``: (S, A, N_STATS);
+  ``update`` changes ``q`` and ``stats`` in place and returns the change it made to
+  ``q[s, a]`` (the paper's "Q-value update"). Every random draw comes from ``rng``.
+
+Adding a learner: write its module and add a ``LearnerSpec`` below; ``pwdsim.sim.learners.
+dispatch`` finds it from here. (The kernel cannot take the functions as arguments: numba does
+not cache a function that takes functions, and recompiling in every worker costs seconds.)
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from types import ModuleType
+
+
+@dataclass(frozen=True)
+class LearnerSpec:
+    """One registered learner: its name in settings, its module, and a line about it."""
+
+    name: str
+    module: str
+    description: str
+
+
+LEARNERS: dict[str, LearnerSpec] = {
+    spec.name: spec
+    for spec in (
+        LearnerSpec(
+            "q-learning",
+            "pwdsim.sim.learners.q_learning",
+            "Off-policy Q-learning, epsilon-greedy (the paper's agent).",
+        ),
+        LearnerSpec(
+            "random",
+            "pwdsim.sim.learners.uniform",
+            "Uniformly random actions with the same Q update (the paper's baseline).",
+        ),
+        LearnerSpec(
+            "sarsa",
+            "pwdsim.sim.learners.sarsa",
+            "On-policy SARSA, epsilon-greedy, constant step (Q-learning on one step).",
+        ),
+        LearnerSpec(
+            "expected-sarsa",
+            "pwdsim.sim.learners.expected_sarsa",
+            "Expected SARSA, epsilon-greedy, constant step (Q-learning on one step).",
+        ),
+        LearnerSpec(
+            "epsilon-decay",
+            "pwdsim.sim.learners.epsilon_decay",
+            "Epsilon-greedy with epsilon = min(1, c / t) and sample-average estimates.",
+        ),
+        LearnerSpec(
+            "ucb1",
+            "pwdsim.sim.learners.ucb1",
+            "UCB1: sample averages plus a confidence bonus scaled to the reward range.",
+        ),
+        LearnerSpec(
+            "thompson",
+            "pwdsim.sim.learners.thompson",
+            "Thompson sampling, a Dirichlet posterior over each action's outcomes.",
+        ),
+        LearnerSpec(
+            "thompson-structured",
+            "pwdsim.sim.learners.thompson_structured",
+            "Thompson sampling of the responses per difficulty, shared by all rates.",
+        ),
+        LearnerSpec(
+            "thompson-ordered",
+            "pwdsim.sim.learners.thompson_ordered",
+            "Structured Thompson sampling that keeps the paper's difficulty order.",
+        ),
+    )
+}
+
+#: The learners' names, in registry order.
+LEARNER_NAMES: tuple[str, ...] = tuple(LEARNERS)
+
+#: The names as a sentence lists them, for help texts: "q-learning, random, ... or the last".
+NAMES_TEXT = ", ".join(LEARNER_NAMES[:-1]) + " or " + LEARNER_NAMES[-1]
+
+
+def load(name: str) -> ModuleType:
+    """The module of the learner called ``name``; ``KeyError`` if there is none."""
+    return importlib.import_module(LEARNERS[name].module)

@@ -1,0 +1,194 @@
+"""Running replicas: the work a process does for one chunk of replica indices.
+
+A ``Job`` holds everything a replica needs (plain arrays and numbers, so it pickles to a
+worker process); ``run_chunk`` runs replicas ``start..stop-1`` of it, each on its own
+generator from ``pwdsim.sim.seeding``. The compiled kernel is imported here lazily, so that
+importing pwdsim does not import numba.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pwdsim.sim.learners import load as load_learner
+from pwdsim.sim.mdp import DialogueModel, cumulative
+from pwdsim.sim.metrics import convergence_epoch, optimal_from_epoch
+from pwdsim.sim.seeding import replica_generator
+from pwdsim.sim.solve import OPTIMAL_TOLERANCE, value_iteration
+
+#: The per-epoch metrics the kernel records, in the order of its outputs.
+KERNEL_METRICS: tuple[str, ...] = (
+    "average_return", "v_question", "sum_updates", "sum_abs_updates", "choice_regret",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Job:
+    """One level's training, as a worker needs it. S states, A actions.
+
+    ``cum`` (S, A, S) cumulative transitions; ``reward`` (S, A, S); ``terminal`` (S,) bool;
+    ``start_cum`` (S,); ``fixed_start`` the certain start state or -1; ``params`` the learner's
+    hyperparameters; ``seed`` the root seed; ``gap`` (S, A) ``V*(s) - Q*(s, a)`` of the exact
+    solution; ``optimal`` (A,) bool, the exactly optimal actions in ``report_state``;
+    ``q0`` (S, A) and ``stats0`` (S, A, k) the learner's memory before its first episode.
+    """
+
+    learner: str
+    params: tuple
+    cum: np.ndarray
+    reward: np.ndarray
+    terminal: np.ndarray
+    start_cum: np.ndarray
+    fixed_start: int
+    report_state: int
+    max_steps: int
+    gamma: float
+    epochs: int
+    episodes: int
+    seed: int
+    gap: np.ndarray
+    optimal: np.ndarray
+    q0: np.ndarray
+    stats0: np.ndarray
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.cum.shape[0], self.cum.shape[1]
+
+
+def make_job(model: DialogueModel, settings) -> Job:
+    """The job of training ``settings.agent`` on ``model`` with ``settings``.
+
+    A learner's ``params(settings, model)`` may read the model's structure (the known rewards,
+    each action's rate and difficulty); it may raise ``SettingsError`` for a model it cannot
+    learn. The exact solution is computed here once, for the regret and the correct policy.
+    """
+    certain = np.flatnonzero(model.start == 1.0)
+    q_star = value_iteration(model, float(settings.gamma))
+    best = q_star.max(axis=1, keepdims=True)
+    start_row = q_star[model.start_state]
+    learner = load_learner(settings.agent)
+    params = learner.params(settings, model)
+    q0, stats0 = initial_memory(learner, params, model)
+    return Job(
+        learner=settings.agent,
+        params=params,
+        cum=cumulative(model.transition),
+        reward=np.array(model.reward, dtype=np.float64),
+        terminal=np.array(model.terminal, dtype=np.bool_),
+        start_cum=cumulative(model.start),
+        fixed_start=int(certain[0]) if certain.size else -1,
+        report_state=int(model.start_state),
+        max_steps=int(model.max_steps),
+        gamma=float(settings.gamma),
+        epochs=int(settings.epochs),
+        episodes=int(settings.episodes_per_epoch),
+        seed=int(settings.seed),
+        gap=np.where(model.terminal[:, None], 0.0, best - q_star),
+        optimal=start_row >= start_row.max() - OPTIMAL_TOLERANCE,
+        q0=q0,
+        stats0=stats0,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class ReplicaRun:
+    """One replica's record. E epochs: ``curves[metric]`` (E,), ``greedy`` (E,) int64, and its
+    learner's memory at the end, ``q`` (S, A) and ``stats`` (S, A, N_STATS)."""
+
+    curves: dict[str, np.ndarray]
+    greedy: np.ndarray
+    q: np.ndarray
+    stats: np.ndarray
+
+
+def run_replica(job: Job, rng: np.random.Generator) -> ReplicaRun:
+    """Train one replica of ``job`` on ``rng`` (its state advances)."""
+    from pwdsim.sim.kernel import run_epochs
+
+    q, stats = job.q0.copy(), job.stats0.copy()
+    out = {m: np.empty(job.epochs) for m in KERNEL_METRICS}
+    greedy = np.empty(job.epochs, dtype=np.int64)
+    args = (
+        job.params, job.cum, job.reward, job.terminal, job.start_cum,
+        job.fixed_start, job.report_state, job.max_steps, job.gamma, job.episodes, q, stats,
+        rng, out["average_return"], out["v_question"], out["sum_updates"],
+        out["sum_abs_updates"], greedy, job.gap, out["choice_regret"],
+    )
+    _compiled_for(run_epochs, args)(*args)
+    return ReplicaRun(out, greedy, q, stats)
+
+
+def initial_memory(learner, params, model: DialogueModel) -> tuple[np.ndarray, np.ndarray]:
+    """A learner's memory before its first episode: ``q`` (S, A) and ``stats`` (S, A, k).
+
+    The learner's own ``memory(params, model)`` when it has one (a Bayesian learner starts
+    from its prior, with ``q`` its prior mean), else zeros with ``k = N_STATS``.
+    """
+    shape = (model.n_states, model.n_actions)
+    if hasattr(learner, "memory"):
+        q, stats = learner.memory(params, model)
+        return np.array(q, dtype=np.float64, order="C"), np.array(stats, dtype=np.float64, order="C")
+    return np.zeros(shape), np.zeros((*shape, learner.N_STATS))
+
+
+#: The kernel compiled for each learner's argument types, in this process.
+_EXACT: dict[tuple, object] = {}
+
+
+def _compiled_for(dispatcher, args):
+    """The version of ``dispatcher`` compiled for exactly the types of ``args`` (from numba's
+    cache if it can), called directly.
+
+    Calling the dispatcher would let numba reuse a version compiled for another learner whose
+    ``Params`` has the same field types (it converts one named tuple into the other), and so
+    run the wrong learner: SARSA's, Expected SARSA's and Q-learning's ``Params`` are all three
+    floats (a test runs them in one process and checks each against its textbook self).
+    Cached per ``Params`` class and argument classes: ``make_job`` always builds the same
+    array kinds (C-contiguous, writeable).
+    """
+    from numba import typeof
+
+    key = (type(args[0]), tuple(type(a) for a in args[1:]))
+    if key not in _EXACT:
+        signature = tuple(typeof(a) for a in args)
+        if signature not in dispatcher.overloads:
+            dispatcher.compile(signature)
+        _EXACT[key] = dispatcher.overloads[signature].entry_point
+    return _EXACT[key]
+
+
+@dataclass(frozen=True, eq=False)
+class ChunkResult:
+    """Replicas ``start..start+n-1``: ``curves[metric]`` (n, E); ``final_action`` (n,) the
+    greedy action at the end (ties to the lowest index); ``final_v`` (n,) ``max Q(start, .)``
+    at the end; ``converged_epoch`` (n,) 1-based; ``correct`` (n, E) bool, whether the greedy
+    action at the end of each epoch is exactly optimal; ``optimal_epoch`` (n,) float, the
+    first epoch (1-based) from which it stays optimal, ``inf`` if it is not optimal at the end."""
+
+    start: int
+    curves: dict[str, np.ndarray]
+    final_action: np.ndarray
+    final_v: np.ndarray
+    converged_epoch: np.ndarray
+    correct: np.ndarray
+    optimal_epoch: np.ndarray
+
+
+def run_chunk(job: Job, start: int, stop: int) -> ChunkResult:
+    """Run replicas ``start..stop-1`` of ``job``, each on its own generator."""
+    n = stop - start
+    curves = {m: np.empty((n, job.epochs)) for m in KERNEL_METRICS}
+    greedy = np.empty((n, job.epochs), dtype=np.int64)
+    final_v = np.empty(n)
+    for i in range(n):
+        run = run_replica(job, replica_generator(job.seed, start + i))
+        for m in KERNEL_METRICS:
+            curves[m][i] = run.curves[m]
+        greedy[i] = run.greedy
+        final_v[i] = run.q[job.report_state].max()
+    correct = job.optimal[greedy]
+    return ChunkResult(start, curves, greedy[:, -1].copy(), final_v, convergence_epoch(greedy),
+                       correct, optimal_from_epoch(correct))
