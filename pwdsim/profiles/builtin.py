@@ -26,6 +26,12 @@ def builtin_profiles() -> dict[str, Path]:
     return dict(sorted(found.items(), key=lambda kv: (order.get(kv[0], len(order)), kv[0])))
 
 
+def session_profiles() -> dict[str, Path]:
+    """Built-in profiles with sessions (``users/sessions/``): names -> files. They are built-in
+    names too, but not part of the paper's cohort (``--all`` means the paper's four users)."""
+    return {p.stem: p for p in sorted((data_dir("users") / "sessions").glob("*.yaml"))}
+
+
 def resolve_profile(spec: str | Path) -> Path:
     """The file a command-line profile argument means: an existing path, else a built-in name.
 
@@ -34,7 +40,7 @@ def resolve_profile(spec: str | Path) -> Path:
     path = Path(spec)
     if path.suffix in (".yaml", ".yml") or len(path.parts) > 1 or _exists(path):
         return path
-    return builtin_profiles().get(str(spec), path)
+    return {**builtin_profiles(), **session_profiles()}.get(str(spec), path)
 
 
 def _exists(path: Path) -> bool:

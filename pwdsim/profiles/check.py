@@ -34,6 +34,7 @@ from pwdsim.profiles.diagnostics import (
     dotted,
     from_validation_error,
 )
+from pwdsim.profiles.sessions import dynamics_rules
 from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
 
 #: Rates are compared with this slack, so that 0.3 written as 0.1 + 0.2 is not a violation.
@@ -75,7 +76,7 @@ class Report:
         return "warning" if self.warnings else "ok"
 
 
-def check_data(data: Any, positions: Positions, file: str) -> Report:
+def check_data(data: Any, positions: Positions, file: str, folder: Path | None = None) -> Report:
     """Check an already-parsed profile document: schema, then rules a and b."""
     from pydantic import ValidationError
 
@@ -98,6 +99,8 @@ def check_data(data: Any, positions: Positions, file: str) -> Report:
         )
         return report
     report.diagnostics += _single_profile_rules(report.profile, positions, file)
+    report.profile.set_folder(folder)
+    report.diagnostics += dynamics_rules(report.profile, positions, file, folder, load_profile)
     return report
 
 
@@ -116,7 +119,7 @@ def check_file(path: Path | str, *, display: str | None = None) -> Report:
             diagnostics = [replace(diagnostics[0], message=f"{NO_SUCH_FILE}, or give a built-in "
                                    f"profile name: {names}")]
         return Report(name, diagnostics=diagnostics)
-    return check_data(data, positions, name)
+    return check_data(data, positions, name, Path(path).parent)
 
 
 def check_together(reports: Sequence[Report]) -> None:

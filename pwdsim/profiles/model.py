@@ -9,9 +9,10 @@ unknown keys); the paper's modelling rules, which compare cells, live in ``pwdsi
 from __future__ import annotations
 
 from decimal import Decimal
+from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictInt, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, StrictInt, model_validator
 
 from pwdsim.vocab import (
     DIFFICULTIES,
@@ -120,6 +121,111 @@ class Clinical(_Strict):
     notes: str | None = Field(default=None, description="Free-text clinical notes.")
 
 
+def _exact_sum(values) -> Decimal:
+    """The sum of probabilities as written (their shortest decimal forms), exactly."""
+    return sum((Decimal(repr(float(v))) for v in values), Decimal(0))
+
+
+class LevelDistribution(_Strict):
+    """A distribution over engagement levels; levels left out are 0. Sums to 1."""
+
+    high: Probability | None = None
+    medium: Probability | None = None
+    low: Probability | None = None
+
+    def given(self) -> dict[str, float]:
+        """The levels written, with their probabilities."""
+        return {lvl: float(getattr(self, lvl)) for lvl in ENGAGEMENT_LEVELS
+                if getattr(self, lvl) is not None}
+
+    def vector(self, levels: tuple[str, ...]) -> tuple[float, ...]:
+        """The probabilities of ``levels``, in that order (0 for a level left out)."""
+        given = self.given()
+        return tuple(given.get(lvl, 0.0) for lvl in levels)
+
+    @model_validator(mode="after")
+    def _sums_to_one(self):
+        if type(self) is LevelDistribution:
+            _check_distribution(self.given())
+        return self
+
+
+def _check_distribution(given: dict[str, float]) -> None:
+    if not given:
+        raise ValueError("give the probability of at least one engagement level (high, medium, "
+                         "low); they must sum to 1")
+    total = _exact_sum(given.values())
+    if abs(total - 1) > SUM_TOLERANCE:
+        raise ValueError(f"the probabilities sum to {total:g}, not 1; change them so that they "
+                         "sum to 1 (a level left out counts as 0)")
+
+
+class OutcomeRow(LevelDistribution):
+    """The next engagement after one outcome: a distribution over levels, or one per
+    difficulty asked (all three of easy, moderate and difficult)."""
+
+    easy: LevelDistribution | None = None
+    moderate: LevelDistribution | None = None
+    difficult: LevelDistribution | None = None
+
+    @model_validator(mode="after")
+    def _one_form(self) -> OutcomeRow:
+        by_difficulty = {d: getattr(self, d) for d in DIFFICULTIES if getattr(self, d) is not None}
+        if by_difficulty:
+            if self.given():
+                raise ValueError("give either a distribution over levels or one per difficulty "
+                                 "(easy, moderate, difficult), not both")
+            missing = [d for d in DIFFICULTIES if d not in by_difficulty]
+            if missing:
+                raise ValueError(f"a row by difficulty needs all three; add {', '.join(missing)}")
+        else:
+            _check_distribution(self.given())
+        return self
+
+    def after(self, difficulty: Difficulty) -> LevelDistribution:
+        """The distribution of the next level after a question of ``difficulty``."""
+        by = getattr(self, difficulty)
+        return self if by is None else by
+
+
+class LevelDynamics(_Strict):
+    """From one engagement level: the next level after each outcome of a turn."""
+
+    no_follow_up: OutcomeRow = Field(description="After the robot answered without a follow-up.")
+    relevant: OutcomeRow = Field(description="After a relevant response to the follow-up.")
+    irrelevant: OutcomeRow = Field(description="After an irrelevant response.")
+    none: OutcomeRow = Field(description="After no response.")
+
+
+class EngagementDynamics(_Strict):
+    """The rows of every engagement level the profile has."""
+
+    high: LevelDynamics | None = None
+    medium: LevelDynamics | None = None
+    low: LevelDynamics | None = None
+
+
+class Progression(_Strict):
+    """Cognition declining across sessions, toward another profile's responses."""
+
+    toward: Annotated[str, Field(min_length=1)] = Field(
+        description="A built-in user or a profile file (relative to this one) to decline toward.")
+    sessions: Annotated[StrictInt, Field(ge=1, le=1_000_000)] = Field(
+        description="Sessions until the responses equal the target's (linear mix before).")
+
+
+class Dynamics(_Strict):
+    """Sessions of several turns, in which engagement changes with what happens."""
+
+    source: str | None = Field(default=None, description="Where these numbers come from.")
+    turns: Annotated[StrictInt, Field(ge=1, le=10_000)] = Field(
+        description="Repetitive questions (turns) per session.")
+    start: LevelDistribution = Field(description="Engagement at a session's first turn.")
+    engagement: EngagementDynamics = Field(
+        description="For each level: the next level after each outcome of a turn.")
+    progression: Progression | None = None
+
+
 class Profile(_Strict):
     """One simulated user: who they are, and how they respond to follow-up questions."""
 
@@ -138,6 +244,27 @@ class Profile(_Strict):
         "(at least a sentence).",
     )
     responses: Responses
+    dynamics: Dynamics | None = Field(
+        default=None, description="Optional: sessions of several turns with changing engagement "
+        "(docs/sessions.md). Without it, every episode is the paper's single exchange.")
+    _folder: Path | None = PrivateAttr(default=None)
+
+    @property
+    def folder(self) -> Path | None:
+        """The folder of the file this profile was read from (None when made in Python or
+        from recorded text): where a relative ``dynamics.progression.toward`` is looked up."""
+        return self._folder
+
+    def __eq__(self, other: object) -> bool:
+        """Equal fields make equal profiles, wherever they were read from."""
+        if not isinstance(other, Profile):
+            return NotImplemented
+        return self.__dict__ == other.__dict__
+
+    def set_folder(self, folder: Path | None) -> None:
+        """Record the folder of the file this profile was read from (not a field: two equal
+        profiles in different folders are equal)."""
+        self._folder = folder
 
     @property
     def levels(self) -> tuple[Engagement, ...]:

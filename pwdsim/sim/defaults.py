@@ -13,4 +13,5 @@ DEFAULTS = {
     "epochs": 100,  # section III and Fig. 3
     "seeds": 100,  # not the paper's, which shows one run
     "seed": 0,
+    "observe": "outcome",  # sessions: learners see the last outcome, as the paper's robot
 }

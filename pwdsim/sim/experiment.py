@@ -35,6 +35,7 @@ from pwdsim.sim.metrics import (
     return_regret,
     wilson_interval,
 )
+from pwdsim.sim.session import SESSION_LEVEL
 from pwdsim.sim.replicas import KERNEL_METRICS, ChunkResult, Job, make_job, run_chunk
 from pwdsim.sim.solve import Solution, solution_of
 from pwdsim.sim.stats import CONFIDENCE, Curve, Moments
@@ -139,9 +140,7 @@ def train(
     in this process after each chunk, counting replica-epochs. Raises ``SettingsError`` for a
     level the profile lacks or a bad ``workers`` or ``chunk_size``.
     """
-    levels = list(profile.levels) if engagement is None else [engagement]
-    for level in levels:
-        check_engagement(profile, level)
+    levels = _levels(profile, engagement)
     n = int(settings.seeds)
     chunk_size = _positive(chunk_size, "chunk_size")
     episodes = len(levels) * n * settings.epochs * settings.episodes_per_epoch
@@ -161,8 +160,11 @@ def train(
     pool = _pool(n_workers)
     try:
         for level in levels:
-            model = compile_model(profile, level, settings)
-            solution = solution_of(model, float(settings.gamma))
+            if level == SESSION_LEVEL:
+                model, solution = session_model(profile, settings)
+            else:
+                model = compile_model(profile, level, settings)
+                solution = solution_of(model, float(settings.gamma))
             job = make_job(model, settings)
             chunks = _run_chunks(job, n, chunk_size, pool, n_workers)
             results.append(_aggregate(level, solution, chunks, n, job.epochs, keep_curves, report,
@@ -171,6 +173,35 @@ def train(
         if pool is not None:
             pool.shutdown(cancel_futures=True)
     return TrainResult(profile.name, settings.agent, settings, results)
+
+
+def _levels(profile, engagement: str | None) -> list[str]:
+    """The levels a run trains: the profile's (or the one asked for); a profile with
+    ``dynamics`` has one, ``"session"``, since its engagement moves within a session."""
+    if profile.dynamics is not None:
+        if engagement not in (None, SESSION_LEVEL):
+            raise SettingsError(f"profile {profile.name!r} has sessions in which engagement "
+                                "changes from turn to turn; train it without --engagement")
+        return [SESSION_LEVEL]
+    levels = list(profile.levels) if engagement is None else [engagement]
+    for level in levels:
+        check_engagement(profile, level)
+    return levels
+
+
+def session_model(profile, settings):
+    """The compiled ``SessionModel`` of a profile with dynamics, and its ``Solution``: the
+    oracle's first-turn action values at the most likely start level, and the oracle's
+    expected session return."""
+    from pwdsim.sim.oracle import references
+    from pwdsim.sim.session import compile_session, progression_target
+    from pwdsim.sim.solve import solution_from
+
+    session = compile_session(profile, settings, observation=settings.observe,
+                              target=progression_target(profile))
+    refs = references(session)
+    q = refs.oracle_q[0, session.model.start_state]
+    return session, solution_from(session.model, q, refs.oracle_value)
 
 
 def _positive(value, name: str) -> int:
@@ -242,7 +273,7 @@ def _aggregate(
     per_replica = {m: np.empty((n, epochs)) for m in METRICS} if keep_curves else None
     for chunk in chunks:
         values = dict(chunk.curves)
-        values["regret"] = return_regret(solution.v_star, values["average_return"])
+        values["regret"] = return_regret(solution.best_return, values["average_return"])
         values["cumulative_regret"] = cumulative_regret(values["choice_regret"], episodes)
         values["correct_policy"] = chunk.correct.astype(np.float64)
         correct_count += chunk.correct.sum(axis=0)

@@ -41,38 +41,57 @@ def sample_row(cum_row, u):
 
 @njit(cache=True)
 def run_epochs(
-    params, cum, reward, terminal, start_cum, fixed_start, report_state, max_steps,
-    gamma, episodes, q, stats, rng, out_return, out_v, out_updates, out_abs, out_greedy,
-    gap, out_choice_regret,
+    params, cum, reward, terminal, start, start_cum, fixed_start, observe, report_state,
+    max_steps, gamma, episodes, q, stats, rng, out_return, out_v, out_updates, out_abs,
+    out_greedy, gap, out_choice_regret,
 ):
     """Train a learner for ``E = out_return.shape[0]`` epochs of ``episodes`` episodes.
-    S states, A actions.
+    S true states, O observations, A actions, K distinct episodes (sessions), T turns.
 
     Inputs: ``params`` the learner's ``Params`` (its type chooses the learner); ``cum``
-    (S, A, S) cumulative transition rows; ``reward`` (S, A, S); ``terminal`` (S,) bool; ``start_cum`` (S,)
-    cumulative start distribution; ``fixed_start`` the start state when it is certain, else -1
-    (then one ``rng.random()`` draws it each episode); ``report_state`` the state whose value is
-    reported (V(Question)); ``max_steps`` the longest episode; ``gamma`` the discount of the
-    reported return. ``q`` (S, A) and ``stats`` (S, A, N_STATS) are the learner's memory,
-    changed in place. ``gap`` (S, A): ``V*(s) - Q*(s, a)``, what each choice forgoes against
-    the exact optimum (0 for optimal actions and at terminal states).
+    (K, S, A, S) cumulative transition rows, episode ``n`` of the replica (counted over all
+    epochs from 0) using slice ``min(n, K - 1)`` (a person who declines across sessions; K = 1
+    otherwise); ``reward`` (S, A, S); ``terminal`` (S,) bool; ``start`` (S,) and ``start_cum``
+    (S,) the start distribution and its cumulative sums; ``fixed_start`` the start state when
+    it is certain, else -1 (then one ``rng.random()`` draws it each episode); ``observe`` (T,
+    S) int64 what the learner sees of true state ``s`` at step ``t`` (the identity on a model
+    whose learner sees the state); ``report_state`` the start state whose greedy action is
+    reported; ``max_steps`` T, the longest episode (a session's turns); ``gamma`` the discount
+    of the reported return. ``q`` (O, A) and ``stats`` (O, A, N_STATS) are the learner's
+    memory, changed in place. ``gap`` (K', T', S, A): ``V*_t(s) - Q*_t(s, a)``, what each
+    choice forgoes against the exact optimum of its episode and step, indexed at ``min(n, K' -
+    1)`` and ``min(t, T' - 1)`` (K' = T' = 1 for a stationary model).
 
     Outputs, per epoch, filled in place: ``out_return`` (E,) the mean return of its episodes;
-    ``out_v`` (E,) ``max q[report_state]`` at its start; ``out_updates`` and ``out_abs`` (E,)
-    the sum of the learner's changes to ``q`` and of their absolute values; ``out_greedy`` (E,)
-    ``argmax q[report_state]`` at its end, ties to the lowest index; ``out_choice_regret`` (E,)
-    the mean over its episodes of ``sum_t gamma^t gap[s_t, a_t]``, whose expectation is
-    ``V*(start) - E[return]`` (the regret decomposition), without the outcomes' noise.
+    ``out_v`` (E,) ``sum_s start[s] max q[observe[0, s]]`` at its start (V(Question) on the
+    paper's model); ``out_updates`` and ``out_abs`` (E,) the sum of the learner's changes to
+    ``q`` and of their absolute values; ``out_greedy`` (E,) ``argmax q[observe[0,
+    report_state]]`` at its end, ties to the lowest index; ``out_choice_regret`` (E,) the
+    mean over its episodes of ``sum_t gamma^t gap[s_t, a_t]``, whose expectation is ``V*(start)
+    - E[return]`` (the regret decomposition), without the outcomes' noise.
 
-    Draws per step: the learner's, then one ``rng.random()`` for the next state.
+    The learner is told an episode is done at a terminal state or at its last step (a session
+    ends after T turns: nothing follows to bootstrap from). Draws per step: the learner's, then
+    one ``rng.random()`` for the next state.
     """
+    n_sessions = cum.shape[0]
+    gap_sessions = gap.shape[0]
+    gap_steps = gap.shape[1]
+    n_states = start.shape[0]
+    n_done = 0
     for e in range(out_return.shape[0]):
-        out_v[e] = np.max(q[report_state])
+        seen = 0.0
+        for s0 in range(n_states):
+            if start[s0] > 0.0:
+                seen += start[s0] * np.max(q[observe[0, s0]])
+        out_v[e] = seen
         total = 0.0
         updates = 0.0
         absolute = 0.0
         forgone = 0.0
         for _ in range(episodes):
+            k = min(n_done, n_sessions - 1)
+            kg = min(n_done, gap_sessions - 1)
             s = fixed_start
             if s < 0:
                 s = sample_row(start_cum, rng.random())
@@ -80,23 +99,30 @@ def run_epochs(
             discount = 1.0
             steps = 0
             while not terminal[s] and steps < max_steps:
-                a = dispatch.select(params, q, stats, s, rng)
-                s2 = sample_next(cum, s, a, rng.random())
+                o = observe[steps, s]
+                a = dispatch.select(params, q, stats, o, rng)
+                u = rng.random()
+                s2 = 0
+                while u >= cum[k, s, a, s2]:
+                    s2 += 1
                 r = reward[s, a, s2]
-                change = dispatch.update(params, q, stats, s, a, r, s2, terminal[s2])
+                last = steps + 1 >= max_steps
+                o2 = observe[steps if last else steps + 1, s2]
+                change = dispatch.update(params, q, stats, o, a, r, o2, terminal[s2] or last)
                 updates += change
                 absolute += abs(change)
                 ret += discount * r
-                forgone += discount * gap[s, a]
+                forgone += discount * gap[kg, min(steps, gap_steps - 1), s, a]
                 discount *= gamma
                 s = s2
                 steps += 1
             total += ret
+            n_done += 1
         out_return[e] = total / episodes
         out_updates[e] = updates
         out_abs[e] = absolute
         out_choice_regret[e] = forgone / episodes
-        out_greedy[e] = np.argmax(q[report_state])
+        out_greedy[e] = np.argmax(q[observe[0, report_state]])
 
 
 @njit(cache=True)

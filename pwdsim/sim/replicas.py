@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pwdsim.errors import SettingsError
 from pwdsim.sim.learners import load as load_learner
 from pwdsim.sim.mdp import DialogueModel, cumulative
 from pwdsim.sim.metrics import convergence_epoch, optimal_from_epoch
@@ -26,13 +27,16 @@ KERNEL_METRICS: tuple[str, ...] = (
 
 @dataclass(frozen=True, eq=False)
 class Job:
-    """One level's training, as a worker needs it. S states, A actions.
+    """One level's training, as a worker needs it. S true states, O observations, A actions,
+    K distinct episodes (sessions of a declining person; 1 otherwise), T steps.
 
-    ``cum`` (S, A, S) cumulative transitions; ``reward`` (S, A, S); ``terminal`` (S,) bool;
-    ``start_cum`` (S,); ``fixed_start`` the certain start state or -1; ``params`` the learner's
-    hyperparameters; ``seed`` the root seed; ``gap`` (S, A) ``V*(s) - Q*(s, a)`` of the exact
-    solution; ``optimal`` (A,) bool, the exactly optimal actions in ``report_state``;
-    ``q0`` (S, A) and ``stats0`` (S, A, k) the learner's memory before its first episode.
+    ``cum`` (K, S, A, S) cumulative transitions; ``reward`` (S, A, S); ``terminal`` (S,)
+    bool; ``start`` (S,) and ``start_cum`` (S,); ``fixed_start`` the certain start state or
+    -1; ``observe`` (T, S) what the learner sees of each state at each step; ``params`` the
+    learner's hyperparameters; ``seed`` the root seed; ``gap`` (K, T, S, A) or (1, 1, S, A)
+    ``V*(s) - Q*(s, a)`` of the exact solution; ``optimal`` (A,) bool, the exactly optimal
+    actions in ``report_state``; ``q0`` (O, A) and ``stats0`` (O, A, k) the learner's memory
+    before its first episode.
     """
 
     learner: str
@@ -40,8 +44,10 @@ class Job:
     cum: np.ndarray
     reward: np.ndarray
     terminal: np.ndarray
+    start: np.ndarray
     start_cum: np.ndarray
     fixed_start: int
+    observe: np.ndarray
     report_state: int
     max_steps: int
     gamma: float
@@ -55,41 +61,86 @@ class Job:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.cum.shape[0], self.cum.shape[1]
+        return self.cum.shape[1], self.cum.shape[2]
 
 
-def make_job(model: DialogueModel, settings) -> Job:
-    """The job of training ``settings.agent`` on ``model`` with ``settings``.
+def make_job(model, settings) -> Job:
+    """The job of training ``settings.agent`` on ``model`` (a ``DialogueModel``, or a
+    ``pwdsim.sim.session.SessionModel``) with ``settings``.
 
     A learner's ``params(settings, model)`` may read the model's structure (the known rewards,
     each action's rate and difficulty); it may raise ``SettingsError`` for a model it cannot
     learn. The exact solution is computed here once, for the regret and the correct policy.
     """
+    from pwdsim.sim.session import SessionModel
+
+    learner = load_learner(settings.agent)
+    if isinstance(model, SessionModel):
+        return _session_job(model, settings, learner)
     certain = np.flatnonzero(model.start == 1.0)
     q_star = value_iteration(model, float(settings.gamma))
     best = q_star.max(axis=1, keepdims=True)
     start_row = q_star[model.start_state]
-    learner = load_learner(settings.agent)
     params = learner.params(settings, model)
     q0, stats0 = initial_memory(learner, params, model)
     return Job(
         learner=settings.agent,
         params=params,
-        cum=cumulative(model.transition),
+        cum=cumulative(model.transition)[None],
         reward=np.array(model.reward, dtype=np.float64),
         terminal=np.array(model.terminal, dtype=np.bool_),
+        start=np.array(model.start, dtype=np.float64),
         start_cum=cumulative(model.start),
         fixed_start=int(certain[0]) if certain.size else -1,
+        observe=np.arange(model.n_states, dtype=np.int64)[None, :],
         report_state=int(model.start_state),
         max_steps=int(model.max_steps),
         gamma=float(settings.gamma),
         epochs=int(settings.epochs),
         episodes=int(settings.episodes_per_epoch),
         seed=int(settings.seed),
-        gap=np.where(model.terminal[:, None], 0.0, best - q_star),
+        gap=np.where(model.terminal[:, None], 0.0, best - q_star)[None, None],
         optimal=start_row >= start_row.max() - OPTIMAL_TOLERANCE,
         q0=q0,
         stats0=stats0,
+    )
+
+
+def _session_job(session, settings, learner) -> Job:
+    """The job of a session model: the learner reads the first session's true-state model
+    and keeps its memory over the observations; the gaps are each session's oracle's."""
+    from pwdsim.sim.oracle import references
+
+    if hasattr(learner, "memory"):  # a prior over the model's states: not what it sees here
+        raise SettingsError(f"{settings.agent} models the paper's one-step dialogue, or states "
+                            "it sees fully; in a session the person's engagement is hidden and "
+                            "episodes are many turns. Use q-learning, sarsa, expected-sarsa, "
+                            "epsilon-decay, ucb1 or random (docs/sessions.md)")
+    refs = references(session)
+    params = learner.params(settings, session.model)
+    shape = (session.n_observations, session.n_actions)
+    first = refs.oracle_q[0, session.model.start_state]
+    certain = np.flatnonzero(session.start == 1.0)
+    return Job(
+        learner=settings.agent,
+        params=params,
+        cum=np.ascontiguousarray(cumulative(session.transition)),
+        reward=np.array(session.reward, dtype=np.float64),
+        terminal=np.zeros(session.n_states, dtype=np.bool_),
+        start=np.array(session.start, dtype=np.float64),
+        start_cum=cumulative(session.start),
+        fixed_start=int(certain[0]) if certain.size else -1,
+        observe=np.array(session.observe, dtype=np.int64),
+        report_state=int(session.model.start_state),
+        max_steps=int(session.turns),
+        gamma=float(settings.gamma),
+        epochs=int(settings.epochs),
+        episodes=int(settings.episodes_per_epoch),
+        seed=int(settings.seed),
+        gap=np.ascontiguousarray(refs.gap),
+        optimal=first >= first.max() - OPTIMAL_TOLERANCE,
+        q0=np.zeros(shape),
+        stats0=np.zeros((*shape, learner.N_STATS)),
     )
 
 
@@ -112,8 +163,9 @@ def run_replica(job: Job, rng: np.random.Generator) -> ReplicaRun:
     out = {m: np.empty(job.epochs) for m in KERNEL_METRICS}
     greedy = np.empty(job.epochs, dtype=np.int64)
     args = (
-        job.params, job.cum, job.reward, job.terminal, job.start_cum,
-        job.fixed_start, job.report_state, job.max_steps, job.gamma, job.episodes, q, stats,
+        job.params, job.cum, job.reward, job.terminal, job.start, job.start_cum,
+        job.fixed_start, job.observe, job.report_state, job.max_steps, job.gamma, job.episodes,
+        q, stats,
         rng, out["average_return"], out["v_question"], out["sum_updates"],
         out["sum_abs_updates"], greedy, job.gap, out["choice_regret"],
     )
@@ -188,7 +240,7 @@ def run_chunk(job: Job, start: int, stop: int) -> ChunkResult:
         for m in KERNEL_METRICS:
             curves[m][i] = run.curves[m]
         greedy[i] = run.greedy
-        final_v[i] = run.q[job.report_state].max()
+        final_v[i] = run.q[job.observe[0, job.report_state]].max()
     correct = job.optimal[greedy]
     return ChunkResult(start, curves, greedy[:, -1].copy(), final_v, convergence_epoch(greedy),
                        correct, optimal_from_epoch(correct))

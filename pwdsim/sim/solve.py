@@ -61,11 +61,19 @@ class Solution:
     gap: float
     actions: tuple[tuple[float, str], ...]
     labels: tuple[str, ...]
+    session_value: float | None = None
 
     @property
     def v_star(self) -> float:
         """``V*(start) = max_a Q*(start, a)``."""
         return float(self.q.max())
+
+    @property
+    def best_return(self) -> float:
+        """The best expected return of an episode: ``v_star`` on the paper's model; for a
+        session model, the oracle's expected session return from the start distribution
+        (``q`` then holds the oracle's first-turn values at the most likely start level)."""
+        return self.v_star if self.session_value is None else float(self.session_value)
 
     def regret_of(self, action: int) -> float:
         """``V*(start) - Q*(start, action)``: what acting on ``action`` forgoes per episode."""
@@ -74,7 +82,12 @@ class Solution:
 
 def solution_of(model: DialogueModel, gamma: float) -> Solution:
     """The ``Solution`` of one compiled model."""
-    q = value_iteration(model, gamma)[model.start_state]
+    return solution_from(model, value_iteration(model, gamma)[model.start_state])
+
+
+def solution_from(model: DialogueModel, q: np.ndarray, session_value: float | None = None
+                  ) -> Solution:
+    """The ``Solution`` whose action values at the start are ``q`` (A,)."""
     best = q.max()
     optimal = [int(a) for a in np.flatnonzero(q >= best - OPTIMAL_TOLERANCE)]
     rest = np.delete(q, optimal)
@@ -86,6 +99,7 @@ def solution_of(model: DialogueModel, gamma: float) -> Solution:
         gap=gap,
         actions=model.actions,
         labels=tuple(model.action_label(a) for a in range(model.n_actions)),
+        session_value=session_value,
     )
 
 

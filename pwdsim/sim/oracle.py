@@ -1,0 +1,126 @@
+"""Exact references for sessions: the oracle that sees engagement, and the myopic robot.
+
+Both are exact computations on the compiled ``SessionModel`` (no simulation):
+
+- **oracle**: finite-horizon backward induction over turns and true states,
+  ``Q_t(s, a) = sum_s' P[s, a, s'] (R[s, a, s'] + gamma V_{t+1}(s'))``, ``V_T = 0``; its
+  policy depends on the turn and the engagement level (the last outcome does not change the
+  future once the level is known);
+- **myopic**: at each turn, the one-step optimum at the visible level (``pwdsim solve`` of the
+  paper's model: the action maximising the expected reward of this turn alone, the lowest
+  action index among exact ties), valued exactly over the session;
+- **constant**: the best single action played at every turn.
+
+With progression each session ``k`` has its own references; ``value`` fields are those of the
+first session, and ``gap`` holds every session's, for the regret of a learner that meets the
+person as they decline.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pwdsim.sim.mdp import QUESTION, STATES
+from pwdsim.sim.session import SessionModel, state_index
+
+#: Values within this of the best count as ties (as in ``pwdsim.sim.solve``).
+TIE_TOLERANCE = 1e-12
+
+
+def backward_induction(transition: np.ndarray, reward: np.ndarray, turns: int,
+                       gamma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Optimal finite-horizon values: ``Q`` (T, S, A) and ``V`` (T + 1, S), ``V[T] = 0``.
+
+    ``transition``, ``reward``: (S, A, S)."""
+    n_s, n_a, _ = transition.shape
+    expected_reward = (transition * reward).sum(axis=2)  # (S, A)
+    q = np.empty((turns, n_s, n_a))
+    v = np.zeros((turns + 1, n_s))
+    for t in range(turns - 1, -1, -1):
+        q[t] = expected_reward + gamma * transition @ v[t + 1]
+        v[t] = q[t].max(axis=1)
+    return q, v
+
+
+def policy_values(transition: np.ndarray, reward: np.ndarray, turns: int, gamma: float,
+                  policy: np.ndarray) -> np.ndarray:
+    """``V`` (T + 1, S) of a deterministic policy ``policy`` (T, S) of action indices."""
+    n_s = transition.shape[0]
+    rows = np.arange(n_s)
+    expected_reward = (transition * reward).sum(axis=2)
+    v = np.zeros((turns + 1, n_s))
+    for t in range(turns - 1, -1, -1):
+        a = policy[t]
+        v[t] = expected_reward[rows, a] + gamma * transition[rows, a] @ v[t + 1]
+    return v
+
+
+def first_best(values: np.ndarray) -> np.ndarray:
+    """The lowest index within ``TIE_TOLERANCE`` of the best along the last axis."""
+    best = values.max(axis=-1, keepdims=True)
+    return np.argmax(values >= best - TIE_TOLERANCE, axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class SessionReferences:
+    """The exact references of a session model. K sessions, T turns, S states, A actions, E levels.
+
+    ``oracle_value`` and ``myopic_value``: a first session's expected return from the start
+    distribution; ``oracle_policy`` (T, E) action indices (lowest among ties);
+    ``oracle_level_values`` (T, E) ``V_t`` at each level; ``oracle_q`` (T, S, A) of the first
+    session; ``gap`` (K, T, S, A) ``V_t(s) - Q_t(s, a)`` of each session's oracle;
+    ``constant_values`` (A,) each action played at every turn; ``myopic_policy`` (E,).
+    """
+
+    oracle_value: float
+    oracle_policy: np.ndarray
+    oracle_level_values: np.ndarray
+    oracle_q: np.ndarray
+    gap: np.ndarray
+    myopic_value: float
+    myopic_policy: np.ndarray
+    constant_values: np.ndarray
+    session_oracle_values: np.ndarray
+
+    @property
+    def best_constant(self) -> int:
+        return int(first_best(self.constant_values))
+
+
+def references(session: SessionModel) -> SessionReferences:
+    """Every exact reference of ``session``."""
+    n_e, n_o = len(session.levels), len(STATES)
+    t_, gamma = session.turns, session.gamma
+    start = session.start
+    questions = np.array([state_index(e, QUESTION) for e in range(n_e)])
+    gaps = np.empty((session.n_sessions, t_, session.n_states, session.n_actions))
+    session_values = np.empty(session.n_sessions)
+    for k in range(session.n_sessions):
+        q, v = backward_induction(session.transition[k], session.reward, t_, gamma)
+        gaps[k] = v[:t_, :, None] - q
+        session_values[k] = float(start @ v[0])
+        if k == 0:
+            q0, v0 = q, v
+    p0 = session.transition[0]
+    one_step = (p0 * session.reward).sum(axis=2)[questions]  # (E, A): this turn's reward
+    myopic_policy = first_best(one_step)
+    myopic = np.tile(np.repeat(myopic_policy, n_o), (t_, 1))
+    myopic_value = float(start @ policy_values(p0, session.reward, t_, gamma, myopic)[0])
+    constant = np.array([
+        float(start @ policy_values(p0, session.reward, t_, gamma,
+                                    np.full((t_, session.n_states), a))[0])
+        for a in range(session.n_actions)
+    ])
+    return SessionReferences(
+        oracle_value=float(start @ v0[0]),
+        oracle_policy=first_best(q0[:, questions, :]),
+        oracle_level_values=v0[:t_, questions],
+        oracle_q=q0,
+        gap=gaps,
+        myopic_value=myopic_value,
+        myopic_policy=myopic_policy,
+        constant_values=constant,
+        session_oracle_values=session_values,
+    )
