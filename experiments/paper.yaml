@@ -25,6 +25,7 @@ alpha: 0.03
 # paper's q-learning ignores them.
 epsilon_decay_scale: 150.0   # epsilon-decay: explore with probability min(1, 150 / t)
 ucb_c: 2.0                   # ucb1: bonus (reward range) x sqrt(2 ln t / n), Auer et al.'s UCB1
+ucb_discount: 0.999          # ucb-discounted: counts fade over about 1,000 decisions in a state
 thompson_prior: 1.0          # thompson, thompson-structured, thompson-ordered: Dirichlet(1, ..., 1) prior
 thompson_exact_below: 50.0   # thompson, thompson-structured, thompson-ordered: exact below 50 pseudo-counts
 # Section II.A: one-step episodic tasks; the paper gives no discount, and with one step

@@ -233,6 +233,14 @@ EpisodesOption = Annotated[
 ]
 
 
+ObserveOption = Annotated[
+    Optional[str],
+    typer.Option("--observe", metavar="WHAT", help="Sessions only: what the learner sees, "
+                 "'outcome' (the last outcome, engagement hidden) or 'engagement' (the turn and "
+                 "the level). " + _default("observe"), show_default=False),
+]
+
+
 def _levels(profile: Any, engagement: str) -> str | None:
     """The library's ``engagement`` argument: None for every level the profile has."""
     return None if engagement == "all" else engagement
@@ -309,7 +317,7 @@ def solve(
     experiment: ExperimentOption = None,
     as_json: JsonOption = False,
 ) -> None:
-    """The exact optimum: Q*(Question, a) of every action, the best highlighted."""
+    """The exact optimum: Q*(Question, a) of every action; for sessions, the oracle's plan."""
     from pwdsim.profiles.check import load_profile
     from pwdsim.report.runs import solution_json, solution_table
     from pwdsim.sim.settings_file import load_settings
@@ -318,11 +326,22 @@ def solve(
     settings = load_settings(experiment)
     loaded = load_profile(profile)
     solutions = solve_profile(loaded, settings, _levels(loaded, engagement))
+    references = None
+    if loaded.dynamics is not None:
+        from pwdsim.report.sessions import session_json, session_view
+        from pwdsim.sim.oracle import session_references
+
+        session, references = session_references(loaded, settings)
     if as_json:
-        _print_json(solution_json(loaded, solutions))
+        document = solution_json(loaded, solutions)
+        if references is not None:
+            document["session"] = session_json(session, references)
+        _print_json(document)
         return
     for solution in solutions:
         stdout.print(solution_table(loaded, solution, settings))
+    if references is not None:
+        stdout.print(session_view(loaded, session, references))
 
 
 @app.command()
@@ -340,6 +359,7 @@ def train(
         show_default=False)] = None,
     alpha: Annotated[Optional[float], typer.Option(
         "--alpha", help="Learning rate, in (0, 1]. " + _default("alpha"), show_default=False)] = None,
+    observe: ObserveOption = None,
     experiment: ExperimentOption = None,
     workers: WorkersOption = None,
     out: OutDirOption = None,
@@ -355,7 +375,7 @@ def train(
 
     settings = load_settings(
         experiment, agent=agent, seeds=seeds, seed=seed, epochs=epochs,
-        episodes_per_epoch=episodes_per_epoch, epsilon=epsilon, alpha=alpha,
+        episodes_per_epoch=episodes_per_epoch, epsilon=epsilon, alpha=alpha, observe=observe,
     )
     source = profile_source(profile)
     if out is not None:
@@ -579,6 +599,42 @@ def compare(
         stdout.print(compare_view(comparison))
     if out is not None:
         _write_results(out, run, document, force)
+
+
+@app.command()
+@_reports_errors
+def session(
+    profile: Annotated[str, typer.Argument(help="A profile with dynamics (file or built-in name).")],
+    agent: AgentOption = None,
+    policy: Annotated[Optional[str], typer.Option(
+        "--policy", metavar="POLICY", help="oracle (the best plan, seeing engagement), myopic "
+        "(the one-step optimum each turn), or an action such as '[1.0, M]' at every turn. "
+        "Default: the trained --agent.", show_default=False)] = None,
+    seed: SeedOption = None,
+    trained_for: Annotated[Optional[int], typer.Option(
+        "--trained-for", metavar="EPOCHS", help="Epochs the --agent trains before the session "
+        "shown (replica 0 of `pwdsim train` with the same seed). " + _default("epochs"),
+        show_default=False)] = None,
+    observe: ObserveOption = None,
+    experiment: ExperimentOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """Print one simulated session turn by turn: engagement, question, response, reward."""
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.report.sessions import play_json, play_table
+    from pwdsim.sim.play import play_session
+    from pwdsim.sim.settings_file import load_settings
+
+    if agent is not None and policy is not None:
+        raise typer.BadParameter("give --agent or --policy, not both", param_hint="--policy")
+    settings = load_settings(experiment, agent=agent, seed=seed, epochs=trained_for,
+                             observe=observe)
+    loaded = load_profile(profile)
+    shown = play_session(loaded, settings, policy)
+    if as_json:
+        _print_json(play_json(shown))
+    else:
+        stdout.print(play_table(shown))
 
 
 def main() -> None:

@@ -193,13 +193,10 @@ def session_model(profile, settings):
     """The compiled ``SessionModel`` of a profile with dynamics, and its ``Solution``: the
     oracle's first-turn action values at the most likely start level, and the oracle's
     expected session return."""
-    from pwdsim.sim.oracle import references
-    from pwdsim.sim.session import compile_session, progression_target
+    from pwdsim.sim.oracle import session_references
     from pwdsim.sim.solve import solution_from
 
-    session = compile_session(profile, settings, observation=settings.observe,
-                              target=progression_target(profile))
-    refs = references(session)
+    session, refs = session_references(profile, settings, settings.observe)
     q = refs.oracle_q[0, session.model.start_state]
     return session, solution_from(session.model, q, refs.oracle_value)
 

@@ -53,9 +53,9 @@ def run_epochs(
     epochs from 0) using slice ``min(n, K - 1)`` (a person who declines across sessions; K = 1
     otherwise); ``reward`` (S, A, S); ``terminal`` (S,) bool; ``start`` (S,) and ``start_cum``
     (S,) the start distribution and its cumulative sums; ``fixed_start`` the start state when
-    it is certain, else -1 (then one ``rng.random()`` draws it each episode); ``observe`` (T,
-    S) int64 what the learner sees of true state ``s`` at step ``t`` (the identity on a model
-    whose learner sees the state); ``report_state`` the start state whose greedy action is
+    it is certain, else -1 (then one ``rng.random()`` draws it each episode); ``observe`` (T',
+    S) int64 what the learner sees of true state ``s`` at step ``t``, read at row ``min(t, T'
+    - 1)`` (T' = 1 and the identity on a model whose learner sees the state); ``report_state`` the start state whose greedy action is
     reported; ``max_steps`` T, the longest episode (a session's turns); ``gamma`` the discount
     of the reported return. ``q`` (O, A) and ``stats`` (O, A, N_STATS) are the learner's
     memory, changed in place. ``gap`` (K', T', S, A): ``V*_t(s) - Q*_t(s, a)``, what each
@@ -77,6 +77,7 @@ def run_epochs(
     n_sessions = cum.shape[0]
     gap_sessions = gap.shape[0]
     gap_steps = gap.shape[1]
+    obs_steps = observe.shape[0]
     n_states = start.shape[0]
     n_done = 0
     for e in range(out_return.shape[0]):
@@ -99,7 +100,7 @@ def run_epochs(
             discount = 1.0
             steps = 0
             while not terminal[s] and steps < max_steps:
-                o = observe[steps, s]
+                o = observe[min(steps, obs_steps - 1), s]
                 a = dispatch.select(params, q, stats, o, rng)
                 u = rng.random()
                 s2 = 0
@@ -107,7 +108,7 @@ def run_epochs(
                     s2 += 1
                 r = reward[s, a, s2]
                 last = steps + 1 >= max_steps
-                o2 = observe[steps if last else steps + 1, s2]
+                o2 = observe[min(steps if last else steps + 1, obs_steps - 1), s2]
                 change = dispatch.update(params, q, stats, o, a, r, o2, terminal[s2] or last)
                 updates += change
                 absolute += abs(change)

@@ -124,3 +124,22 @@ def references(session: SessionModel) -> SessionReferences:
         constant_values=constant,
         session_oracle_values=session_values,
     )
+
+
+def greedy_value(session: SessionModel, q: np.ndarray, number: int = 0) -> float:
+    """The exact expected return of session ``number`` when acting greedily (lowest index
+    among ties) on a learner's ``q`` (O, A) over what it sees (``session.observe``)."""
+    k = min(number, session.n_sessions - 1)
+    policy = first_best(q[session.observe])  # (T, S)
+    v = policy_values(session.transition[k], session.reward, session.turns, session.gamma,
+                      policy)
+    return float(session.start @ v[0])
+
+
+def session_references(profile, settings, observation: str = "outcome"):
+    """``(SessionModel, SessionReferences)`` of a profile with dynamics."""
+    from pwdsim.sim.session import compile_session, progression_target
+
+    session = compile_session(profile, settings, observation=observation,
+                              target=progression_target(profile))
+    return session, references(session)

@@ -104,6 +104,10 @@ class Settings(_Strict):
         default=2.0, description="ucb1: the bonus of an action tried n times after t decisions "
         "is (reward range) x sqrt(ucb_c ln t / n); 2 is Auer et al.'s UCB1."
     )
+    ucb_discount: Annotated[Number, Field(gt=0, lt=1)] = Field(
+        default=0.999, description="ucb-discounted: every decision in a state multiplies its "
+        "counts by this, so outcomes are forgotten over about 1 / (1 - ucb_discount) decisions."
+    )
     thompson_prior: Annotated[Number, Field(gt=0)] = Field(
         default=1.0, description="thompson, thompson-structured, thompson-ordered: the "
         "Dirichlet prior's concentration on each outcome (1: uniform over the outcome "

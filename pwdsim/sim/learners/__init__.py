@@ -80,6 +80,11 @@ LEARNERS: dict[str, LearnerSpec] = {
             "UCB1: sample averages plus a confidence bonus scaled to the reward range.",
         ),
         LearnerSpec(
+            "ucb-discounted",
+            "pwdsim.sim.learners.ucb_discounted",
+            "Discounted UCB: UCB1 whose counts fade, for a person who changes.",
+        ),
+        LearnerSpec(
             "thompson",
             "pwdsim.sim.learners.thompson",
             "Thompson sampling, a Dirichlet posterior over each action's outcomes.",

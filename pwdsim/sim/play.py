@@ -1,0 +1,149 @@
+"""One simulated session, turn by turn: how a clinician reads what a policy does.
+
+A policy here is a function ``act(t, s) -> action`` of the turn and the true state; the
+oracle and the myopic robot look at the (hidden) engagement, a constant action does not, and a
+trained learner acts greedily on what it sees (``SessionModel.observe``). Every draw comes from
+the generator passed in: the same seed gives the same session.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from pwdsim.errors import SettingsError
+from pwdsim.sim.mdp import STATES, cumulative
+from pwdsim.sim.seeding import check_seed, replica_generator
+
+#: The spawn key of the stream that plays a shown session (replicas use (k,), k >= 0).
+PLAY_KEY = (2**32 - 1,)
+
+
+@dataclass(frozen=True)
+class Turn:
+    """One turn: the engagement before it (hidden from the robot), the action (the rate and
+    difficulty chosen, and whether the rate's draw made the robot follow up), the outcome
+    (``NF``, ``RR``, ``IR``, ``NR``), the reward and the engagement after."""
+
+    turn: int
+    engagement: str
+    rate: float
+    difficulty: str
+    followed_up: bool
+    outcome: str
+    reward: float
+    engagement_after: str
+
+
+def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
+         number: int = 0) -> list[Turn]:
+    """Session ``number`` (0-based: its responses under progression) of ``session`` played
+    by ``act``, drawing the start and every outcome from ``rng``."""
+    k = min(number, session.n_sessions - 1)
+    cum = cumulative(session.transition[k])
+    start = cumulative(session.start)
+    s = int(np.searchsorted(start, rng.random(), side="right"))
+    turns = []
+    for t in range(session.turns):
+        a = int(act(t, s))
+        u = rng.random()
+        s2 = int(np.searchsorted(cum[s, a], u, side="right"))
+        outcome = STATES[s2 % len(STATES)]
+        rate, difficulty = session.actions[a]
+        turns.append(Turn(t + 1, session.level_of(s), rate, difficulty, outcome != "NF", outcome,
+                          float(session.reward[s, a, s2]), session.level_of(s2)))
+        s = s2
+    return turns
+
+
+def constant_policy(session, text: str) -> Callable[[int, int], int]:
+    """The action written as the paper writes it (``[1.0, M]``), at every turn;
+    ``SettingsError`` for text that names no action of the settings."""
+    wanted = text.replace(" ", "").upper()
+    for a in range(session.n_actions):
+        if session.model.action_label(a).replace(" ", "").upper() == wanted:
+            return lambda t, s, a=a: a
+    choices = ", ".join(session.model.action_label(a) for a in range(session.n_actions))
+    raise SettingsError(f"--policy {text!r} is not oracle, myopic or an action such as [1.0, M] "
+                        f"({choices})")
+
+
+def reference_policy(session, refs, name: str) -> Callable[[int, int], int]:
+    """``oracle`` (the best plan, seeing engagement) or ``myopic`` (the one-step optimum at
+    the current engagement)."""
+    n_o = len(STATES)
+    if name == "oracle":
+        return lambda t, s: int(refs.oracle_policy[t, s // n_o])
+    if name == "myopic":
+        return lambda t, s: int(refs.myopic_policy[s // n_o])
+    return constant_policy(session, name)
+
+
+def greedy_policy(session, q: np.ndarray) -> Callable[[int, int], int]:
+    """Acting greedily (lowest index among ties) on a learner's ``q`` (O, A) over what it
+    sees."""
+    return lambda t, s: int(np.argmax(q[session.observe[t, s]]))
+
+
+def play_generator(seed: int) -> np.random.Generator:
+    """The generator of a shown session: its own stream of the root seed, apart from every
+    replica's."""
+    return np.random.Generator(np.random.PCG64(
+        np.random.SeedSequence(entropy=check_seed(seed), spawn_key=PLAY_KEY)))
+
+
+def trained_q(job, seed: int) -> np.ndarray:
+    """Replica 0's ``q`` at the end of ``job`` (the learner as trained by ``pwdsim train`` with
+    the same seed and settings)."""
+    from pwdsim.sim.replicas import run_replica
+
+    return run_replica(job, replica_generator(seed, 0)).q
+
+
+@dataclass(frozen=True)
+class ShownSession:
+    """A session played for reading: the profile, who played it (``policy``: oracle, myopic,
+    an action, or the learner's name with its training), the seed, the turns, the session's
+    return, and the exact expected return of that policy over a session (its mean over
+    infinitely many sessions)."""
+
+    profile: str
+    policy: str
+    seed: int
+    turns: list[Turn]
+    expected: float
+
+    @property
+    def total(self) -> float:
+        return sum(t.reward for t in self.turns)
+
+
+def play_session(profile, settings, policy: str | None = None) -> ShownSession:
+    """Session 0 of ``profile`` (which must have dynamics) played by ``policy`` (``oracle``,
+    ``myopic``, an action such as ``[1.0, M]``) or, when None, by ``settings.agent`` acting
+    greedily after ``settings.epochs`` epochs of training (replica 0 of ``pwdsim train``).
+    The session's draws come from ``play_generator(settings.seed)``."""
+    from pwdsim.sim.oracle import greedy_value, policy_values, session_references
+    from pwdsim.sim.replicas import make_job
+
+    if profile.dynamics is None:
+        raise SettingsError(f"profile {profile.name!r} has no dynamics: its episodes are the "
+                            "paper's single exchange; `pwdsim session` needs a profile with "
+                            "sessions (docs/sessions.md)")
+    session, refs = session_references(profile, settings, settings.observe)
+    if policy is None:
+        q = trained_q(make_job(session, settings), settings.seed)
+        act = greedy_policy(session, q)
+        name = f"{settings.agent} after {settings.epochs} epochs (sees {settings.observe})"
+        expected = greedy_value(session, q)
+    else:
+        act = reference_policy(session, refs, policy)
+        name = policy
+        table = np.array([[act(t, s) for s in range(session.n_states)]
+                          for t in range(session.turns)])
+        expected = float(session.start @ policy_values(
+            session.transition[0], session.reward, session.turns, session.gamma, table)[0])
+    turns = play(session, act, play_generator(settings.seed))
+    return ShownSession(profile.name, name, int(settings.seed), turns, expected)
