@@ -5,7 +5,10 @@ Each case checks the exit status and the line (and column where it is meaningful
 
 from __future__ import annotations
 
+import builtins
+import io
 import json
+import os
 import re
 from pathlib import Path
 
@@ -23,16 +26,19 @@ responses:
     difficult: {relevant: 0.50, irrelevant: 0.23, none: 0.27}
 """
 
-LINE = re.compile(r"^(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): (?P<sev>error|warning|waived): (?P<rest>.*)$")
+LINE = re.compile(r"^(?P<file>.+?)(?::(?P<line>\d+):(?P<col>\d+))?: (?P<sev>error|warning|waived): "
+                  r"(?P<rest>.*)$")
 
 
 def problems(result):
-    """The diagnostics a run printed on stderr, parsed: [(line, col, rest)]."""
+    """The diagnostics a run printed on stderr, parsed: [(line, col, rest)]; line and col are
+    None for a problem of the whole file (``FILE: error: ...``), which has no line."""
     out = []
     for text in result.stderr.splitlines():
         match = LINE.match(text)
         assert match, f"not a diagnostic line: {text!r}"
-        out.append((int(match["line"]), int(match["col"]), match["rest"]))
+        line, col = (int(match["line"]), int(match["col"])) if match["line"] else (None, None)
+        out.append((line, col, match["rest"]))
     return out
 
 
@@ -142,13 +148,26 @@ def test_very_deep_nesting_is_an_error_not_a_crash(run, write):
 
 def test_files_over_the_size_limit_are_refused_unread(run, write, monkeypatch):
     path = write("# " + "x" * yamlio.MAX_BYTES + "\n")
+    opened = []  # every opening of the file, by any of Python's ways to open one
+
+    def watch(real):
+        def opening(file, *args, **kwargs):
+            if isinstance(file, str | os.PathLike) and Path(file).resolve() == path.resolve():
+                opened.append(real.__name__)
+            return real(file, *args, **kwargs)
+        return opening
+
+    monkeypatch.setattr(io, "open", watch(io.open))  # Path.open calls io.open
+    monkeypatch.setattr(builtins, "open", watch(builtins.open))
+    monkeypatch.setattr(os, "open", watch(os.open))
     line, _, message = only_problem(run, path)
-    assert line == 1 and "bytes" in message and f"{yamlio.MAX_BYTES:,}" in message
+    assert line is None and "bytes" in message and f"{yamlio.MAX_BYTES:,}" in message
+    assert opened == [], "the file was opened although its size alone refuses it"
 
 
 def test_a_missing_path(run, tmp_path):
     line, _, message = only_problem(run, tmp_path / "nowhere.yaml")
-    assert line == 1 and "no such file" in message
+    assert line is None and "no such file" in message
 
 
 def test_an_unknown_name_lists_the_built_ins(run, tmp_path, monkeypatch):
@@ -199,7 +218,7 @@ def test_messages_never_render_large_input(run, write):
 
 def test_a_name_too_long_for_the_system_is_one_line(run):
     line, _, message = only_problem(run, "a" * 300)
-    assert line == 1 and "too long" in message.lower()
+    assert line is None and "too long" in message.lower()
 
 
 def test_a_named_pipe_is_refused_not_waited_on(run, tmp_path):
@@ -208,7 +227,7 @@ def test_a_named_pipe_is_refused_not_waited_on(run, tmp_path):
     pipe = tmp_path / "pipe.yaml"
     os.mkfifo(pipe)
     line, _, message = only_problem(run, pipe)
-    assert line == 1 and "not a regular file" in message
+    assert line is None and "not a regular file" in message
 
 
 def test_an_unforeseen_os_error_is_one_line_exit_1(run, monkeypatch):

@@ -3,23 +3,32 @@
 ``RecursionError``.
 
 Inputs are random bytes, random text built from YAML's punctuation and the format's own
-keys and numbers, and valid profiles with random edits; then a few hostile files by hand.
+keys and numbers, and valid profiles with random edits: cuts and insertions of characters, and
+the edits a person makes by hand (a number replaced, a line deleted or repeated, a key
+renamed, an indentation changed), which keep most files YAML, so that the parser, the schema
+and the rules are reached (random bytes mostly stop at the UTF-8 check). Then a few hostile
+files by hand.
 """
 
 from __future__ import annotations
 
+import random
 import re
 import time
+from collections import Counter
 
 import pytest
+from conftest import ROOT, examples
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 from pwdsim.cli import app
+from pwdsim.errors import ProfileError
 from pwdsim.profiles import yamlio
+from pwdsim.profiles.check import check_data, check_file, load_profile
 
-SETTINGS = settings(max_examples=100, deadline=None,
+SETTINGS = settings(max_examples=examples(100), deadline=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 GOOD = """\
@@ -85,7 +94,81 @@ def edited_profiles(draw) -> str:
     return text
 
 
-LINE = re.compile(r"^(?P<file>.+):(?P<line>[1-9]\d*):(?P<col>[1-9]\d*): "
+#: The valid profiles edited by hand below: this file's own, and the four built-in users.
+SEEDS = [GOOD, *(p.read_text(encoding="utf-8") for p in sorted((ROOT / "users").glob("*.yaml")))]
+
+#: What a number may become: other numbers in and out of range, percentages, YAML's specials,
+#: and things that are not numbers.
+NUMBERS = ["0", "1", "0.5", ".25", "1e-1", "2.5E-1", "70", "-0.1", "1.5", "0.999999999",
+           "1.0000000001", ".nan", "-.inf", "1_0", "0x1", "yes", "null", "~", "''", "[]", "{}",
+           "0.3.1", "1,5"]
+NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?(?![\w.])")
+KEY = re.compile(r"[A-Za-z][\w-]*(?=:)")
+KEYS = ["name", "cognition", "responses", "description", "source", "clinical", "waivers",
+        "high", "medium", "low", "easy", "moderate", "difficult", "relevant", "irrelevant",
+        "none", "difficulty-order", "engagement-order", "mmse", "hgih", "relevent"]
+INDENTS = ["", " ", "  ", "   ", "    ", "      ", "\t"]
+#: The edits, each as often as it is listed: the ones that keep a file YAML more often.
+EDITS = ("number", "number", "numbers swapped", "numbers swapped", "delete", "repeat", "indent",
+         "key", "key", "lines swapped", "character")
+
+
+def edit_by_hand(text: str, choose, integer) -> str:
+    """``text`` after one to four (mostly one) of the edits a person makes in an editor, each
+    at a line chosen with ``choose(sequence)`` and ``integer(low, high)`` (hypothesis's draws,
+    or a ``random.Random``'s): a number replaced, two numbers of a line swapped (relevant for
+    irrelevant: the sums stay, the rules may break), a line deleted, a line repeated (its key
+    twice), an indentation changed, a key renamed, two lines of one indentation swapped (two
+    cells, or two levels' headers), a character replaced."""
+    lines = text.split("\n")
+    for _ in range(choose((1, 1, 1, 2, 2, 3, 4))):  # mostly one edit: each layer is reached
+        if not lines:
+            break
+        i = integer(0, len(lines) - 1)
+        kind, line = choose(EDITS), lines[i]
+        if kind == "delete":
+            del lines[i]
+            continue
+        if kind == "repeat":
+            lines.insert(i, line)
+            continue
+        if kind == "lines swapped":
+            indent = len(line) - len(line.lstrip(" "))
+            j = choose([k for k, other in enumerate(lines)
+                        if len(other) - len(other.lstrip(" ")) == indent])
+            lines[i], lines[j] = lines[j], lines[i]
+            continue
+        if kind == "number" and (found := list(NUMBER.finditer(line))):
+            m = choose(found)
+            line = line[:m.start()] + choose(NUMBERS) + line[m.end():]
+        elif kind == "numbers swapped" and len(found := list(NUMBER.finditer(line))) > 1:
+            a, b = sorted(choose([(x, y) for x in found for y in found if x.start() < y.start()]),
+                          key=lambda m: m.start())
+            line = (line[:a.start()] + b.group() + line[a.end():b.start()] + a.group()
+                    + line[b.end():])
+        elif kind == "key" and (found := list(KEY.finditer(line))):
+            m = choose(found)
+            line = line[:m.start()] + choose(KEYS) + line[m.end():]
+        elif kind == "indent":
+            line = choose(INDENTS) + line.lstrip(" ")
+        elif kind == "character" and line:
+            at = integer(0, len(line) - 1)
+            line = (line[:at] + choose([":", " ", "#", "{", "}", ",", "'", "-", "é", "\t", "0"])
+                    + line[at + 1:])
+        lines[i] = line
+    return "\n".join(lines)
+
+
+@st.composite
+def profiles_edited_by_hand(draw) -> str:
+    """A valid profile after ``edit_by_hand``."""
+    return edit_by_hand(draw(st.sampled_from(SEEDS)),
+                        lambda seq: draw(st.sampled_from(list(seq))),
+                        lambda low, high: draw(st.integers(low, high)))
+
+
+#: ``FILE:LINE:COL: SEVERITY: MESSAGE``, or ``FILE: SEVERITY: MESSAGE`` for the whole file.
+LINE = re.compile(r"^(?P<file>.+?)(?::(?P<line>[1-9]\d*):(?P<col>[1-9]\d*))?: "
                   r"(?P<severity>error|warning|waived): (?P<message>\S.*)$")
 
 
@@ -104,12 +187,22 @@ def validate(path):
         match = LINE.match(line)
         assert match, f"not a diagnostic line: {line!r}"
         assert match["file"] == str(path)
+        if match["line"] is not None:
+            assert int(match["line"]) <= lines_in(path.read_bytes()), line
         severities.append(match["severity"])
     assert ("error" in severities) == (result.exit_code == 1), result.stderr
     return result
 
 
-@SETTINGS
+def lines_in(data: bytes) -> int:
+    """How many lines a file has, counting every line break YAML knows (``\\r\\n``, ``\\r``,
+    ``\\n``, NEL, LS, PS), and the empty line after a final break, where an error at the end of
+    the file points."""
+    text = data.decode("utf-8", errors="replace").replace("\r\n", "\n")
+    return 1 + sum(text.count(c) for c in "\r\n\x85\u2028\u2029")
+
+
+@settings(SETTINGS, max_examples=examples(50))  # most stop at the UTF-8 check: see below
 @given(st.binary(max_size=2000))
 def test_random_bytes(target, data):
     target.write_bytes(data)
@@ -130,6 +223,48 @@ def test_randomly_edited_profiles(target, text):
     validate(target)
 
 
+@settings(SETTINGS, max_examples=examples(80))
+@given(profiles_edited_by_hand())
+def test_profiles_edited_by_hand(target, text):
+    """What ``validate`` prints holds (see ``validate``); the library agrees with it and raises
+    nothing but its own error: ``check_file`` never raises, and ``load_profile`` refuses
+    exactly the files with an error, with those errors."""
+    target.write_text(text, encoding="utf-8")
+    result = validate(target)
+    report = check_file(target)
+    assert bool(report.errors) == (result.exit_code == 1)
+    try:
+        profile = load_profile(target)
+    except ProfileError as exc:
+        assert [d.format() for d in exc.diagnostics] == [d.format() for d in report.errors]
+    else:
+        assert not report.errors and profile == report.profile
+
+
+def test_the_edits_by_hand_reach_the_parser_the_schema_and_the_rules():
+    """The fuzzing above is worth its time only if its inputs get past the reader: of 300
+    edited files (a fixed seed), most parse as YAML, and many pass the schema so that the
+    paper's rules judge them; some break each layer. (Of random bytes, about four in five stop
+    at the UTF-8 check.)"""
+    rng = random.Random(2024)
+    reached = Counter()
+    for _ in range(300):
+        text = edit_by_hand(rng.choice(SEEDS), rng.choice, rng.randint)
+        try:
+            data, positions = yamlio.parse_yaml(text, "p.yaml")
+        except ProfileError:
+            reached["stops at the reader"] += 1
+            continue
+        report = check_data(data, positions, "p.yaml")
+        if report.profile is None:
+            reached["stops at the schema"] += 1
+        else:
+            reached["rules error" if report.errors else "valid"] += 1
+    assert reached["stops at the reader"] < 150, reached
+    assert reached["stops at the schema"] > 60 and reached["valid"] > 40, reached
+    assert reached["rules error"] > 5, reached
+
+
 def test_the_unedited_profile_is_valid(target):
     target.write_text(GOOD, encoding="utf-8")
     result = validate(target)
@@ -139,10 +274,12 @@ def test_the_unedited_profile_is_valid(target):
 
 # --- hostile files by hand ----------------------------------------------------------------------
 
-def only_error(result) -> tuple[int, int, str]:
+def only_error(result) -> tuple[int | None, int | None, str]:
     (line,) = result.stderr.splitlines()
     match = LINE.match(line)
     assert match and match["severity"] == "error", line
+    if match["line"] is None:  # the file as a whole: it has no line
+        return None, None, match["message"]
     return int(match["line"]), int(match["col"]), match["message"]
 
 
@@ -195,7 +332,7 @@ def test_a_file_just_over_the_size_limit_is_refused_unparsed(tmp_path, monkeypat
     monkeypatch.setattr(yamlio, "parse_yaml", never)
     monkeypatch.setattr(yamlio._Loader, "__init__", never)
     line, col, message = only_error(validate(path))
-    assert (line, col) == (1, 1)
+    assert (line, col) == (None, None)
     assert f"{yamlio.MAX_BYTES:,} bytes" in message
 
 

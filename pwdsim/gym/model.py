@@ -76,7 +76,8 @@ def resolve_settings(settings: Any = None, overrides: Mapping[str, Any] | None =
         return Settings.model_validate(data)
     except ValidationError as exc:
         diagnostics = from_validation_error(
-            exc, file="<settings>", data=data, positions=Positions(), model=Settings
+            exc, file="<settings>", data=data, positions=Positions(), model=Settings,
+            settings=True,
         )
     raise SettingsError(problems=[
         f"error: setting {d.where}: {d.message}" if d.where else f"error: settings: {d.message}"

@@ -1,7 +1,7 @@
 """Diagnostics: one problem found in a file, reported the way a compiler reports one.
 
 ``FILE:LINE:COL: error: WHERE: MESSAGE``, with 1-based line and column of the offending key or
-value. Also the translation of pydantic's validation errors into such diagnostics, in plain words
+value (``FILE: error: MESSAGE`` for the file as a whole, a missing one say). Also the translation of pydantic's validation errors into such diagnostics, in plain words
 and without ever rendering the user's input into a message (a few hundred bytes of YAML can
 expand into gigabytes of text).
 """
@@ -9,8 +9,10 @@ expand into gigabytes of text).
 from __future__ import annotations
 
 import difflib
+import re
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from decimal import Decimal
+from typing import Annotated, Any, Literal, get_args, get_origin
 
 Severity = Literal["error", "warning", "waived"]
 
@@ -44,7 +46,10 @@ class Positions:
 
 @dataclass(frozen=True)
 class Diagnostic:
-    """One problem in one file. ``where`` is the dotted path of the key, or '' for the file."""
+    """One problem in one file. ``where`` is the dotted path of the key, or '' for the file.
+
+    ``line`` and ``col`` are 0 for a problem of the file as a whole (missing, a folder, too
+    large): it has no line, so none is shown (``nosuch: error: no such file ...``)."""
 
     file: str
     line: int
@@ -57,15 +62,16 @@ class Diagnostic:
     def format(self) -> str:
         """One line, always: a key such as ``"a\\nb"`` is shown escaped, never as a line break."""
         where = f"{self.where}: " if self.where else ""
-        text = f"{self.file}:{self.line}:{self.col}: {self.severity}: {where}{self.message}"
+        at = f":{self.line}:{self.col}" if self.line else ""
+        text = f"{self.file}{at}: {self.severity}: {where}{self.message}"
         return text if text.isprintable() else "".join(
             c if c.isprintable() else repr(c)[1:-1] for c in text)
 
     def as_dict(self) -> dict[str, Any]:
         return {
             "file": self.file,
-            "line": self.line,
-            "col": self.col,
+            "line": self.line or None,
+            "col": self.col or None,
             "severity": self.severity,
             "where": self.where,
             "message": self.message,
@@ -147,12 +153,15 @@ def _inner_model(annotation: Any) -> Any:
 
 
 def from_validation_error(
-    exc: Any, *, file: str, data: Any, positions: Positions, model: type
+    exc: Any, *, file: str, data: Any, positions: Positions, model: type, settings: bool = False
 ) -> list[Diagnostic]:
     """Translate a pydantic ``ValidationError`` into diagnostics with file positions.
 
     ``data`` is what was validated (to read offending scalars back, safely); ``model`` is the
-    root model (to list the keys allowed where an unknown key was found).
+    root model (to list the keys allowed where an unknown key was found). ``settings`` is true
+    for a run's settings: a value out of range is told the setting's whole range, never that
+    it looks like a percentage (that hint is for a profile's probabilities, often copied from
+    a table of percentages; ``--epsilon 2`` is not 2%).
     """
     out: list[Diagnostic] = []
     seen: set[tuple[Path, str]] = set()
@@ -164,7 +173,7 @@ def from_validation_error(
             err = {**err, "type": "extra_key"}
         if err["type"] == "too_short" and lookup(data, loc):
             continue  # the list was given; its items' own errors say what is wrong
-        message = _message(err, loc, data, model)
+        message = _message(err, loc, data, model, settings)
         key = (loc, message)
         if key in seen:
             continue
@@ -185,7 +194,7 @@ def _strip_union_branches(loc: Path) -> Path:
     return tuple(p for p in loc if not (isinstance(p, str) and p in branches))
 
 
-def _message(err: dict[str, Any], loc: Path, data: Any, model: type) -> str:
+def _message(err: dict[str, Any], loc: Path, data: Any, model: type, settings: bool) -> str:
     kind = err["type"]
     ctx = err.get("ctx") or {}
     value = lookup(data, loc)
@@ -203,9 +212,14 @@ def _message(err: dict[str, Any], loc: Path, data: Any, model: type) -> str:
         return f"missing required key '{name}'"
     if kind in ("float_type", "int_type", "float_parsing", "int_parsing"):
         what = "a whole number" if kind.startswith("int") else "a number"
-        return f"expected {what}, found {_kind_of(value)}"
+        hint = _number_hint(value) if what == "a number" else ""
+        return f"expected {what}, found {_kind_of(value)}{hint}"
     if kind == "finite_number":
         return "must be a finite number, not NaN or infinity"
+    if kind in ("greater_than_equal", "greater_than", "less_than_equal", "less_than") and settings:
+        allowed = _allowed_range(model, loc)
+        if allowed:
+            return f"{_plain_number(value)} is out of range: it must be {allowed}"
     if kind in ("greater_than_equal", "greater_than", "less_than_equal", "less_than"):
         bound = ctx.get("ge", ctx.get("gt", ctx.get("le", ctx.get("lt"))))
         words = {
@@ -217,7 +231,8 @@ def _message(err: dict[str, Any], loc: Path, data: Any, model: type) -> str:
         shown = f"{bound:,}" if isinstance(bound, int) else f"{bound:g}"
         text = f"{short(value)} is out of range: it must be {words} {shown}"
         if (
-            kind == "less_than_equal"
+            not settings
+            and kind == "less_than_equal"
             and bound == 1
             and isinstance(value, (int, float))
             and 2 <= value <= 100
@@ -260,3 +275,67 @@ def _kind_of(value: Any) -> str:
     if isinstance(value, list):
         return "a list"
     return short(value)
+
+
+_DECIMAL_COMMA = re.compile(r"\s*([-+]?[0-9]+),([0-9]+)\s*")
+_PERCENT = re.compile(r"\s*([-+]?[0-9]+(?:[.,][0-9]+)?)\s*%\s*")
+
+
+def _number_hint(value: Any) -> str:
+    """What to write instead of text that is a number written the way a person writes one:
+    ``0,7`` (a decimal comma) or ``85%`` (a percentage); '' for any other value."""
+    if not isinstance(value, str) or len(value) > 24:
+        return ""
+    comma = _DECIMAL_COMMA.fullmatch(value)
+    if comma:
+        return f"; write {comma[1]}.{comma[2]} with a decimal point"
+    percent = _PERCENT.fullmatch(value)
+    if percent:
+        fraction = Decimal(percent[1].replace(",", ".")).scaleb(-2).normalize()
+        return f"; it looks like a percentage: write {fraction:f} for {value.strip()}"
+    return ""
+
+
+def _plain_number(value: Any) -> str:
+    """``2`` for the 2.0 a command-line option parses ``--epsilon 2`` into; else ``short``."""
+    if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:
+        return str(int(value))
+    return short(value)
+
+
+def _allowed_range(model: type, loc: Path) -> str:
+    """The range the field at ``loc`` allows, in words (``from 0 to 1``, ``more than 0 and at
+    most 1``), read from its declared bounds; '' where none are known."""
+    from pydantic import BaseModel
+
+    current: Any = model
+    info = None
+    depth = 0
+    for depth, part in enumerate(loc, 1):
+        if not (isinstance(current, type) and issubclass(current, BaseModel)):
+            return ""
+        info = current.model_fields.get(str(part))
+        if info is None:
+            return ""
+        current = _inner_model(info.annotation)
+        if not (isinstance(current, type) and issubclass(current, BaseModel)):
+            break
+    if info is None:
+        return ""
+    metadata = list(info.metadata)
+    if depth < len(loc):  # an item of a tuple, or a value of a mapping: its own bounds
+        metadata = []
+        for arg in get_args(info.annotation):
+            for part in get_args(arg)[1:] if get_origin(arg) is Annotated else ():
+                metadata += getattr(part, "metadata", [part])
+    bounds = {}
+    for item in metadata:
+        for name in ("ge", "gt", "le", "lt"):
+            if getattr(item, name, None) is not None:
+                bounds[name] = getattr(item, name)
+    shown = {k: f"{v:,}" if isinstance(v, int) else f"{v:g}" for k, v in bounds.items()}
+    low = ("ge", "at least") if "ge" in shown else ("gt", "more than") if "gt" in shown else None
+    high = ("le", "at most") if "le" in shown else ("lt", "less than") if "lt" in shown else None
+    if low and high and low[0] == "ge" and high[0] == "le":
+        return f"from {shown['ge']} to {shown['le']}"
+    return " and ".join(f"{words} {shown[name]}" for name, words in filter(None, (low, high)))

@@ -43,6 +43,12 @@ EMPTY_PROFILE = (
 
 NO_SUCH_FILE = "no such file; check the path"
 
+#: What a spreadsheet export given as a profile is told (the experiment reader passes None).
+SPREADSHEET = (
+    "a profile is a YAML file of 'key: value' lines: start one with "
+    "`pwdsim new NAME --from moderate` and copy the numbers in (docs/profiles.md shows how)"
+)
+
 _CORE = "tag:yaml.org,2002:"
 _ALLOWED_TAGS = {_CORE + t for t in ("str", "int", "float", "bool", "null", "map", "seq")}
 
@@ -106,22 +112,32 @@ class _Refused(Exception):
 
 
 def read_yaml(
-    path: Path | str, *, display: str | None = None, empty: str = EMPTY_PROFILE
+    path: Path | str, *, display: str | None = None, empty: str = EMPTY_PROFILE,
+    spreadsheet: str | None = SPREADSHEET, profile: bool = True,
 ) -> tuple[Any, Positions]:
     """Read one YAML file: its value as plain dicts, lists and scalars, and their positions.
 
     Raises ``ProfileError`` with a ``Diagnostic`` for a missing or unreadable file, one over
     ``MAX_BYTES``, non-UTF-8 or binary content, a syntax error, a duplicate key, an anchor,
-    alias or foreign tag, NaN-free checks aside (those belong to the schema), or an empty file.
+    alias or foreign tag, NaN-free checks aside (those belong to the schema), an empty file,
+    or a spreadsheet export (see ``parse_yaml``). A missing profile (``profile``) is told the
+    file it probably meant, or the built-in names (``builtin.missing_profile``); another
+    missing file, ``NO_SUCH_FILE``.
     """
     path = Path(path)
     name = display or str(path)
-    text = _read_text(path, name)
-    return parse_yaml(text, name, empty=empty)
+    text = _read_text(path, name, profile)
+    return parse_yaml(text, name, empty=empty, spreadsheet=spreadsheet)
 
 
-def parse_yaml(text: str, name: str, *, empty: str = EMPTY_PROFILE) -> tuple[Any, Positions]:
-    """Parse YAML text (see ``read_yaml``); ``name`` is the file name used in diagnostics."""
+def parse_yaml(
+    text: str, name: str, *, empty: str = EMPTY_PROFILE, spreadsheet: str | None = SPREADSHEET
+) -> tuple[Any, Positions]:
+    """Parse YAML text (see ``read_yaml``); ``name`` is the file name used in diagnostics.
+
+    A spreadsheet export (rows of cells separated by ``;``, ``,`` or tabs) that is not YAML, or
+    whose YAML is one long text, is told ``spreadsheet`` (``None``: the plain YAML message).
+    """
     loader = None
     try:
         loader = _Loader(text)
@@ -129,7 +145,9 @@ def parse_yaml(text: str, name: str, *, empty: str = EMPTY_PROFILE) -> tuple[Any
     except _Refused as exc:
         raise _error(name, exc.mark, exc.message) from None
     except yaml.MarkedYAMLError as exc:
-        raise _syntax_error(name, exc) from None
+        if spreadsheet:
+            _refuse_spreadsheet(text, name, spreadsheet)
+        raise _syntax_error(name, exc, text) from None
     except yaml.YAMLError as exc:  # reader errors: control characters and the like
         line, col = _offset_to_line_col(text, getattr(exc, "position", 0) or 0)
         message = "contains a character YAML does not allow (a control character); remove it"
@@ -139,6 +157,8 @@ def parse_yaml(text: str, name: str, *, empty: str = EMPTY_PROFILE) -> tuple[Any
             loader.dispose()
     if node is None or (isinstance(node, ScalarNode) and node.tag == _CORE + "null"):
         raise ProfileError([Diagnostic(name, 1, 1, "error", "", f"the file is empty: {empty}")])
+    if spreadsheet and not isinstance(node, MappingNode):
+        _refuse_spreadsheet(text, name, spreadsheet)
     positions = Positions()
     diagnostics: list[Diagnostic] = []
     value = _build(node, (), positions, diagnostics, name)
@@ -147,9 +167,10 @@ def parse_yaml(text: str, name: str, *, empty: str = EMPTY_PROFILE) -> tuple[Any
     return value, positions
 
 
-def _read_text(path: Path, name: str) -> str:
+def _read_text(path: Path, name: str, profile: bool = False) -> str:
     def fail(message: str) -> ProfileError:
-        return ProfileError([Diagnostic(name, 1, 1, "error", "", message)])
+        # About the file as a whole, which has no line to point at (``nosuch: error: ...``).
+        return ProfileError([Diagnostic(name, 0, 0, "error", "", message)])
 
     try:
         info = path.stat()
@@ -163,7 +184,7 @@ def _read_text(path: Path, name: str) -> str:
         with path.open("rb") as handle:
             raw = handle.read(MAX_BYTES + 1)
     except FileNotFoundError:
-        raise fail(NO_SUCH_FILE) from None
+        raise fail(_missing_profile(path) if profile else NO_SUCH_FILE) from None
     except PermissionError:
         raise fail("cannot be read: permission denied") from None
     except OSError as exc:
@@ -186,6 +207,12 @@ def _read_text(path: Path, name: str) -> str:
     return text
 
 
+def _missing_profile(path: Path) -> str:
+    from pwdsim.profiles.builtin import missing_profile
+
+    return missing_profile(path)
+
+
 def _offset_to_line_col(text: str, offset: int) -> tuple[int, int]:
     line = text.count("\n", 0, offset) + 1
     return line, offset - (text.rfind("\n", 0, offset) + 1) + 1
@@ -196,17 +223,65 @@ def _error(name: str, mark: Any, message: str) -> ProfileError:
     return ProfileError([Diagnostic(name, line, col, "error", "", message)])
 
 
-def _syntax_error(name: str, exc: yaml.MarkedYAMLError) -> ProfileError:
+TAB_INDENT = "a tab character cannot indent YAML; indent with spaces"
+
+
+def _syntax_error(name: str, exc: yaml.MarkedYAMLError, text: str) -> ProfileError:
     mark = exc.problem_mark or exc.context_mark
     problem = exc.problem or "invalid YAML"
     snippet = mark.get_snippet() if mark is not None else ""
     if "'\\t'" in problem or (snippet and "\t" in (snippet.splitlines() or [""])[0]):
-        message = "a tab character cannot indent YAML; indent with spaces"
-    else:
-        message = f"YAML syntax error: {problem}"
-        if exc.context:
-            message += f" ({exc.context})"
+        return _tab_errors(name, mark, text)
+    message = f"YAML syntax error: {problem}"
+    if exc.context:
+        message += f" ({exc.context})"
     return _error(name, mark, message)
+
+
+def _tab_errors(name: str, mark: Any, text: str) -> ProfileError:
+    """The tab YAML stopped at, and every later line indented with a tab, so that one run
+    lists them all (YAML stops at the first; a file indented with tabs has one on each line).
+    Lines before the first parsed, so their tabs are allowed where they are (in quotes)."""
+    first = _error(name, mark, TAB_INDENT).diagnostics[0]
+    found = [first]
+    lines = re.split(r"\r\n|[\r\n\x85\u2028\u2029]", text)
+    for number, line in enumerate(lines[first.line:], first.line + 1):
+        indent = line[: len(line) - len(line.lstrip(" \t"))]
+        if "\t" in indent:
+            found.append(Diagnostic(name, number, indent.index("\t") + 1, "error", "", TAB_INDENT))
+    return ProfileError(found)
+
+
+def _refuse_spreadsheet(text: str, name: str, message: str) -> None:
+    """Raise ``ProfileError`` if ``text`` is a spreadsheet export, naming its header row."""
+    found = _spreadsheet_header(text)
+    if found is not None:
+        line, separator = found
+        cells = "tabs" if separator == "\t" else f"'{separator}'"
+        raise ProfileError([Diagnostic(
+            name, line, 1, "error", "",
+            f"this is a spreadsheet export (a CSV file: rows of cells separated by {cells}), "
+            f"not a profile; {message}",
+        )])
+
+
+def _spreadsheet_header(text: str) -> tuple[int, str] | None:
+    """(line, separator) of the header row of a CSV export, or None. A header row has three
+    cells or more and no ``key:``, and the next rows have as many separators or more; Excel's
+    own ``sep=;`` line before it is skipped."""
+    rows = [(n, line) for n, line in enumerate(text.splitlines(), 1) if line.strip()][:6]
+    if rows and rows[0][1].strip().lower().startswith("sep="):
+        rows = rows[1:]
+    if not rows or ":" in rows[0][1] or rows[0][1].lstrip()[0] in "#-[{":
+        return None
+    number, header = rows[0]
+    for separator in (";", "\t", ","):
+        cells = [c.strip().strip('"') for c in header.split(separator)]
+        if sum(bool(c) for c in cells) >= 3 and all(
+            row.count(separator) >= len(cells) - 1 for _, row in rows[1:]
+        ):
+            return number, separator
+    return None
 
 
 
@@ -220,7 +295,7 @@ def _build(node: Node, path: KeyPath, pos: Positions, out: list[Diagnostic], nam
     if isinstance(node, MappingNode):
         result: dict[Any, Any] = {}
         first_seen: dict[Any, int] = {}
-        for key_node, value_node in node.value:
+        for key_node, value_node in _rejoin_decimal_commas(node):
             if not isinstance(key_node, ScalarNode):
                 out.append(_at(name, key_node, path, "a key must be a plain name, not a mapping or list"))
                 continue
@@ -250,6 +325,38 @@ def _build(node: Node, path: KeyPath, pos: Positions, out: list[Diagnostic], nam
             items.append(_build(item, child, pos, out, name))
         return items
     return _scalar(node, path, out, name)
+
+
+def _rejoin_decimal_commas(node: MappingNode) -> list[tuple[Node, Node]]:
+    """The pairs of ``node``, with a number written with a decimal comma made whole again.
+
+    In ``{relevant: 0,7, irrelevant: 0.2}`` YAML reads ``relevant: 0`` and a key ``7`` with no
+    value: a comma separates entries of a one-line mapping. An entry that is digits alone, with
+    no value, right after a whole number and its comma (no space between) is the rest of that
+    number: the value becomes the text ``0,7``, at the position of ``0``, so that it is
+    reported as in a block mapping, where ``relevant: 0,7`` is read as that text."""
+    pairs: list[tuple[Node, Node]] = []
+    for key, value in node.value:
+        if node.flow_style and pairs and _is_decimal_tail(pairs[-1][1], key, value):
+            head = pairs[-1][1]
+            joined = ScalarNode(_CORE + "str", f"{head.value},{key.value}",
+                                head.start_mark, key.end_mark)
+            pairs[-1] = (pairs[-1][0], joined)
+            continue
+        pairs.append((key, value))
+    return pairs
+
+
+def _is_decimal_tail(head: Node, key: Node, value: Node) -> bool:
+    """Whether ``key`` (without a value) continues the number ``head`` after a bare comma."""
+    return (
+        isinstance(head, ScalarNode) and head.style is None
+        and re.fullmatch(r"[-+]?[0-9]+", head.value) is not None
+        and isinstance(key, ScalarNode) and key.style is None
+        and re.fullmatch(r"[0-9]+", key.value) is not None
+        and isinstance(value, ScalarNode) and value.tag == _CORE + "null" and value.value == ""
+        and key.start_mark.index == head.end_mark.index + 1
+    )
 
 
 def _scalar(node: ScalarNode, path: KeyPath, out: list[Diagnostic], name: str) -> Any:
