@@ -60,14 +60,17 @@ def test_warnings_pass_unless_strict(run):
     assert json.loads(run("validate", "mci", "moderate", "--strict", "--json").stdout)["ok"] is False
 
 
-def test_lower_cognition_with_more_relevant_responses_is_an_error_across_files(run, write):
+def test_lower_cognition_with_more_relevant_responses_is_an_error_in_a_cohort(run, write):
     higher = write(GOOD)  # moderate, easy questions answered relevantly 70% of the time
     lower = write(LOWER)  # severe, 71%: more relevant responses than the moderate user
-    result = run("validate", higher, lower)
+    result = run("validate", higher, lower, "--cohort")
     assert result.exit_code == 1
     (found,) = [p for p in problems(result)]
     assert found[:2] == (5, 27) and "cognition-relevant" in found[2]
     assert result.stderr.startswith(str(lower))
+    given_together = run("validate", higher, lower)  # not declared a cohort: a warning
+    assert given_together.exit_code == 0
+    assert given_together.stderr.startswith(f"{lower}:5:27: warning: ")
 
 
 def test_breaking_difficulty_order_is_an_error_and_a_waiver_reports_it_instead(run, write):

@@ -11,13 +11,20 @@ Three layers, each reporting ``Diagnostic``s with the file, line and column:
    - ``engagement-order`` (rule b): at each difficulty, lower engagement never raises the
      response rate (relevant + irrelevant);
 
-   and, across profiles checked together:
+   and, across profiles checked together, between profiles of *different* cognition:
 
-   - ``cognition-relevant`` (rule c, error): a lower cognition level never has a higher
-     relevant-response rate at the same engagement and difficulty;
+   - ``cognition-relevant`` (rule c): a lower cognition level never has a higher
+     relevant-response rate at the same engagement and difficulty; an error only among
+     profiles meant as one cohort (``cohort=True``, as the paper's four users are one), else a
+     warning: a real person may answer better than the paper's illustrative users;
    - ``cognition-irrelevant`` (warning): irrelevant responses are expected to rise as cognition
      falls, except for the most severe level; the paper's own tables break this (mci against
      moderate at low engagement), so it only warns.
+
+   Every rule can be waived, with the reason, under the profile's ``waivers:``.
+
+Two profiles of the same ``name:`` checked together are an error (``duplicate_names``), as they
+are for the commands that simulate: their results could not be told apart.
 """
 
 from __future__ import annotations
@@ -45,7 +52,7 @@ RULES = {
     "engagement-order": "lower engagement never raises the response rate, relevant + irrelevant "
     "(the paper's second rule)",
     "cognition-relevant": "lower cognition never has a higher relevant-response rate at the same "
-    "engagement and difficulty (the paper's first rule)",
+    "engagement and difficulty (the paper's first rule; an error within a cohort)",
     "cognition-irrelevant": "irrelevant responses rise as cognition falls, except for the most "
     "severe level (the paper's expectation, which its own tables break)",
 }
@@ -119,39 +126,83 @@ def check_file(path: Path | str, *, display: str | None = None) -> Report:
     return check_data(data, positions, name)
 
 
-def check_together(reports: Sequence[Report]) -> None:
-    """Apply the across-profile rules to the valid profiles among ``reports``, in place."""
+def check_together(reports: Sequence[Report], *, cohort: bool = False) -> None:
+    """Apply the across-profile rules to the valid profiles among ``reports``, in place.
+
+    A name given twice is an error. The cognition rules compare each pair of profiles of
+    different cognition: ``cognition-relevant`` is an error with ``cohort`` (the profiles are
+    meant as one cohort, as the paper's four users are) and a warning without;
+    ``cognition-irrelevant`` is a warning. A rule the lower profile waives is reported once, as
+    ``waived`` with its reason, instead of at each cell.
+    """
     valid = [r for r in reports if r.profile is not None]
-    rank = {c: i for i, c in enumerate(COGNITION_LEVELS)}
-    most_severe = COGNITION_LEVELS[-1]
+    named = [(r.file, r.profile.name, r.positions.of_value(("name",))) for r in valid]
+    for i, diagnostic in duplicate_names(named):
+        valid[i].diagnostics.append(diagnostic)
     for lower in valid:
+        waivers = lower.profile.waivers
+        waived: set[str] = set()
         for higher in valid:
-            if rank[lower.profile.cognition] <= rank[higher.profile.cognition]:
-                continue
-            for level in set(lower.profile.levels) & set(higher.profile.levels):
-                for difficulty in DIFFICULTIES:
-                    mine = lower.profile.level(level).rates(difficulty)
-                    theirs = higher.profile.level(level).rates(difficulty)
-                    cell = ("responses", level, difficulty)
-                    if mine.relevant > theirs.relevant + ORDER_TOLERANCE:
-                        lower.diagnostics.append(_rule_diag(
-                            lower, (*cell, "relevant"), "error", "cognition-relevant",
-                            f"relevant rate {mine.relevant:g} is higher than {theirs.relevant:g} "
-                            f"of {_who(higher.profile)}, whose cognition is higher; "
-                            f"{lower.profile.cognition} should respond relevantly no more often",
-                        ))
-                    if (
-                        lower.profile.cognition != most_severe
-                        and mine.irrelevant < theirs.irrelevant - ORDER_TOLERANCE
-                    ):
-                        lower.diagnostics.append(_rule_diag(
-                            lower, (*cell, "irrelevant"), "warning", "cognition-irrelevant",
-                            f"irrelevant rate {mine.irrelevant:g} is lower than "
-                            f"{theirs.irrelevant:g} of {_who(higher.profile)}; the paper expects "
-                            "irrelevant responses to rise as cognition falls",
-                        ))
+            for path, rule, message in _cognition_findings(lower.profile, higher.profile):
+                if rule in waivers:
+                    waived.add(rule)
+                    continue
+                severity = "error" if cohort and rule == "cognition-relevant" else "warning"
+                lower.diagnostics.append(_rule_diag(lower, path, severity, rule, message))
+        for rule in sorted(waived):
+            lower.diagnostics.append(_rule_diag(lower, ("waivers", rule), "waived", rule,
+                                                f"rule waived: {waivers[rule]}"))
     for report in reports:
         report.diagnostics.sort(key=lambda d: (d.line, d.col))
+
+
+def _cognition_findings(lower: Any, higher: Any) -> Iterable[tuple[tuple[str, ...], str, str]]:
+    """``(path, rule, message)`` for each cell where ``lower`` breaks a cognition rule against
+    ``higher``; nothing unless ``lower``'s cognition is strictly lower than ``higher``'s."""
+    rank = {c: i for i, c in enumerate(COGNITION_LEVELS)}
+    if rank[lower.cognition] <= rank[higher.cognition]:
+        return
+    for level in [lvl for lvl in lower.levels if lvl in higher.levels]:
+        for difficulty in DIFFICULTIES:
+            mine = lower.level(level).rates(difficulty)
+            theirs = higher.level(level).rates(difficulty)
+            cell = ("responses", level, difficulty)
+            if mine.relevant > theirs.relevant + ORDER_TOLERANCE:
+                yield ((*cell, "relevant"), "cognition-relevant",
+                       f"relevant rate {mine.relevant:g} is higher than {theirs.relevant:g} of "
+                       f"{_who(higher)}, whose cognition is higher; the paper expects "
+                       f"{lower.cognition} to respond relevantly no more often")
+            if (lower.cognition != COGNITION_LEVELS[-1]
+                    and mine.irrelevant < theirs.irrelevant - ORDER_TOLERANCE):
+                yield ((*cell, "irrelevant"), "cognition-irrelevant",
+                       f"irrelevant rate {mine.irrelevant:g} is lower than {theirs.irrelevant:g} "
+                       f"of {_who(higher)}; the paper expects irrelevant responses to rise as "
+                       "cognition falls")
+
+
+def duplicate_names(
+    entries: Sequence[tuple[str, str, tuple[int, int]]],
+) -> list[tuple[int, Diagnostic]]:
+    """An error for each profile whose name an earlier one already has, with its index.
+
+    ``entries`` are ``(file, name, (line, col) of its name:)`` in the order given. Two profiles
+    of one name cannot be told apart in a table, a figure or a result file, so every command
+    that takes several refuses them; the message names both files and both lines.
+    """
+    first: dict[str, tuple[str, int]] = {}
+    found = []
+    for i, (file, name, (line, col)) in enumerate(entries):
+        if name not in first:
+            first[name] = (file, line)
+            continue
+        other, other_line = first[name]
+        if other == file:
+            message = f"the profile '{name}' is given twice; give each profile once"
+        else:
+            message = (f"'{name}' is also the name of {other} (line {other_line}); give each "
+                       "profile its own name, or their results cannot be told apart")
+        found.append((i, Diagnostic(file, line, col, "error", "name", message)))
+    return found
 
 
 def _who(profile: Any) -> str:
@@ -186,10 +237,11 @@ def expand(paths: Iterable[str | Path]) -> list[tuple[Path, str]]:
     return out
 
 
-def check_paths(paths: Iterable[str | Path]) -> list[Report]:
-    """Check every file the arguments name, then the across-profile rules on them together."""
+def check_paths(paths: Iterable[str | Path], *, cohort: bool = False) -> list[Report]:
+    """Check every file the arguments name, then the across-profile rules among them (errors
+    with ``cohort``, see ``check_together``). Only the files named are compared."""
     reports = [check_file(path, display=name) for path, name in expand(paths)]
-    check_together(reports)
+    check_together(reports, cohort=cohort)
     return reports
 
 
@@ -254,7 +306,7 @@ def _rule_diag(report: Report, path: tuple[str, ...], severity: str, rule: str,
                message: str) -> Diagnostic:
     line, col = report.positions.of_value(path)
     hint = ""
-    if severity == "error" and rule in ("difficulty-order", "engagement-order"):
+    if severity == "error":
         hint = f" [rule {rule}; if this is intended, waive it under 'waivers:' with the reason]"
     elif severity != "waived":
         hint = f" [rule {rule}]"

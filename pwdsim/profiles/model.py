@@ -28,8 +28,10 @@ SUM_TOLERANCE = 1e-9
 #: nor a boolean can become a probability by pydantic's lax conversions.
 Probability = Annotated[float, Field(strict=True, ge=0, le=1, allow_inf_nan=False)]
 
-#: The named modelling rules a profile may waive (see ``pwdsim.profiles.check``).
-RuleName = Literal["difficulty-order", "engagement-order"]
+#: The named modelling rules a profile may waive (see ``pwdsim.profiles.check``): its own two,
+#: and the two that compare it with profiles of other cognition levels.
+RuleName = Literal["difficulty-order", "engagement-order", "cognition-relevant",
+                   "cognition-irrelevant"]
 
 
 def _rest(relevant: float, irrelevant: float) -> Decimal:

@@ -107,6 +107,29 @@ class Run:
         raise KeyError((profile, agent))
 
 
+def refuse_duplicate_names(sources: Sequence[ProfileSource]) -> None:
+    """``ProfileError`` naming both files, and the line of each ``name:``, when two profiles
+    share a name: their table columns and result rows could not be told apart."""
+    if len({s.name for s in sources}) == len(sources):
+        return
+    from pathlib import Path
+
+    from pwdsim.errors import ProfileError
+    from pwdsim.profiles.check import duplicate_names
+    from pwdsim.profiles.yamlio import parse_yaml
+
+    entries, shown = [], {}
+    for k, source in enumerate(sources):
+        if source.path is None:
+            file = f"profile {k + 1} (made in Python)"
+        else:  # one file, however it was given: its path, or the built-in it is
+            file = shown.setdefault(source.path, source.spec if Path(source.spec).exists()
+                                    else source.path)
+        _, positions = parse_yaml(source.content, file)
+        entries.append((file, source.name, positions.of_value(("name",))))
+    raise ProfileError([diagnostic for _, diagnostic in duplicate_names(entries)])
+
+
 def settings_for(settings: Any, agent: str):
     """``settings`` with ``agent`` as the learner, validated."""
     from pwdsim.sim.settings_file import settings_from
@@ -136,6 +159,7 @@ def run_experiment(
     from pwdsim.sim.experiment import CHUNK_SIZE, train
     from pwdsim.sim.mdp import check_engagement
 
+    refuse_duplicate_names(sources)
     agents = tuple(agents or (settings.agent,))
     per_agent = [settings_for(settings, a) for a in agents]
     chunk_size = CHUNK_SIZE if chunk_size is None else chunk_size
