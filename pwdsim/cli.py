@@ -22,7 +22,66 @@ from pwdsim import __version__
 from pwdsim.errors import PwdsimError
 from pwdsim.sim.learners import NAMES_TEXT
 
-app = typer.Typer(
+#: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
+_METAVARS = {"int": "N", "float": "X", "Path": "PATH", "str": "TEXT"}
+
+
+class _PlainHelp(typer.core.TyperCommand):
+    """A command whose help is written as pip's and ruff's is: ``pwdsim train [OPTIONS]
+    PROFILE``, ``--seeds N``, not typer's ``{profile}`` and ``<int>``; and whose summary in
+    ``pwdsim --help`` is whole (click cuts it at its first period: "Draw the paper's Fig.")."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        for param in self.params:
+            bare_type = getattr(param, "bare_type", None)  # typer's name of the value's type
+            takes_value = not (getattr(param, "is_flag", False) or getattr(param, "count", False))
+            if (param.param_type_name == "option" and takes_value and param.metavar is None
+                    and bare_type is not None):
+                kind = bare_type().removeprefix("list[").removesuffix("]")
+                param.metavar = _METAVARS.get(kind, "VALUE")
+
+    @staticmethod
+    def _argument(param: Any, usage: bool) -> str:
+        """``PROFILE``; ``[PROFILE]...`` in the usage line for an optional list of them."""
+        name = param.metavar or param.name.upper()
+        if usage and not param.required:
+            name = f"[{name}]"
+        return name + ("..." if param.nargs != 1 else "")
+
+    def collect_usage_pieces(self, ctx: Any) -> list[str]:
+        pieces = [self.options_metavar] if self.options_metavar else []
+        return pieces + [self._argument(p, usage=True) for p in self.get_params(ctx)
+                         if p.param_type_name == "argument"]
+
+    def format_options(self, ctx: Any, formatter: Any) -> None:
+        sections: dict[str, list[tuple[str, str]]] = {"Arguments": [], "Options": []}
+        for param in self.get_params(ctx):
+            record = param.get_help_record(ctx)
+            if record is None:
+                continue
+            if param.param_type_name == "argument":
+                sections["Arguments"].append((self._argument(param, usage=False), record[1]))
+            else:
+                sections["Options"].append(record)
+        for title, rows in sections.items():
+            if rows:
+                with formatter.section(title):
+                    formatter.write_dl(rows)
+
+    def get_short_help_str(self, limit: int = 45) -> str:
+        """``short_help``, else the first paragraph of the help, whole, whatever ``limit``."""
+        return " ".join((self.short_help or (self.help or "").split("\n\n")[0]).split())
+
+
+class _App(typer.Typer):
+    """typer's app, each command written with ``_PlainHelp``."""
+
+    def command(self, *args: Any, cls: Any = None, **kwargs: Any) -> Any:
+        return super().command(*args, cls=cls or _PlainHelp, **kwargs)
+
+
+app = _App(
     name="pwdsim",
     help="Simulate a social robot's follow-up questions to people living with dementia, "
     "and learn how often, and how hard, to ask.",
@@ -30,6 +89,7 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
 
 # Neither console reads markup or emoji codes in what it prints: file names and keys that users
@@ -84,7 +144,7 @@ def _version(value: bool) -> None:
 def _main(
     version: Annotated[
         bool,
-        typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit."),
+        typer.Option("--version", "-V", callback=_version, is_eager=True, help="Print the version and exit."),
     ] = False,
 ) -> None:
     """pwdsim: simulated robot dialogues for people living with dementia."""
@@ -99,9 +159,10 @@ def _default(field: str) -> str:
 
 
 JsonOption = Annotated[bool, typer.Option("--json", help="Print a JSON document on stdout instead of tables.")]
+ProfileArgument = Annotated[str, typer.Argument(metavar="PROFILE", help="A profile file or a built-in name.")]
 
 
-@app.command()
+@app.command(short_help="Check profiles: every problem, with its file, line and column.")
 @_reports_errors
 def validate(
     paths: Annotated[
@@ -111,6 +172,13 @@ def validate(
                        show_default=False),
     ] = None,
     strict: Annotated[bool, typer.Option("--strict", help="Treat warnings as errors.")] = False,
+    cohort: Annotated[bool, typer.Option(
+        "--cohort", help="The profiles given are one cohort, as the paper's four users are: a lower "
+        "cognition answering relevantly more often than a higher one is an error, not a warning "
+        "(docs/profiles.md, Cohorts).")] = False,
+    all_profiles: Annotated[bool, typer.Option(
+        "--all", help="Check every built-in profile too, beside the files given, and compare "
+        "them with each other.")] = False,
     as_json: JsonOption = False,
 ) -> None:
     """Check user profiles: every problem, with its file, line and column."""
@@ -118,9 +186,11 @@ def validate(
     from pwdsim.profiles.check import check_paths
     from pwdsim.report.profiles import validation_json, validation_summary
 
-    if not paths:
+    if all_profiles:
+        paths = [*(paths or []), *builtin_profiles().values()]
+    elif not paths:
         paths = ["users"] if Path("users").is_dir() else list(builtin_profiles().values())
-    reports = check_paths(paths)
+    reports = check_paths(paths, cohort=cohort)
     if not reports:
         _fail(f"error: no *.yaml or *.yml files in {', '.join(map(str, paths))}")
         raise typer.Exit(1)
@@ -139,7 +209,7 @@ def validate(
 @app.command()
 @_reports_errors
 def show(
-    profile: Annotated[str, typer.Argument(help="A profile file or a built-in name.")],
+    profile: ProfileArgument,
     as_json: JsonOption = False,
 ) -> None:
     """Show a profile's response probabilities as the paper prints them."""
@@ -154,7 +224,7 @@ def show(
         stdout.print(table)
 
 
-@app.command()
+@app.command(short_help="Print the JSON Schema of the profile format, for editors.")
 @_reports_errors
 def schema() -> None:
     """Print the JSON Schema (draft-07) of the profile format, for editors."""
@@ -166,15 +236,18 @@ def schema() -> None:
 @app.command()
 @_reports_errors
 def new(
-    name: Annotated[str, typer.Argument(help="The new profile's name; it is written to NAME.yaml.")],
+    name: Annotated[str, typer.Argument(metavar="NAME", help="The new profile's name; it is written "
+                                        "to NAME.yaml.")],
     base: Annotated[
         Optional[str],
-        typer.Option("--from", help="Start from this profile's numbers (file or built-in name). "
+        typer.Option("--from", metavar="PROFILE", help="Start from this profile's numbers (file or "
+                     "built-in name). "
                      "Default: the built-in 'moderate'.", show_default=False),
     ] = None,
     out: Annotated[
         Optional[Path],
-        typer.Option("--out", help="Where to write it. Default: NAME.yaml here.", show_default=False),
+        typer.Option("--out", metavar="FILE", help="Where to write it. Default: NAME.yaml here.",
+                     show_default=False),
     ] = None,
     force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
 ) -> None:
@@ -198,38 +271,47 @@ def new(
 
 EngagementOption = Annotated[
     str,
-    typer.Option("--engagement", "-e", help="An engagement level (high, medium, low), or 'all' for "
-                 "every level the profile has."),
+    typer.Option("--engagement", "-e", metavar="LEVEL", help="An engagement level (high, medium, "
+                 "low), or 'all' for every level the profile has."),
 ]
+#: How every command that takes learners takes them (``--agents`` is the same option).
+AGENTS_GIVEN = "repeat --agent, or give names separated by commas (a,b,c)"
 AgentOption = Annotated[
-    Optional[str],
-    typer.Option("--agent", help=f"The learner: {NAMES_TEXT} (docs/learners.md; q-learning is "
-                 "the paper's, random its baseline). " + _default("agent"), show_default=False),
+    Optional[list[str]],
+    typer.Option("--agent", "--agents", metavar="NAME", help=f"The learner: {NAMES_TEXT} "
+                 "(docs/learners.md; q-learning is the paper's, random its baseline). "
+                 + _default("agent") + " One only: to run several side by side, use pwdsim "
+                 "compare.", show_default=False),
 ]
 SeedsOption = Annotated[
     Optional[int],
-    typer.Option("--seeds", help="Independent replicas. " + _default("seeds"), show_default=False),
+    typer.Option("--seeds", metavar="N", help="Independent replicas. " + _default("seeds"),
+                 show_default=False),
 ]
 SeedOption = Annotated[
-    Optional[int], typer.Option("--seed", help="Root seed. " + _default("seed"), show_default=False)
+    Optional[int],
+    typer.Option("--seed", metavar="N", help="Root seed. " + _default("seed"), show_default=False)
 ]
 ExperimentOption = Annotated[
-    Optional[Path],
-    typer.Option("--experiment", help="An experiment file of settings (see experiments/paper.yaml); "
-                 "options given here override it.", show_default=False),
+    Optional[str],
+    typer.Option("--experiment", metavar="FILE", help="An experiment file of settings, or a "
+                 "built-in experiment's name (paper: the paper's settings); options given here "
+                 "override it.", show_default=False),
 ]
 WorkersOption = Annotated[
     Optional[int],
-    typer.Option("--workers", help="Processes to run replicas in. Default: the machine's cores for "
-                 "large runs, one for small ones.", show_default=False),
+    typer.Option("--workers", metavar="N", help="Processes to run replicas in. Default: the "
+                 "machine's cores for large runs, one for small ones.", show_default=False),
 ]
 QuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
 EpochsOption = Annotated[
-    Optional[int], typer.Option("--epochs", help="Epochs per replica. " + _default("epochs"), show_default=False)
+    Optional[int], typer.Option("--epochs", metavar="N", help="Epochs per replica. "
+                                + _default("epochs"), show_default=False)
 ]
 EpisodesOption = Annotated[
     Optional[int],
-    typer.Option("--episodes-per-epoch", help="Episodes per epoch. " + _default("episodes_per_epoch"), show_default=False),
+    typer.Option("--episodes-per-epoch", metavar="N", help="Episodes per epoch. "
+                 + _default("episodes_per_epoch"), show_default=False),
 ]
 
 
@@ -240,8 +322,8 @@ def _levels(profile: Any, engagement: str) -> str | None:
 
 OutDirOption = Annotated[
     Optional[Path],
-    typer.Option("--out", help="A folder to write the result files to: metrics.csv, policy.csv, "
-                 "summary.json and run.json (see docs/results.md).", show_default=False),
+    typer.Option("--out", metavar="DIR", help="A folder to write the result files to: metrics.csv, "
+                 "policy.csv, summary.json and run.json (see docs/results.md).", show_default=False),
 ]
 ForceOption = Annotated[bool, typer.Option("--force", help="Replace the files of an existing --out.")]
 
@@ -301,10 +383,10 @@ def _train_all(profiles: list[Any], settings: Any, engagement: str, workers: int
     return list(run.results)
 
 
-@app.command()
+@app.command(short_help="The exact optimum: Q*(Question, a) of every action.")
 @_reports_errors
 def solve(
-    profile: Annotated[str, typer.Argument(help="A profile file or a built-in name.")],
+    profile: ProfileArgument,
     engagement: EngagementOption = "all",
     experiment: ExperimentOption = None,
     as_json: JsonOption = False,
@@ -325,10 +407,10 @@ def solve(
         stdout.print(solution_table(loaded, solution, settings))
 
 
-@app.command()
+@app.command(short_help="Train a learner on a simulated user: policy, curves, convergence.")
 @_reports_errors
 def train(
-    profile: Annotated[str, typer.Argument(help="A profile file or a built-in name.")],
+    profile: ProfileArgument,
     engagement: EngagementOption = "all",
     agent: AgentOption = None,
     seeds: SeedsOption = None,
@@ -336,10 +418,12 @@ def train(
     epochs: EpochsOption = None,
     episodes_per_epoch: EpisodesOption = None,
     epsilon: Annotated[Optional[float], typer.Option(
-        "--epsilon", help="Exploration rate of epsilon-greedy, in [0, 1]. " + _default("epsilon"),
+        "--epsilon", metavar="X", help="Exploration rate of epsilon-greedy, in [0, 1]. "
+        + _default("epsilon"),
         show_default=False)] = None,
     alpha: Annotated[Optional[float], typer.Option(
-        "--alpha", help="Learning rate, in (0, 1]. " + _default("alpha"), show_default=False)] = None,
+        "--alpha", metavar="X", help="Learning rate, in (0, 1]. " + _default("alpha"),
+        show_default=False)] = None,
     experiment: ExperimentOption = None,
     workers: WorkersOption = None,
     out: OutDirOption = None,
@@ -354,7 +438,7 @@ def train(
     from pwdsim.sim.settings_file import load_settings
 
     settings = load_settings(
-        experiment, agent=agent, seeds=seeds, seed=seed, epochs=epochs,
+        experiment, agent=_one_agent(agent, "train"), seeds=seeds, seed=seed, epochs=epochs,
         episodes_per_epoch=episodes_per_epoch, epsilon=epsilon, alpha=alpha,
     )
     source = profile_source(profile)
@@ -370,13 +454,13 @@ def train(
         _write_results(out, run, training_json(result), force)
 
 
-@app.command()
+@app.command(short_help="The paper's Table VI: the policy learned per user and level.")
 @_reports_errors
 def table(
     profiles: Annotated[
         Optional[list[str]],
-        typer.Argument(help="Profile files or built-in names, shown in cognition order.",
-                       show_default=False),
+        typer.Argument(metavar="PROFILE", help="Profile files or built-in names, shown in "
+                       "cognition order.", show_default=False),
     ] = None,
     all_profiles: Annotated[bool, typer.Option("--all", help="Every built-in profile.")] = False,
     agent: AgentOption = None,
@@ -395,7 +479,7 @@ def table(
     from pwdsim.sim.settings_file import load_settings
 
     names = _profile_names(profiles, all_profiles)
-    settings = load_settings(experiment, agent=agent, seeds=seeds, seed=seed)
+    settings = load_settings(experiment, agent=_one_agent(agent, "table"), seeds=seeds, seed=seed)
     sources = _profile_sources(names)
     loaded = [s.profile for s in sources]
     if out is not None:
@@ -408,6 +492,19 @@ def table(
         stdout.print(policy_table(results, loaded))
     if out is not None:
         _write_results(out, run, policy_json(results, loaded), force)
+
+
+def _one_agent(agents: list[str] | None, command: str) -> str | None:
+    """The one learner ``train`` and ``table`` take (``None``: the default); a usage error for
+    several, pointing to ``compare``, which runs learners side by side."""
+    from pwdsim.sim.compare import parse_agents
+
+    chosen = parse_agents(agents, default=())
+    if len(chosen) > 1:
+        raise typer.BadParameter(
+            f"{command} runs one learner, and {len(chosen)} were given; to run them side by "
+            f"side, use: pwdsim compare PROFILE --agent {','.join(chosen)}", param_hint="'--agent'")
+    return chosen[0] if chosen else None
 
 
 def _profile_names(profiles: list[str] | None, all_profiles: bool) -> list[str]:
@@ -436,22 +533,24 @@ def _profile_sources(names: list[str]) -> list[Any]:
 PLOT_AGENTS = ("q-learning", "random")
 
 
-@app.command()
+@app.command(short_help="Draw the paper's Fig. 3: learning curves with 95% bands.")
 @_reports_errors
 def plot(
     profiles: Annotated[
         Optional[list[str]],
-        typer.Argument(help="Profile files or built-in names, one colour each, in cognition order.",
-                       show_default=False),
+        typer.Argument(metavar="PROFILE", help="Profile files or built-in names, one colour each, "
+                       "in cognition order.", show_default=False),
     ] = None,
     out: Annotated[Path, typer.Option(
-        "--out", help="The figure: a .png, .svg or .pdf file; or a folder (a name without one of "
+        "--out", metavar="PATH", help="The figure: a .png, .svg or .pdf file; or a folder (a name "
+        "without one of "
         "those extensions) to hold figure.png, figure.pdf and the result files.",
         show_default=False)] = ...,  # type: ignore[assignment]
     all_profiles: Annotated[bool, typer.Option("--all", help="Every built-in profile.")] = False,
     agents: Annotated[Optional[list[str]], typer.Option(
-        "--agent", help="A learner to draw; repeat for several (solid, dashed, ...). "
-        "Default: q-learning and random.", show_default=False)] = None,
+        "--agent", "--agents", metavar="NAME", help=f"The learners to draw, one line style each "
+        f"(solid, dashed, ...): {AGENTS_GIVEN}. Default: q-learning and random; with --compare, "
+        "every learner.", show_default=False)] = None,
     engagement: EngagementOption = "all",
     seeds: SeedsOption = None,
     seed: SeedOption = None,
@@ -459,7 +558,8 @@ def plot(
     episodes_per_epoch: EpisodesOption = None,
     experiment: ExperimentOption = None,
     title: Annotated[Optional[str], typer.Option(
-        "--title", help="The figure's title. Default: the users, learners and settings.",
+        "--title", metavar="TEXT", help="The figure's title. Default: the users, learners and "
+        "settings.",
         show_default=False)] = None,
     workers: WorkersOption = None,
     force: ForceOption = False,
@@ -480,9 +580,10 @@ def plot(
 
     require_matplotlib()
     names = _profile_names(profiles, all_profiles)
+    from pwdsim.sim.compare import parse_agents
     from pwdsim.sim.learners import LEARNER_NAMES
 
-    chosen = list(dict.fromkeys(agents or (LEARNER_NAMES if compare else PLOT_AGENTS)))
+    chosen = list(parse_agents(agents, default=LEARNER_NAMES if compare else PLOT_AGENTS))
     settings = load_settings(experiment, agent=chosen[0], seeds=seeds, seed=seed, epochs=epochs,
                              episodes_per_epoch=episodes_per_epoch)
     sources = _profile_sources(names)
@@ -510,11 +611,11 @@ def plot(
         _fail(f"wrote {out}")
 
 
-@app.command()
+@app.command(short_help="Replay a saved run; exit 0 if every number is the same.")
 @_reports_errors
 def rerun(
-    folder: Annotated[Path, typer.Argument(help="A results folder written by train, table or plot "
-                                           "with --out.")],
+    folder: Annotated[Path, typer.Argument(metavar="DIR", help="A results folder written by train, "
+                                           "table, plot or compare with --out.")],
     workers: WorkersOption = None,
     quiet: QuietOption = False,
     as_json: JsonOption = False,
@@ -533,17 +634,19 @@ def rerun(
         raise typer.Exit(1)
 
 
-@app.command()
+@app.command(short_help="Compare learners on the same people: policy, regret, return.")
 @_reports_errors
 def compare(
     profiles: Annotated[
         Optional[list[str]],
-        typer.Argument(help="Profile files or built-in names, in cognition order.", show_default=False),
+        typer.Argument(metavar="PROFILE", help="Profile files or built-in names, in cognition "
+                       "order.", show_default=False),
     ] = None,
     all_profiles: Annotated[bool, typer.Option("--all", help="Every built-in profile.")] = False,
-    agents: Annotated[Optional[str], typer.Option(
-        "--agents", help="Comma-separated learners to compare, e.g. q-learning,thompson-structured. "
-        "Default: every learner.", show_default=False)] = None,
+    agents: Annotated[Optional[list[str]], typer.Option(
+        "--agent", "--agents", metavar="NAME", help=f"The learners to compare: {AGENTS_GIVEN}, "
+        "e.g. --agent q-learning,thompson-structured. Default: every learner.",
+        show_default=False)] = None,
     engagement: EngagementOption = "all",
     seeds: SeedsOption = None,
     seed: SeedOption = None,

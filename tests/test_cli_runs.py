@@ -67,23 +67,25 @@ def test_train_renders_every_level(run):
 @pytest.mark.parametrize(
     "args, fragment",
     [
-        (("--epsilon", "1.5"), "--epsilon: 1.5 is out of range: it must be at most 1"),
+        (("--epsilon", "1.5"), "--epsilon: 1.5 is out of range: it must be from 0 to 1\n"),
         (("--epsilon", "-0.1"), "--epsilon"),
-        (("--alpha", "0"), "--alpha: 0.0 is out of range: it must be more than 0"),
+        (("--alpha", "0"), "--alpha: 0 is out of range: it must be more than 0 and at most 1\n"),
         (("--alpha", "1.5"), "--alpha"),
-        (("--seeds", "0"), "--seeds: 0 is out of range: it must be at least 1"),
+        (("--seeds", "0"), "--seeds: 0 is out of range: it must be from 1 to 10,000,000\n"),
         (("--epochs", "0"), "--epochs"),
         (("--episodes-per-epoch", "0"), "--episodes-per-epoch"),
-        (("--agent", "q-lerning"), "--agent: 'q-lerning' is not allowed here (did you mean 'q-learning'?)"),
+        (("--agent", "q-lerning"), "--agent: 'q-lerning' is not a learner (did you mean 'q-learning'?)"),
         (("--engagement", "hgh"), "unknown engagement level"),
     ],
 )
 def test_bad_settings_are_exit_1_with_a_plain_message(run, args, fragment):
     result = run("train", "moderate", *args, "--quiet")
     assert result.exit_code == 1, result.output
-    assert result.exception is None or isinstance(result.exception, SystemExit)
+    # A handled error ends in SystemExit; a crash would leave its own exception here (CliRunner
+    # keeps a traceback out of the output either way, so the output cannot show one).
+    assert isinstance(result.exception, SystemExit), repr(result.exception)
     assert fragment in result.stderr
-    assert "Traceback" not in result.output
+    assert result.stderr.count("\n") == 1, result.stderr  # one plain line
 
 
 def test_a_level_the_profile_lacks(run, write):

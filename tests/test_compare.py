@@ -19,6 +19,8 @@ from pwdsim.sim.metrics import (
     cumulative_regret,
     median_epoch,
     optimal_from_epoch,
+    policy_regret,
+    return_regret,
     wilson_interval,
 )
 from pwdsim.sim.settings import Settings
@@ -43,6 +45,14 @@ def test_optimal_from_epoch_by_hand():
 
 def test_cumulative_regret_by_hand():
     np.testing.assert_allclose(cumulative_regret(np.array([[0.5, 0.25, 0.0]]), 4), [[2, 3, 3]])
+
+
+def test_return_and_policy_regret_by_hand():
+    """V* - return, negative for an epoch luckier than the optimum's mean; and the best
+    action's value minus the chosen one's."""
+    np.testing.assert_allclose(return_regret(2.0, np.array([0.5, 2.0, 2.5])), [1.5, 0.0, -0.5])
+    q_star = np.array([1.0, 3.0, 2.5, -1.0])
+    assert policy_regret(q_star, np.array([1, 2, 3, 0])).tolist() == [0.0, 0.5, 4.0, 2.0]
 
 
 def test_wilson_interval_at_the_ends():
@@ -114,15 +124,28 @@ def test_compare_library_and_json_shape():
     for entry in row["learners"]:
         assert set(entry) == {"agent", "correct_rate", "regret_mean", "regret_ci", "last_return",
                               "median_epoch_optimal"}
-        low, high = entry["regret_ci"]
-        assert low <= entry["regret_mean"] <= high
+        # The replicas' own cumulative regrets at the end, and scipy's Student t interval of
+        # their mean: what the summary must report.
+        alone = train(pwdsim.load_profile("mci"),
+                      settings.model_copy(update={"agent": entry["agent"]}), "low",
+                      keep_curves=True).levels[0]
+        final = alone.per_replica["cumulative_regret"][:, -1]
+        assert final.std() > 0  # an interval of some width
+        expected = scipy_stats.t.interval(0.95, len(final) - 1, loc=final.mean(),
+                                          scale=scipy_stats.sem(final))
+        assert entry["regret_mean"] == pytest.approx(final.mean(), rel=1e-12)
+        assert entry["regret_ci"] == pytest.approx(list(expected), rel=1e-9)
 
 
 def test_parse_agents():
     assert parse_agents(None) == LEARNER_NAMES
     assert parse_agents(" ucb1, thompson ,ucb1") == ("ucb1", "thompson")
-    with pytest.raises(SettingsError, match="--agents: 'ucb' is not a learner"):
+    assert parse_agents(["ucb1,thompson", "sarsa", "ucb1"]) == ("ucb1", "thompson", "sarsa")
+    assert parse_agents([], default=("random",)) == ("random",)
+    with pytest.raises(SettingsError, match="--agent: 'ucb' is not a learner \\(did you mean 'ucb1'"):
         parse_agents("ucb1,ucb")
+    with pytest.raises(SettingsError, match="--agent: no learner given"):
+        parse_agents([","])
 
 
 def test_compare_cli_json(run):
@@ -152,14 +175,16 @@ def test_compare_all_profiles_gives_twelve_rows(run):
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (("--agents", "q-learning,dqn"), "--agents: 'dqn' is not a learner"),
+    (("--agents", "q-learning,dqn"), "--agent: 'dqn' is not a learner"),
+    (("--agent", "q-learning", "--agent", "dqn"), "--agent: 'dqn' is not a learner"),
     (("--seeds", "0"), "--seeds"),
     (("-e", "hgh"), "unknown engagement level"),
 ])
 def test_compare_cli_bad_input_is_exit_1(run, args, fragment):
     result = run("compare", "moderate", *args, "--quiet")
     assert result.exit_code == 1, result.output
-    assert fragment in result.stderr and "Traceback" not in result.output
+    assert isinstance(result.exception, SystemExit), repr(result.exception)  # not a crash
+    assert fragment in result.stderr and result.stderr.count("\n") == 1, result.stderr
 
 
 def test_compare_without_profiles_is_a_usage_error(run):

@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import ROOT
 from hypothesis import given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
@@ -40,7 +41,7 @@ def test_the_figure_is_the_papers_3_by_3_grid_with_a_line_per_user_and_learner(g
     figure = learning_curves(grid_run.results)
     axes = np.array(figure.axes).reshape(3, 3)
     expected = sorted(f"curve:{u}:{a}" for u in USERS for a in ("q-learning", "random"))
-    for row, level in enumerate(("High", "Medium", "Low")):
+    for row, level in enumerate(("high", "medium", "low")):
         assert axes[row, 0].get_ylabel().startswith(f"{level} engagement")
         for col, metric in enumerate(FIG3_METRICS):
             ax = axes[row, col]
@@ -77,7 +78,7 @@ def test_one_level_is_one_row_of_panels():
                          engagement="low")
     figure = learning_curves(ran.results)
     assert len(figure.axes) == 3
-    assert figure.axes[0].get_ylabel().startswith("Low engagement")
+    assert figure.axes[0].get_ylabel().startswith("low engagement")
 
 
 @pytest.mark.parametrize("suffix, magic", [(".png", b"\x89PNG"), (".svg", b"<?xml"), (".pdf", b"%PDF")])
@@ -112,10 +113,12 @@ def test_without_matplotlib_plot_says_the_install_command(run, tmp_path, monkeyp
     for name in [m for m in sys.modules if m == "matplotlib" or m.startswith("matplotlib.")]:
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
+    monkeypatch.chdir(ROOT)  # in a clone: pwdsim is not on the package index
     result = run("plot", "severe", "--out", tmp_path / "fig.png")
     assert result.exit_code == 1
-    assert "pip install 'pwdsim[plot]'" in result.stderr
-    assert "Traceback" not in result.output and not (tmp_path / "fig.png").exists()
+    assert "install it with: pip install '.[plot]'" in result.stderr
+    assert isinstance(result.exception, SystemExit), repr(result.exception)  # not a crash
+    assert result.stderr.count("\n") == 1 and not (tmp_path / "fig.png").exists()
 
 
 # ---- the sparkline ---------------------------------------------------------------------------

@@ -350,7 +350,8 @@ def test_invalid_settings_are_clear_errors(kwargs, error, message):
     args = {"profile": "moderate", "engagement": "medium", **kwargs}
     with pytest.raises(error, match=message) as info:
         gymnasium.make(ENV_ID, **args)
-    assert "Traceback" not in str(info.value)
+    text = str(info.value)  # one plain line, not pydantic's report of the validation error
+    assert "\n" not in text and "validation error" not in text and "input_value" not in text, text
     with pytest.raises(error, match=message):
         gymnasium.make_vec(ENV_ID, num_envs=2, **args)
 
@@ -393,7 +394,7 @@ def test_without_gymnasium_the_import_says_what_to_install():
     result = _python("import sys; sys.modules['gymnasium'] = None; import pwdsim.gym")
     assert result.returncode == 1
     assert "pwdsim.gym needs Gymnasium 1.x" in result.stderr
-    assert "pip install 'pwdsim[gym]'" in result.stderr
+    assert "install it with pip install '.[gym]'" in result.stderr  # run in the clone: ROOT
 
 
 def test_nothing_else_imports_gymnasium():

@@ -13,7 +13,8 @@ entry-point plugins, so the import is what registers it)::
 ``RepetitiveQuestionEnv`` (``pwdsim.gym.env``) documents the environment under Gymnasium's
 headings; ``RepetitiveQuestionVectorEnv`` (``pwdsim.gym.vector``) is its batched form.
 Both sample the engine's compiled model (``pwdsim.sim.mdp.compile_model``). Gymnasium is an
-optional dependency: ``pip install 'pwdsim[gym]'``.
+optional dependency: ``pip install '.[gym]'`` from a clone of pwdsim (the message of a
+missing Gymnasium gives the command that works where pwdsim is installed).
 """
 
 from __future__ import annotations
@@ -21,18 +22,20 @@ from __future__ import annotations
 #: The Gymnasium versions this package is written for.
 GYMNASIUM_REQUIREMENT = ">=1.0,<2"
 
+from pwdsim.errors import install_command  # noqa: E402
+
 try:
     import gymnasium
 except ImportError as exc:
     raise ImportError(
         "pwdsim.gym needs Gymnasium 1.x, which is not installed; install it with "
-        "pip install 'pwdsim[gym]'", name=exc.name,
+        f"{install_command('gym')}", name=exc.name,
     ) from None
 
 if int(gymnasium.__version__.split(".")[0]) != 1:
     raise ImportError(
         f"pwdsim.gym needs Gymnasium 1.x, but Gymnasium {gymnasium.__version__} is installed; "
-        "install a 1.x version with pip install 'pwdsim[gym]'"
+        f"install a 1.x version with {install_command('gym')}"
     )
 
 from pwdsim.gym.env import RepetitiveQuestionEnv  # noqa: E402

@@ -6,6 +6,7 @@ copies them into the package (see pyproject.toml), so both places are looked in.
 
 from __future__ import annotations
 
+import difflib
 from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent.parent  # the pwdsim package
@@ -35,6 +36,39 @@ def resolve_profile(spec: str | Path) -> Path:
     if path.suffix in (".yaml", ".yml") or len(path.parts) > 1 or _exists(path):
         return path
     return builtin_profiles().get(str(spec), path)
+
+
+def missing_profile(path: Path) -> str:
+    """What a profile argument naming no file is told: the file it probably meant (``mrs-k``
+    for the ``mrs-k.yaml`` beside it, ``users/mrs-k.yaml``, a near spelling), else the
+    built-in names; the closest built-in name either way, when one is close."""
+    from pwdsim.profiles.diagnostics import did_you_mean
+
+    names = list(builtin_profiles())
+    close = difflib.get_close_matches(path.name.lower(), names, n=1, cutoff=0.6)
+    nearby = _nearby_file(path)
+    if nearby is not None:
+        builtin = f", or the built-in profile '{close[0]}'" if close else ""
+        return f"no such file; did you mean {nearby}{builtin}?"
+    return (f"no such file; check the path, or give a built-in profile name: {', '.join(names)}"
+            f"{did_you_mean(path.name, names)}")
+
+
+def _nearby_file(path: Path) -> Path | None:
+    """A profile file beside ``path`` (or in ``users/``, for a bare name) with its name, or
+    one spelt nearly like it; None if there is none."""
+    stem = (path.stem if path.suffix in (".yaml", ".yml") else path.name).lower()
+    folders = [path.parent, *([Path("users")] if len(path.parts) == 1 else [])]
+    files: list[Path] = []
+    for folder in folders:
+        try:
+            files += sorted(f for f in folder.iterdir() if f.suffix in (".yaml", ".yml"))
+        except OSError:  # no such folder, or not one we may read
+            continue
+    stems = [f.stem.lower() for f in files]
+    match = stem if stem in stems else next(
+        iter(difflib.get_close_matches(stem, stems, n=1, cutoff=0.8)), None)
+    return files[stems.index(match)] if match is not None else None
 
 
 def _exists(path: Path) -> bool:

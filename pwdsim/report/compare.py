@@ -13,7 +13,7 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
-from pwdsim.report.runs import label
+from pwdsim.report.notation import PolicyText, label, policy_legend
 
 #: How a column's best value is marked (besides bold), so that it shows without colour too.
 BEST_MARK = "*"
@@ -49,8 +49,9 @@ def compare_table(row: Any, seeds: int) -> Table:
     optimal = ", ".join(label(solution.actions[a]) for a in solution.optimal)
     gap = "" if math.isinf(solution.gap) else f", next best {solution.gap:.4f} lower"
     table = Table(
-        title=f"{row.profile_name}, {row.engagement} engagement: optimum {optimal} "
-        f"(V* = {solution.v_star:.4f}{gap}), {seeds} replica{'s' if seeds != 1 else ''}",
+        title=PolicyText(
+            f"{row.profile_name}, {row.engagement} engagement: optimum {optimal} "
+            f"(V* = {solution.v_star:.4f}{gap}), {seeds} replica{'s' if seeds != 1 else ''}"),
         title_justify="left",
     )
     table.add_column("learner", no_wrap=True)
@@ -77,7 +78,8 @@ def compare_table(row: Any, seeds: int) -> Table:
 
 
 def compare_view(comparison: Any) -> Group:
-    """Every row of a comparison, one table each, and what the columns mean."""
+    """Every row of a comparison, one table each, what the columns mean and what a policy's
+    notation means."""
     seeds = int(comparison.settings.seeds)
     s = comparison.settings
     note = Text(
@@ -87,7 +89,8 @@ def compare_view(comparison: Any) -> Group:
         "return of the last epoch; optimal from: median first epoch from which the recommended "
         "action stays optimal (never: not in half the replicas). *: the best in its column."
     )
-    return Group(*(compare_table(row, seeds) for row in comparison.rows), note)
+    return Group(*(compare_table(row, seeds) for row in comparison.rows), note,
+                 PolicyText(policy_legend()))
 
 
 def _summary_json(s: Any) -> dict[str, Any]:

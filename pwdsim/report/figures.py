@@ -22,10 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from pwdsim.errors import DependencyError, ResultsError
-
-#: The command that installs the plotting dependency.
-INSTALL_HINT = "pip install 'pwdsim[plot]'"
+from pwdsim.errors import DependencyError, ResultsError, install_command
 
 #: The figure formats ``save_figure`` writes, by file extension.
 FIGURE_FORMATS: dict[str, str] = {".png": "png", ".svg": "svg", ".pdf": "pdf"}
@@ -98,7 +95,7 @@ def require_matplotlib():
         import matplotlib.figure  # noqa: F401
     except ImportError:
         raise DependencyError(f"drawing figures needs matplotlib, which is not installed; "
-                              f"install it with: {INSTALL_HINT}") from None
+                              f"install it with: {install_command('plot')}") from None
     return matplotlib
 
 
@@ -186,7 +183,7 @@ def learning_curves(
                     ax.set_title(METRIC_TITLES.get(metric, metric))
                 if row == len(levels) - 1:
                     ax.set_xlabel("epoch")
-            axes[row, 0].set_ylabel(f"{engagement.capitalize()} engagement\n"
+            axes[row, 0].set_ylabel(f"{engagement} engagement\n"
                                     f"{METRIC_AXIS.get(metrics[0], metrics[0])}")
         handles = [Line2D([], [], color=colours[p], linewidth=2, label=p) for p in profiles]
         handles += [Line2D([], [], color="0.2", linestyle=styles[a], linewidth=CURVE_WIDTH, label=a)

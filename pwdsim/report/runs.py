@@ -13,7 +13,8 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
-from pwdsim.vocab import DIFFICULTY_LETTERS
+from pwdsim.report.notation import PolicyText, label, policy_legend
+from pwdsim.vocab import ENGAGEMENT_LEVELS
 
 #: The metrics of a training curve, with the label a table gives them.
 METRIC_LABELS = {
@@ -28,12 +29,6 @@ METRIC_LABELS = {
 
 #: Policy shares below this are left out of a Table VI cell (they are in the JSON).
 SHARE_SHOWN = 0.005
-
-
-def label(action: tuple[float, str]) -> str:
-    """``(1.0, 'difficult')`` -> ``[1.0, D]``, as the paper writes a policy."""
-    rate, difficulty = action
-    return f"[{rate:.1f}, {DIFFICULTY_LETTERS[difficulty]}]"
 
 
 def _number(x: float) -> float | None:
@@ -55,8 +50,9 @@ def solution_table(profile: Any, solution: Any, settings: Any) -> Table:
     table = Table(
         title=f"{profile.name} ({profile.cognition}), {solution.engagement} engagement: Q*(Question, a)",
         title_justify="left",
-        caption=Text(f"optimal: {', '.join(label(solution.actions[a]) for a in solution.optimal)}"
-                     f" = {solution.q[solution.optimal[0]]:.4f}; next best is {solution.gap:.4f} lower"),
+        caption=PolicyText(
+            f"optimal: {', '.join(label(solution.actions[a]) for a in solution.optimal)}"
+            f" = {solution.q[solution.optimal[0]]:.4f}; next best is {solution.gap:.4f} lower"),
         caption_justify="left",
     )
     table.add_column("rate \\ difficulty")
@@ -111,9 +107,10 @@ def training_table(result: Any, level: Any) -> Table:
         f"{s.seeds} replica{'s' if s.seeds != 1 else ''} x {s.epochs} epochs x "
         f"{s.episodes_per_epoch} episodes",
         title_justify="left",
-        caption=Text(f"exact optimum {optimal} (V* = {solution.q[solution.optimal[0]]:.4f}); "
-                     f"learned {shares_text(level)}; greedy policy settled by epoch {median:g} "
-                     f"(IQR {q1:g}-{q3:g})"),
+        caption=PolicyText(
+            f"exact optimum {optimal} (V* = {solution.q[solution.optimal[0]]:.4f}); "
+            f"learned {shares_text(level)}; greedy policy settled by epoch {median:g} "
+            f"(IQR {q1:g}-{q3:g})"),
         caption_justify="left",
     )
     table.add_column(f"epoch {s.epochs}")
@@ -180,8 +177,9 @@ def sparkline(mean: Any, low: Any = None, high: Any = None, width: int = SPARK_W
 
 
 def training_view(result: Any) -> Group:
-    """Every level of a training run, one table each."""
-    return Group(*(training_table(result, level) for level in result.levels))
+    """Every level of a training run, one table each, and what a policy's notation means."""
+    return Group(*(training_table(result, level) for level in result.levels),
+                 PolicyText(policy_legend()))
 
 
 def training_json(result: Any) -> dict[str, Any]:
@@ -227,7 +225,7 @@ def _level_json(level: Any) -> dict[str, Any]:
 def policy_cell(level: Any) -> Text:
     """A Table VI cell: the learned policy (with shares when there are several replicas), and
     a mark where the most common learned policy is not exactly optimal."""
-    text = Text(shares_text(level, sep="\n"))
+    text = PolicyText(shares_text(level, sep="\n"))
     top = level.policy_shares()[0][0]
     if top not in level.solution.optimal:
         optimal = ", ".join(label(level.solution.actions[a]) for a in level.solution.optimal)
@@ -243,22 +241,21 @@ def policy_table(results: Sequence[Any], profiles: Sequence[Any]) -> Table:
         show_lines=True,
         title=f"Learned policy ({agent}, {seeds} replica{'s' if seeds != 1 else ''} each)",
         title_justify="left",
-        caption=Text("[rate, difficulty]: E easy, M moderate, D difficult. ✗: the most common "
-                     "learned policy is not the exact optimum."),
+        caption=PolicyText(f"{policy_legend()} ✗: the most common learned policy is not the "
+                           "exact optimum."),
         caption_justify="left",
     )
     table.add_column("engagement")
     for profile in profiles:
         table.add_column(f"{profile.name} ({profile.cognition})" if profile.name != profile.cognition
                          else profile.name)
-    levels = [lvl for lvl in ("high", "medium", "low")
-              if any(lvl in p.levels for p in profiles)]
+    levels = [lvl for lvl in ENGAGEMENT_LEVELS if any(lvl in p.levels for p in profiles)]
     for engagement in levels:
         cells: list[Text | str] = []
         for result in results:
             found = [lv for lv in result.levels if lv.engagement == engagement]
             cells.append(policy_cell(found[0]) if found else "-")
-        table.add_row(engagement.capitalize(), *cells)
+        table.add_row(engagement, *cells)
     return table
 
 

@@ -82,17 +82,25 @@ def summarise(agent: str, level: LevelResult) -> LearnerSummary:
     )
 
 
-def parse_agents(text: str | None) -> tuple[str, ...]:
-    """``"ucb1,thompson"`` -> ``("ucb1", "thompson")``; ``None`` -> every learner. Raises
-    ``SettingsError`` naming an unknown learner and the known ones."""
-    if text is None:
-        return LEARNER_NAMES
-    names = tuple(dict.fromkeys(n.strip() for n in text.split(",") if n.strip()))
+def parse_agents(given: str | Sequence[str] | None,
+                 default: Sequence[str] = LEARNER_NAMES) -> tuple[str, ...]:
+    """Learners as a command line names them, ``--agent`` repeated or comma-separated:
+    ``["ucb1,thompson", "sarsa"]`` (or ``"ucb1,thompson,sarsa"``) -> ``("ucb1", "thompson",
+    "sarsa")``, each once, in the order given; ``None`` or ``[]`` -> ``default``. Raises
+    ``SettingsError`` naming each unknown learner (with the closest name) and the known ones."""
+    from pwdsim.profiles.diagnostics import did_you_mean
+
+    if not given:
+        return tuple(default)
+    parts = [given] if isinstance(given, str) else list(given)
+    names = tuple(dict.fromkeys(n.strip() for part in parts for n in part.split(",") if n.strip()))
     unknown = [n for n in names if n not in LEARNER_NAMES]
     if unknown or not names:
+        named = "; ".join(f"'{n[:40]}' is not a learner{did_you_mean(n, list(LEARNER_NAMES))}"
+                          for n in unknown)
         raise SettingsError(
-            f"--agents: {', '.join(repr(n) for n in unknown) or 'nothing'} is not a learner; "
-            f"give a comma-separated list of {', '.join(LEARNER_NAMES)}"
+            f"--agent: {named or 'no learner given'}; give one or more of "
+            f"{', '.join(LEARNER_NAMES)} (repeat --agent, or separate the names with commas)"
         )
     return names
 

@@ -7,10 +7,39 @@ from pathlib import Path
 from typing import Any
 
 from pwdsim.errors import ProfileError, SettingsError
-from pwdsim.profiles.diagnostics import Positions, from_validation_error
+from pwdsim.profiles.diagnostics import Positions, did_you_mean, from_validation_error
 from pwdsim.sim.settings import Settings
 
 EMPTY_EXPERIMENT = "an experiment file holds settings such as 'epochs: 100' (see experiments/paper.yaml)"
+
+
+def builtin_experiments() -> dict[str, Path]:
+    """Built-in experiment names -> their files (``paper``: the paper's settings)."""
+    from pwdsim.profiles.builtin import data_dir
+
+    return {p.stem: p for p in sorted(data_dir("experiments").glob("*.yaml"))}
+
+
+def resolve_experiment(spec: str | Path) -> Path:
+    """The file an ``--experiment`` argument means: a path, else a built-in experiment's name,
+    as a profile argument is a path or a built-in user. ``SettingsError`` for a name that is
+    neither, listing the built-in experiments; a path that does not exist is returned, so that
+    reading it reports the file."""
+    path = Path(spec)
+    try:
+        exists = path.exists()
+    except (OSError, ValueError):  # a name the system refuses to look up (too long, a NUL)
+        exists = False
+    if path.suffix in (".yaml", ".yml") or len(path.parts) > 1 or exists:
+        return path
+    builtin = builtin_experiments()
+    if str(spec) in builtin:
+        return builtin[str(spec)]
+    raise SettingsError(
+        f"--experiment: '{str(spec)[:60]}' is neither a file nor a built-in experiment"
+        f"{did_you_mean(str(spec), list(builtin))}; give the path of an experiment file, or "
+        f"one of: {', '.join(builtin) or '(none installed)'}"
+    )
 
 
 def read_experiment_file(path: Path) -> tuple[dict[str, Any], Positions]:
@@ -19,7 +48,7 @@ def read_experiment_file(path: Path) -> tuple[dict[str, Any], Positions]:
     from pwdsim.profiles.yamlio import read_yaml
 
     try:
-        data, positions = read_yaml(path, empty=EMPTY_EXPERIMENT)
+        data, positions = read_yaml(path, empty=EMPTY_EXPERIMENT, spreadsheet=None, profile=False)
     except ProfileError as exc:
         raise SettingsError(problems=exc.lines()) from None
     if not isinstance(data, dict):
@@ -45,7 +74,7 @@ def settings_from(
     except ValidationError as exc:
         diagnostics = from_validation_error(
             exc, file=str(source or "<options>"), data=data,
-            positions=positions or Positions(), model=Settings,
+            positions=positions or Positions(), model=Settings, settings=True,
         )
     lines = []
     for diag in diagnostics:
@@ -58,15 +87,17 @@ def settings_from(
     raise SettingsError(problems=lines)
 
 
-def load_settings(experiment: Path | None = None, **overrides: Any) -> Settings:
-    """The settings of a run: defaults, overlaid by an experiment file, overlaid by the given
-    overrides (options a command line gave; ``None`` means "not given").
+def load_settings(experiment: str | Path | None = None, **overrides: Any) -> Settings:
+    """The settings of a run: defaults, overlaid by an experiment (a file, or the name of a
+    built-in one such as ``"paper"``), overlaid by the given overrides (options a command line
+    gave; ``None`` means "not given").
 
     Raises ``SettingsError`` naming the file, line and field of each mistake.
     """
     data: dict[str, Any] = {}
     positions = None
     if experiment is not None:
+        experiment = resolve_experiment(experiment)
         data, positions = read_experiment_file(experiment)
     given = {k: v for k, v in overrides.items() if v is not None}
     return settings_from({**data, **given}, source=experiment, positions=positions, cli=set(given))
