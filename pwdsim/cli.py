@@ -250,6 +250,9 @@ def new(
                      show_default=False),
     ] = None,
     force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
+    dynamics: Annotated[bool, typer.Option(
+        "--dynamics", help="Add a commented dynamics section: sessions of several turns in "
+        "which engagement changes (docs/sessions.md).")] = False,
 ) -> None:
     """Write a commented profile to start from; it validates as written."""
     import re
@@ -263,7 +266,8 @@ def new(
               "and '.', starting with a letter or digit")
         raise typer.Exit(1)
     target = out or Path(f"{name}.yaml")
-    write_atomic(target, profile_template(name, load_profile(base or DEFAULT_BASE)), overwrite=force)
+    write_atomic(target, profile_template(name, load_profile(base or DEFAULT_BASE), dynamics=dynamics),
+                 overwrite=force)
     _fail(f"wrote {target}; edit it, then run: pwdsim validate {target}")
 
 
@@ -672,6 +676,7 @@ def compare(
     seed: SeedOption = None,
     epochs: EpochsOption = None,
     episodes_per_epoch: EpisodesOption = None,
+    observe: ObserveOption = None,
     experiment: ExperimentOption = None,
     workers: WorkersOption = None,
     out: OutDirOption = None,
@@ -688,7 +693,7 @@ def compare(
     chosen = parse_agents(agents)
     names = _profile_names(profiles, all_profiles)
     settings = load_settings(experiment, agent=chosen[0], seeds=seeds, seed=seed, epochs=epochs,
-                             episodes_per_epoch=episodes_per_epoch)
+                             episodes_per_epoch=episodes_per_epoch, observe=observe)
     sources = _profile_sources(names)
     if out is not None:
         check_results_folder(out, force=force)

@@ -450,3 +450,28 @@ def test_train_and_rerun_a_session_profile(run, tmp_path):
     assert again.exit_code == 0, again.stderr + again.stdout
     bad = run("train", "moderate-sessions", "--engagement", "high", "--seeds", "1", "--quiet")
     assert bad.exit_code == 1 and "without --engagement" in bad.stderr
+
+
+def test_new_with_dynamics_writes_a_commented_section_that_validates(run, tmp_path):
+    for base in ("moderate", "moderate-sessions", "unimpaired"):
+        out = tmp_path / f"{base}-new.yaml"
+        result = run("new", "someone", "--from", base, "--dynamics", "--out", out)
+        assert result.exit_code == 0, result.stderr
+        text = out.read_text(encoding="utf-8")
+        assert "dynamics:" in text and "# After each turn" in text
+        checked = run("validate", out)
+        assert checked.exit_code == 0, checked.stderr
+        profile = pwdsim.load_profile(out)
+        assert profile.dynamics.turns == 20
+    copied = pwdsim.load_profile(tmp_path / "moderate-sessions-new.yaml")
+    assert copied.dynamics.engagement == pwdsim.load_profile("moderate-sessions").dynamics.engagement
+
+
+def test_show_prints_the_dynamics_as_tables_and_json(run):
+    result = run("show", "moderate-sessions")
+    assert result.exit_code == 0
+    assert "after a turn at high: next engagement" in result.stdout
+    assert "relevant, difficult" in result.stdout
+    doc = json.loads(run("show", "moderate-declining", "--json").stdout)
+    assert doc["dynamics"]["turns"] == 20
+    assert doc["dynamics"]["progression"] == {"toward": "severe", "sessions": 200}

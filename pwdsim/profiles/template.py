@@ -14,8 +14,10 @@ from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES
 DEFAULT_BASE = "moderate"
 
 
-def profile_template(name: str, base: Any) -> str:
-    """YAML text of a new profile called ``name`` with the numbers of the profile ``base``."""
+def profile_template(name: str, base: Any, *, dynamics: bool = False) -> str:
+    """YAML text of a new profile called ``name`` with the numbers of the profile ``base``;
+    with ``dynamics``, a commented ``dynamics`` section too (``base``'s when it has one, else
+    the illustrative rows of the shipped session users)."""
     lines = [
         "# To have an editor check this file as you type, run",
         "#     pwdsim schema > profile.schema.json",
@@ -58,4 +60,104 @@ def profile_template(name: str, base: Any) -> str:
                 f"    {difficulty}:{pad} {{relevant: {float(rates.relevant)!r}, "
                 f"irrelevant: {float(rates.irrelevant)!r}}}"
             )
+    if dynamics:
+        lines += dynamics_template(base)
     return "\n".join(lines) + "\n"
+
+
+#: The illustrative rows ``dynamics_template`` writes for a profile without dynamics: follow-ups
+#: tire, rest restores (the shipped session users' rows, docs/sessions.md).
+ILLUSTRATIVE_ROWS = {
+    "high": {"no_follow_up": {"high": 0.9, "medium": 0.1},
+             "relevant": {"easy": {"high": 0.85, "medium": 0.15},
+                          "moderate": {"high": 0.75, "medium": 0.25},
+                          "difficult": {"high": 0.6, "medium": 0.3, "low": 0.1}},
+             "irrelevant": {"high": 0.5, "medium": 0.4, "low": 0.1},
+             "none": {"high": 0.3, "medium": 0.4, "low": 0.3}},
+    "medium": {"no_follow_up": {"high": 0.3, "medium": 0.6, "low": 0.1},
+               "relevant": {"easy": {"high": 0.3, "medium": 0.6, "low": 0.1},
+                            "moderate": {"high": 0.25, "medium": 0.6, "low": 0.15},
+                            "difficult": {"high": 0.15, "medium": 0.55, "low": 0.3}},
+               "irrelevant": {"high": 0.1, "medium": 0.5, "low": 0.4},
+               "none": {"medium": 0.4, "low": 0.6}},
+    "low": {"no_follow_up": {"medium": 0.6, "low": 0.4},
+            "relevant": {"easy": {"medium": 0.3, "low": 0.7},
+                         "moderate": {"medium": 0.2, "low": 0.8},
+                         "difficult": {"medium": 0.1, "low": 0.9}},
+            "irrelevant": {"medium": 0.1, "low": 0.9},
+            "none": {"low": 1.0}},
+}
+
+
+def dynamics_template(base: Any) -> list[str]:
+    """The lines of a commented ``dynamics`` section for ``base``'s levels."""
+    levels = base.levels
+    if base.dynamics is not None:
+        rows = {lvl: _rows_of(getattr(base.dynamics.engagement, lvl), levels) for lvl in levels}
+        start = base.dynamics.start.given()
+        turns = base.dynamics.turns
+    else:
+        rows = {lvl: _restricted(ILLUSTRATIVE_ROWS[lvl], levels) for lvl in levels}
+        start = {lvl: round(1 / len(levels), 6) for lvl in levels}
+        start[levels[0]] = round(1 - sum(v for k, v in start.items() if k != levels[0]), 6)
+        turns = 20
+    lines = [
+        "",
+        "# Optional: sessions of several turns in which engagement changes (docs/sessions.md).",
+        "# Without this section every episode is the paper's single exchange.",
+        "dynamics:",
+        "  source: Say where these numbers come from (illustrative, not measured, until then)",
+        f"  turns: {turns}                 # repetitive questions (turns) per session",
+        f"  start: {_flow(start)}   # engagement at a session's first turn",
+        "  # After each turn, the next engagement, given this one and what happened: after no",
+        "  # follow-up, and after a relevant, an irrelevant or no response. A row may depend on",
+        "  # the difficulty asked (give easy, moderate and difficult). Each row sums to 1;",
+        "  # levels left out are 0. For example 'high: 0.6' after a difficult question answered",
+        "  # relevantly: a highly engaged person stays highly engaged 6 times in 10.",
+        "  engagement:",
+    ]
+    for lvl in levels:
+        lines.append(f"    {lvl}:")
+        for outcome in ("no_follow_up", "relevant", "irrelevant", "none"):
+            row = rows[lvl][outcome]
+            if any(d in row for d in DIFFICULTIES):
+                lines.append(f"      {outcome}:")
+                for d in DIFFICULTIES:
+                    pad = " " * (len("difficult") - len(d))
+                    lines.append(f"        {d}:{pad} {_flow(row[d])}")
+            else:
+                lines.append(f"      {outcome}: {_flow(row)}")
+    lines += [
+        "  # Optional: cognition declining across sessions, toward another profile:",
+        "  # progression:",
+        "  #   toward: severe     # a built-in user, or a profile file beside this one",
+        "  #   sessions: 200      # sessions until the responses equal the target's",
+    ]
+    return lines
+
+
+def _flow(dist: dict[str, float]) -> str:
+    return "{" + ", ".join(f"{k}: {float(v)!r}" for k, v in dist.items()) + "}"
+
+
+def _restricted(rows: dict, levels: tuple[str, ...]) -> dict:
+    """Illustrative rows over ``levels`` only: a level the profile lacks gives its share to the
+    nearest level it has, so that every row still sums to 1."""
+    def fold(dist: dict[str, float]) -> dict[str, float]:
+        out: dict[str, float] = {}
+        order = ("high", "medium", "low")
+        for lvl, p in dist.items():
+            target = lvl if lvl in levels else min(levels, key=lambda x: abs(order.index(x) - order.index(lvl)))
+            out[target] = round(out.get(target, 0.0) + p, 10)
+        return out
+    return {outcome: ({d: fold(row[d]) for d in DIFFICULTIES} if "easy" in row else fold(row))
+            for outcome, row in rows.items()}
+
+
+def _rows_of(level_dynamics: Any, levels: tuple[str, ...]) -> dict:
+    out = {}
+    for outcome in ("no_follow_up", "relevant", "irrelevant", "none"):
+        row = getattr(level_dynamics, outcome)
+        out[outcome] = ({d: getattr(row, d).given() for d in DIFFICULTIES} if row.easy is not None
+                        else row.given())
+    return out

@@ -13,7 +13,8 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
-from pwdsim.report.notation import PolicyText, label, policy_legend
+from pwdsim.report.notation import PolicyText, policy_legend
+from pwdsim.report.runs import optimum_text, where
 
 #: How a column's best value is marked (besides bold), so that it shows without colour too.
 BEST_MARK = "*"
@@ -45,13 +46,10 @@ def compare_table(row: Any, seeds: int) -> Table:
     """One profile at one level: a line per learner with its correct-policy rate, cumulative
     regret (mean and 95% interval), last epoch's average return and median epoch at which
     its policy became optimal; the best of each column in bold and marked ``*``."""
-    solution = row.solution
-    optimal = ", ".join(label(solution.actions[a]) for a in solution.optimal)
-    gap = "" if math.isinf(solution.gap) else f", next best {solution.gap:.4f} lower"
     table = Table(
         title=PolicyText(
-            f"{row.profile_name}, {row.engagement} engagement: optimum {optimal} "
-            f"(V* = {solution.v_star:.4f}{gap}), {seeds} replica{'s' if seeds != 1 else ''}"),
+            f"{row.profile_name}, {where(row.engagement)}: {optimum_text(row.solution)}, "
+            f"{seeds} replica{'s' if seeds != 1 else ''}"),
         title_justify="left",
     )
     table.add_column("learner", no_wrap=True)

@@ -169,7 +169,7 @@ def learning_curves(
                     key = (row, col, result.profile_name)
                     if metric in OPTIMUM_METRICS and key not in drawn_optimum:
                         drawn_optimum.add(key)
-                        ax.axhline(level.solution.v_star, color=colour, linestyle=":",
+                        ax.axhline(level.solution.best_return, color=colour, linestyle=":",
                                    linewidth=OPTIMUM_WIDTH, gid=f"optimum:{result.profile_name}")
         for row, engagement in enumerate(levels):
             for col, metric in enumerate(metrics):

@@ -66,13 +66,45 @@ def profile_tables(profile: Any) -> list[Table]:
         for difficulty, row in zip(DIFFICULTIES, profile.table(level)):
             table.add_row(difficulty, *(f"{p:g}" for p in row))
         tables.append(table)
+    if profile.dynamics is not None:
+        tables += dynamics_tables(profile)
+    return tables
+
+
+def dynamics_tables(profile: Any) -> list[Table]:
+    """The dynamics as a person reads them: per engagement level, a row per outcome of a turn
+    (by difficulty where the row depends on it) and a column per next level."""
+    dynamics = profile.dynamics
+    levels = profile.levels
+    start = ", ".join(f"{lvl} {p:g}" for lvl, p in dynamics.start.given().items())
+    tables = []
+    for level in levels:
+        rows = getattr(dynamics.engagement, level)
+        table = Table(title=f"after a turn at {level}: next engagement",
+                      title_justify="left",
+                      caption=f"{dynamics.turns} turns a session; a session starts at {start}",
+                      caption_justify="left")
+        table.add_column("what happened")
+        for nxt in levels:
+            table.add_column(nxt, justify="right")
+        for key, words in (("no_follow_up", "no follow-up"), ("relevant", "relevant"),
+                           ("irrelevant", "irrelevant"), ("none", "no response")):
+            row = getattr(rows, key)
+            if row.easy is None:
+                table.add_row(words, *(f"{p:g}" for p in row.vector(levels)))
+            else:
+                for difficulty in DIFFICULTIES:
+                    table.add_row(f"{words}, {difficulty}",
+                                  *(f"{p:g}" for p in row.after(difficulty).vector(levels)))
+        tables.append(table)
     return tables
 
 
 def profile_json(profile: Any) -> dict[str, Any]:
     """``{"name", "cognition", "responses": {level: {difficulty: {outcome: p}}}}``, ``none``
-    filled in."""
-    return {
+    filled in; with ``"dynamics"`` as written (levels left out of a row are 0) when the
+    profile has sessions."""
+    document = {
         "name": profile.name,
         "cognition": profile.cognition,
         "responses": {
@@ -83,3 +115,6 @@ def profile_json(profile: Any) -> dict[str, Any]:
             for level in profile.levels
         },
     }
+    if profile.dynamics is not None:
+        document["dynamics"] = profile.dynamics.model_dump(mode="json", exclude_none=True)
+    return document

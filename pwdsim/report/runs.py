@@ -44,6 +44,24 @@ def _action(action: tuple[float, str], **extra: Any) -> dict[str, Any]:
 # ---- solve ---------------------------------------------------------------------------------
 
 
+def where(engagement: str) -> str:
+    """``high engagement``, or ``sessions`` for a session model's single level."""
+    return "sessions" if engagement == "session" else f"{engagement} engagement"
+
+
+def optimum_text(solution: Any, *, gap: bool = True) -> str:
+    """The exact optimum a learner is measured against, in words: the paper's model's optimal
+    action and V*; for sessions, the oracle's first question at the most likely start level
+    (what a learner's recommended first question is compared with) and the oracle's expected
+    session return (what its regret is measured against)."""
+    optimal = ", ".join(label(solution.actions[a]) for a in solution.optimal)
+    if solution.session_value is not None:
+        return (f"oracle's first question {optimal} at the likeliest start level, oracle "
+                f"session value {solution.best_return:.3f}")
+    rest = "" if not gap or math.isinf(solution.gap) else f", next best {solution.gap:.4f} lower"
+    return f"exact optimum {optimal} (V* = {solution.v_star:.4f}{rest})"
+
+
 def solution_table(profile: Any, solution: Any, settings: Any) -> Table:
     """Q*(Question, a) of every action: rows follow-up rates, columns difficulties; the optimal
     action(s) highlighted, and the gap to the best non-optimal action in the caption."""
@@ -100,15 +118,14 @@ def training_table(result: Any, level: Any) -> Table:
     epoch's metrics with 95% intervals, and the convergence epoch."""
     s = result.settings
     solution = level.solution
-    optimal = ", ".join(label(solution.actions[a]) for a in solution.optimal)
     median, q1, q3 = level.convergence_summary()
     table = Table(
-        title=f"{result.profile_name}, {level.engagement} engagement: {result.agent}, "
+        title=f"{result.profile_name}, {where(level.engagement)}: {result.agent}, "
         f"{s.seeds} replica{'s' if s.seeds != 1 else ''} x {s.epochs} epochs x "
         f"{s.episodes_per_epoch} episodes",
         title_justify="left",
         caption=PolicyText(
-            f"exact optimum {optimal} (V* = {solution.q[solution.optimal[0]]:.4f}); "
+            f"{optimum_text(solution, gap=False)}; "
             f"learned {shares_text(level)}; greedy policy settled by epoch {median:g} "
             f"(IQR {q1:g}-{q3:g})"),
         caption_justify="left",
@@ -249,13 +266,17 @@ def policy_table(results: Sequence[Any], profiles: Sequence[Any]) -> Table:
     for profile in profiles:
         table.add_column(f"{profile.name} ({profile.cognition})" if profile.name != profile.cognition
                          else profile.name)
-    levels = [lvl for lvl in ENGAGEMENT_LEVELS if any(lvl in p.levels for p in profiles)]
+    levels = [lvl for lvl in ENGAGEMENT_LEVELS
+              if any(lvl in p.levels and p.dynamics is None for p in profiles)]
+    if any(p.dynamics is not None for p in profiles):
+        levels.append("session")  # engagement moves within a session: one row, the first question
     for engagement in levels:
         cells: list[Text | str] = []
         for result in results:
             found = [lv for lv in result.levels if lv.engagement == engagement]
             cells.append(policy_cell(found[0]) if found else "-")
-        table.add_row(engagement, *cells)
+        table.add_row("sessions (first question)" if engagement == "session" else engagement,
+                      *cells)
     return table
 
 
