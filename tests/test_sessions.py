@@ -475,3 +475,24 @@ def test_show_prints_the_dynamics_as_tables_and_json(run):
     doc = json.loads(run("show", "moderate-declining", "--json").stdout)
     assert doc["dynamics"]["turns"] == 20
     assert doc["dynamics"]["progression"] == {"toward": "severe", "sessions": 200}
+
+
+def test_a_declining_person_is_measured_against_each_sessions_oracle():
+    """The regret curve compares each epoch's return with the mean oracle value of that
+    epoch's sessions; the recommended first question is judged against the person as they are
+    at the end (the severe user, who is best left mostly alone)."""
+    from pwdsim.sim.experiment import session_model
+
+    profile = pwdsim.load_profile("moderate-declining")
+    settings = pwdsim.Settings(seeds=2, epochs=30, episodes_per_epoch=10)
+    session, solution = session_model(profile, settings)
+    _, refs = session_references(profile, settings)
+    assert solution.epoch_values.shape == (30,)
+    assert solution.epoch_values[0] == pytest.approx(refs.session_oracle_values[:10].mean())
+    assert solution.epoch_values[-1] == pytest.approx(refs.session_oracle_values[-1])
+    assert solution.best_return == pytest.approx(refs.session_oracle_values[-1])
+    assert [session.actions[a] for a in solution.optimal] == [(0.1, "easy")]
+    result = pwdsim.train(profile, settings)
+    level = result.levels[0]
+    assert np.allclose(level.curves["regret"].mean,
+                       solution.epoch_values - level.curves["average_return"].mean)

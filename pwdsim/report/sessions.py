@@ -94,8 +94,9 @@ def play_table(shown: Any) -> Group:
     for t in shown.turns:
         table.add_row(str(t.turn), t.engagement, label((t.rate, t.difficulty)),
                       RESPONSE_WORDS[t.outcome], f"{t.reward:+.1f}", t.engagement_after)
-    summary = Text(f"engagement is hidden from the robot; 'robot' is the rate and difficulty "
-                   f"it chose, 'not asked' a turn its rate did not follow up.\nthis session's "
+    summary = Text(f"'robot' is the rate and difficulty chosen, 'not asked' a turn its rate did "
+                   f"not follow up; a learner does not see the engagement (the oracle and the "
+                   f"myopic robot do).\nthis session's "
                    f"return {shown.total:+.2f}; this policy's expected return per session "
                    f"{shown.expected:.3f}")
     return Group(table, summary)

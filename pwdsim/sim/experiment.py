@@ -191,14 +191,23 @@ def _levels(profile, engagement: str | None) -> list[str]:
 
 def session_model(profile, settings):
     """The compiled ``SessionModel`` of a profile with dynamics, and its ``Solution``: the
-    oracle's first-turn action values at the most likely start level, and the oracle's
-    expected session return."""
+    oracle's first-turn action values at the most likely start level and its expected session
+    return, both of the person as they are at the end of training (the last session's, for a
+    person who declines), and per epoch the mean oracle value of its sessions."""
     from pwdsim.sim.oracle import session_references
+    from pwdsim.sim.session import final_session
     from pwdsim.sim.solve import solution_from
 
     session, refs = session_references(profile, settings, settings.observe)
-    q = refs.oracle_q[0, session.model.start_state]
-    return session, solution_from(session.model, q, refs.oracle_value)
+    last = final_session(session, settings)
+    q = refs.oracle_level_q(last, session.model.start_state)
+    epoch_values = None
+    if session.n_sessions > 1:
+        k = np.minimum(np.arange(settings.epochs * settings.episodes_per_epoch),
+                       session.n_sessions - 1)
+        epoch_values = refs.session_oracle_values[k].reshape(settings.epochs, -1).mean(axis=1)
+    return session, solution_from(session.model, q, float(refs.session_oracle_values[last]),
+                                  epoch_values)
 
 
 def _positive(value, name: str) -> int:
@@ -270,7 +279,7 @@ def _aggregate(
     per_replica = {m: np.empty((n, epochs)) for m in METRICS} if keep_curves else None
     for chunk in chunks:
         values = dict(chunk.curves)
-        values["regret"] = return_regret(solution.best_return, values["average_return"])
+        values["regret"] = return_regret(solution.return_reference, values["average_return"])
         values["cumulative_regret"] = cumulative_regret(values["choice_regret"], episodes)
         values["correct_policy"] = chunk.correct.astype(np.float64)
         correct_count += chunk.correct.sum(axis=0)

@@ -83,6 +83,13 @@ class SessionReferences:
     myopic_policy: np.ndarray
     constant_values: np.ndarray
     session_oracle_values: np.ndarray
+    session_level_values: np.ndarray
+
+    def oracle_level_q(self, k: int, s: int) -> np.ndarray:
+        """Session ``k``'s oracle ``Q_0(s, .)`` (A,), recovered from its gaps (``V_0(s)`` is
+        the largest ``Q_0``, so ``Q_0 = V_0 - gap`` with ``V_0(s) = Q_0(s, a*)``)."""
+        gap = self.gap[k, 0, s]
+        return self.session_level_values[k, s] - gap
 
     @property
     def best_constant(self) -> int:
@@ -97,10 +104,12 @@ def references(session: SessionModel) -> SessionReferences:
     questions = np.array([state_index(e, QUESTION) for e in range(n_e)])
     gaps = np.empty((session.n_sessions, t_, session.n_states, session.n_actions))
     session_values = np.empty(session.n_sessions)
+    level_values = np.empty((session.n_sessions, session.n_states))
     for k in range(session.n_sessions):
         q, v = backward_induction(session.transition[k], session.reward, t_, gamma)
         gaps[k] = v[:t_, :, None] - q
         session_values[k] = float(start @ v[0])
+        level_values[k] = v[0]
         if k == 0:
             q0, v0 = q, v
     p0 = session.transition[0]
@@ -123,6 +132,7 @@ def references(session: SessionModel) -> SessionReferences:
         myopic_policy=myopic_policy,
         constant_values=constant,
         session_oracle_values=session_values,
+        session_level_values=level_values,
     )
 
 

@@ -118,8 +118,10 @@ def _session_job(session, settings, learner) -> Job:
                             "epsilon-decay, ucb1 or random (docs/sessions.md)")
     refs = references(session)
     params = learner.params(settings, session.model)
+    from pwdsim.sim.session import final_session
+
     shape = (session.n_observations, session.n_actions)
-    first = refs.oracle_q[0, session.model.start_state]
+    first = refs.oracle_level_q(final_session(session, settings), session.model.start_state)
     certain = np.flatnonzero(session.start == 1.0)
     return Job(
         learner=settings.agent,

@@ -233,3 +233,9 @@ def progression_target(profile):
     if dynamics is None or dynamics.progression is None:
         return None
     return load_target(dynamics.progression.toward, profile.folder, load_profile)
+
+
+def final_session(session: SessionModel, settings) -> int:
+    """The index of the distinct session a replica's last episode uses (its decline reached
+    by the end of training; 0 without progression)."""
+    return min(settings.epochs * settings.episodes_per_epoch - 1, session.n_sessions - 1)

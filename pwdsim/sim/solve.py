@@ -62,6 +62,7 @@ class Solution:
     actions: tuple[tuple[float, str], ...]
     labels: tuple[str, ...]
     session_value: float | None = None
+    epoch_values: np.ndarray | None = None
 
     @property
     def v_star(self) -> float:
@@ -75,6 +76,13 @@ class Solution:
         (``q`` then holds the oracle's first-turn values at the most likely start level)."""
         return self.v_star if self.session_value is None else float(self.session_value)
 
+    @property
+    def return_reference(self):
+        """What each epoch's average return is compared with for the regret curve: ``best_return``,
+        or, for a person who declines across sessions, ``epoch_values`` (E,), the mean of the
+        oracle values of the sessions each epoch holds."""
+        return self.best_return if self.epoch_values is None else self.epoch_values
+
     def regret_of(self, action: int) -> float:
         """``V*(start) - Q*(start, action)``: what acting on ``action`` forgoes per episode."""
         return self.v_star - float(self.q[action])
@@ -85,8 +93,8 @@ def solution_of(model: DialogueModel, gamma: float) -> Solution:
     return solution_from(model, value_iteration(model, gamma)[model.start_state])
 
 
-def solution_from(model: DialogueModel, q: np.ndarray, session_value: float | None = None
-                  ) -> Solution:
+def solution_from(model: DialogueModel, q: np.ndarray, session_value: float | None = None,
+                  epoch_values: np.ndarray | None = None) -> Solution:
     """The ``Solution`` whose action values at the start are ``q`` (A,)."""
     best = q.max()
     optimal = [int(a) for a in np.flatnonzero(q >= best - OPTIMAL_TOLERANCE)]
@@ -100,6 +108,7 @@ def solution_from(model: DialogueModel, q: np.ndarray, session_value: float | No
         actions=model.actions,
         labels=tuple(model.action_label(a) for a in range(model.n_actions)),
         session_value=session_value,
+        epoch_values=epoch_values,
     )
 
 
