@@ -1,0 +1,256 @@
+"""The hidden-engagement POMDP: a robot that sees only what the person answered.
+
+Description
+    The session model (``pwdsim.sim.session``) with engagement hidden: the state is the
+    engagement level (E of them), the robot sees the outcome of each turn (NF, RR, IR, NR) and
+    keeps a belief ``b`` (E,) over the level. ``Pomdp`` holds it as a joint kernel
+    ``kernel[e, a, o, e'] = P(outcome o, next level e' | level e, action a)`` (E, A, O, E) and
+    the expected reward ``reward[e, a]`` (E, A), over ``horizon`` turns with discount
+    ``gamma`` from the start belief ``start`` (E,). Any finite POMDP fits this form (the Tiger
+    problem does, in the tests).
+Bounds
+    ``solve_pomdp`` returns a certified interval for the optimal value at the start belief,
+    both ends exact computations over a fixed set of belief points (a grid of the simplex with
+    its corners, plus the start belief and the beliefs it reaches in the first turns):
+    - the **lower bound** is point-based value iteration (Pineau, Gordon and Thrun 2003): each
+      backup at a point builds an alpha-vector that is the value of an actual conditional plan
+      (an action, then for each outcome a plan of the next turn), so its value at the start is
+      the value of a policy the robot can play, and no more than the optimum;
+    - the **upper bound** is the sawtooth bound (Hauskrecht 2000): values at the points are
+      backed up from the sawtooth interpolation of the next turn's values, which by convexity
+      of the optimal value is never below it; so by induction every value is an upper bound.
+    The gap at the start belief is what is left unknown; finer grids shrink it.
+Belief update
+    ``b'(e') = sum_e b(e) kernel[e, a, o, e'] / P(o | b, a)``: an exact Bayes filter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pwdsim.sim.mdp import STATES
+
+#: The outcomes a robot sees after a turn, in ``pwdsim.sim.mdp.STATES`` order.
+OUTCOMES = STATES[1:]
+
+#: Points of the sawtooth interpolation handled per block (bounds the memory of a backup).
+BLOCK = 4096
+
+
+@dataclass(frozen=True, eq=False)
+class Pomdp:
+    """A finite-horizon POMDP. E states, A actions, O observations.
+
+    ``kernel`` (E, A, O, E): P(o, e' | e, a); ``reward`` (E, A) the expected immediate reward;
+    ``start`` (E,) the start belief; ``horizon`` turns; ``gamma`` the discount;
+    ``states``, ``actions``, ``observations``: names for reports.
+    """
+
+    kernel: np.ndarray
+    reward: np.ndarray
+    start: np.ndarray
+    horizon: int
+    gamma: float
+    states: tuple[str, ...]
+    actions: tuple
+    observations: tuple[str, ...]
+
+    @property
+    def n_states(self) -> int:
+        return int(self.kernel.shape[0])
+
+
+def from_session(session, number: int = 0) -> Pomdp:
+    """The POMDP of session ``number`` of a ``SessionModel`` (its responses under
+    progression): the level hidden, the outcome seen."""
+    k = min(number, session.n_sessions - 1)
+    n_o = len(STATES)
+    p = session.transition[k]
+    questions = np.arange(len(session.levels)) * n_o  # the rows (e, Q): every row of e is alike
+    rows = p[questions]  # (E, A, S)
+    kernel = np.stack([rows[:, :, o::n_o] for o in range(1, n_o)], axis=2)  # (E, A, O, E)
+    reward = (p * session.reward).sum(axis=2)[questions]  # (E, A)
+    start = session.start[questions]
+    return Pomdp(np.ascontiguousarray(kernel), reward, start, session.turns, session.gamma,
+                 session.levels, session.actions, OUTCOMES)
+
+
+def simplex_grid(n: int, resolution: int) -> np.ndarray:
+    """Every point of the simplex in ``n`` dimensions whose coordinates are multiples of
+    ``1 / resolution``: (C(resolution + n - 1, n - 1), n), the corners among them."""
+    points = []
+
+    def fill(prefix: list[int], left: int) -> None:
+        if len(prefix) == n - 1:
+            points.append([*prefix, left])
+            return
+        for i in range(left, -1, -1):
+            fill([*prefix, i], left - i)
+
+    fill([], resolution)
+    return np.array(points, dtype=np.float64) / resolution
+
+
+def update(pomdp: Pomdp, belief: np.ndarray, action: int, outcome: int
+           ) -> tuple[np.ndarray, float]:
+    """The belief after ``action`` and ``outcome`` (an index of ``pomdp.observations``), and
+    the probability of that outcome; the belief is returned unchanged when it is 0."""
+    joint = belief @ pomdp.kernel[:, action, outcome, :]  # (E,)
+    p = float(joint.sum())
+    return (joint / p if p > 0 else belief), p
+
+
+def successors(pomdp: Pomdp, beliefs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For beliefs (B, E): every next belief ``tau`` (B, A, O, E) and its probability ``p``
+    (B, A, O) (``tau`` is the belief itself where ``p`` is 0)."""
+    joint = np.einsum("be,eaof->baof", beliefs, pomdp.kernel)
+    p = joint.sum(axis=3)
+    safe = np.where(p > 0, p, 1.0)
+    tau = np.where(p[..., None] > 0, joint / safe[..., None], beliefs[:, None, None, :])
+    return tau, p
+
+
+def reachable(pomdp: Pomdp, depth: int) -> np.ndarray:
+    """The start belief and every belief reachable from it within ``depth`` turns (with
+    positive probability), rounded to 12 digits and without repeats: (N, E)."""
+    found = [pomdp.start]
+    frontier = pomdp.start[None, :]
+    for _ in range(depth):
+        tau, p = successors(pomdp, frontier)
+        frontier = np.unique(np.round(tau[p > 0], 12), axis=0)
+        found.append(frontier)
+    return np.unique(np.round(np.vstack([np.atleast_2d(f) for f in found]), 12), axis=0)
+
+
+@dataclass(frozen=True, eq=False)
+class BeliefSolution:
+    """The certified solution. T turns.
+
+    ``lower`` the value at the start belief of the policy ``alphas`` describes (a lower bound
+    of the optimum); ``upper`` an upper bound of the optimum; ``alphas[t]`` (n_t, E) and
+    ``alpha_actions[t]`` (n_t,) the alpha-vectors of turn t and the action each begins with;
+    ``points`` (P, E) the belief points used.
+    """
+
+    lower: float
+    upper: float
+    alphas: list[np.ndarray]
+    alpha_actions: list[np.ndarray]
+    points: np.ndarray
+
+    @property
+    def gap(self) -> float:
+        return self.upper - self.lower
+
+    def action(self, turn: int, belief: np.ndarray) -> int:
+        """The action the lower bound's policy takes at ``turn`` (0-based) in ``belief``."""
+        values = self.alphas[turn] @ belief
+        return int(self.alpha_actions[turn][int(np.argmax(values))])
+
+    def value(self, turn: int, belief: np.ndarray) -> float:
+        """The lower bound's value at ``turn`` in ``belief``."""
+        return float((self.alphas[turn] @ belief).max())
+
+
+def solve_pomdp(pomdp: Pomdp, resolution: int = 12, reach_depth: int = 2,
+                upper_resolution: int = 96) -> BeliefSolution:
+    """The certified interval of ``pomdp``'s optimal value at its start belief: the lower
+    bound by point-based backups over the grid of ``resolution`` and the beliefs reachable
+    within ``reach_depth`` turns; the upper bound by backups over the Freudenthal grid of
+    ``upper_resolution``."""
+    n = pomdp.n_states
+    points = np.unique(np.round(np.vstack([simplex_grid(n, resolution),
+                                           reachable(pomdp, reach_depth)]), 12), axis=0)
+    alphas = [np.zeros((1, n))]  # after the last turn: worth 0
+    actions = [np.zeros(1, dtype=np.int64)]
+    a_idx, o_idx = np.meshgrid(np.arange(pomdp.kernel.shape[1]), np.arange(pomdp.kernel.shape[2]),
+                               indexing="ij")
+    for _ in range(pomdp.horizon):
+        # g[a, o, i, e] = gamma * sum_e' kernel[e, a, o, e'] alpha_i(e'): plan i after (a, o)
+        g = pomdp.gamma * np.einsum("eaof,if->aoie", pomdp.kernel, alphas[0])
+        best = np.einsum("aoie,pe->paoi", g, points).argmax(axis=3)  # (P, A, O)
+        vectors = pomdp.reward.T[None] + g[a_idx[None], o_idx[None], best].sum(axis=2)  # (P, A, E)
+        pick = np.einsum("pae,pe->pa", vectors, points).argmax(axis=1)
+        new = vectors[np.arange(len(points)), pick]
+        _, first = np.unique(np.round(new, 12), axis=0, return_index=True)
+        alphas.insert(0, new[first])
+        actions.insert(0, pick[first])
+    lower = float((alphas[0] @ pomdp.start).max())
+    upper = FreudenthalBound(pomdp, upper_resolution).value(pomdp.start)
+    return BeliefSolution(lower, upper, alphas[:-1], actions[:-1], points)
+
+
+class FreudenthalBound:
+    """An upper bound of the optimal value: values at the points of the Freudenthal
+    triangulation of the simplex (Lovejoy 1991) at ``resolution``, backed up turn by turn from
+    the linear interpolation of the next turn's values over the simplex of the triangulation
+    that holds each next belief. The optimal value is convex, so it is never above its
+    interpolation between points where it is bounded: by induction every value is an upper
+    bound, and so is the interpolation at the start belief.
+
+    Grid points in ``x``-coordinates: integers ``m = x_0 >= x_1 >= ... >= x_{n-1} >= 0``,
+    ``b_j = (x_j - x_{j+1}) / m`` (``x_n = 0``)."""
+
+    def __init__(self, pomdp: Pomdp, resolution: int) -> None:
+        n, m = pomdp.n_states, resolution
+        self.n, self.m = n, m
+        self.points = simplex_grid(n, m)
+        self.xs = self._x(self.points).round().astype(np.int64)  # (P, n)
+        self.index = np.full((m + 1,) * max(n - 1, 1), -1, dtype=np.int64)
+        self.index[tuple(self.xs[:, 1:].T)] = np.arange(len(self.points))
+        tau, p = successors(pomdp, self.points)
+        vertices, weights = self.simplex(tau.reshape(-1, n))
+        immediate = self.points @ pomdp.reward
+        values = np.zeros(len(self.points))
+        for _ in range(pomdp.horizon):
+            future = (values[vertices] * weights).sum(axis=1).reshape(p.shape)
+            values = (immediate + pomdp.gamma * (p * future).sum(axis=2)).max(axis=1)
+        self.values = values
+
+    def _x(self, beliefs: np.ndarray) -> np.ndarray:
+        """x_i = m * sum_{j >= i} b_j, (N, n)."""
+        return self.m * np.cumsum(beliefs[:, ::-1], axis=1)[:, ::-1]
+
+    def simplex(self, beliefs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """For beliefs (N, n): the grid points of the triangulation's simplex holding each
+        (N, n) indices, and the barycentric weights (N, n) that interpolate it."""
+        x = self._x(beliefs)
+        base = np.floor(x + 1e-9)
+        frac = np.clip(x - base, 0.0, 1.0)
+        frac[:, 0] = 0.0
+        order = np.argsort(-frac[:, 1:], axis=1, kind="stable") + 1  # (N, n - 1)
+        d = np.take_along_axis(frac, order, axis=1)  # descending
+        n_q = len(beliefs)
+        weights = np.empty((n_q, self.n))
+        weights[:, 0] = 1.0 - (d[:, 0] if self.n > 1 else 0.0)
+        for k in range(1, self.n):
+            nxt = d[:, k] if k < self.n - 1 else 0.0
+            weights[:, k] = d[:, k - 1] - nxt
+        vertices = np.empty((n_q, self.n), dtype=np.int64)
+        current = base.astype(np.int64)
+        vertices[:, 0] = self._lookup(current)
+        rows = np.arange(n_q)
+        for k in range(1, self.n):
+            current[rows, order[:, k - 1]] += 1
+            vertices[:, k] = self._lookup(current)
+        # A vertex off the grid (past a tie of fractional parts) always has weight 0.
+        off = vertices < 0
+        if (weights[off] > 1e-9).any():  # pragma: no cover - a belief outside the simplex
+            raise ValueError("a belief outside the simplex")
+        weights[off] = 0.0
+        vertices[off] = 0
+        return vertices, weights
+
+    def _lookup(self, x: np.ndarray) -> np.ndarray:
+        """Grid indices of integer x-coordinates (N, n); -1 off the grid."""
+        inside = ((x[:, 1:] >= 0) & (x[:, 1:] <= self.m)).all(axis=1)
+        found = np.full(len(x), -1, dtype=np.int64)
+        found[inside] = self.index[tuple(x[inside, 1:].T)]
+        return found
+
+    def value(self, belief: np.ndarray) -> float:
+        """The upper bound at ``belief`` (E,)."""
+        vertices, weights = self.simplex(belief[None])
+        return float((self.values[vertices] * weights).sum())
