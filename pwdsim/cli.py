@@ -401,9 +401,14 @@ def solve(
     profile: ProfileArgument,
     engagement: EngagementOption = "all",
     experiment: ExperimentOption = None,
+    export_pomdp: Annotated[Optional[Path], typer.Option(
+        "--export-pomdp", metavar="FILE", help="Sessions only: also write the session model in "
+        "Cassandra's .pomdp format, to cross-check with outside solvers.",
+        show_default=False)] = None,
     as_json: JsonOption = False,
 ) -> None:
-    """The exact optimum: Q*(Question, a) of every action; for sessions, the oracle's plan."""
+    """The exact optimum: Q*(Question, a) of every action; for sessions, the oracle's plan,
+    the certified best plan with engagement hidden, and the best last-outcome robot."""
     from pwdsim.profiles.check import load_profile
     from pwdsim.report.runs import solution_json, solution_table
     from pwdsim.sim.settings_file import load_settings
@@ -412,22 +417,33 @@ def solve(
     settings = load_settings(experiment)
     loaded = load_profile(profile)
     solutions = solve_profile(loaded, settings, _levels(loaded, engagement))
-    references = None
+    references = hidden = None
     if loaded.dynamics is not None:
         from pwdsim.report.sessions import session_json, session_view
-        from pwdsim.sim.oracle import session_references
+        from pwdsim.sim.oracle import hidden_references, session_references
 
         session, references = session_references(loaded, settings)
+        hidden = hidden_references(session)
+        if export_pomdp is not None:
+            from pwdsim.results.atomic import write_atomic
+            from pwdsim.sim.belief import cassandra_text
+
+            write_atomic(export_pomdp, cassandra_text(session), overwrite=True)
+            _fail(f"wrote {export_pomdp}: the session model in Cassandra's .pomdp format "
+                  f"(horizon {session.turns}, in a comment)")
+    elif export_pomdp is not None:
+        raise typer.BadParameter("--export-pomdp needs a profile with dynamics (sessions)",
+                                 param_hint="--export-pomdp")
     if as_json:
         document = solution_json(loaded, solutions)
         if references is not None:
-            document["session"] = session_json(session, references)
+            document["session"] = session_json(session, references, hidden)
         _print_json(document)
         return
     for solution in solutions:
         stdout.print(solution_table(loaded, solution, settings))
     if references is not None:
-        stdout.print(session_view(loaded, session, references))
+        stdout.print(session_view(loaded, session, references, hidden))
 
 
 @app.command(short_help="Train a learner on a simulated user: policy, curves, convergence.")

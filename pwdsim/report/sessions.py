@@ -12,6 +12,7 @@ from rich.table import Table
 from rich.text import Text
 
 from pwdsim.report.runs import label
+from pwdsim.sim.mdp import STATES
 
 
 def turn_blocks(policy: Any) -> list[tuple[int, int]]:
@@ -26,7 +27,7 @@ def turn_blocks(policy: Any) -> list[tuple[int, int]]:
     return blocks
 
 
-def session_view(profile: Any, session: Any, refs: Any) -> Group:
+def session_view(profile: Any, session: Any, refs: Any, hidden: Any = None) -> Group:
     """The references in words and numbers, and the oracle's policy as a table of engagement
     level x turns (turns grouped where the policy does not change)."""
     actions = session.actions
@@ -51,6 +52,19 @@ def session_view(profile: Any, session: Any, refs: Any) -> Group:
         f"  best single action at every turn         {refs.constant_values[best]:8.3f}"
         f"  {label(actions[best])}",
     ]
+    if hidden is not None:
+        sol, mem = hidden.solution, hidden.memoryless
+        after = ", ".join(f"{o} {label(actions[a])}" for o, a in zip(STATES, mem.policy))
+        lines[2:2] = [
+            f"  hidden: the best plan on the belief      {sol.lower:8.3f}  "
+            f"in [{sol.lower:.4f}, {sol.upper:.4f}]",
+            f"  last outcome alone, the best such robot  {mem.value:8.3f}",
+            f"          ({after})",
+        ]
+        lines += [
+            f"value of sensing engagement (oracle - hidden): {refs.oracle_value - sol.lower:.3f}",
+            f"cost of forgetting (hidden - last outcome alone): {sol.lower - mem.value:.3f}",
+        ]
     return Group(table, Text("\n".join(lines)))
 
 
@@ -58,7 +72,7 @@ def _progression(session: Any) -> str:
     return ", first session" if session.n_sessions > 1 else ""
 
 
-def session_json(session: Any, refs: Any) -> dict[str, Any]:
+def session_json(session: Any, refs: Any, hidden: Any = None) -> dict[str, Any]:
     """``{"turns", "oracle": {"value", "policy": [{"turn", "engagement", "rate",
     "difficulty", "value"}]}, "myopic": {"value", "policy"}, "constant": {...}}``; every
     ``value`` is a whole session's expected return from the start distribution (the first
@@ -72,6 +86,17 @@ def session_json(session: Any, refs: Any) -> dict[str, Any]:
         for a in [int(refs.oracle_policy[t, e])]
     ]
     best = refs.best_constant
+    extra: dict[str, Any] = {}
+    if hidden is not None:
+        sol, mem = hidden.solution, hidden.memoryless
+        extra = {
+            "hidden": {"value": sol.lower, "lower": sol.lower, "upper": sol.upper},
+            "last_outcome": {"value": mem.value, "policies_valued": mem.count, "policy": [
+                {"observation": o, "rate": actions[a][0], "difficulty": actions[a][1]}
+                for o, a in zip(STATES, map(int, mem.policy))]},
+            "value_of_sensing": refs.oracle_value - sol.lower,
+            "cost_of_forgetting": sol.lower - mem.value,
+        }
     return {
         "turns": session.turns,
         "sessions_distinct": session.n_sessions,
@@ -81,6 +106,7 @@ def session_json(session: Any, refs: Any) -> dict[str, Any]:
             for level, a in zip(session.levels, map(int, refs.myopic_policy))]},
         "constant": {"value": float(refs.constant_values[best]), "rate": actions[best][0],
                      "difficulty": actions[best][1]},
+        **extra,
     }
 
 

@@ -178,7 +178,9 @@ def solve_pomdp(pomdp: Pomdp, resolution: int = 12, reach_depth: int = 2,
         alphas.insert(0, new[first])
         actions.insert(0, pick[first])
     lower = float((alphas[0] @ pomdp.start).max())
-    upper = FreudenthalBound(pomdp, upper_resolution).value(pomdp.start)
+    # Both are exact bounds computed in floating point: where they meet, rounding can put the
+    # upper a few ulps below the lower; the interval is then the point.
+    upper = max(FreudenthalBound(pomdp, upper_resolution).value(pomdp.start), lower)
     return BeliefSolution(lower, upper, alphas[:-1], actions[:-1], points)
 
 
@@ -204,10 +206,13 @@ class FreudenthalBound:
         vertices, weights = self.simplex(tau.reshape(-1, n))
         immediate = self.points @ pomdp.reward
         values = np.zeros(len(self.points))
+        self.turn_values = [values]  # turn_values[j]: with j turns to go
         for _ in range(pomdp.horizon):
             future = (values[vertices] * weights).sum(axis=1).reshape(p.shape)
             values = (immediate + pomdp.gamma * (p * future).sum(axis=2)).max(axis=1)
+            self.turn_values.append(values)
         self.values = values
+        self.pomdp = pomdp
 
     def _x(self, beliefs: np.ndarray) -> np.ndarray:
         """x_i = m * sum_{j >= i} b_j, (N, n)."""
@@ -250,7 +255,57 @@ class FreudenthalBound:
         found[inside] = self.index[tuple(x[inside, 1:].T)]
         return found
 
-    def value(self, belief: np.ndarray) -> float:
-        """The upper bound at ``belief`` (E,)."""
+    def interpolate(self, belief: np.ndarray, to_go: int | None = None) -> float:
+        """The interpolated bound at ``belief`` (E,) with ``to_go`` turns left (all)."""
+        values = self.values if to_go is None else self.turn_values[to_go]
         vertices, weights = self.simplex(belief[None])
-        return float((self.values[vertices] * weights).sum())
+        return float((values[vertices] * weights).sum())
+
+    def value(self, belief: np.ndarray) -> float:
+        """The upper bound at ``belief`` (E,) over the whole horizon: one exact backup at the
+        belief itself over the interpolated values of the turn after (tighter than
+        interpolating, and exact on one turn)."""
+        pomdp = self.pomdp
+        if pomdp.horizon == 0:
+            return 0.0
+        tau, p = successors(pomdp, belief[None])
+        vertices, weights = self.simplex(tau.reshape(-1, self.n))
+        future = (self.turn_values[pomdp.horizon - 1][vertices] * weights).sum(axis=1)
+        q = belief @ pomdp.reward + pomdp.gamma * (p[0] * future.reshape(p.shape[1:])).sum(axis=1)
+        return float(q.max())
+
+
+def cassandra_text(session, number: int = 0) -> str:
+    """Session ``number`` of ``session`` in Cassandra's ``.pomdp`` format, for outside solvers.
+
+    The format's observation depends on the action and the *next* state, and the outcome a
+    robot sees is decided by the transition, so the states are the session model's true states
+    (level/last outcome) and each emits its own outcome with probability 1. The horizon is not
+    part of the format: it is written as a comment, and a solver must be given it (with the
+    discount 1, a finite horizon is required)."""
+    k = min(number, session.n_sessions - 1)
+    p, r = session.transition[k], session.reward
+    names = [s.replace("/", "_") for s in session.model.states]
+    actions = [f"r{rate:.1f}_{difficulty}".replace(".", "") for rate, difficulty in session.actions]
+    lines = [
+        f"# pwdsim session model of profile {session.profile_name}, session {k}",
+        f"# horizon: {session.turns} turns; the level is hidden, the outcome (NF, RR, IR, NR) seen",
+        f"discount: {session.gamma!r}",
+        "values: reward",
+        f"states: {' '.join(names)}",
+        f"actions: {' '.join(actions)}",
+        f"observations: {' '.join(STATES)}",
+        "start: " + " ".join(repr(float(x)) for x in session.start),
+        "",
+    ]
+    for a, action in enumerate(actions):
+        lines.append(f"T: {action}")
+        lines += [" ".join(repr(float(x)) for x in row) for row in p[:, a, :]]
+    for s2, name in enumerate(names):
+        lines.append(f"O: * : {name} : {STATES[s2 % len(STATES)]} 1.0")
+    for a, action in enumerate(actions):
+        for s, name in enumerate(names):
+            for s2, name2 in enumerate(names):
+                if p[s, a, s2] > 0:
+                    lines.append(f"R: {action} : {name} : {name2} : * {float(r[s, a, s2])!r}")
+    return "\n".join(lines) + "\n"

@@ -153,3 +153,21 @@ def session_references(profile, settings, observation: str = "outcome"):
     session = compile_session(profile, settings, observation=observation,
                               target=progression_target(profile))
     return session, references(session)
+
+
+@dataclass(frozen=True, eq=False)
+class HiddenReferences:
+    """What a robot that cannot see engagement can do, exactly: ``solution`` the certified
+    belief-space interval (its ``lower`` is the value of an actual policy), ``memoryless``
+    the best policy on the last outcome alone."""
+
+    solution: object
+    memoryless: object
+
+
+def hidden_references(session: SessionModel) -> HiddenReferences:
+    """The belief-space optimum and the best memoryless policy of a session's first session."""
+    from pwdsim.sim.belief import from_session, solve_pomdp
+    from pwdsim.sim.memoryless import best_memoryless
+
+    return HiddenReferences(solve_pomdp(from_session(session)), best_memoryless(session))
