@@ -221,12 +221,27 @@ def test_a_name_too_long_for_the_system_is_one_line(run):
     assert line is None and "too long" in message.lower()
 
 
+class Waited(Exception):
+    """Raised by the test's alarm: the code under test waited (on a named pipe's writer)."""
+
+
 def test_a_named_pipe_is_refused_not_waited_on(run, tmp_path):
     import os
+    import signal
 
     pipe = tmp_path / "pipe.yaml"
     os.mkfifo(pipe)
-    line, _, message = only_problem(run, pipe)
+
+    def waited(signum, frame):
+        raise Waited("validate opened the named pipe and waited for a writer")
+
+    previous = signal.signal(signal.SIGALRM, waited)
+    signal.alarm(60)  # a regression fails here instead of hanging: nothing ever writes the pipe
+    try:
+        line, _, message = only_problem(run, pipe)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
     assert line is None and "not a regular file" in message
 
 

@@ -27,7 +27,8 @@ def test_version(run):
 
 
 def test_python_dash_m_runs_the_same_cli():
-    done = subprocess.run([sys.executable, "-m", "pwdsim", "--version"], capture_output=True, text=True)
+    done = subprocess.run([sys.executable, "-m", "pwdsim", "--version"], capture_output=True, text=True,
+                          timeout=120)
     assert done.returncode == 0 and done.stdout.strip() == f"pwdsim {pwdsim.__version__}"
 
 
@@ -174,6 +175,7 @@ def test_validate_does_not_import_the_simulation():
         "r = CliRunner().invoke(app, ['validate']); assert r.exit_code == 0, r.output;"
         "print(sorted(m for m in ('numpy', 'numba', 'pwdsim.sim.experiment') if m in sys.modules))"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                          timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "[]"

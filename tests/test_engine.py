@@ -16,7 +16,7 @@ from scipy import stats
 import pwdsim
 from pwdsim.profiles.model import Profile
 from pwdsim.sim.kernel import count_outcomes
-from pwdsim.sim.mdp import QUESTION, compile_model
+from pwdsim.sim.mdp import QUESTION, DialogueModel, check_model, compile_model
 from pwdsim.sim.replicas import KERNEL_METRICS, make_job, run_chunk, run_replica
 from pwdsim.sim.seeding import replica_generator
 from pwdsim.sim.settings import Settings
@@ -66,21 +66,31 @@ def _greedy(q_row, rng):
 
 
 def reference_replica(model, settings, rng):
-    """Plain-Python Q-learning / random learner on ``model``: same draws, same arithmetic."""
+    """Plain-Python Q-learning / random learner on ``model``: same draws, same arithmetic.
+    The start state is drawn by one ``rng.random()`` per episode unless it is certain."""
     n_a = model.n_actions
     cum = make_job(model, settings).cum.tolist()
     gap = make_job(model, settings).gap.tolist()  # V*(s) - Q*(s, a)
     reward = model.reward.tolist()
     terminal = model.terminal.tolist()
+    start = model.start.tolist()
+    last = max(j for j, p in enumerate(start) if p > 0)  # from here on 1.0, as in mdp.cumulative
+    start_cum = [1.0 if j >= last else sum(start[: j + 1]) for j in range(len(start))]
+    certain = start.index(1.0) if 1.0 in start else None
+    report = model.start_state
     q = [[0.0] * n_a for _ in range(model.n_states)]
     alpha, gamma, eps = float(settings.alpha), float(settings.gamma), float(settings.epsilon)
     out = {m: [] for m in KERNEL_METRICS}
     greedy = []
     for _ in range(settings.epochs):
-        out["v_question"].append(max(q[QUESTION]))
+        out["v_question"].append(max(q[report]))
         total = updates = absolute = forgone = 0.0
         for _ in range(settings.episodes_per_epoch):
-            s, ret, discount = QUESTION, 0.0, 1.0
+            s, ret, discount = certain, 0.0, 1.0
+            if certain is None:
+                u, s = rng.random(), 0
+                while u >= start_cum[s]:
+                    s += 1
             while not terminal[s]:
                 if settings.agent == "random":
                     a = min(int(rng.random() * n_a), n_a - 1)
@@ -108,7 +118,7 @@ def reference_replica(model, settings, rng):
         out["sum_updates"].append(updates)
         out["sum_abs_updates"].append(absolute)
         out["choice_regret"].append(forgone / settings.episodes_per_epoch)
-        greedy.append(int(np.argmax(q[QUESTION])))
+        greedy.append(int(np.argmax(q[report])))
     return out, greedy, q
 
 
@@ -121,6 +131,53 @@ def test_kernel_equals_scalar_reference_bit_for_bit(agent):
         assert run.curves[m].tolist() == out[m], m
     assert run.greedy.tolist() == greedy
     assert run.q.tolist() == q
+
+
+# ---- a random start state ---------------------------------------------------------------------
+
+
+def two_start_model(p_first: float) -> DialogueModel:
+    """A hand-built model whose start is random: two question states, the first with
+    probability ``p_first``, each ended by either of two actions in one terminal state, with
+    reward 1 from the first and 0 from the second, so that an episode's return says where it
+    started. Its metrics report the first state."""
+    transition = np.zeros((3, 2, 3))
+    transition[:, :, 2] = 1.0
+    reward = np.zeros((3, 2, 3))
+    reward[0, :, 2] = 1.0
+    model = DialogueModel(
+        states=("Q1", "Q2", "end"), actions=((0.5, "easy"), (1.0, "easy")),
+        transition=transition, reward=reward, terminal=np.array([False, False, True]),
+        start=np.array([p_first, 1.0 - p_first, 0.0]), start_state=0, max_steps=1,
+        engagement="high", profile_name="two starts",
+    )
+    check_model(model)
+    return model
+
+
+def test_a_random_start_state_is_drawn_with_the_start_probabilities():
+    """Over n = 20 x 500 episodes the share starting in the first state is the mean return;
+    it is Binomial(n, p)/n, so it must lie within Z standard errors sqrt(p (1 - p) / n) of
+    p = 0.3 (a start always in the first state gives 1, always in the second 0)."""
+    p, settings = 0.3, Settings(agent="random", epochs=20, episodes_per_epoch=500)
+    job = make_job(two_start_model(p), settings)
+    assert job.fixed_start == -1, "a random start is drawn, not fixed"
+    run = run_replica(job, replica_generator(11, 0))
+    n = settings.epochs * settings.episodes_per_epoch
+    share = float(run.curves["average_return"].mean())
+    assert abs(share - p) < Z * math.sqrt(p * (1 - p) / n)
+
+
+@pytest.mark.parametrize("agent", ["q-learning", "random"])
+def test_kernel_with_a_random_start_equals_the_scalar_reference_bit_for_bit(agent):
+    model = two_start_model(0.3)
+    settings = Settings(agent=agent, epochs=5, episodes_per_epoch=30)
+    run = run_replica(make_job(model, settings), replica_generator(5, 2))
+    out, greedy, q = reference_replica(model, settings, replica_generator(5, 2))
+    for m in KERNEL_METRICS:
+        assert run.curves[m].tolist() == out[m], m
+    assert run.greedy.tolist() == greedy and run.q.tolist() == q
+    assert all(0 < r < 1 for r in out["average_return"]), "each epoch starts in both states"
 
 
 # ---- convergence, within derived tolerances --------------------------------------------------

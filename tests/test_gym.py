@@ -387,7 +387,7 @@ def test_reset_options_are_checked():
 
 def _python(code: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          cwd=ROOT, check=False)
+                          cwd=ROOT, check=False, timeout=120)
 
 
 def test_without_gymnasium_the_import_says_what_to_install():

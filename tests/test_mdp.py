@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 
@@ -18,6 +19,7 @@ from pwdsim.sim.mdp import (
     QUESTION,
     RELEVANT,
     STATES,
+    check_model,
     compile_model,
     cumulative,
     episode_horizon,
@@ -88,6 +90,45 @@ def test_cumulative_rows_end_in_exactly_one():
     assert (cumulative(model.transition)[..., -1] == 1.0).all()
 
 
+def _broken(edit):
+    """The mci / high model with ``edit(transition, reward, start)`` applied to copies."""
+    model = compile_model(pwdsim.load_profile("mci"), "high", Settings())
+    p, r, start = (np.array(x) for x in (model.transition, model.reward, model.start))
+    edit(p, r, start)
+    return dataclasses.replace(model, transition=p, reward=r, start=start)
+
+
+def _a_row_sums_to_0_9(p, r, start):
+    p[QUESTION, 3, RELEVANT] -= 0.1
+
+
+def _a_row_has_a_negative_entry(p, r, start):
+    p[QUESTION, 0] = [0.0, 1.2, -0.2, 0.0, 0.0]  # it still sums to 1
+
+
+def _a_reward_is_infinite(p, r, start):
+    r[QUESTION, 5, RELEVANT] = np.inf
+
+
+def _a_reward_is_nan(p, r, start):
+    r[QUESTION, 5, RELEVANT] = np.nan
+
+
+def _the_start_sums_to_0_5(p, r, start):
+    start[QUESTION] = 0.5
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (_a_row_sums_to_0_9, "every row P"), (_a_row_has_a_negative_entry, "every row P"),
+    (_a_reward_is_infinite, "rewards must be finite"), (_a_reward_is_nan, "rewards must be finite"),
+    (_the_start_sums_to_0_5, "start must be a probability distribution"),
+])
+def test_check_model_refuses_arrays_that_are_not_an_mdp(edit, message):
+    check_model(_broken(lambda p, r, s: None))  # the model as compiled passes
+    with pytest.raises(ValueError, match=message):
+        check_model(_broken(edit))
+
+
 def test_horizon_rejects_cycles():
     p = np.zeros((2, 1, 2))
     p[0, 0, 1] = p[1, 0, 0] = 1.0
@@ -119,5 +160,6 @@ def test_importing_pwdsim_does_not_import_numba():
         "pwdsim.sim.experiment, pwdsim.sim.stats, pwdsim.sim.learners, pwdsim.cli; "
         "print('numba' in sys.modules)"
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         timeout=120)
     assert out.stdout.strip() == "False"

@@ -7,7 +7,7 @@ import pytest
 
 import pwdsim
 from pwdsim.errors import SettingsError
-from pwdsim.sim.experiment import METRICS, train
+from pwdsim.sim.experiment import CHUNKS_IN_FLIGHT_PER_WORKER, METRICS, train
 from pwdsim.sim.seeding import replica_sequence
 from pwdsim.sim.settings import Settings
 
@@ -56,10 +56,17 @@ def test_prefix_property_across_batch_and_chunk_sizes():
         np.testing.assert_allclose(a.curves[m].mean, b.curves[m].mean, rtol=1e-12, atol=1e-12)
 
 
-def test_one_and_two_workers_agree_exactly():
-    one = _train(30, workers=1, chunk_size=8).levels[0]
-    two = _train(30, workers=2, chunk_size=8).levels[0]
-    _same(one, two, 30)
+def test_one_and_two_workers_agree_exactly_with_more_chunks_than_in_flight():
+    # 10 chunks, at most 4 in flight: the pool is refilled as chunks come back, and every
+    # chunk must arrive (a missing one leaves replicas read from uninitialised arrays)
+    n, chunk = 30, 3
+    assert -(-n // chunk) > 2 * CHUNKS_IN_FLIGHT_PER_WORKER  # two workers
+    calls = []
+    one = _train(n, workers=1, chunk_size=chunk).levels[0]
+    two = _train(n, workers=2, chunk_size=chunk,
+                 progress=lambda done, total: calls.append(done)).levels[0]
+    assert len(calls) == -(-n // chunk) and calls[-1] == n * SMALL["epochs"]
+    _same(one, two, n)
     for m in METRICS:
         for part in ("mean", "low", "high"):
             assert np.array_equal(getattr(one.curves[m], part), getattr(two.curves[m], part))

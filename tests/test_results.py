@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
+import itertools
 import json
 import os
 import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -15,6 +18,7 @@ from conftest import ROOT
 import pwdsim
 from pwdsim.errors import ResultsError
 from pwdsim.results import atomic
+from pwdsim.results.folder import write_results
 from pwdsim.results.record import read_record
 from pwdsim.results.rerun import compare_metrics
 from pwdsim.results.tables import METRICS_KEYS, POLICY_COLUMNS, metrics_csv, policy_csv
@@ -103,9 +107,11 @@ def test_compare_metrics_finds_each_changed_number():
 # ---- safe writes -----------------------------------------------------------------------------
 
 
-def _interrupt_on(monkeypatch, function: str, nth: int) -> None:
-    """Make ``os.<function>`` in pwdsim.results.atomic raise KeyboardInterrupt on its nth call."""
-    real = getattr(os, function)
+def _interrupt_on(monkeypatch, function: str, nth: int) -> dict[str, int]:
+    """Make ``os.<function>`` in pwdsim.results.atomic (``shutil.rmtree`` for "rmtree") raise
+    KeyboardInterrupt on its nth call; returns the count of calls, ``{"n": ...}``."""
+    module = shutil if function == "rmtree" else atomic.os
+    real = getattr(module, function)
     calls = {"n": 0}
 
     def fake(*args, **kwargs):
@@ -114,7 +120,8 @@ def _interrupt_on(monkeypatch, function: str, nth: int) -> None:
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(atomic.os, function, fake)
+    monkeypatch.setattr(module, function, fake)
+    return calls
 
 
 def _leftovers(folder: Path) -> list[str]:
@@ -151,6 +158,95 @@ def test_an_existing_folder_interrupted_midway_keeps_every_old_file(tmp_path, mo
     assert {p.name: p.read_bytes() for p in folder.iterdir()} == old
 
 
+def _run_files(tag: str, names: list[str]) -> dict[str, bytes]:
+    """A results folder's files: ``names`` and a ``run.json`` giving each one's sha256."""
+    files = {name: f"{tag} {name}\n".encode() for name in names}
+    record = {"run": tag, "files": {name: hashlib.sha256(data).hexdigest() for name, data in files.items()}}
+    return {**files, "run.json": json.dumps(record).encode()}
+
+
+OLD_RUN = _run_files("old", ["a.csv", "b.csv", "gone.csv"])
+NEW_RUN = _run_files("new", ["a.csv", "b.csv", "c.csv"])
+MINE = {"notes.txt": b"the user's own file\n"}
+
+
+def _files(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in folder.iterdir()} if folder.exists() else {}
+
+
+@pytest.mark.parametrize("function", ["replace", "rename", "unlink", "rmtree", "fsync"])
+@pytest.mark.parametrize("existing", [True, False], ids=["existing", "new"])
+def test_a_write_interrupted_at_any_step_leaves_the_old_run_or_the_new(tmp_path, monkeypatch,
+                                                                        function, existing):
+    old = {**OLD_RUN, **MINE} if existing else {}
+    new = {**NEW_RUN, **(MINE if existing else {})}  # the old run's gone.csv goes with it
+    interrupted = 0
+    for nth in itertools.count(1):
+        folder = tmp_path / f"results{nth}"
+        if existing:
+            write_results(folder, old)
+        calls = _interrupt_on(monkeypatch, function, nth)
+        try:
+            write_results(folder, NEW_RUN, force=existing)
+        except KeyboardInterrupt:
+            interrupted += 1
+            state = {n: d for n, d in _files(folder).items() if not n.startswith(".")}
+            assert state in (old, new), f"interrupted at {function} call {nth}: {sorted(state)}"
+            if state == old:  # undone entirely (a later step may leave a deleted file's copy)
+                assert _leftovers(tmp_path) == [] and (not existing or _leftovers(folder) == [])
+        finally:
+            monkeypatch.undo()
+        if calls["n"] < nth:  # the write ran to its end without reaching call nth
+            assert _files(folder) == new
+            break
+    # the calls a write makes: os.replace to stage (new folder) or to move 4 old files aside
+    # and place 4 new ones; the one rename of a new folder; fsync of 4 files and the folder;
+    # os.unlink of the 4 old files once the new ones are in place
+    steps = {("replace", True): 4 + 4, ("fsync", True): 5, ("unlink", True): 4,
+             ("replace", False): 4, ("rename", False): 1, ("fsync", False): 5}
+    assert interrupted == steps.get((function, existing), 0)
+
+
+#: Crashes (the process ends at once, no clean-up) at the nth ``os.replace`` of a folder write.
+CRASH = """
+import json, os, sys
+from pathlib import Path
+nth, folder = int(sys.argv[1]), Path(sys.argv[2])
+from pwdsim.results.folder import write_results
+files = {name: bytes.fromhex(data) for name, data in json.load(sys.stdin).items()}
+calls, replace = [0], os.replace
+def crash(*args, **kwargs):
+    calls[0] += 1
+    if calls[0] == nth:
+        os._exit(3)
+    return replace(*args, **kwargs)
+os.replace = crash
+write_results(folder, files, force=True)
+"""
+
+
+def test_a_crash_at_any_step_never_leaves_a_record_beside_files_it_does_not_describe(tmp_path):
+    new = json.dumps({name: data.hex() for name, data in NEW_RUN.items()})
+    for nth in itertools.count(1):
+        folder = tmp_path / f"results{nth}"
+        write_results(folder, {**OLD_RUN, **MINE})
+        done = subprocess.run([sys.executable, "-c", CRASH, str(nth), str(folder)], input=new,
+                              capture_output=True, text=True, timeout=120, check=False)
+        assert done.returncode in (0, 3), done.stderr
+        visible = {n: d for n, d in _files(folder).items() if not n.startswith(".")}
+        for name, data in visible.items():
+            assert data in (OLD_RUN.get(name), NEW_RUN.get(name), MINE.get(name)), name
+        if "run.json" in visible:
+            record = json.loads(visible["run.json"])
+            for name, digest in record["files"].items():
+                assert hashlib.sha256(visible.get(name, b"")).hexdigest() == digest, (
+                    f"crash at os.replace call {nth}: run.json beside a {name} it does not describe")
+        if done.returncode == 0:
+            assert visible == {**NEW_RUN, **MINE}
+            break
+    assert nth == 4 + 4 + 1, "a crash at each rename of the swap (4 files aside, 4 placed)"
+
+
 def test_a_refused_write_leaves_the_old_files_untouched(tmp_path):
     folder = tmp_path / "results"
     atomic.write_folder(folder, {"a.csv": b"old\n", "notes.txt": b"mine\n"})
@@ -167,6 +263,25 @@ def test_a_file_where_the_folder_should_be_is_refused(tmp_path):
     (tmp_path / "x").write_text("")
     with pytest.raises(ResultsError, match="is a file, not a folder"):
         atomic.write_folder(tmp_path / "x", {"a": b""}, overwrite=True)
+
+
+def test_results_get_the_mode_of_any_new_file(tmp_path):
+    """Written through temporary files, which mkstemp makes private (0600), result files and
+    folders still get the mode of any new one (0666 or 0777 less the umask), so that a
+    colleague can read a shared run: in a new folder, in an existing one, and alone."""
+    mask = os.umask(0o022)
+    try:
+        folder = tmp_path / "run"
+        atomic.write_folder(folder, {"a.csv": "1\n", "run.json": "{}"}, last="run.json")
+        atomic.write_folder(folder, {"b.csv": "2\n", "run.json": "{}"}, overwrite=True,
+                            last="run.json")
+        atomic.write_atomic(tmp_path / "alone.txt", "x")
+        written = [*folder.iterdir(), tmp_path / "alone.txt"]
+        modes = {p.name: p.stat().st_mode & 0o777 for p in written}
+        assert modes == {"a.csv": 0o644, "b.csv": 0o644, "run.json": 0o644, "alone.txt": 0o644}
+        assert folder.stat().st_mode & 0o777 == 0o755
+    finally:
+        os.umask(mask)
 
 
 # ---- the commands ----------------------------------------------------------------------------
@@ -187,7 +302,7 @@ def test_train_out_writes_the_four_files_and_a_complete_record(run, tmp_path, pr
     assert record["argv"] == ["pwdsim", *args]
     assert set(record["versions"]) >= {"pwdsim", "python", "numpy", "numba"}
     assert record["settings"]["seeds"] == 2 and record["settings"]["episodes_per_epoch"] == 5
-    assert record["seed"] == {"entropy": 0, "spawn_keys": [[0], [1]]}
+    assert record["seed"] == {"entropy": 0, "replicas": 2, "spawn_keys": "replica k: [k]"}
     (profile,) = record["profiles"]
     assert profile["content"] == profile_file.read_text()
     assert profile["path"] == str(profile_file.resolve()) and len(profile["sha256"]) == 64
@@ -276,9 +391,11 @@ def test_rerun_sees_one_altered_number(run, tmp_path):
     [
         (lambda text: text[: len(text) // 2], "run.json:"),
         (lambda text: text.replace('"alpha": 0.03', '"alpha": "fast"'), "settings.alpha"),
-        (lambda text: text.replace('"format_version": 1', '"format_version": 7'), "format_version"),
-        (lambda text: text.replace('"spawn_keys": [\n      [\n        0\n      ]',
-                                   '"spawn_keys": [\n      [\n        5\n      ]'), "seed.spawn_keys"),
+        (lambda text: text.replace('"format_version": 2', '"format_version": 7'), "format_version"),
+        (lambda text: text.replace('"replica k: [k]"', '"replica k: [k + 1]"'), "seed.spawn_keys"),
+        (lambda text: text.replace('"spawn_keys": "replica k: [k]"', '"spawn_keys": [[0], [1]]'),
+         "seed.spawn_keys"),
+        (lambda text: text.replace('"replicas": 2', '"replicas": 3'), "seed.replicas"),
         (lambda text: text.replace("relevant: 0.5", "relevant: 0.4"), "does not match its sha256"),
         (lambda text: text.replace('"agents": [\n    "q-learning"', '"agents": [\n    "sarsa"'),
          "agents[0]"),
@@ -294,7 +411,45 @@ def test_a_damaged_or_hand_edited_record_is_a_clear_error(run, tmp_path, edit, f
     result = run("rerun", out, "--quiet")
     assert result.exit_code == 1
     assert fragment in result.stderr and str(record) in result.stderr
-    assert "Traceback" not in result.output
+    assert isinstance(result.exception, SystemExit), repr(result.exception)  # not a crash
+    assert result.stderr.count("\n") == 1, result.stderr
+
+
+def _as_version_1(record: dict, keys: list[list[int]] | None = None) -> dict:
+    """``record`` (version 2) as version 1 wrote it: every replica's spawn key listed."""
+    seed = record["seed"]
+    listed = [[k] for k in range(seed["replicas"])] if keys is None else keys
+    return {**record, "format_version": 1, "seed": {"entropy": seed["entropy"], "spawn_keys": listed}}
+
+
+def test_a_version_1_record_with_its_list_of_spawn_keys_still_reruns(run, tmp_path):
+    out = tmp_path / "run"
+    assert run("train", "moderate", "-e", "high", *TINY, "--out", out).exit_code == 0
+    path = out / "run.json"
+    record = json.loads(path.read_text())
+    path.write_text(json.dumps(_as_version_1(record), indent=2))
+    same = run("rerun", out, "--quiet")
+    assert same.exit_code == 0, same.output
+    assert "identical: all" in same.stdout
+    path.write_text(json.dumps(_as_version_1(record, [[0], [2]]), indent=2))
+    tampered = run("rerun", out, "--quiet")
+    assert tampered.exit_code == 1 and "seed.spawn_keys: they must be [0], [1], ..., [1]" in tampered.stderr
+
+
+def test_a_record_stays_small_at_100_000_replicas(tiny_run):
+    from dataclasses import replace
+
+    from pwdsim.results.record import RunRecordV2, run_record
+
+    def size(seeds: int) -> int:
+        settings = tiny_run.settings.model_copy(update={"seeds": seeds})
+        document = run_record(replace(tiny_run, settings=settings), {})
+        RunRecordV2.model_validate(document)  # what read_record accepts
+        return len(json.dumps(document, indent=2))
+
+    assert tiny_run.settings.seeds == 3
+    # settings.seeds and seed.replicas are the only numbers that grow: 5 more digits each
+    assert size(100_000) - size(3) == 2 * 5
 
 
 def test_rerun_of_a_folder_that_is_not_a_run(run, tmp_path):
@@ -352,4 +507,4 @@ def test_huge_settings_are_refused_with_the_bound(run):
     result = run("train", "moderate", "--seeds", "99999999999999999999999", "--quiet")
     assert result.exit_code == 1
     assert result.stderr == ("error: --seeds: 99999999999999999999999 is out of range: it must be "
-                             "at most 10,000,000\n")
+                             "from 1 to 10,000,000\n")

@@ -9,8 +9,8 @@ from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 from scipy import stats
 
-from pwdsim.sim.metrics import convergence_epoch
-from pwdsim.sim.stats import Moments, mean_interval, t_cdf, t_quantile
+from pwdsim.sim.metrics import convergence_epoch, wilson_interval
+from pwdsim.sim.stats import CONFIDENCE, Moments, mean_interval, t_cdf, t_quantile
 
 
 @pytest.mark.parametrize("df", [1, 2, 3, 4, 5, 7, 10, 29, 30, 99, 100, 999, 10_000, 99_999])
@@ -61,6 +61,70 @@ def test_interval_is_student_t():
     half = stats.t.ppf(0.975, 11) * values.std(axis=0, ddof=1) / np.sqrt(12)
     np.testing.assert_allclose(curve.high - curve.mean, half, rtol=1e-10)
     np.testing.assert_allclose(curve.mean - curve.low, half, rtol=1e-10)
+
+
+@pytest.mark.parametrize("n", [2, 3, 5, 30, 1000])
+def test_curve_intervals_are_scipys_t_intervals(n):
+    """Built chunk by chunk, each epoch's interval is scipy's Student t interval at
+    ``CONFIDENCE`` with n - 1 degrees of freedom around the mean, of scale sd / sqrt(n)."""
+    values = np.random.default_rng(n).lognormal(size=(n, 4)) * [1, 10, 1e-3, 1e3]
+    moments = Moments.empty(4)
+    for start in range(0, n, 7):
+        moments = moments.add(values[start : start + 7])
+    curve = moments.curve()
+    low, high = stats.t.interval(CONFIDENCE, n - 1, loc=values.mean(axis=0),
+                                 scale=stats.sem(values, axis=0))
+    np.testing.assert_allclose(curve.low, low, rtol=1e-10)
+    np.testing.assert_allclose(curve.high, high, rtol=1e-10)
+    assert CONFIDENCE == 0.95
+
+
+@pytest.mark.parametrize("confidence", [0.8, 0.95, 0.99])
+@pytest.mark.parametrize("n", [1, 2, 9, 50, 333, 10_000])
+def test_wilson_interval_is_scipys_at_every_count(n, confidence):
+    """Against scipy's Wilson score interval (``binomtest(k, n).proportion_ci``) at 0 and n
+    successes and at shares near 1%, 10%, 50% and 97%, at three confidence levels."""
+    counts = sorted({0, 1, n - 1, n, *(round(p * n) for p in (0.01, 0.1, 0.5, 0.97))})
+    z = stats.norm.ppf(1 - (1 - confidence) / 2)
+    low, high = wilson_interval(np.array(counts), n, z)
+    for k, lo, hi in zip(counts, low, high):
+        expected = stats.binomtest(k, n).proportion_ci(confidence, method="wilson")
+        assert (lo, hi) == pytest.approx((expected.low, expected.high), rel=1e-12, abs=1e-15), k
+    assert low[0] == 0.0 and high[-1] == 1.0, "0 and n successes reach the ends exactly"
+
+
+def test_a_runs_intervals_are_scipys():
+    """A run's curves, from its replicas' values: every metric's interval is scipy's t
+    interval, and the correct-policy share's is scipy's 95% Wilson interval of its count."""
+    import pwdsim
+    from pwdsim.sim.experiment import METRICS, train
+    from pwdsim.sim.settings import Settings
+
+    n = 40
+    settings = Settings(seeds=n, epochs=8, episodes_per_epoch=15)
+    level = train(pwdsim.load_profile("moderate"), settings, "high", keep_curves=True,
+                  chunk_size=16).levels[0]
+    spread = 0
+    for metric in METRICS:
+        if metric == "correct_policy":
+            continue
+        values, curve = level.per_replica[metric], level.curves[metric]
+        sem = stats.sem(values, axis=0)
+        varies = sem > 0  # an epoch where every replica agrees (V(Question) before any update)
+        spread += int(varies.sum())
+        low, high = stats.t.interval(0.95, n - 1, loc=values.mean(axis=0)[varies],
+                                     scale=sem[varies])
+        np.testing.assert_allclose(curve.low[varies], low, rtol=1e-9)
+        np.testing.assert_allclose(curve.high[varies], high, rtol=1e-9)
+        np.testing.assert_array_equal(curve.low[~varies], curve.high[~varies])
+    assert spread >= 4 * settings.epochs - 1
+    share = level.curves["correct_policy"]
+    counts = level.per_replica["correct_policy"].sum(axis=0).astype(int)
+    assert ((0 < counts) & (counts < n)).any(), "a share strictly between 0 and 1 is checked"
+    np.testing.assert_array_equal(share.mean, counts / n)
+    for k, lo, hi in zip(counts, share.low, share.high):
+        expected = stats.binomtest(int(k), n).proportion_ci(0.95, method="wilson")
+        assert (lo, hi) == pytest.approx((expected.low, expected.high), rel=1e-12, abs=1e-15), k
 
 
 def test_one_replica_has_no_interval():

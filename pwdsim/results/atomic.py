@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from pathlib import Path
 
 from pwdsim.errors import ResultsError
+from pwdsim.sim.interrupts import deferred
 
 
 def write_atomic(path: Path, data: str | bytes, *, overwrite: bool = False) -> None:
@@ -59,16 +61,19 @@ def check_folder(folder: Path, *, overwrite: bool = False) -> None:
 
 
 def write_folder(folder: Path, files: dict[str, str | bytes], *, overwrite: bool = False,
-                 last: str | None = None) -> None:
+                 last: str | None = None, replaces: tuple[str, ...] = ()) -> None:
     """Write ``files`` (name -> content) into ``folder``, all or nothing as far as a file
     system allows.
 
     A new folder is filled under a temporary name beside it and renamed into place, so it
     appears complete or not at all. An existing one (only with ``overwrite``) gets every file
-    written to a temporary name inside it first; only when all are on disk are they renamed
-    over the old ones, ``last`` (the run record) removed first and renamed last, so that an
-    interruption leaves the old files, or new ones without a record claiming them, never a
-    half-written file. Files of the folder not in ``files`` are left alone.
+    written to a temporary name inside it first; only when all are on disk are they swapped
+    in (``_swap``): a failed or interrupted swap puts the old files back, and even a crash
+    midway leaves the old record (``last``, the run record) beside the old files, the new one
+    beside the new files, or no record at all, never a record beside files it does not
+    describe, and never a half-written file. ``replaces``: names of old files to remove in
+    the same swap (the old run's files that the new one does not write); files of the folder
+    in neither are left alone.
     """
     folder = Path(folder)
     check_folder(folder, overwrite=overwrite)
@@ -96,10 +101,9 @@ def write_folder(folder: Path, files: dict[str, str | bytes], *, overwrite: bool
     try:
         for name in order:
             staged.append((_stage(folder / name, files[name]), folder / name))
-        if last is not None:
-            (folder / last).unlink(missing_ok=True)
-        for temporary, target in staged:
-            os.replace(temporary, target)
+        with deferred():  # a Ctrl-C waits for the swap (a few renames), or its undoing
+            _swap(staged, folder / last if last is not None else None,
+                  [folder / name for name in replaces if name not in files])
     except BaseException as exc:
         for temporary, _ in staged:
             temporary.unlink(missing_ok=True)
@@ -107,6 +111,54 @@ def write_folder(folder: Path, files: dict[str, str | bytes], *, overwrite: bool
             raise ResultsError(f"cannot write in {folder}: {exc.strerror or exc}") from None
         raise
     _sync_folder(folder)
+
+
+def _swap(staged: list[tuple[Path, Path]], record: Path | None, removed: list[Path]) -> None:
+    """Rename each staged ``(temporary, target)`` over its target, each old file (and each of
+    ``removed``) kept under a temporary name until all are in place, then deleted. If a rename
+    fails, every old file is put back (the old record last, and only if all the others are)
+    and the error re-raised. The old ``record`` is moved aside first and the new one (last of
+    ``staged``) put in place last, so that between the two the folder holds no record."""
+    kept: list[tuple[Path, Path | None]] = []  # (target, where its old file is, or None)
+    try:
+        if record is not None and record.exists():
+            kept.append((record, _aside(record)))
+        for target in removed:
+            if target.is_file():
+                kept.append((target, _aside(target)))
+        for temporary, target in staged:
+            if not (kept and target == kept[0][0]):  # not the record already moved aside
+                kept.append((target, _aside(target) if target.exists() else None))
+            os.replace(temporary, target)
+    except BaseException:
+        restored = True
+        for target, old in reversed(kept):
+            if target == record and not restored:
+                break  # a file could not be put back: no record claims the folder
+            try:
+                if old is None:
+                    target.unlink(missing_ok=True)
+                else:
+                    os.replace(old, target)
+            except OSError:
+                restored = False
+        raise
+    for _, old in kept:
+        if old is not None:
+            with contextlib.suppress(OSError):
+                old.unlink()
+
+
+def _aside(path: Path) -> Path:
+    """Move ``path`` to a new temporary name beside it, and return that name."""
+    handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".old")
+    os.close(handle)
+    try:
+        os.replace(path, name)
+    except BaseException:
+        Path(name).unlink(missing_ok=True)
+        raise
+    return Path(name)
 
 
 def _stage(path: Path, data: str | bytes) -> Path:

@@ -43,5 +43,20 @@ def check_results_folder(folder: Path, *, force: bool = False) -> None:
 
 def write_results(folder: Path, files: dict[str, bytes], *, force: bool = False) -> None:
     """Write a results folder safely (``pwdsim.results.atomic.write_folder``): a new folder appears
-    complete or not at all; an existing one is replaced only with ``force``, its record last."""
-    write_folder(Path(folder), files, overwrite=force, last=RECORD_FILE)
+    complete or not at all; an existing one is replaced only with ``force``, its record last,
+    and the files its old record lists go with it (a figure of an earlier ``plot`` must not
+    stay beside a record that does not describe it); other files are left alone."""
+    write_folder(Path(folder), files, overwrite=force, last=RECORD_FILE,
+                 replaces=_recorded_files(Path(folder)))
+
+
+def _recorded_files(folder: Path) -> tuple[str, ...]:
+    """The plain file names the folder's ``run.json`` lists (none if it has no readable one)."""
+    try:
+        listed = json.loads((folder / RECORD_FILE).read_text(encoding="utf-8")).get("files", {})
+    except (OSError, UnicodeDecodeError, ValueError, AttributeError):
+        return ()
+    if not isinstance(listed, dict):
+        return ()
+    return tuple(name for name in listed if isinstance(name, str) and name == Path(name).name
+                 and name not in ("", ".", "..", RECORD_FILE))

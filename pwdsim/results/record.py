@@ -1,10 +1,13 @@
 """``run.json``: the record of a run, complete enough to replay it on another machine.
 
 It holds the versions of pwdsim, Python, numpy and numba, the full command line, every
-setting, the root seed's entropy and each replica's spawn key, each profile's name, path,
-hash and the text itself, the UTC start and end, and the hash of every other file written
-with it. ``read_record`` checks a record strictly (a damaged or hand-edited one is a
-``ResultsError`` naming the field); ``pwdsim.results.rerun`` replays it.
+setting, the root seed's entropy and the rule giving each replica's spawn key, each
+profile's name, path, hash and the text itself, the UTC start and end, and the hash of every
+other file written with it. ``read_record`` checks a record strictly (a damaged or
+hand-edited one is a ``ResultsError`` naming the field); ``pwdsim.results.rerun`` replays it.
+
+Version 1 of the layout listed every replica's spawn key (about 1 MB at 100,000 replicas);
+version 2 writes the rule instead, ``SPAWN_KEY_RULE``. Both are read.
 """
 
 from __future__ import annotations
@@ -25,9 +28,13 @@ from pwdsim.sim.run import ProfileSource, Run, profile_from_content, text_hash
 #: The record's file in a results folder.
 RECORD_FILE = "run.json"
 
-#: What ``run.json`` says it is, and the version of its layout.
+#: What ``run.json`` says it is, and the version of its layout written.
 RECORD_FORMAT = "pwdsim-run"
-RECORD_VERSION = 1
+RECORD_VERSION = 2
+
+#: How replica k's generator is seeded, as version 2 records it:
+#: ``SeedSequence(entropy, spawn_key=(k,))`` for k = 0 .. replicas - 1 (``pwdsim.sim.seeding``).
+SPAWN_KEY_RULE = "replica k: [k]"
 
 
 def versions() -> dict[str, str]:
@@ -66,7 +73,8 @@ def run_record(run: Run, file_hashes: dict[str, str]) -> dict[str, Any]:
         "chunk_size": run.chunk_size,
         "seed": {
             "entropy": int(replica_sequence(seed, 0).entropy),
-            "spawn_keys": [list(replica_sequence(seed, k).spawn_key) for k in range(run.settings.seeds)],
+            "replicas": int(run.settings.seeds),
+            "spawn_keys": SPAWN_KEY_RULE,
         },
         "profiles": [
             {"spec": s.spec, "name": s.name, "path": s.path, "sha256": s.sha256, "content": s.content}
@@ -96,17 +104,25 @@ class RecordedProfile(_Strict):
 
 
 class RecordedSeed(_Strict):
-    """The root seed's entropy and the spawn key of each replica, in replica order."""
+    """The root seed's entropy, the number of replicas and the rule of their spawn keys."""
+
+    entropy: StrictInt = Field(ge=0, description="The root SeedSequence's entropy.")
+    replicas: StrictInt = Field(ge=1, description="How many replicas: settings.seeds.")
+    spawn_keys: Literal["replica k: [k]"] = Field(description="The rule: replica k's spawn key "
+                                                  "is [k], for k = 0 .. replicas - 1.")
+
+
+class RecordedSeedKeys(_Strict):
+    """Version 1: the root seed's entropy and the spawn key of each replica, listed in order."""
 
     entropy: StrictInt = Field(ge=0, description="The root SeedSequence's entropy.")
     spawn_keys: list[list[StrictInt]] = Field(description="Replica k's spawn key, [k].")
 
 
 class RunRecord(_Strict):
-    """The layout of ``run.json`` (``RECORD_VERSION`` 1)."""
+    """The fields of ``run.json`` that every version of its layout has."""
 
     format: Literal["pwdsim-run"] = Field(description="Always 'pwdsim-run'.")
-    format_version: Literal[1] = Field(description="The version of this layout.")
     command: StrictStr = Field(description="The command that ran: train, table or plot.")
     argv: list[StrictStr] = Field(description="The full command line.")
     versions: dict[StrictStr, StrictStr] = Field(description="pwdsim, python, numpy, numba, platform.")
@@ -114,11 +130,28 @@ class RunRecord(_Strict):
     agents: list[StrictStr] = Field(min_length=1, description="The learners trained, in order.")
     engagement: StrictStr = Field(description="The level trained, or 'all'.")
     chunk_size: StrictInt = Field(ge=1, description="Replicas per chunk of the statistics.")
-    seed: RecordedSeed
     profiles: list[RecordedProfile] = Field(min_length=1, description="The profiles, in run order.")
     started: StrictStr = Field(description="UTC start, ISO 8601.")
     finished: StrictStr = Field(description="UTC end, ISO 8601.")
     files: dict[StrictStr, StrictStr] = Field(description="sha256 of each file written beside it.")
+
+
+class RunRecordV2(RunRecord):
+    """The layout of ``run.json``, ``RECORD_VERSION`` 2: the spawn keys as a rule."""
+
+    format_version: Literal[2] = Field(description="The version of this layout.")
+    seed: RecordedSeed
+
+
+class RunRecordV1(RunRecord):
+    """Version 1, read but no longer written: every replica's spawn key listed."""
+
+    format_version: Literal[1] = Field(description="The version of this layout.")
+    seed: RecordedSeedKeys
+
+
+#: The layouts read, by ``format_version``.
+LAYOUTS: dict[int, type[RunRecord]] = {1: RunRecordV1, 2: RunRecordV2}
 
 
 @dataclass(frozen=True, eq=False)
@@ -151,8 +184,14 @@ def read_record(folder: Path) -> Replayable:
     except json.JSONDecodeError as exc:
         raise ResultsError(problems=[f"{path}:{exc.lineno}:{exc.colno}: error: not valid JSON "
                                      f"({exc.msg}); the record is damaged"]) from None
+    version = data.get("format_version") if isinstance(data, dict) else None
+    layout = LAYOUTS.get(version) if type(version) is int else None
+    if isinstance(data, dict) and "format_version" in data and layout is None:
+        raise ResultsError(problems=[f"{path}: error: format_version: {str(version)[:40]} is not "
+                                     f"one this pwdsim reads ({' or '.join(map(str, LAYOUTS))}); "
+                                     "the record was edited, or written by a newer pwdsim"])
     try:
-        record = RunRecord.model_validate(data)
+        record = (layout or RunRecordV2).model_validate(data)
     except ValidationError as exc:
         raise ResultsError(problems=_validation_lines(path, exc)) from None
     try:
@@ -205,6 +244,9 @@ def _check_consistent(path: Path, record: RunRecord, settings: Any) -> None:
              f"{', '.join(ENGAGEMENT_LEVELS)}")
     if record.seed.entropy != settings.seed:
         fail("seed.entropy", f"{record.seed.entropy} is not settings.seed {settings.seed}")
-    if record.seed.spawn_keys != [[k] for k in range(settings.seeds)]:
+    if isinstance(record.seed, RecordedSeed) and record.seed.replicas != settings.seeds:
+        fail("seed.replicas", f"{record.seed.replicas} is not settings.seeds {settings.seeds}")
+    if isinstance(record.seed, RecordedSeedKeys) and (
+            record.seed.spawn_keys != [[k] for k in range(settings.seeds)]):
         fail("seed.spawn_keys", f"they must be [0], [1], ..., [{settings.seeds - 1}] for "
              f"settings.seeds {settings.seeds}")

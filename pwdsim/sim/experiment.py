@@ -19,9 +19,7 @@ from __future__ import annotations
 import os
 from collections import deque
 from collections.abc import Callable, Iterator
-from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass
-from multiprocessing import get_context
 from statistics import NormalDist
 
 import numpy as np
@@ -35,6 +33,7 @@ from pwdsim.sim.metrics import (
     return_regret,
     wilson_interval,
 )
+from pwdsim.sim.pool import Pool
 from pwdsim.sim.replicas import KERNEL_METRICS, ChunkResult, Job, make_job, run_chunk
 from pwdsim.sim.solve import Solution, solution_of
 from pwdsim.sim.stats import CONFIDENCE, Curve, Moments
@@ -158,18 +157,18 @@ def train(
             progress(done, total)
 
     results = []
-    pool = _pool(n_workers)
+    pool = Pool(n_workers) if n_workers > 1 else None
     try:
         for level in levels:
             model = compile_model(profile, level, settings)
             solution = solution_of(model, float(settings.gamma))
             job = make_job(model, settings)
-            chunks = _run_chunks(job, n, chunk_size, pool, n_workers)
+            chunks = _run_chunks(job, n, chunk_size, pool)
             results.append(_aggregate(level, solution, chunks, n, job.epochs, keep_curves, report,
                                       episodes=job.episodes))
     finally:
         if pool is not None:
-            pool.shutdown(cancel_futures=True)
+            pool.close()  # on Ctrl-C too: it stops the workers and waits for them
     return TrainResult(profile.name, settings.agent, settings, results)
 
 
@@ -186,21 +185,9 @@ def _workers(workers: int | None, episodes: int) -> int:
     return _positive(workers, "workers")
 
 
-def _pool(n_workers: int) -> Executor | None:
-    """A pool of ``n_workers`` processes, or ``None`` to run in this process. Workers are
-    spawned (not forked): safe whatever threads this process runs, and the same on every OS.
-    As with any spawned pool, a script calling ``train`` with several workers must do so
-    under ``if __name__ == "__main__":``."""
-    if n_workers == 1:
-        return None
-    return ProcessPoolExecutor(max_workers=n_workers, mp_context=get_context("spawn"))
-
-
-def _run_chunks(
-    job: Job, n: int, chunk_size: int, pool: Executor | None, n_workers: int
-) -> Iterator[ChunkResult]:
+def _run_chunks(job: Job, n: int, chunk_size: int, pool: Pool | None) -> Iterator[ChunkResult]:
     """The chunks of replicas ``0..n-1``, in index order, each computed in this process or in
-    the pool with at most ``CHUNKS_IN_FLIGHT_PER_WORKER * n_workers`` pending at a time."""
+    the pool with at most ``CHUNKS_IN_FLIGHT_PER_WORKER`` per worker pending at a time."""
     bounds = [(start, min(start + chunk_size, n)) for start in range(0, n, chunk_size)]
     if pool is None:
         for start, stop in bounds:
@@ -208,16 +195,16 @@ def _run_chunks(
         return
     pending: deque = deque()
     todo = iter(bounds)
-    limit = CHUNKS_IN_FLIGHT_PER_WORKER * n_workers
+    limit = CHUNKS_IN_FLIGHT_PER_WORKER * pool.n_workers
     for start, stop in todo:
-        pending.append(pool.submit(run_chunk, job, start, stop))
+        pending.append(pool.submit(job, start, stop))
         if len(pending) >= limit:
             break
     while pending:
         result = pending.popleft().result()
         nxt = next(todo, None)
         if nxt is not None:
-            pending.append(pool.submit(run_chunk, job, *nxt))
+            pending.append(pool.submit(job, *nxt))
         yield result
 
 

@@ -8,6 +8,7 @@ importing pwdsim does not import numba.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -177,13 +178,25 @@ class ChunkResult:
     optimal_epoch: np.ndarray
 
 
-def run_chunk(job: Job, start: int, stop: int) -> ChunkResult:
-    """Run replicas ``start..stop-1`` of ``job``, each on its own generator."""
+class Cancelled(Exception):
+    """A chunk stopped before its end: the run it belongs to was interrupted."""
+
+
+def run_chunk(
+    job: Job, start: int, stop: int, cancelled: Callable[[], bool] | None = None
+) -> ChunkResult:
+    """Run replicas ``start..stop-1`` of ``job``, each on its own generator.
+
+    ``cancelled()``, when given, is asked before each replica, and raises ``Cancelled`` when
+    true: how a worker process stops soon after Ctrl-C (``pwdsim.sim.pool``).
+    """
     n = stop - start
     curves = {m: np.empty((n, job.epochs)) for m in KERNEL_METRICS}
     greedy = np.empty((n, job.epochs), dtype=np.int64)
     final_v = np.empty(n)
     for i in range(n):
+        if cancelled is not None and cancelled():
+            raise Cancelled(f"replicas {start + i}..{stop - 1} not run: the run was interrupted")
         run = run_replica(job, replica_generator(job.seed, start + i))
         for m in KERNEL_METRICS:
             curves[m][i] = run.curves[m]
