@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import ROOT
 from hypothesis import given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
@@ -32,6 +33,7 @@ from pwdsim.sim.mdp import QUESTION, DialogueModel, compile_model, episode_horiz
 from pwdsim.sim.replicas import KERNEL_METRICS, make_job, run_chunk, run_replica
 from pwdsim.sim.seeding import replica_generator
 from pwdsim.sim.settings import Settings
+from pwdsim.sim.solve import solution_of
 
 #: Two-sided false-alarm rate of each statistical test below; tolerances are Z standard errors.
 FALSE_ALARM = 1e-4
@@ -530,8 +532,9 @@ def test_learner_invariants(case):
     """On one step each learner's Q is an average of rewards (a convex combination, for the
     constant-step ones, with 0; a posterior mean, for the Thompson ones), so it stays in the
     hull of 0 and the rewards; the changes it reports sum to Q_end - Q_start; its choice
-    regret is at least 0 and at most the largest gap; the Thompson counts add up to the
-    episodes (with a follow-up, for the structured one)."""
+    regret is at most the largest gap, and, for the learners that count their choices, it is
+    exactly the gaps of the actions chosen, summed: sum_a n_a (V* - Q*(a)); the Thompson
+    counts add up to the episodes (with a follow-up, for the structured one)."""
     profile, settings, seed = case
     model = compile_model(profile, "high", settings)
     job = make_job(model, settings)
@@ -543,17 +546,30 @@ def test_learner_invariants(case):
     total = run.curves["sum_updates"].sum()
     scale = 1 + run.curves["sum_abs_updates"].sum()
     assert total == pytest.approx((run.q - job.q0).sum(), abs=1e-9 * scale)
-    assert (run.curves["choice_regret"] >= 0).all()
     assert (run.curves["choice_regret"] <= job.gap.max() + 1e-12).all()
     episodes = settings.epochs * settings.episodes_per_epoch
+    chosen = None  # how often each action was chosen, where the learner counts
     if settings.agent == "thompson":
-        assert (run.stats - job.stats0)[QUESTION, :, :5].sum() == pytest.approx(episodes)
+        chosen = (run.stats - job.stats0)[QUESTION, :, :5].sum(axis=1)
+        assert chosen.sum() == pytest.approx(episodes)
     if settings.agent in ("epsilon-decay", "ucb1"):
-        assert run.stats[QUESTION, :, 0].sum() == episodes
+        chosen = run.stats[QUESTION, :, 0]
+        assert chosen.sum() == episodes
+    if chosen is not None:
+        q_star = solution_of(model, settings.gamma).q  # the gaps, from the solver itself
+        forgone = settings.episodes_per_epoch * run.curves["choice_regret"].sum()
+        assert forgone == pytest.approx((chosen * (q_star.max() - q_star)).sum(), rel=1e-9,
+                                        abs=1e-9)
+
+
+LEARNERS_DOC = (ROOT / "docs" / "learners.md").read_text(encoding="utf-8")
 
 
 def test_every_registered_learner_loads_and_documents_its_prior_or_step():
     for name in LEARNER_NAMES:
         module = load(name)
-        assert module.__doc__ and len(module.__doc__) > 200, name
+        # how it chooses and how it learns (its step or its prior), and a row in the docs
+        doc = module.__doc__.lower()
+        assert "behaviour" in doc and ("update" in doc or "prior" in doc), name
+        assert f"| `{name}` |" in LEARNERS_DOC, f"docs/learners.md has no row for {name}"
         assert callable(module.params) and hasattr(module, "Params")

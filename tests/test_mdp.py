@@ -122,7 +122,7 @@ def _the_start_sums_to_0_5(p, r, start):
     (_a_row_sums_to_0_9, "every row P"), (_a_row_has_a_negative_entry, "every row P"),
     (_a_reward_is_infinite, "rewards must be finite"), (_a_reward_is_nan, "rewards must be finite"),
     (_the_start_sums_to_0_5, "start must be a probability distribution"),
-])
+], ids=["row-sums-to-0.9", "negative-entry", "infinite-reward", "nan-reward", "start-sums-to-0.5"])
 def test_check_model_refuses_arrays_that_are_not_an_mdp(edit, message):
     check_model(_broken(lambda p, r, s: None))  # the model as compiled passes
     with pytest.raises(ValueError, match=message):

@@ -19,6 +19,7 @@ from decimal import Decimal
 from typing import Any, Callable
 
 import pytest
+from conftest import examples
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -29,7 +30,7 @@ from pwdsim.profiles.model import SUM_TOLERANCE
 from pwdsim.profiles.yamlio import parse_yaml
 from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
 
-SETTINGS = settings(max_examples=100, deadline=None,
+SETTINGS = settings(max_examples=examples(100), deadline=None,
                     suppress_health_check=[HealthCheck.too_slow])
 FILE = "profile.yaml"
 RULE_NAMES = ("difficulty-order", "engagement-order")
@@ -266,7 +267,7 @@ def renamed(mapping: dict, old: str, new: str) -> dict:
 # --- valid profiles pass and round-trip -------------------------------------------------------
 
 
-@settings(SETTINGS, max_examples=200)
+@settings(SETTINGS, max_examples=examples(200))
 @given(valid_profiles(), layouts())
 def test_valid_profiles_pass_and_round_trip(generated, layout):
     emitted = emit(generated.doc, **layout)
@@ -292,7 +293,7 @@ def test_valid_profiles_pass_and_round_trip(generated, layout):
     assert dict(profile.waivers) == generated.doc.get("waivers", {})
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=examples(30), deadline=None)
 @given(valid_profiles(), layouts())
 def test_check_file_and_load_profile_agree_with_check_data(tmp_path_factory, generated, layout):
     path = tmp_path_factory.mktemp("p") / "p.yaml"
@@ -426,7 +427,7 @@ def test_a_misspelt_key_gets_did_you_mean(generated, layout, data):
     assert f"unknown key '{typo}' (did you mean '{key}'?)" in error.message
 
 
-@settings(SETTINGS, max_examples=50)
+@settings(SETTINGS, max_examples=examples(50))
 @given(valid_profiles(), layouts(), st.data())
 def test_a_removed_difficulty_is_a_missing_required_key(generated, layout, data):
     doc = copy.deepcopy(generated.doc)
@@ -440,7 +441,7 @@ def test_a_removed_difficulty_is_a_missing_required_key(generated, layout, data)
     assert error.message == f"missing required key '{difficulty}'"
 
 
-@settings(SETTINGS, max_examples=50)
+@settings(SETTINGS, max_examples=examples(50))
 @given(valid_profiles(), layouts(), st.data(), st.sampled_from(["extreme", "very_low", "none", "always"]))
 def test_an_unknown_level(generated, layout, data, unknown):
     doc = copy.deepcopy(generated.doc)
@@ -561,7 +562,7 @@ def test_yes_no_on_off_are_text_and_true_false_booleans_never_probabilities(
     assert error.message == f"expected a number, found {WORDS[word]}"
 
 
-@settings(SETTINGS, max_examples=50)
+@settings(SETTINGS, max_examples=examples(50))
 @given(valid_profiles(), layouts(), st.sampled_from(["yes", "no", "on", "off", "y", "n", "Null"]))
 def test_yes_and_no_as_a_name_or_description_are_text(generated, layout, word):
     doc = copy.deepcopy(generated.doc)
@@ -582,3 +583,181 @@ def test_exponent_and_other_number_spellings_are_read_as_numbers(text, value):
     assert report.diagnostics == []
     for relevant, irrelevant, none in report.profile.table("low"):
         assert (relevant, irrelevant) == (value, 0.0) and none == pytest.approx(1 - value)
+
+
+# --- every single-profile rule at every cell, against the rule stated directly ----------------
+#
+# The mutation tests above change one cell in a chosen way. Here the cells are free: each of
+# relevant, irrelevant and none takes any value at any level and difficulty, so every half of
+# every rule is broken somewhere (and kept elsewhere), and the checker's verdict is compared
+# with the paper's rules written out over every pair of cells. Rates are whole twentieths, so
+# "higher" and "equal" are exact in the statement of the rule (the checker compares floats,
+# some written out and some computed, within its tolerance).
+
+STEPS = 20
+
+
+@dataclass
+class Grid:
+    """A profile's cells in twentieths: (level, difficulty) -> (relevant, irrelevant)."""
+
+    cells: dict[tuple[str, str], tuple[int, int]]
+
+    @property
+    def levels(self) -> list[str]:
+        return [lvl for lvl in ENGAGEMENT_LEVELS if (lvl, "easy") in self.cells]
+
+    def relevant(self, level: str, difficulty: str) -> int:
+        return self.cells[level, difficulty][0]
+
+    def responses(self, level: str, difficulty: str) -> int:
+        return sum(self.cells[level, difficulty])
+
+    def none(self, level: str, difficulty: str) -> int:
+        return STEPS - self.responses(level, difficulty)
+
+
+def _obeying(cells: dict[tuple[str, str], tuple[int, int]], levels: list[str]):
+    """``cells`` changed to keep both rules: the response rates sorted down each level's row
+    (harder: fewer responses, so no fewer non-responses) and then down each difficulty's column
+    (lower engagement: fewer responses), which keeps the rows sorted; relevant rates capped so
+    that they never rise with difficulty."""
+    present = [lvl for lvl in ENGAGEMENT_LEVELS if lvl in levels]
+    rows = {lvl: sorted((sum(cells[lvl, d]) for d in DIFFICULTIES), reverse=True)
+            for lvl in present}
+    for col in range(len(DIFFICULTIES)):
+        column = sorted((rows[lvl][col] for lvl in present), reverse=True)
+        for lvl, value in zip(present, column):
+            rows[lvl][col] = value
+    out = {}
+    for lvl in present:
+        cap = STEPS
+        for d, s in zip(DIFFICULTIES, rows[lvl]):
+            relevant = min(cells[lvl, d][0], s, cap)
+            cap = relevant
+            out[lvl, d] = (relevant, s - relevant)
+    return out
+
+
+@st.composite
+def rule_grids(draw) -> Grid:
+    """Any non-empty set of levels, and cells whose relevant, irrelevant and none are drawn
+    freely; half the time first made to keep both rules and then 0 to 3 cells drawn again, so
+    that profiles one or two cells from valid, the finest judgements, are common."""
+    levels = draw(st.lists(st.sampled_from(ENGAGEMENT_LEVELS), min_size=1, max_size=3,
+                           unique=True))
+
+    def cell() -> tuple[int, int]:
+        none = draw(st.integers(0, STEPS))
+        relevant = draw(st.integers(0, STEPS - none))
+        return relevant, STEPS - none - relevant
+
+    cells = {(lvl, d): cell() for lvl in levels for d in DIFFICULTIES}
+    if draw(st.booleans()):
+        cells = _obeying(cells, levels)
+        for _ in range(draw(st.integers(0, 3))):
+            cells[draw(st.sampled_from(sorted(cells)))] = cell()
+    return Grid(cells)
+
+
+def broken_by(grid: Grid) -> set[tuple[str, str]]:
+    """The paper's rules a and b stated directly, over every pair of cells: ``(part, where)``
+    for each part a profile breaks, where is a level for the two halves of difficulty-order
+    and a difficulty for engagement-order."""
+    found = set()
+    for level in grid.levels:
+        for i, easier in enumerate(DIFFICULTIES):
+            for harder in DIFFICULTIES[i + 1:]:
+                if grid.relevant(level, harder) > grid.relevant(level, easier):
+                    found.add(("difficulty-order relevant", level))
+                if grid.none(level, harder) < grid.none(level, easier):
+                    found.add(("difficulty-order none", level))
+    for difficulty in DIFFICULTIES:
+        for i, more in enumerate(grid.levels):
+            for less in grid.levels[i + 1:]:
+                if grid.responses(less, difficulty) > grid.responses(more, difficulty):
+                    found.add(("engagement-order", difficulty))
+    return found
+
+
+def worse_than_an_earlier_cell(grid: Grid, part: str, level: str, difficulty: str) -> bool:
+    """Whether the cell an error points at is the harder (or less engaged) cell of a pair
+    that breaks ``part``: an error belongs at the cell that needs fixing, not its partner."""
+    if part == "engagement-order":
+        earlier = grid.levels[:grid.levels.index(level)]
+        return any(grid.responses(level, difficulty) > grid.responses(m, difficulty)
+                   for m in earlier)
+    easier = DIFFICULTIES[:DIFFICULTIES.index(difficulty)]
+    if part == "difficulty-order relevant":
+        return any(grid.relevant(level, difficulty) > grid.relevant(level, e) for e in easier)
+    return any(grid.none(level, difficulty) < grid.none(level, e) for e in easier)
+
+
+def _part(diagnostic: Diagnostic) -> tuple[str, str, str]:
+    """(part of the rule, level, difficulty) of a rule error at ``responses.LEVEL.DIFF[.x]``."""
+    _, level, difficulty, *field = diagnostic.where.split(".")
+    if diagnostic.rule == "engagement-order":
+        return "engagement-order", level, difficulty
+    assert diagnostic.rule == "difficulty-order", diagnostic
+    return ("difficulty-order relevant" if field == ["relevant"] else "difficulty-order none",
+            level, difficulty)
+
+
+@settings(SETTINGS, max_examples=examples(150))
+@given(rule_grids(), layouts(), st.data())
+def test_the_rules_verdict_is_the_rules_statement_at_every_cell(tmp_path_factory, grid, layout,
+                                                                data):
+    write_none = data.draw(st.sets(st.sampled_from(sorted(grid.cells))), label="none written")
+    waived = data.draw(st.sets(st.sampled_from(RULE_NAMES)), label="waived")
+    responses: dict[str, dict] = {}
+    for (level, difficulty), (relevant, irrelevant) in grid.cells.items():
+        cell = {"relevant": relevant / STEPS, "irrelevant": irrelevant / STEPS}
+        if (level, difficulty) in write_none:
+            cell["none"] = grid.none(level, difficulty) / STEPS
+        responses.setdefault(level, {})[difficulty] = cell
+    doc: dict[str, Any] = {"name": "grid", "cognition": "mci", "responses": responses}
+    if waived:
+        doc["waivers"] = {rule: REASON for rule in sorted(waived)}
+    emitted = emit(doc, **layout)
+    report = check_text(emitted.text)
+    assert report.profile is not None, describe(report, emitted)
+
+    expected = broken_by(grid)
+
+    def rule_of(part: str) -> str:
+        return part.split(" ")[0]
+
+    parts = [_part(d) for d in report.errors]
+    assert {(p, where) for p, level, difficulty in parts
+            for where in [difficulty if p == "engagement-order" else level]} == {
+        (p, where) for p, where in expected if rule_of(p) not in waived
+    }, describe(report, emitted)
+    for diagnostic, (p, level, difficulty) in zip(report.errors, parts):
+        assert worse_than_an_earlier_cell(grid, p, level, difficulty), diagnostic.format()
+        path = ("responses", level, difficulty, *(["relevant"] if p.endswith("relevant") else []))
+        assert (diagnostic.line, diagnostic.col) == emitted.values[path], diagnostic.format()
+    # A waived rule is reported once, as waived, exactly when the profile breaks it.
+    for rule in RULE_NAMES:
+        lines = [d for d in report.diagnostics if d.severity == "waived" and d.rule == rule]
+        assert len(lines) == (rule in waived and any(rule_of(p) == rule for p, _ in expected))
+    # load_profile refuses exactly the profiles with an error, with the same errors.
+    path = tmp_path_factory.mktemp("grid") / "grid.yaml"
+    path.write_text(emitted.text, encoding="utf-8")
+    if report.errors:
+        with pytest.raises(ProfileError) as info:
+            load_profile(path)
+        assert [(d.where, d.rule) for d in info.value.diagnostics] == [
+            (d.where, d.rule) for d in report.errors]
+    else:
+        assert load_profile(path) == report.profile
+
+
+def test_strict_status_counts_warnings_as_errors():
+    warning = Diagnostic(FILE, 3, 1, "warning", "responses.high.easy", "a warning")
+    error = Diagnostic(FILE, 4, 1, "error", "responses.high.easy", "an error")
+    waived = Diagnostic(FILE, 5, 1, "waived", "waivers.x", "rule waived: reason")
+    assert Report(FILE, diagnostics=[warning]).status() == "warning"
+    assert Report(FILE, diagnostics=[warning]).status(strict=True) == "error"
+    assert Report(FILE, diagnostics=[waived]).status(strict=True) == "ok"
+    assert Report(FILE, diagnostics=[warning, error]).status() == "error"
+    assert Report(FILE, diagnostics=[]).status(strict=True) == "ok"

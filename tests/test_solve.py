@@ -11,7 +11,7 @@ import pwdsim
 from pwdsim.errors import SettingsError
 from pwdsim.sim.mdp import DialogueModel
 from pwdsim.sim.settings import Settings
-from pwdsim.sim.solve import OPTIMAL_TOLERANCE, solve, value_iteration
+from pwdsim.sim.solve import OPTIMAL_TOLERANCE, solution_of, solve, value_iteration
 
 #: Table VI of the paper, "Optimal policy suggested by the Q-learning": user -> level -> the
 #: policies it lists (two for the cells it reports as "[1.0, D] or [1.0, M]").
@@ -82,6 +82,42 @@ def test_value_iteration_on_two_steps():
         max_steps=2, engagement="high", profile_name="chain",
     )
     assert value_iteration(model, 0.5)[:, 0] == pytest.approx([1.5, 1.0, 0.0])
+
+
+def _one_state_model(rewards, terminal_reward=0.0) -> DialogueModel:
+    """A start state whose action ``a`` ends the episode with reward ``rewards[a]``, and a
+    terminal state that absorbs with ``terminal_reward`` (0 in every compiled model)."""
+    n = len(rewards)
+    p = np.zeros((2, n, 2))
+    p[0, :, 1] = p[1, :, 1] = 1.0
+    r = np.zeros((2, n, 2))
+    r[0, :, 1] = rewards
+    r[1, :, 1] = terminal_reward
+    return DialogueModel(
+        states=("start", "end"), actions=tuple((1.0, "easy") for _ in range(n)), transition=p,
+        reward=r, terminal=np.array([False, True]), start=np.array([1.0, 0.0]), start_state=0,
+        max_steps=1, engagement="high", profile_name="by-hand",
+    )
+
+
+def test_a_terminal_state_is_worth_nothing_whatever_its_row_says():
+    """V* = 0 at terminal states, by definition: an episode ends there, so a reward written on
+    its absorbing row is never received."""
+    q = value_iteration(_one_state_model([1.0, 2.0], terminal_reward=5.0), 0.5)
+    assert q.tolist() == [[1.0, 2.0], [0.0, 0.0]]
+
+
+def test_values_equal_up_to_rounding_are_all_optimal_and_regret_is_by_hand():
+    """0.1 + 0.2 and 0.3 differ in the last bit only: both optimal, and no action is left to
+    give a gap. Otherwise the regret of an action is V* minus its value, by hand."""
+    tie = solution_of(_one_state_model([0.1 + 0.2, 0.3, 0.25]), 1.0)
+    assert tie.optimal == [0, 1] and tie.gap == pytest.approx(0.05)
+    assert tie.regret_of(2) == pytest.approx(0.3 - 0.25, abs=1e-15)
+    solution = solution_of(_one_state_model([1.0, 3.0, -0.5]), 1.0)
+    assert solution.optimal == [1] and solution.gap == 2.0 and solution.v_star == 3.0
+    assert [solution.regret_of(a) for a in range(3)] == [2.0, 0.0, 3.5]
+    every = solution_of(_one_state_model([0.3, 0.1 + 0.2]), 1.0)
+    assert every.optimal == [0, 1] and math.isinf(every.gap)
 
 
 def test_solve_rejects_a_missing_level():

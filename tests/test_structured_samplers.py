@@ -374,4 +374,5 @@ def test_train_refuses_thompson_ordered_with_difficulties_out_of_order(run, tmp_
                  "--epochs", "2", "--experiment", experiment)
     assert result.exit_code == 1
     assert "thompson-ordered needs the difficulties listed from easier to harder" in result.stderr
-    assert "Traceback" not in result.output
+    assert isinstance(result.exception, SystemExit), repr(result.exception)  # not a crash
+    assert result.stderr.count("\n") == 1, result.stderr
