@@ -263,7 +263,7 @@ def test_learner_invariants(case):
     scale = 1 + run.curves["sum_abs_updates"].sum()
     assert total == pytest.approx(run.q.sum(), abs=1e-12 * scale)
     assert (run.curves["sum_abs_updates"] >= np.abs(run.curves["sum_updates"])).all()
-    assert (run.greedy >= 0).all() and (run.greedy < model.n_actions).all()
+    assert run.greedy[-1] == int(np.argmax(run.q[QUESTION]))  # the greedy action at the end
 
 
 def test_a_learner_edit_drops_the_cached_code(tmp_path):

@@ -93,7 +93,8 @@ def test_all_levels_and_summaries():
     assert set(level.curves) == set(METRICS)
     for curve in level.curves.values():
         assert curve.mean.shape == curve.low.shape == curve.high.shape == (settings.epochs,)
-    assert (level.final_regret >= 0).all()
+    solution = level.solution
+    assert level.final_regret.tolist() == (solution.q.max() - solution.q[level.final_action]).tolist()
     np.testing.assert_allclose(
         level.curves["regret"].mean, level.solution.v_star - level.curves["average_return"].mean,
         atol=1e-12,

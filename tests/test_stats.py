@@ -135,3 +135,12 @@ def test_one_replica_has_no_interval():
 def test_convergence_epoch():
     greedy = np.array([[3, 3, 3, 3], [1, 2, 2, 2], [1, 2, 1, 1], [1, 1, 1, 2]])
     assert convergence_epoch(greedy).tolist() == [1, 2, 3, 4]
+
+
+def test_merging_nothing_changes_nothing():
+    """An empty chunk merged either way leaves the moments as they were (a survivor of the
+    mutation check: no caller merges an empty chunk today)."""
+    m = Moments.of(np.array([[1.0, 2.0], [3.0, 5.0]]))
+    for merged in (m.merge(Moments.empty(2)), Moments.empty(2).merge(m)):
+        assert merged.count == 2
+        assert merged.mean.tolist() == [2.0, 3.5] and merged.m2.tolist() == [2.0, 4.5]
