@@ -40,3 +40,6 @@ epochs: 100
 seeds: 100
 # Not in the paper: the root seed from which replica k's generator is derived.
 seed: 0
+# Not in the paper, which has no sessions: what a learner sees in a session (docs/sessions.md),
+# the last outcome (outcome) or the turn and the engagement level (engagement).
+observe: outcome

@@ -39,7 +39,7 @@ def test_sampled_outcomes_match_the_profile():
     (cells with positive probability - 1) degrees of freedom under the null; it must stay
     below that distribution's 1 - FALSE_ALARM quantile. Cells of probability 0 must get 0."""
     model, _ = _model("mci", "low")
-    cum = make_job(model, Settings()).cum
+    cum = make_job(model, Settings()).cum[0]  # (S, A, S): the one-step model has one slice
     rng = np.random.default_rng(20240611)
     n = 20_000
     chi2, df = 0.0, 0
@@ -67,10 +67,11 @@ def _greedy(q_row, rng):
 
 def reference_replica(model, settings, rng):
     """Plain-Python Q-learning / random learner on ``model``: same draws, same arithmetic.
-    The start state is drawn by one ``rng.random()`` per episode unless it is certain."""
+    The start state is drawn by one ``rng.random()`` per episode unless it is certain; the
+    reported V(start) is sum_s start[s] max_a q[s, a] (V(Question) when the start is certain)."""
     n_a = model.n_actions
-    cum = make_job(model, settings).cum.tolist()
-    gap = make_job(model, settings).gap.tolist()  # V*(s) - Q*(s, a)
+    cum = make_job(model, settings).cum[0].tolist()
+    gap = make_job(model, settings).gap[0, 0].tolist()  # V*(s) - Q*(s, a), stationary
     reward = model.reward.tolist()
     terminal = model.terminal.tolist()
     start = model.start.tolist()
@@ -83,7 +84,11 @@ def reference_replica(model, settings, rng):
     out = {m: [] for m in KERNEL_METRICS}
     greedy = []
     for _ in range(settings.epochs):
-        out["v_question"].append(max(q[report]))
+        seen = 0.0  # V(start) as the learner sees it: sum_s start[s] max q[s]
+        for s0, p0 in enumerate(start):
+            if p0 > 0:
+                seen += p0 * max(q[s0])
+        out["v_question"].append(seen)
         total = updates = absolute = forgone = 0.0
         for _ in range(settings.episodes_per_epoch):
             s, ret, discount = certain, 0.0, 1.0

@@ -399,7 +399,7 @@ def _two_step_model() -> DialogueModel:
 
 def _reference(agent, model, settings, rng, episodes):
     """Textbook SARSA / Expected SARSA / Q-learning, with the engine's draws."""
-    cum = make_job(model, settings).cum
+    cum = make_job(model, settings).cum[0]
     q = [[0.0, 0.0] for _ in range(model.n_states)]
     eps, alpha, gamma = settings.epsilon, settings.alpha, settings.gamma
 
