@@ -496,3 +496,17 @@ def test_a_declining_person_is_measured_against_each_sessions_oracle():
     level = result.levels[0]
     assert np.allclose(level.curves["regret"].mean,
                        solution.epoch_values - level.curves["average_return"].mean)
+
+
+def test_plot_and_table_run_a_session_profile(run, tmp_path):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "fig.png"
+    result = run("plot", "moderate-sessions", "--seeds", "2", "--epochs", "2",
+                 "--episodes-per-epoch", "5", "--quiet", "--out", out)
+    assert result.exit_code == 0, result.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = run("table", "moderate-sessions", "moderate", "--seeds", "2", "--quiet", "--json")
+    assert table.exit_code == 0, table.stderr
+    rows = json.loads(table.stdout)["rows"]
+    assert {(r["profile"], r["engagement"]) for r in rows} >= {("moderate-sessions", "session"),
+                                                              ("moderate", "high")}
