@@ -147,7 +147,8 @@ def learning_curves(
     colours = {p: PALETTE[i % len(PALETTE)] for i, p in enumerate(profiles)}
     styles = agent_styles(agents)
     present = {lv.engagement for r in results for lv in r.levels}
-    levels = [lv for lv in ENGAGEMENT_LEVELS if lv in present]
+    levels = [lv for lv in (*ENGAGEMENT_LEVELS, "session") if lv in present]  # "session": a
+    # profile with dynamics, whose engagement moves within a session (docs/sessions.md)
     with matplotlib.rc_context(STYLE):
         figure = Figure(figsize=(width, HEADER_INCHES + ROW_HEIGHT_INCHES * len(levels)),
                         layout="constrained")
@@ -183,7 +184,7 @@ def learning_curves(
                     ax.set_title(METRIC_TITLES.get(metric, metric))
                 if row == len(levels) - 1:
                     ax.set_xlabel("epoch")
-            axes[row, 0].set_ylabel(f"{engagement} engagement\n"
+            axes[row, 0].set_ylabel(f"{'sessions' if engagement == 'session' else engagement + ' engagement'}\n"
                                     f"{METRIC_AXIS.get(metrics[0], metrics[0])}")
         handles = [Line2D([], [], color=colours[p], linewidth=2, label=p) for p in profiles]
         handles += [Line2D([], [], color="0.2", linestyle=styles[a], linewidth=CURVE_WIDTH, label=a)
