@@ -184,8 +184,8 @@ def learning_curves(
                     ax.set_title(METRIC_TITLES.get(metric, metric))
                 if row == len(levels) - 1:
                     ax.set_xlabel("epoch")
-            axes[row, 0].set_ylabel(f"{'sessions' if engagement == 'session' else engagement + ' engagement'}\n"
-                                    f"{METRIC_AXIS.get(metrics[0], metrics[0])}")
+            where = "sessions" if engagement == "session" else f"{engagement} engagement"
+            axes[row, 0].set_ylabel(f"{where}\n{METRIC_AXIS.get(metrics[0], metrics[0])}")
         handles = [Line2D([], [], color=colours[p], linewidth=2, label=p) for p in profiles]
         handles += [Line2D([], [], color="0.2", linestyle=styles[a], linewidth=CURVE_WIDTH, label=a)
                     for a in agents]
