@@ -573,3 +573,29 @@ def test_every_registered_learner_loads_and_documents_its_prior_or_step():
         assert "behaviour" in doc and ("update" in doc or "prior" in doc), name
         assert f"| `{name}` |" in LEARNERS_DOC, f"docs/learners.md has no row for {name}"
         assert callable(module.params) and hasattr(module, "Params")
+
+
+def test_discounted_ucb_forgets_at_its_rate_and_bounds_like_ucb1():
+    """By hand, on the paper's one step (every outcome ends the episode): after rewards 1, 3
+    for action 0 and 2 for action 1, with delta 0.5, the counts are (0.5^2 + 1, 0.5) and action
+    0's estimate the discounted mean (0.25 x 1 + 3) / 1.25 = 2.6 of its rewards (its first
+    reward weighted by the two decisions since). Choices follow UCB1's rule on those counts."""
+    from pwdsim.sim.learners import ucb_discounted
+
+    model = compile_model(pwdsim.load_profile("moderate"), "high", Settings())
+    params = ucb_discounted.params(Settings(ucb_discount=0.5), model)
+    assert params.delta == 0.5 and params.width == pytest.approx(3.6)
+    q = np.zeros((model.n_states, model.n_actions))
+    stats = np.zeros((*q.shape, 1))
+    for a, r in ((0, 1.0), (1, 2.0), (0, 3.0)):
+        ucb_discounted.update(q, stats, QUESTION, a, r, 1, True, params)
+    assert stats[QUESTION, 0, 0] == pytest.approx(0.5 * 0.5 + 1.0)
+    assert stats[QUESTION, 1, 0] == pytest.approx(0.5)
+    # step 1: n0 = 1, q0 = 1; step 2: n0 = 0.5, n1 = 1, q1 = 2; step 3: n0 = 1.25, q0 += (3 - 1) / 1.25
+    assert q[QUESTION, 0] == pytest.approx(1.0 + 2.0 / 1.25)
+    assert q[QUESTION, 1] == pytest.approx(2.0)
+    rng = np.random.default_rng(0)
+    assert ucb_discounted.select(q, stats, QUESTION, params, rng) == 2  # untried first
+    stats[QUESTION, :, 0] = 1.0
+    stats[QUESTION, 5, 0] = 0.01  # rarely tried lately: the largest bonus
+    assert ucb_discounted.select(q, stats, QUESTION, params, rng) == 5

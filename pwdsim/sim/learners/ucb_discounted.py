@@ -16,11 +16,11 @@ a bounded memory, so it pays for tracking by never settling.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 from pwdsim.sim.jit import njit
 from pwdsim.sim.learners import ucb1
+from pwdsim.sim.learners.tabular import q_update
 
 #: ``stats[s, a, 0]``: the discounted count of a's tries in s.
 N_STATS = 1
@@ -41,41 +41,17 @@ def params(settings, model=None) -> Params:
     return Params(base.c, base.width, base.gamma, float(settings.ucb_discount))
 
 
-@njit(cache=True, inline="always")
-def select(q, stats, s, params, rng):
-    """The action with the highest discounted upper bound in ``s``. ``q``: (S, A), ``stats``:
-    (S, A, 1) discounted counts."""
-    n_actions = q.shape[1]
-    t = 0.0
-    for a in range(n_actions):
-        if stats[s, a, 0] == 0.0:
-            return a
-        t += stats[s, a, 0]
-    scale = params.width * math.sqrt(params.c * math.log(max(t, 1.0)))
-    best = -math.inf
-    choice = 0
-    for a in range(n_actions):
-        v = q[s, a] + scale / math.sqrt(stats[s, a, 0])
-        if v > best:
-            best = v
-            choice = a
-    return choice
+#: The choice is UCB1's (``pwdsim.sim.learners.ucb1.select``): only the counts it reads differ.
+#: The discounted counts never return to 0 once an action is tried (they fade toward it), and
+#: the action just counted has at least 1, so ``ln t`` stays defined.
+select = ucb1.select
 
 
 @njit(cache=True, inline="always")
 def update(q, stats, s, a, r, s2, done, params):
     """Discount s's counts, count ``a``, and move ``q[s, a]`` to the discounted mean of its
-    targets; returns the change."""
+    targets (``q_update`` with the step ``1 / n[s, a]``); returns the change."""
     for b in range(q.shape[1]):
         stats[s, b, 0] *= params.delta
     stats[s, a, 0] += 1.0
-    target = r
-    if not done:
-        best = q[s2, 0]
-        for b in range(1, q.shape[1]):
-            if q[s2, b] > best:
-                best = q[s2, b]
-        target += params.gamma * best
-    change = (target - q[s, a]) / stats[s, a, 0]
-    q[s, a] += change
-    return change
+    return q_update(q, s, a, r, s2, done, 1.0 / stats[s, a, 0], params.gamma)
