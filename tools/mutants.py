@@ -257,8 +257,8 @@ MUTANTS: list[Mutant] = [
 
     # --- replicas -----------------------------------------------------------------------------
     Mutant("replicas-start-state-zero", REPLICAS,
-           "fixed_start=int(certain[0]) if certain.size else -1,",
-           "fixed_start=int(certain[0]) if certain.size else 0,",
+           "start_cum=cumulative(model.start),\n        fixed_start=int(certain[0]) if certain.size else -1,",
+           "start_cum=cumulative(model.start),\n        fixed_start=int(certain[0]) if certain.size else 0,",
            "a random start distribution replaced by state 0", REPLICA_TESTS),
     Mutant("replicas-chunk-offset", REPLICAS,
            "run_replica(job, replica_generator(job.seed, start + i))",
@@ -269,17 +269,17 @@ MUTANTS: list[Mutant] = [
            "greedy[:, 0].copy()",
            "the final action read from the first epoch", REPLICA_TESTS),
     Mutant("replicas-final-v-mean", REPLICAS,
-           "final_v[i] = run.q[job.report_state].max()",
-           "final_v[i] = run.q[job.report_state].mean()",
+           "final_v[i] = run.q[job.observe[0, job.report_state]].max()",
+           "final_v[i] = run.q[job.observe[0, job.report_state]].mean()",
            "final V the mean of Q, not its maximum", REPLICA_TESTS),
     Mutant("replicas-prior-ignored", REPLICAS,
-           '    if hasattr(learner, "memory"):',
-           "    if False:",
+           '    if hasattr(learner, "memory"):\n        q, stats = learner.memory',
+           "    if False:\n        q, stats = learner.memory",
            "a Bayesian learner starts from zeros, not its prior",
            ("tests/test_learners.py",)),
     Mutant("replicas-terminal-gap-unmasked", REPLICAS,
-           "gap=np.where(model.terminal[:, None], 0.0, best - q_star),",
-           "gap=best - q_star,",
+           "gap=np.where(model.terminal[:, None], 0.0, best - q_star)[None, None],",
+           "gap=(best - q_star)[None, None],",
            "the gap at terminal states not forced to 0", REPLICA_TESTS,
            equivalent="value_iteration sets Q* to 0 at every terminal state, so best - Q* is "
            "already 0 there"),
@@ -330,7 +330,56 @@ MUTANTS: list[Mutant] = [
            "ret += r",
            "the reported return is not discounted", KERNEL_TESTS, timeout=600),
     Mutant("kernel-greedy-of-last-state", KERNEL,
-           "out_greedy[e] = np.argmax(q[report_state])",
-           "out_greedy[e] = np.argmax(q[s])",
+           "out_greedy[e] = np.argmax(q[observe[0, report_state]])",
+           "out_greedy[e] = np.argmax(q[observe[0, s]])",
            "the greedy action read in the episode's last state", KERNEL_TESTS, timeout=600),
+]
+
+SESSION = "pwdsim/sim/session.py"
+ORACLE = "pwdsim/sim/oracle.py"
+BELIEF = "pwdsim/sim/belief.py"
+MEMORYLESS = "pwdsim/sim/memoryless.py"
+DYNAMICS = "pwdsim/profiles/sessions.py"
+SESSION_TESTS = ("tests/test_sessions.py",)
+HIDDEN_TESTS = ("tests/test_hidden.py",)
+
+MUTANTS += [
+    # --- sessions: the compiled model, its exact references, the dynamics rules --------------
+    Mutant("session-next-level-ignores-difficulty", SESSION,
+           "next_level[e, a, outcome] = getattr(rows, key).after(difficulty).vector(levels)",
+           "next_level[e, a, outcome] = getattr(rows, key).after(\"easy\").vector(levels)",
+           "the next engagement read as if every question were easy", SESSION_TESTS),
+    Mutant("session-progression-off-by-one", SESSION,
+           "return [(1 - k / n) * own + (k / n) * theirs for k in range(n)] + [theirs]",
+           "return [(1 - k / n) * own + (k / n) * theirs for k in range(1, n + 1)] + [theirs]",
+           "the decline starts one session late", SESSION_TESTS),
+    Mutant("oracle-one-turn-short", ORACLE,
+           "    for t in range(turns - 1, -1, -1):\n        q[t] = expected_reward",
+           "    for t in range(turns - 2, -1, -1):\n        q[t] = expected_reward",
+           "backward induction skips the last turn", SESSION_TESTS),
+    Mutant("oracle-myopic-highest-tie", ORACLE,
+           "return np.argmax(values >= best - TIE_TOLERANCE, axis=-1)",
+           "return values.shape[-1] - 1 - np.argmax((values >= best - TIE_TOLERANCE)[..., ::-1], axis=-1)",
+           "ties go to the highest action index", SESSION_TESTS + HIDDEN_TESTS),
+    Mutant("dynamics-unreached-level-allowed", DYNAMICS,
+           "                    if p > 0 and target not in have:",
+           "                    if False:",
+           "a row may lead to a level without responses", SESSION_TESTS),
+    # --- hidden engagement: the belief, the certified bounds, the memoryless enumeration -----
+    Mutant("belief-update-unnormalised", BELIEF,
+           "    return (joint / p if p > 0 else belief), p",
+           "    return joint, p",
+           "the belief is not renormalised after an outcome", HIDDEN_TESTS),
+    Mutant("belief-upper-skips-interpolation-weights", BELIEF,
+           "        weights[:, 0] = 1.0 - (d[:, 0] if self.n > 1 else 0.0)",
+           "        weights[:, 0] = 1.0",
+           "the Freudenthal weights no longer sum to 1", HIDDEN_TESTS),
+    Mutant("belief-lower-greedy-over-first-outcome", BELIEF,
+           "        best = np.einsum(\"aoie,pe->paoi\", g, points).argmax(axis=3)  # (P, A, O)",
+           "        best = np.zeros(np.einsum(\"aoie,pe->paoi\", g, points).shape[:3], dtype=np.int64)",
+           "the lower bound's plans ignore what follows each outcome", HIDDEN_TESTS),
+    Mutant("memoryless-skips-last-block", MEMORYLESS,
+           "    for start in range(0, total, BLOCK):",
+           "    for start in range(0, total - BLOCK, BLOCK):",
+           "the enumeration misses its last block of policies", HIDDEN_TESTS),
 ]
