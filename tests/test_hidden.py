@@ -228,3 +228,34 @@ def _parse_transitions(text: str, n_s: int, n_a: int) -> np.ndarray:
             i += n_s
         i += 1
     return out
+
+
+@pytest.mark.parametrize("name", ["mci-sessions", "moderate-sessions"])
+def test_the_belief_robot_earns_the_solvers_value(name):
+    """The robot that filters exactly and plays the solution's policy earns, on average over
+    4,000 simulated sessions, the solver's value: within 3.29 standard errors (a false alarm
+    once in 1,000), a check of the filter, the policy and the solver at once."""
+    from pwdsim.sim.belief import BeliefRobot, simulate_robot
+
+    session, _ = session_references(pwdsim.load_profile(name), pwdsim.Settings())
+    pomdp = from_session(session)
+    solution = solve_pomdp(pomdp)
+    returns = simulate_robot(session, BeliefRobot(pomdp, solution), 4000, 0)
+    se = returns.std(ddof=1) / np.sqrt(len(returns))
+    assert abs(returns.mean() - solution.lower) < 3.29 * se
+
+
+def test_session_shows_the_belief_robots_belief_turn_by_turn(run):
+    result = run("session", "moderate-sessions", "--policy", "belief", "--seed", "1", "--json")
+    assert result.exit_code == 0, result.stderr
+    turns = json.loads(result.stdout)["turns"]
+    session, _ = session_references(pwdsim.load_profile("moderate-sessions"), pwdsim.Settings())
+    pomdp = from_session(session)
+    belief = pomdp.start
+    for turn in turns:
+        assert turn["belief"] == pytest.approx(belief.tolist(), abs=1e-12)
+        a = session.actions.index((turn["rate"], turn["difficulty"]))
+        outcome = {None: 0, "relevant": 1, "irrelevant": 2, "none": 3}[turn["response"]]
+        belief, _ = update(pomdp, belief, a, outcome)
+    table = run("session", "moderate-sessions", "--policy", "belief", "--seed", "1")
+    assert "belief" in table.stdout and ".50 .30 .20" in table.stdout

@@ -114,12 +114,19 @@ def play_table(shown: Any) -> Group:
     """One session, a row per turn; engagement is what the robot does not see."""
     table = Table(title=f"{shown.profile}: one session played by {shown.policy} (seed "
                   f"{shown.seed})", title_justify="left")
-    for column, justify in (("turn", "right"), ("engagement", "left"), ("robot", "left"),
-                            ("response", "left"), ("reward", "right"), ("then", "left")):
+    beliefs = shown.turns and shown.turns[0].belief is not None
+    columns = [("turn", "right"), ("engagement", "left"), ("robot", "left"),
+               ("response", "left"), ("reward", "right"), ("then", "left")]
+    if beliefs:
+        columns.insert(2, ("belief", "left"))
+    for column, justify in columns:
         table.add_column(column, justify=justify, no_wrap=True)
     for t in shown.turns:
-        table.add_row(str(t.turn), t.engagement, label((t.rate, t.difficulty)),
-                      RESPONSE_WORDS[t.outcome], f"{t.reward:+.1f}", t.engagement_after)
+        cells = [str(t.turn), t.engagement, label((t.rate, t.difficulty)),
+                 RESPONSE_WORDS[t.outcome], f"{t.reward:+.1f}", t.engagement_after]
+        if beliefs:
+            cells.insert(2, " ".join(f"{p:.2f}".lstrip("0") for p in t.belief))
+        table.add_row(*cells)
     summary = Text(f"'robot' is the rate and difficulty chosen, 'not asked' a turn its rate did "
                    f"not follow up; a learner does not see the engagement (the oracle and the "
                    f"myopic robot do).\nthis session's "
@@ -144,5 +151,7 @@ def play_json(shown: Any) -> dict[str, Any]:
         "turns": [{"turn": t.turn, "engagement": t.engagement, "rate": t.rate,
                    "difficulty": t.difficulty, "followed_up": t.followed_up,
                    "response": words[t.outcome], "reward": t.reward,
-                   "engagement_after": t.engagement_after} for t in shown.turns],
+                   "engagement_after": t.engagement_after,
+                   **({} if t.belief is None else {"belief": list(t.belief)})}
+                  for t in shown.turns],
     }

@@ -309,3 +309,37 @@ def cassandra_text(session, number: int = 0) -> str:
                 if p[s, a, s2] > 0:
                     lines.append(f"R: {action} : {name} : {name2} : * {float(r[s, a, s2])!r}")
     return "\n".join(lines) + "\n"
+
+
+class BeliefRobot:
+    """A robot that does not see engagement: it keeps the exact belief (Bayes' rule after
+    each outcome) and plays the certified solution's policy on it (``BeliefSolution.action``).
+    Its expected session return is the solution's ``lower`` bound."""
+
+    def __init__(self, pomdp: Pomdp, solution: BeliefSolution) -> None:
+        self.pomdp, self.solution = pomdp, solution
+        self.reset()
+
+    def reset(self) -> None:
+        """A new session: the start belief, turn 0."""
+        self.belief = self.pomdp.start.copy()
+        self.turn = 0
+
+    def act(self, turn: int) -> int:
+        """The action at ``turn`` (0-based) from the current belief."""
+        self.turn = turn
+        return self.solution.action(turn, self.belief)
+
+    def observe(self, action: int, outcome: int) -> None:
+        """Update the belief on ``outcome`` (an index of ``pomdp.observations``)."""
+        self.belief, _ = update(self.pomdp, self.belief, action, outcome)
+
+
+def simulate_robot(session, robot: BeliefRobot, n: int, seed: int) -> np.ndarray:
+    """The returns (n,) of ``n`` sessions played by ``robot``, session k on replica k's
+    generator of ``seed`` (``pwdsim.sim.seeding``)."""
+    from pwdsim.sim.play import play
+    from pwdsim.sim.seeding import replica_generator
+
+    return np.array([sum(t.reward for t in play(session, None, replica_generator(seed, k),
+                                                robot=robot)) for k in range(n)])

@@ -35,25 +35,34 @@ class Turn:
     outcome: str
     reward: float
     engagement_after: str
+    belief: tuple[float, ...] | None = None
 
 
 def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
-         number: int = 0) -> list[Turn]:
+         number: int = 0, robot=None) -> list[Turn]:
     """Session ``number`` (0-based: its responses under progression) of ``session`` played
-    by ``act``, drawing the start and every outcome from ``rng``."""
+    by ``act``, drawing the start and every outcome from ``rng``. With ``robot`` (a
+    ``pwdsim.sim.belief.BeliefRobot``) the robot chooses from its belief instead, is told each
+    outcome, and each turn records the belief it chose from."""
+    if robot is not None:
+        robot.reset()
+        act = lambda t, s: robot.act(t)  # noqa: E731  (the robot sees no state)
     k = min(number, session.n_sessions - 1)
     cum = cumulative(session.transition[k])
     start = cumulative(session.start)
     s = int(np.searchsorted(start, rng.random(), side="right"))
     turns = []
     for t in range(session.turns):
+        belief = None if robot is None else tuple(float(x) for x in robot.belief)
         a = int(act(t, s))
         u = rng.random()
         s2 = int(np.searchsorted(cum[s, a], u, side="right"))
         outcome = STATES[s2 % len(STATES)]
         rate, difficulty = session.actions[a]
         turns.append(Turn(t + 1, session.level_of(s), rate, difficulty, outcome != "NF", outcome,
-                          float(session.reward[s, a, s2]), session.level_of(s2)))
+                          float(session.reward[s, a, s2]), session.level_of(s2), belief))
+        if robot is not None:
+            robot.observe(a, s2 % len(STATES) - 1)
         s = s2
     return turns
 
@@ -66,8 +75,8 @@ def constant_policy(session, text: str) -> Callable[[int, int], int]:
         if session.model.action_label(a).replace(" ", "").upper() == wanted:
             return lambda t, s, a=a: a
     choices = ", ".join(session.model.action_label(a) for a in range(session.n_actions))
-    raise SettingsError(f"--policy {text!r} is not oracle, myopic or an action such as [1.0, M] "
-                        f"({choices})")
+    raise SettingsError(f"--policy {text!r} is not oracle, myopic, belief or an action such as "
+                        f"[1.0, M] ({choices})")
 
 
 def reference_policy(session, refs, name: str) -> Callable[[int, int], int]:
@@ -122,7 +131,7 @@ class ShownSession:
 
 def play_session(profile, settings, policy: str | None = None) -> ShownSession:
     """Session 0 of ``profile`` (which must have dynamics) played by ``policy`` (``oracle``,
-    ``myopic``, an action such as ``[1.0, M]``) or, when None, by ``settings.agent`` acting
+    ``myopic``, ``belief``, an action such as ``[1.0, M]``) or, when None, by ``settings.agent`` acting
     greedily after ``settings.epochs`` epochs of training (replica 0 of ``pwdsim train``).
     The session's draws come from ``play_generator(settings.seed)``."""
     from pwdsim.sim.oracle import greedy_value, policy_values, session_references
@@ -133,6 +142,16 @@ def play_session(profile, settings, policy: str | None = None) -> ShownSession:
                             "paper's single exchange; `pwdsim session` needs a profile with "
                             "sessions (docs/sessions.md)")
     session, refs = session_references(profile, settings, settings.observe)
+    robot = None
+    if policy == "belief":
+        from pwdsim.sim.belief import BeliefRobot, from_session, solve_pomdp
+
+        pomdp = from_session(session)
+        solution = solve_pomdp(pomdp)
+        robot = BeliefRobot(pomdp, solution)
+        turns = play(session, None, play_generator(settings.seed), robot=robot)
+        name = "belief (the best plan on its belief; engagement hidden)"
+        return ShownSession(profile.name, name, int(settings.seed), turns, solution.lower)
     if policy is None:
         q = trained_q(make_job(session, settings), settings.seed)
         act = greedy_policy(session, q)
