@@ -733,7 +733,8 @@ def session(
     agent: AgentOption = None,
     policy: Annotated[Optional[str], typer.Option(
         "--policy", metavar="POLICY", help="oracle (the best plan, seeing engagement), myopic "
-        "(the one-step optimum each turn), or an action such as '[1.0, M]' at every turn. "
+        "(the one-step optimum each turn), belief (the best plan on a belief, engagement "
+        "hidden; the belief is shown), or an action such as '[1.0, M]' at every turn. "
         "Default: the trained --agent.", show_default=False)] = None,
     seed: SeedOption = None,
     trained_for: Annotated[Optional[int], typer.Option(

@@ -438,7 +438,7 @@ def test_session_command_is_reproducible_and_refuses_a_one_step_profile(run):
     bad = run("session", "moderate", "--policy", "oracle")
     assert bad.exit_code == 1 and "no dynamics" in bad.stderr
     bad = run("session", "moderate-sessions", "--policy", "[2.0, M]")
-    assert bad.exit_code == 1 and "is not oracle, myopic or an action" in bad.stderr
+    assert bad.exit_code == 1 and "is not oracle, myopic, belief or an action" in bad.stderr
 
 
 def test_train_and_rerun_a_session_profile(run, tmp_path):
@@ -510,3 +510,14 @@ def test_plot_and_table_run_a_session_profile(run, tmp_path):
     rows = json.loads(table.stdout)["rows"]
     assert {(r["profile"], r["engagement"]) for r in rows} >= {("moderate-sessions", "session"),
                                                               ("moderate", "high")}
+
+
+def test_ties_go_to_the_lowest_action_index():
+    """The myopic robot and the oracle take the lowest action index among exact ties (within
+    the solver's tolerance), as the paper's one-step solve does."""
+    from pwdsim.sim.oracle import TIE_TOLERANCE, first_best
+
+    assert first_best(np.array([1.0, 3.0, 3.0, 2.0])) == 1
+    assert first_best(np.array([3.0 - TIE_TOLERANCE / 2, 3.0])) == 0
+    assert first_best(np.array([3.0 - 10 * TIE_TOLERANCE, 3.0])) == 1
+    assert first_best(np.array([[0.0, 5.0, 5.0], [2.0, 2.0, 1.0]])).tolist() == [1, 0]
