@@ -3,17 +3,16 @@ and the model's export, each checked against an independent computation."""
 
 from __future__ import annotations
 
-import itertools
 import json
 
 import numpy as np
 import pytest
+from test_sessions import TWO_LEVELS
 
 import pwdsim
 from pwdsim.sim.belief import (
     FreudenthalBound,
     Pomdp,
-    cassandra_text,
     from_session,
     simplex_grid,
     solve_pomdp,
@@ -21,7 +20,6 @@ from pwdsim.sim.belief import (
 )
 from pwdsim.sim.memoryless import best_memoryless, policy_value
 from pwdsim.sim.oracle import session_references
-from test_sessions import TWO_LEVELS
 
 
 def exhaustive_value(pomdp: Pomdp, belief: np.ndarray, turns: int) -> float:
@@ -235,7 +233,8 @@ def test_the_belief_robot_earns_the_solvers_value(name):
     """The robot that filters exactly and plays the solution's policy earns, on average over
     4,000 simulated sessions, the solver's value: within 3.29 standard errors (a false alarm
     once in 1,000), a check of the filter, the policy and the solver at once."""
-    from pwdsim.sim.belief import BeliefRobot, simulate_robot
+    from pwdsim.sim.belief import BeliefRobot
+    from pwdsim.sim.play import simulate_robot
 
     session, _ = session_references(pwdsim.load_profile(name), pwdsim.Settings())
     pomdp = from_session(session)

@@ -16,8 +16,18 @@ import pytest
 from conftest import ROOT
 
 import pwdsim
-from pwdsim.sim.mdp import IRRELEVANT, NO_FOLLOW_UP, NO_RESPONSE, QUESTION, RELEVANT, STATES
-from pwdsim.sim.oracle import greedy_value, policy_values, references, session_references
+from pwdsim.sim.mdp import (
+    NO_FOLLOW_UP,
+    NO_RESPONSE,
+    QUESTION,
+    RELEVANT,
+)
+from pwdsim.sim.oracle import (
+    greedy_value,
+    policy_values,
+    references,
+    session_references,
+)
 from pwdsim.sim.replicas import make_job, run_chunk, run_replica
 from pwdsim.sim.seeding import replica_generator
 from pwdsim.sim.session import compile_session, state_index
@@ -178,7 +188,7 @@ def test_the_session_model_is_a_distribution_per_row_and_matches_the_profile(wri
     p = session.transition[0]
     assert np.allclose(p.sum(axis=2), 1.0, atol=1e-12)
     a = session.actions.index((0.7, "moderate"))
-    high, low = state_index(0, QUESTION), None
+    high = state_index(0, QUESTION)
     # From high, [0.7, M]: relevant with 0.7 * 0.6, then high 0.8 / low 0.2.
     assert p[high, a, state_index(0, RELEVANT)] == pytest.approx(0.7 * 0.6 * 0.8)
     assert p[high, a, state_index(1, RELEVANT)] == pytest.approx(0.7 * 0.6 * 0.2)

@@ -266,7 +266,7 @@ def test_structured_choices_are_those_of_drawing_every_difficulty():
     q, memory = _with_posteriors(job, alphas)
     chosen = _choices(thompson_structured, job, q, memory, seed=7)
     rng = np.random.default_rng(8)
-    theta = np.empty((N_DRAWS, 3, 3))
+    theta = np.zeros((N_DRAWS, 3, 3))  # rows 1-2 are overwritten below; zeros, not garbage
     theta[:, 0] = rng.dirichlet(alphas[0], N_DRAWS)
     values = _values(theta, model)
     rewards = np.stack([VALUES, np.full(3, 0.5), -0.2 * VALUES], axis=1)

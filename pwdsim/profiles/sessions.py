@@ -89,7 +89,8 @@ def _progression_rules(profile: Any, positions: Positions, file: str, folder: Pa
                                    "level(s) this profile has; both need the same levels"))
     if COGNITION_LEVELS.index(target.cognition) < COGNITION_LEVELS.index(profile.cognition):
         problems.append(Diagnostic(file, line, col, "warning", dotted(path),
-                                   f"{target.name!r} has higher cognition ({target.cognition}) than "
+                                   f"{target.name!r} has higher cognition "
+                                   f"({target.cognition}) than "
                                    f"this profile ({profile.cognition}): this describes an "
                                    "improvement, not a decline"))
     return problems

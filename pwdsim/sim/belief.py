@@ -333,13 +333,3 @@ class BeliefRobot:
     def observe(self, action: int, outcome: int) -> None:
         """Update the belief on ``outcome`` (an index of ``pomdp.observations``)."""
         self.belief, _ = update(self.pomdp, self.belief, action, outcome)
-
-
-def simulate_robot(session, robot: BeliefRobot, n: int, seed: int) -> np.ndarray:
-    """The returns (n,) of ``n`` sessions played by ``robot``, session k on replica k's
-    generator of ``seed`` (``pwdsim.sim.seeding``)."""
-    from pwdsim.sim.play import play
-    from pwdsim.sim.seeding import replica_generator
-
-    return np.array([sum(t.reward for t in play(session, None, replica_generator(seed, k),
-                                                robot=robot)) for k in range(n)])

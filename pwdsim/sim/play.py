@@ -131,8 +131,8 @@ class ShownSession:
 
 def play_session(profile, settings, policy: str | None = None) -> ShownSession:
     """Session 0 of ``profile`` (which must have dynamics) played by ``policy`` (``oracle``,
-    ``myopic``, ``belief``, an action such as ``[1.0, M]``) or, when None, by ``settings.agent`` acting
-    greedily after ``settings.epochs`` epochs of training (replica 0 of ``pwdsim train``).
+    ``myopic``, ``belief``, an action such as ``[1.0, M]``) or, when None, by
+    ``settings.agent`` acting greedily after ``settings.epochs`` epochs of training (replica 0 of ``pwdsim train``).
     The session's draws come from ``play_generator(settings.seed)``."""
     from pwdsim.sim.oracle import greedy_value, policy_values, session_references
     from pwdsim.sim.replicas import make_job
@@ -166,3 +166,10 @@ def play_session(profile, settings, policy: str | None = None) -> ShownSession:
             session.transition[0], session.reward, session.turns, session.gamma, table)[0])
     turns = play(session, act, play_generator(settings.seed))
     return ShownSession(profile.name, name, int(settings.seed), turns, expected)
+
+
+def simulate_robot(session, robot, n: int, seed: int) -> np.ndarray:
+    """The returns (n,) of ``n`` sessions played by ``robot`` (a ``BeliefRobot``), session k
+    on replica k's generator of ``seed`` (``pwdsim.sim.seeding``)."""
+    return np.array([sum(t.reward for t in play(session, None, replica_generator(seed, k),
+                                                robot=robot)) for k in range(n)])
