@@ -18,6 +18,7 @@ person as they decline.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,8 +97,10 @@ class SessionReferences:
         return int(first_best(self.constant_values))
 
 
+@functools.lru_cache(maxsize=2)
 def references(session: SessionModel) -> SessionReferences:
-    """Every exact reference of ``session``."""
+    """Every exact reference of ``session`` (kept for the last two sessions models, by
+    identity: a run asks for them for its solution and again for its job)."""
     n_e, n_o = len(session.levels), len(STATES)
     t_, gamma = session.turns, session.gamma
     start = session.start
