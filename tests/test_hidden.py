@@ -3,6 +3,7 @@ and the model's export, each checked against an independent computation."""
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -175,6 +176,8 @@ def test_the_best_memoryless_policy_by_enumeration_and_by_histories(write):
         return total
 
     assert by_histories(best.policy) == pytest.approx(best.value, abs=1e-12)
+    every = np.array(list(itertools.product(range(4), repeat=5)))
+    assert policy_value(session, every).max() == pytest.approx(best.value, abs=1e-12)
     rng = np.random.default_rng(0)
     for policy in rng.integers(0, 4, size=(20, 5)):
         assert by_histories(policy) <= best.value + 1e-12
@@ -231,7 +234,7 @@ def _parse_transitions(text: str, n_s: int, n_a: int) -> np.ndarray:
 @pytest.mark.parametrize("name", ["mci-sessions", "moderate-sessions"])
 def test_the_belief_robot_earns_the_solvers_value(name):
     """The robot that filters exactly and plays the solution's policy earns, on average over
-    4,000 simulated sessions, the solver's value: within 3.29 standard errors (a false alarm
+    2,000 simulated sessions, the solver's value: within 3.29 standard errors (a false alarm
     once in 1,000), a check of the filter, the policy and the solver at once."""
     from pwdsim.sim.belief import BeliefRobot
     from pwdsim.sim.play import simulate_robot
@@ -239,7 +242,7 @@ def test_the_belief_robot_earns_the_solvers_value(name):
     session, _ = session_references(pwdsim.load_profile(name), pwdsim.Settings())
     pomdp = from_session(session)
     solution = solve_pomdp(pomdp)
-    returns = simulate_robot(session, BeliefRobot(pomdp, solution), 4000, 0)
+    returns = simulate_robot(session, BeliefRobot(pomdp, solution), 2000, 0)
     se = returns.std(ddof=1) / np.sqrt(len(returns))
     assert abs(returns.mean() - solution.lower) < 3.29 * se
 

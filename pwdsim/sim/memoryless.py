@@ -34,29 +34,49 @@ def policy_value(session, policy: np.ndarray, number: int = 0) -> np.ndarray:
     k = min(number, session.n_sessions - 1)
     p = session.transition[k]
     er = (p * session.reward).sum(axis=2)  # (S, A)
-    outcome = np.arange(session.n_states) % len(STATES)
-    actions = policy[:, outcome]  # (B, S)
-    rows = np.arange(session.n_states)[None, :]
-    step = p[rows, actions]  # (B, S, S)
-    reward = er[rows, actions]  # (B, S)
-    v = np.zeros_like(reward)
-    for _ in range(session.turns):
-        v = reward + session.gamma * np.einsum("bst,bt->bs", step, v)
-    return v @ session.start
+    return _values_from(session, p, er, policy, session.turns) @ session.start
 
 
 def best_memoryless(session, number: int = 0) -> MemorylessBest:
-    """The best deterministic memoryless policy of ``session`` by exhaustive enumeration."""
+    """The best deterministic memoryless policy of ``session`` by exhaustive enumeration.
+
+    Q is seen only at a session's first turn, so a policy's value splits: its actions after
+    NF, RR, IR and NR (12^4 continuations) fix the value from the second turn on, and for each
+    the best first question is chosen exactly over the 12 actions. That values all 12^5
+    policies with 12^4 backward passes."""
     n_a, n_o = session.n_actions, len(STATES)
-    total = n_a ** n_o
-    best_value, best_index = -np.inf, 0
-    digits = n_a ** np.arange(n_o - 1, -1, -1)
-    for start in range(0, total, BLOCK):
-        index = np.arange(start, min(start + BLOCK, total))
-        policies = (index[:, None] // digits[None, :]) % n_a
-        values = policy_value(session, policies, number)
+    k = min(number, session.n_sessions - 1)
+    p = session.transition[k]
+    er = (p * session.reward).sum(axis=2)  # (S, A)
+    first = np.flatnonzero(session.start > 0)  # the start states, all (level, Q)
+    rest = n_o - 1
+    digits = n_a ** np.arange(rest - 1, -1, -1)
+    best_value, best_policy = -np.inf, None
+    for begin in range(0, n_a**rest, BLOCK):
+        index = np.arange(begin, min(begin + BLOCK, n_a**rest))
+        tails = (index[:, None] // digits[None, :]) % n_a  # (B, 4): after NF, RR, IR, NR
+        policies = np.concatenate([np.zeros((len(index), 1), dtype=np.int64), tails], axis=1)
+        after = _values_from(session, p, er, policies, session.turns - 1)  # (B, S): V_1
+        # The first turn, for each first question a: sum over start states of r + gamma P V_1.
+        firsts = (session.start[first, None] * (
+            er[first][None] + session.gamma * np.einsum("sat,bt->bsa", p[first], after))
+        ).sum(axis=1)  # (B, A)
+        a0 = firsts.argmax(axis=1)
+        values = firsts[np.arange(len(index)), a0]
         i = int(np.argmax(values))
         if values[i] > best_value + 1e-12:
-            best_value, best_index = float(values[i]), int(index[i])
-    policy = (best_index // digits) % n_a
-    return MemorylessBest(policy, best_value, total)
+            best_value = float(values[i])
+            best_policy = np.concatenate([[a0[i]], tails[i]])
+    return MemorylessBest(best_policy.astype(np.int64), best_value, n_a**n_o)
+
+
+def _values_from(session, p, er, policy: np.ndarray, turns: int) -> np.ndarray:
+    """``V`` (B, S) of memoryless policies (B, O) over ``turns`` turns."""
+    outcome = np.arange(session.n_states) % len(STATES)
+    actions = policy[:, outcome]
+    rows = np.arange(session.n_states)[None, :]
+    step, reward = p[rows, actions], er[rows, actions]
+    v = np.zeros_like(reward)
+    for _ in range(turns):
+        v = reward + session.gamma * np.einsum("bst,bt->bs", step, v)
+    return v
