@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 import pytest
-from test_sessions import TWO_LEVELS
+from test_sessions import TWO_LEVELS, history_value
 
 import pwdsim
 from pwdsim.sim.belief import (
@@ -159,21 +159,7 @@ def test_the_best_memoryless_policy_by_enumeration_and_by_histories(write):
     assert best.count == 4**5
 
     def by_histories(policy):
-        p, r = session.transition[0], session.reward
-        total = 0.0
-
-        def walk(s, t, prob, ret):
-            nonlocal total
-            if t == 3:
-                total += prob * ret
-                return
-            a = int(policy[s % 5])
-            for s2 in np.flatnonzero(p[s, a] > 0):
-                walk(int(s2), t + 1, prob * p[s, a, s2], ret + r[s, a, s2])
-
-        for s0 in np.flatnonzero(session.start > 0):
-            walk(int(s0), 0, session.start[s0], 0.0)
-        return total
+        return history_value(session, lambda s: int(policy[s % 5]))
 
     assert by_histories(best.policy) == pytest.approx(best.value, abs=1e-12)
     every = np.array(list(itertools.product(range(4), repeat=5)))

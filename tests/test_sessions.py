@@ -72,6 +72,26 @@ def two_levels(write, turns: int = 2, settings=None):
     return profile, compile_session(profile, settings or pwdsim.Settings())
 
 
+def history_value(session, act) -> float:
+    """A session's expected return under ``act(true state) -> action``, by summing over every
+    sequence of (level, outcome) of its turns with its probability: no backward pass."""
+    p, r = session.transition[0], session.reward
+    total = 0.0
+
+    def walk(s, t, prob, ret):
+        nonlocal total
+        if t == session.turns:
+            total += prob * ret
+            return
+        a = act(s)
+        for s2 in np.flatnonzero(p[s, a] > 0):
+            walk(int(s2), t + 1, prob * p[s, a, s2], ret + r[s, a, s2])
+
+    for s0 in np.flatnonzero(session.start > 0):
+        walk(int(s0), 0, session.start[s0], 0.0)
+    return total
+
+
 # ---- the format -----------------------------------------------------------------------------
 
 
@@ -280,20 +300,7 @@ def test_the_myopic_value_by_enumerating_histories(write):
     settings = pwdsim.Settings()
     profile, session = two_levels(write, turns=3, settings=settings)
     refs = references(session)
-    p, r = session.transition[0], session.reward
-    total = 0.0
-
-    def walk(s, t, prob, ret):
-        nonlocal total
-        if t == 3:
-            total += prob * ret
-            return
-        a = int(refs.myopic_policy[s // 5])
-        for s2 in np.flatnonzero(p[s, a] > 0):
-            walk(int(s2), t + 1, prob * p[s, a, s2], ret + r[s, a, s2])
-
-    for s0 in np.flatnonzero(session.start > 0):
-        walk(int(s0), 0, session.start[s0], 0.0)
+    total = history_value(session, lambda s: int(refs.myopic_policy[s // 5]))
     assert refs.myopic_value == pytest.approx(total, abs=1e-12)
     levels = ("high", "low")
     for e, lvl in enumerate(levels):
