@@ -44,6 +44,7 @@ from pwdsim.sim.mdp import (
     action_pairs,
     check_model,
 )
+from pwdsim.vocab import DIFFICULTIES
 
 #: The observations a session learner may be given.
 OBSERVATIONS = ("outcome", "engagement")
@@ -164,18 +165,20 @@ def compile_session(profile, settings, *, observation: str = "outcome",
         for a, (_, difficulty) in enumerate(actions):
             for outcome, key in OUTCOME_ROWS.items():
                 next_level[e, a, outcome] = getattr(rows, key).after(difficulty).vector(levels)
-    tables = response_tables(profile, target)
-    transition = np.zeros((len(tables), n_s, n_a, n_s))
-    for k, table in enumerate(tables):
-        for e in range(n_e):
-            for a, (rate, difficulty) in enumerate(actions):
-                d = ("easy", "moderate", "difficult").index(difficulty)
-                outcome_p = {NO_FOLLOW_UP: 1.0 - rate, RELEVANT: rate * table[e, d, 0],
-                             IRRELEVANT: rate * table[e, d, 1], NO_RESPONSE: rate * table[e, d, 2]}
-                for outcome, p in outcome_p.items():
-                    for e2 in range(n_e):
-                        transition[k, e * n_o:(e + 1) * n_o, a, state_index(e2, outcome)] += (
-                            p * next_level[e, a, outcome, e2])
+    tables = np.array(response_tables(profile, target))  # (K, E, 3, 3)
+    rates = np.array([rate for rate, _ in actions])
+    asked = np.array([DIFFICULTIES.index(d) for _, d in actions])
+    # outcome[k, e, a, o]: P(outcome o | level e, action a) in session k, o in NF, RR, IR, NR.
+    outcome = np.empty((len(tables), n_e, n_a, n_o - 1))
+    outcome[..., 0] = 1.0 - rates
+    outcome[..., 1:] = rates[None, None, :, None] * tables[:, :, asked, :]
+    # joint[k, e, a, e2, o]: the next true state (e2, o); the last outcome does not matter, so
+    # every row of level e is the same.
+    joint = np.zeros((len(tables), n_e, n_a, n_e, n_o))
+    joint[..., 1:] = (outcome[..., None] * next_level[None, :, :, 1:, :]).transpose(0, 1, 2, 4, 3)
+    transition = np.ascontiguousarray(np.broadcast_to(
+        joint.reshape(len(tables), n_e, 1, n_a, n_s), (len(tables), n_e, n_o, n_a, n_s)
+    ).reshape(len(tables), n_s, n_a, n_s))
     reward = np.zeros((n_s, n_a, n_s))
     for s2 in range(n_s):
         reward[:, :, s2] = outcome_reward[None, :, s2 % n_o]
