@@ -10,15 +10,16 @@ Description
     problem does, in the tests).
 Bounds
     ``solve_pomdp`` returns a certified interval for the optimal value at the start belief,
-    both ends exact computations over a fixed set of belief points (a grid of the simplex with
-    its corners, plus the start belief and the beliefs it reaches in the first turns):
-    - the **lower bound** is point-based value iteration (Pineau, Gordon and Thrun 2003): each
-      backup at a point builds an alpha-vector that is the value of an actual conditional plan
-      (an action, then for each outcome a plan of the next turn), so its value at the start is
-      the value of a policy the robot can play, and no more than the optimum;
-    - the **upper bound** is the sawtooth bound (Hauskrecht 2000): values at the points are
-      backed up from the sawtooth interpolation of the next turn's values, which by convexity
-      of the optimal value is never below it; so by induction every value is an upper bound.
+    both ends exact computations, not simulations:
+    - the **lower bound** is point-based value iteration (Pineau, Gordon and Thrun 2003) over a
+      grid of the simplex and the beliefs the start reaches in the first turns: each backup at
+      a point builds an alpha-vector that is the value of an actual conditional plan (an
+      action, then for each outcome a plan of the next turn), so its value at the start is the
+      value of a policy the robot can play, and no more than the optimum;
+    - the **upper bound** (``FreudenthalBound``) backs up values at the points of the
+      Freudenthal triangulation of the simplex (Lovejoy 1991) from the linear interpolation of
+      the next turn's values; the optimal value is convex, so interpolation is never below it,
+      and by induction every value is an upper bound.
     The gap at the start belief is what is left unknown; finer grids shrink it.
 Belief update
     ``b'(e') = sum_e b(e) kernel[e, a, o, e'] / P(o | b, a)``: an exact Bayes filter.
@@ -34,9 +35,6 @@ from pwdsim.sim.mdp import STATES
 
 #: The outcomes a robot sees after a turn, in ``pwdsim.sim.mdp.STATES`` order.
 OUTCOMES = STATES[1:]
-
-#: Points of the sawtooth interpolation handled per block (bounds the memory of a backup).
-BLOCK = 4096
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,10 +146,6 @@ class BeliefSolution:
         """The action the lower bound's policy takes at ``turn`` (0-based) in ``belief``."""
         values = self.alphas[turn] @ belief
         return int(self.alpha_actions[turn][int(np.argmax(values))])
-
-    def value(self, turn: int, belief: np.ndarray) -> float:
-        """The lower bound's value at ``turn`` in ``belief``."""
-        return float((self.alphas[turn] @ belief).max())
 
 
 def solve_pomdp(pomdp: Pomdp, resolution: int = 12, reach_depth: int = 2,

@@ -33,7 +33,8 @@ class Job:
 
     ``cum`` (K, S, A, S) cumulative transitions; ``reward`` (S, A, S); ``terminal`` (S,)
     bool; ``start`` (S,) and ``start_cum`` (S,); ``fixed_start`` the certain start state or
-    -1; ``observe`` (T, S) what the learner sees of each state at each step; ``params`` the
+    -1; ``observe`` (T', S) what the learner sees of each state at step t (row ``min(t, T' - 1)``;
+    T' = 1 and the identity for a model whose learner sees the state); ``params`` the
     learner's hyperparameters; ``seed`` the root seed; ``gap`` (K, T, S, A) or (1, 1, S, A)
     ``V*(s) - Q*(s, a)`` of the exact solution; ``optimal`` (A,) bool, the exactly optimal
     actions in ``report_state``; ``q0`` (O, A) and ``stats0`` (O, A, k) the learner's memory
