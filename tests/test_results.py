@@ -391,7 +391,7 @@ def test_rerun_sees_one_altered_number(run, tmp_path):
     [
         (lambda text: text[: len(text) // 2], "run.json:"),
         (lambda text: text.replace('"alpha": 0.03', '"alpha": "fast"'), "settings.alpha"),
-        (lambda text: text.replace('"format_version": 2', '"format_version": 7'), "format_version"),
+        (lambda text: text.replace('"format_version": 3', '"format_version": 7'), "format_version"),
         (lambda text: text.replace('"replica k: [k]"', '"replica k: [k + 1]"'), "seed.spawn_keys"),
         (lambda text: text.replace('"spawn_keys": "replica k: [k]"', '"spawn_keys": [[0], [1]]'),
          "seed.spawn_keys"),
@@ -416,7 +416,8 @@ def test_a_damaged_or_hand_edited_record_is_a_clear_error(run, tmp_path, edit, f
 
 
 def _as_version_1(record: dict, keys: list[list[int]] | None = None) -> dict:
-    """``record`` (version 2) as version 1 wrote it: every replica's spawn key listed."""
+    """``record`` (version 3, without a target) as version 1 wrote it: every replica's spawn
+    key listed."""
     seed = record["seed"]
     listed = [[k] for k in range(seed["replicas"])] if keys is None else keys
     return {**record, "format_version": 1, "seed": {"entropy": seed["entropy"], "spawn_keys": listed}}
@@ -439,12 +440,12 @@ def test_a_version_1_record_with_its_list_of_spawn_keys_still_reruns(run, tmp_pa
 def test_a_record_stays_small_at_100_000_replicas(tiny_run):
     from dataclasses import replace
 
-    from pwdsim.results.record import RunRecordV2, run_record
+    from pwdsim.results.record import RunRecordV3, run_record
 
     def size(seeds: int) -> int:
         settings = tiny_run.settings.model_copy(update={"seeds": seeds})
         document = run_record(replace(tiny_run, settings=settings), {})
-        RunRecordV2.model_validate(document)  # what read_record accepts
+        RunRecordV3.model_validate(document)  # what read_record accepts
         return len(json.dumps(document, indent=2))
 
     assert tiny_run.settings.seeds == 3

@@ -469,6 +469,48 @@ def test_train_and_rerun_a_session_profile(run, tmp_path):
     assert bad.exit_code == 1 and "without --engagement" in bad.stderr
 
 
+def test_a_declining_profile_reruns_from_its_record_alone(run, tmp_path, monkeypatch):
+    """The target a profile declines toward is found beside the profile (not in the working
+    folder), recorded with it, and replayed from the record: editing or deleting its file
+    afterwards changes nothing; a version-2 record (no target) reads the file again."""
+    folder = tmp_path / "people"
+    folder.mkdir()
+    text = (ROOT / "users" / "sessions" / "moderate-declining.yaml").read_text(encoding="utf-8")
+    (folder / "declining.yaml").write_text(text.replace("toward: severe ", "toward: later.yaml"),
+                                           encoding="utf-8")
+    (folder / "later.yaml").write_text((ROOT / "users" / "severe.yaml").read_text(encoding="utf-8"),
+                                       encoding="utf-8")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    out = tmp_path / "run"
+    result = run("train", folder / "declining.yaml", "--seeds", "2", "--epochs", "3",
+                 "--episodes-per-epoch", "40", "--quiet", "--out", out)
+    assert result.exit_code == 0, result.stderr
+    record = json.loads((out / "run.json").read_text())
+    target = record["profiles"][0]["target"]
+    assert target["spec"] == "later.yaml" and target["name"] == "severe"
+    assert target["path"] == str((folder / "later.yaml").resolve())
+    later = folder / "later.yaml"
+    edited = later.read_text().replace("relevant: 0.04, irrelevant: 0.08, none: 0.88",
+                                       "relevant: 0.4, irrelevant: 0.08, none: 0.52")
+    assert edited != later.read_text()
+    later.write_text(edited)
+    assert run("rerun", out, "--quiet").exit_code == 0
+    version_3 = (out / "run.json").read_text()
+    del record["profiles"][0]["target"]
+    record["format_version"] = 2
+    (out / "run.json").write_text(json.dumps(record, indent=2))
+    changed = run("rerun", out, "--quiet")  # version 2 reads the edited file: other numbers
+    assert changed.exit_code == 1 and "identical: all" not in changed.stdout
+    later.unlink()
+    gone = run("rerun", out, "--quiet")
+    assert gone.exit_code == 1 and "later.yaml" in gone.stderr
+    (out / "run.json").write_text(version_3)
+    again = run("rerun", out, "--quiet")
+    assert again.exit_code == 0 and "identical: all" in again.stdout, again.stderr + again.stdout
+
+
 def test_new_with_dynamics_writes_a_commented_section_that_validates(run, tmp_path):
     for base in ("moderate", "moderate-sessions", "unimpaired"):
         out = tmp_path / f"{base}-new.yaml"

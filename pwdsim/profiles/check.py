@@ -29,7 +29,7 @@ are for the commands that simulate: their results could not be told apart.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -83,8 +83,11 @@ class Report:
         return "warning" if self.warnings else "ok"
 
 
-def check_data(data: Any, positions: Positions, file: str, folder: Path | None = None) -> Report:
-    """Check an already-parsed profile document: schema, then rules a and b."""
+def check_data(data: Any, positions: Positions, file: str, folder: Path | None = None,
+               load: Callable[[Any], Any] | None = None) -> Report:
+    """Check an already-parsed profile document: schema, then rules a and b. ``folder``: the
+    file's folder, where a relative progression target is looked up; ``load``: how that target
+    is loaded (``load_profile`` by default; a replay passes the recorded target's)."""
     from pydantic import ValidationError
 
     from pwdsim.profiles.model import Profile
@@ -107,7 +110,8 @@ def check_data(data: Any, positions: Positions, file: str, folder: Path | None =
         return report
     report.diagnostics += _single_profile_rules(report.profile, positions, file)
     report.profile.set_folder(folder)
-    report.diagnostics += dynamics_rules(report.profile, positions, file, folder, load_profile)
+    report.diagnostics += dynamics_rules(report.profile, positions, file, folder,
+                                         load or load_profile)
     return report
 
 

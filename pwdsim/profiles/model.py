@@ -250,6 +250,7 @@ class Profile(_Strict):
         default=None, description="Optional: sessions of several turns with changing engagement "
         "(docs/sessions.md). Without it, every episode is the paper's single exchange.")
     _folder: Path | None = PrivateAttr(default=None)
+    _target: Profile | None = PrivateAttr(default=None)
 
     @property
     def folder(self) -> Path | None:
@@ -267,6 +268,17 @@ class Profile(_Strict):
         """Record the folder of the file this profile was read from (not a field: two equal
         profiles in different folders are equal)."""
         self._folder = folder
+
+    @property
+    def target(self) -> Profile | None:
+        """The profile ``dynamics.progression.toward`` named, as it was loaded when this one was
+        checked (None without a progression, or before it was checked): the one a run uses, so
+        that a run and its record read the target once."""
+        return self._target
+
+    def set_target(self, target: Profile | None) -> None:
+        """Record the loaded target of this profile's progression (not a field)."""
+        self._target = target
 
     @property
     def levels(self) -> tuple[Engagement, ...]:

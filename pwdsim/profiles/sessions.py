@@ -81,6 +81,7 @@ def _progression_rules(profile: Any, positions: Positions, file: str, folder: Pa
         first = exc.lines()[0] if exc.lines() else "it cannot be read"
         return [Diagnostic(file, line, col, "error", dotted(path),
                            f"the profile to decline toward, {toward!r}, is not usable: {first}")]
+    profile.set_target(target)
     problems = []
     missing = [lvl for lvl in profile.levels if lvl not in target.levels]
     if missing:

@@ -30,7 +30,7 @@ RECORD_FILE = "run.json"
 
 #: What ``run.json`` says it is, and the version of its layout written.
 RECORD_FORMAT = "pwdsim-run"
-RECORD_VERSION = 2
+RECORD_VERSION = 3
 
 #: How replica k's generator is seeded, as version 2 records it:
 #: ``SeedSequence(entropy, spawn_key=(k,))`` for k = 0 .. replicas - 1 (``pwdsim.sim.seeding``).
@@ -76,14 +76,21 @@ def run_record(run: Run, file_hashes: dict[str, str]) -> dict[str, Any]:
             "replicas": int(run.settings.seeds),
             "spawn_keys": SPAWN_KEY_RULE,
         },
-        "profiles": [
-            {"spec": s.spec, "name": s.name, "path": s.path, "sha256": s.sha256, "content": s.content}
-            for s in run.sources
-        ],
+        "profiles": [_recorded(s) for s in run.sources],
         "started": utc_text(run.started),
         "finished": utc_text(run.finished),
         "files": dict(sorted(file_hashes.items())),
     }
+
+
+def _recorded(source: ProfileSource) -> dict[str, Any]:
+    """One profile's entry: what was given, where it was, its text and hash; and, for a
+    profile that declines, the same of its target (version 3)."""
+    entry: dict[str, Any] = {"spec": source.spec, "name": source.name, "path": source.path,
+                             "sha256": source.sha256, "content": source.content}
+    if source.target is not None:
+        entry["target"] = _recorded(source.target)
+    return entry
 
 
 # ---- reading a record ------------------------------------------------------------------------
@@ -101,6 +108,9 @@ class RecordedProfile(_Strict):
     path: StrictStr | None = Field(description="The file it was read from, absolute; null if made in Python.")
     sha256: StrictStr = Field(pattern=r"^[0-9a-f]{64}$", description="sha256 of content in UTF-8, hex.")
     content: StrictStr = Field(description="The profile's YAML text.")
+    target: RecordedProfile | None = Field(
+        default=None, description="Version 3: the profile a declining one declines toward "
+        "(`dynamics.progression.toward`), recorded the same way; absent otherwise.")
 
 
 class RecordedSeed(_Strict):
@@ -136,8 +146,17 @@ class RunRecord(_Strict):
     files: dict[StrictStr, StrictStr] = Field(description="sha256 of each file written beside it.")
 
 
+class RunRecordV3(RunRecord):
+    """The layout of ``run.json``, ``RECORD_VERSION`` 3: the spawn keys as a rule, and a
+    declining profile's target recorded with it."""
+
+    format_version: Literal[3] = Field(description="The version of this layout.")
+    seed: RecordedSeed
+
+
 class RunRecordV2(RunRecord):
-    """The layout of ``run.json``, ``RECORD_VERSION`` 2: the spawn keys as a rule."""
+    """Version 2, read but no longer written: as 3, without recorded targets (a declining
+    profile's target was read again from its file)."""
 
     format_version: Literal[2] = Field(description="The version of this layout.")
     seed: RecordedSeed
@@ -151,7 +170,7 @@ class RunRecordV1(RunRecord):
 
 
 #: The layouts read, by ``format_version``.
-LAYOUTS: dict[int, type[RunRecord]] = {1: RunRecordV1, 2: RunRecordV2}
+LAYOUTS: dict[int, type[RunRecord]] = {1: RunRecordV1, 2: RunRecordV2, 3: RunRecordV3}
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,7 +210,7 @@ def read_record(folder: Path) -> Replayable:
                                      f"one this pwdsim reads ({' or '.join(map(str, LAYOUTS))}); "
                                      "the record was edited, or written by a newer pwdsim"])
     try:
-        record = (layout or RunRecordV2).model_validate(data)
+        record = (layout or RunRecordV3).model_validate(data)
     except ValidationError as exc:
         raise ResultsError(problems=_validation_lines(path, exc)) from None
     try:
@@ -203,18 +222,23 @@ def read_record(folder: Path) -> Replayable:
             lines.append(f"{path}: error: settings.{option.replace('-', '_')}: {message}")
         raise ResultsError(problems=lines) from None
     _check_consistent(path, record, settings)
-    sources = []
-    for i, p in enumerate(record.profiles):
-        if text_hash(p.content) != p.sha256:
-            raise ResultsError(problems=[f"{path}: error: profiles[{i}].content does not match "
-                                         "its sha256; the record was edited or damaged"])
-        profile = profile_from_content(p.content, f"{path}[profiles.{i}.content]")
-        if profile.name != p.name:
-            raise ResultsError(problems=[f"{path}: error: profiles[{i}].name is '{p.name[:40]}' "
-                                         f"but its content names '{profile.name}'; the record was "
-                                         "edited"])
-        sources.append(ProfileSource(p.spec, p.path, p.content, p.sha256, profile))
-    return Replayable(record, settings, tuple(sources))
+    sources = tuple(_replayed(path, f"profiles[{i}]", p) for i, p in enumerate(record.profiles))
+    return Replayable(record, settings, sources)
+
+
+def _replayed(path: Path, where: str, p: RecordedProfile) -> ProfileSource:
+    """The source of one recorded profile, rebuilt from its text (its target's too, and used
+    in place of any file), after checking both against their hashes and names."""
+    if text_hash(p.content) != p.sha256:
+        raise ResultsError(problems=[f"{path}: error: {where}.content does not match its sha256; "
+                                     "the record was edited or damaged"])
+    target = None if p.target is None else _replayed(path, f"{where}.target", p.target)
+    profile = profile_from_content(p.content, f"{path}[{where}.content]",
+                                   target=target and target.profile)
+    if profile.name != p.name:
+        raise ResultsError(problems=[f"{path}: error: {where}.name is '{p.name[:40]}' but its "
+                                     f"content names '{profile.name}'; the record was edited"])
+    return ProfileSource(p.spec, p.path, p.content, p.sha256, profile, target)
 
 
 def _validation_lines(path: Path, exc: ValidationError) -> list[str]:

@@ -12,6 +12,7 @@ import hashlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
+from pathlib import Path
 from typing import Any
 
 from pwdsim.errors import ResultsError
@@ -21,13 +22,16 @@ from pwdsim.errors import ResultsError
 class ProfileSource:
     """A profile and the text it was built from: ``spec`` what the user gave (a path or a
     built-in name), ``path`` the file it resolved to (absolute; ``None`` for a profile made in
-    Python), ``content`` its text and ``sha256`` the hash of that text in UTF-8."""
+    Python), ``content`` its text and ``sha256`` the hash of that text in UTF-8. ``target``:
+    for a profile whose cognition declines, the profile it declines toward, recorded the same
+    way, so that a replay needs neither file."""
 
     spec: str
     path: str | None
     content: str
     sha256: str
     profile: Any
+    target: ProfileSource | None = None
 
     @property
     def name(self) -> str:
@@ -39,15 +43,19 @@ def text_hash(text: str) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def profile_from_content(content: str, display: str):
+def profile_from_content(content: str, display: str, folder: Path | None = None,
+                         target: Any = None):
     """The validated ``Profile`` in ``content`` (YAML text); ``ProfileError`` with every
-    diagnostic, named ``display``, when it is invalid."""
+    diagnostic, named ``display``, when it is invalid. ``folder``: where the text's file is (a
+    relative progression target is found there); ``target``: the ``Profile`` a progression
+    declines toward, instead of loading it (a replay's, from its record)."""
     from pwdsim.errors import ProfileError
     from pwdsim.profiles.check import check_data
     from pwdsim.profiles.yamlio import parse_yaml
 
     data, positions = parse_yaml(content, display)
-    report = check_data(data, positions, display)
+    load = None if target is None else (lambda _spec: target)
+    report = check_data(data, positions, display, folder, load)
     if report.errors:
         raise ProfileError(report.errors)
     return report.profile
@@ -67,18 +75,38 @@ def profile_source(spec: Any) -> ProfileSource:
 
     if isinstance(spec, Profile):
         content = yaml.safe_dump(spec.model_dump(mode="json", exclude_none=True), sort_keys=False)
+        target = _target_source(spec, spec.folder)
         return ProfileSource(spec.name, None, content, text_hash(content),
-                             profile_from_content(content, spec.name))
+                             profile_from_content(content, spec.name, spec.folder,
+                                                  target and target.profile), target)
     loaded = load_profile(spec)  # every problem reported as the other commands report it
     path = resolve_profile(spec)
     try:
         content = path.read_bytes().decode("utf-8-sig")
     except (OSError, UnicodeDecodeError):  # it just read; a race with an editor at most
         raise ResultsError(f"{path}: cannot be read again to record it; try again") from None
-    profile = profile_from_content(content, str(spec))
+    target = _target_source(loaded, path.parent)
+    profile = profile_from_content(content, str(spec), path.parent, target and target.profile)
     if profile != loaded:
         raise ResultsError(f"{path} changed while it was read; try again")
-    return ProfileSource(str(spec), str(path.resolve()), content, text_hash(content), profile)
+    return ProfileSource(str(spec), str(path.resolve()), content, text_hash(content), profile,
+                         target)
+
+
+def _target_source(profile: Any, folder: Path | None) -> ProfileSource | None:
+    """The recorded source of the profile ``profile``'s progression declines toward (None
+    without one): a built-in name or a path relative to ``folder``, as the checker finds it."""
+    from pwdsim.profiles.builtin import builtin_profiles
+
+    dynamics = profile.dynamics
+    if dynamics is None or dynamics.progression is None:
+        return None
+    toward = dynamics.progression.toward
+    if toward in builtin_profiles() or folder is None or Path(toward).is_absolute():
+        found = profile_source(toward)
+    else:
+        found = profile_source(str(folder / toward))
+    return ProfileSource(toward, found.path, found.content, found.sha256, found.profile)
 
 
 @dataclass(frozen=True, eq=False)

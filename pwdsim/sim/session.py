@@ -235,6 +235,8 @@ def progression_target(profile):
     dynamics = profile.dynamics
     if dynamics is None or dynamics.progression is None:
         return None
+    if profile.target is not None:
+        return profile.target
     return load_target(dynamics.progression.toward, profile.folder, load_profile)
 
 
