@@ -7,8 +7,10 @@ import math
 
 import numpy as np
 import pytest
+from conftest import ROOT
 from scipy import stats as scipy_stats
 
+import pwdsim
 from pwdsim.errors import SettingsError
 from pwdsim.profiles.model import Profile
 from pwdsim.report.compare import compare_json
@@ -217,3 +219,18 @@ def test_a_run_of_one_epoch_works(run):
                  "--seeds", "3", "--episodes-per-epoch", "10", "--quiet", "--json")
     assert result.exit_code == 0, result.output
     assert run("train", "mci", "-e", "high", "--epochs", "1", "--seeds", "2", "--quiet").exit_code == 0
+
+
+def test_the_library_compare_refuses_two_profiles_of_one_name(tmp_path):
+    copy = tmp_path / "copy.yaml"
+    copy.write_text((ROOT / "users" / "moderate.yaml").read_text(encoding="utf-8"))
+    settings = pwdsim.Settings(seeds=1, epochs=1, episodes_per_epoch=2)
+    with pytest.raises(pwdsim.ProfileError, match="moderate"):
+        pwdsim.compare(["moderate", copy], settings, ["q-learning"], "high")
+
+
+def test_an_interval_with_a_negative_bound_is_not_read_as_minus():
+    from pwdsim.report.compare import _span
+
+    assert _span(1174.4, 1783.0) == "1174-1783"
+    assert _span(-488.2, 1427.0) == "-488 to 1427"

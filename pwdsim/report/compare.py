@@ -29,6 +29,14 @@ def _finite(x: float) -> float | None:
     return x if math.isfinite(x) else None
 
 
+def _span(low: float, high: float) -> str:
+    """An interval as a table cell: "1174-1783", or "-488 to 1427" where a bound is negative
+    (a hyphen between would read as a minus)."""
+    if low < 0 or high < 0:
+        return f"{low:.0f} to {high:.0f}"
+    return f"{low:.0f}-{high:.0f}"
+
+
 def _best(values: list[float], higher: bool) -> set[int]:
     """The indices of the best of ``values`` (every tie), ignoring NaN."""
     usable = [v for v in values if not math.isnan(v)]
@@ -66,7 +74,7 @@ def compare_table(row: Any, seeds: int) -> Table:
         _best([s.median_epoch_optimal for s in summaries], higher=False),
     ]
     for i, s in enumerate(summaries):
-        interval = "-" if s.regret_ci is None else f"{s.regret_ci[0]:.0f}-{s.regret_ci[1]:.0f}"
+        interval = "-" if s.regret_ci is None else _span(*s.regret_ci)
         cells = [f"{s.correct_rate:.1%}", f"{s.regret_mean:.1f}", f"{s.last_return:+.3f}",
                  _epoch(s.median_epoch_optimal)]
         marked = [Text(c + BEST_MARK, style="bold") if i in b and not (k == 3 and c == "never")

@@ -115,8 +115,15 @@ def compare(
     progress: Progress | None = None,
 ) -> Comparison:
     """Train each of ``agents`` on each profile at ``engagement`` (every level when ``None``)
-    with ``settings`` (its ``agent`` replaced). ``progress(agent, done, total)`` follows each
-    training run. Raises ``SettingsError`` as ``train`` does."""
+    with ``settings`` (its ``agent`` replaced). ``profiles``: paths, built-in names or
+    ``Profile`` objects. ``progress(agent, done, total)`` follows each training run. Raises
+    ``SettingsError`` as ``train`` does, and ``ProfileError`` naming both when two profiles
+    share a name (their rows could not be told apart)."""
+    from pwdsim.sim.run import profile_source, refuse_duplicate_names
+
+    sources = [profile_source(p) for p in profiles]
+    refuse_duplicate_names(sources)
+    profiles = [s.profile for s in sources]
     runs = {}
     for agent in agents:
         learner_settings = settings.model_copy(update={"agent": agent})
