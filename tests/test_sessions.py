@@ -397,11 +397,10 @@ def test_the_choice_regret_is_unbiased_for_the_oracle_gap():
 
 def test_a_learner_that_sees_engagement_approaches_the_oracle():
     """Q-learning told the turn and the level is, for once, learning an MDP (60 observations x
-    12 actions, 20 steps deep), so its greedy policy's exact value climbs toward the oracle's;
-    the off-policy random learner's Q (uniform behaviour, same update) converges to the oracle's
-    Q itself, its largest error shrinking as the step does. Measured, not derived: after 300
+    12 actions, 20 steps deep), so its greedy policy's exact value climbs toward the oracle's.
+    Measured (a constant-step, epsilon-greedy learner has no exact limit to derive): after 300
     epochs the greedy value is above the myopic robot's and 85% of the oracle's (docs/sessions.md
-    has the curve)."""
+    has the curve). The derived part is the next test's."""
     profile = pwdsim.load_profile("moderate-sessions")
     settings = pwdsim.Settings(agent="q-learning", observe="engagement", epochs=300,
                                alpha=0.05, epsilon=0.3, seeds=1)
@@ -410,13 +409,41 @@ def test_a_learner_that_sees_engagement_approaches_the_oracle():
                                                 replica_generator(0, k)).q) for k in range(2)]
     assert np.mean(values) > refs.myopic_value
     assert np.mean(values) > 0.85 * refs.oracle_value
-    errors = []
-    for alpha in (0.1, 0.02):
-        off = settings.model_copy(update={"agent": "random", "alpha": alpha, "epochs": 200})
-        q = run_replica(make_job(session, off), replica_generator(0, 0)).q
-        learned = q.reshape(session.turns, len(session.levels), -1)
-        errors.append(np.abs(learned[-1] - refs.oracle_q[-1][[0, 5, 10]]).max())
-    assert errors[1] < errors[0]
+
+
+@pytest.mark.parametrize("alpha", [0.1, 0.02])
+def test_the_off_policy_learner_seeing_engagement_converges_to_the_oracle_q(alpha):
+    """Derived: at a session's last turn the target of the random learner's update (uniform
+    behaviour, the Q-learning step, nothing to bootstrap) is the reward alone, drawn afresh at
+    each visit of (level, a), so Q is an exponentially weighted mean of i.i.d. rewards: after n
+    visits its mean is (1 - (1 - alpha)^n) Q* and its variance alpha / (2 - alpha) (1 - (1 -
+    alpha)^(2n)) Var(r). The expected visits follow exactly from the uniform policy's state
+    distribution; every entry visited at least 10 / alpha times in expectation must lie within
+    5 sd of Q* (Bonferroni over the 36 entries: a false alarm below 2e-5)."""
+    profile = pwdsim.load_profile("moderate-sessions")
+    settings = pwdsim.Settings(agent="random", observe="engagement", epochs=200, alpha=alpha,
+                               seeds=1)
+    session, refs = session_references(profile, settings, "engagement")
+    q = run_replica(make_job(session, settings), replica_generator(0, 3)).q
+    learned = q.reshape(session.turns, len(session.levels), -1)[-1]  # (levels, A)
+    p, r = session.transition[0], session.reward
+    mean_r = (p * r).sum(axis=2)
+    var_r = (p * r**2).sum(axis=2) - mean_r**2  # (S, A)
+    d = session.start.copy()
+    for _ in range(session.turns - 1):
+        d = d @ p.mean(axis=1)
+    first = [state_index(k, 0) for k in range(len(session.levels))]  # the reward ignores the
+    star, var = mean_r[first], var_r[first]                          # last outcome
+    assert np.allclose(star, refs.oracle_q[-1][first])
+    visits = settings.epochs * settings.episodes_per_epoch / session.n_actions * np.array(
+        [d[[state_index(k, o) for o in range(5)]].sum() for k in range(len(session.levels))])
+    n = visits[:, None] * np.ones_like(star)
+    mean = (1 - (1 - alpha) ** n) * star
+    sd = np.sqrt(alpha / (2 - alpha) * (1 - (1 - alpha) ** (2 * n)) * var)
+    checked = n >= 10 / alpha
+    assert checked.sum() >= 24  # the rarely reached low level may be left out
+    assert np.all(np.abs(learned - mean)[checked] <= 5 * sd[checked] + 1e-12), (
+        np.abs(learned - mean) / np.maximum(sd, 1e-12))
 
 
 def test_model_based_learners_are_refused_on_sessions_with_the_reason():
