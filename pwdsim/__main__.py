@@ -1,5 +1,5 @@
 """``python -m pwdsim``: the same as the ``pwdsim`` command."""
 
-from pwdsim.cli import main
+from pwdsim.console import main
 
 main()

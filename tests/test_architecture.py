@@ -16,7 +16,8 @@ PACKAGE = Path(pwdsim.__file__).parent
 #: The stages, in the order the data goes through them; the faces come last.
 STAGES = ("base", "profiles", "sim", "data", "results", "report", "faces")
 STAGE_OF_TOP = {"errors": "base", "vocab": "base", "cli": "faces", "gym": "faces",
-                "serve": "faces", "sweep": "faces", "__main__": "faces"}
+                "serve": "faces", "sweep": "faces", "console": "faces",
+                "__main__": "faces"}
 
 
 def module_name(path: Path) -> str:

@@ -108,3 +108,34 @@ def test_ctrl_c_leaves_an_existing_results_folder_as_it_was(tmp_path, run):
                                    MOMENTS["importing numba"])
     assert (status, stderr) == (130, "interrupted\n")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def test_ctrl_c_while_the_command_line_loads_is_one_line_and_exit_130(monkeypatch, capsys):
+    """A Ctrl-C while ``pwdsim.cli`` imports typer and rich (before any command's own guard)
+    ends as one during a command does, not in the traceback of an import."""
+    import importlib.abc
+
+    from pwdsim import console
+
+    class Interrupting(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path=None, target=None):
+            if name == "pwdsim.cli":
+                raise KeyboardInterrupt
+            return None
+
+    monkeypatch.delitem(sys.modules, "pwdsim.cli", raising=False)
+    monkeypatch.setattr(sys, "meta_path", [Interrupting(), *sys.meta_path])
+    with pytest.raises(SystemExit) as stopped:
+        console.main()
+    assert stopped.value.code == 130
+    assert capsys.readouterr().err == "interrupted\n"
+
+
+def test_the_console_script_and_python_m_run_the_guarded_entry_point():
+    import tomllib
+
+    from conftest import ROOT
+
+    scripts = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["scripts"]
+    assert scripts == {"pwdsim": "pwdsim.console:main"}
+    assert "from pwdsim.console import main" in (ROOT / "pwdsim" / "__main__.py").read_text()
