@@ -129,6 +129,21 @@ def check_file(path: Path | str, *, display: str | None = None) -> Report:
     return check_data(data, positions, name, Path(path).parent)
 
 
+def check_text(text: str, display: str, folder: Path | None = None) -> Report:
+    """Check a profile's ``text`` as ``check_file`` checks a file holding it named ``display``
+    in ``folder`` (where the ``dynamics`` section's files are looked up): the same decoding,
+    YAML reading, schema and rules. What a face (the ``pwdsim serve`` page) checks as a person
+    types, before anything is saved. Never raises for a problem in the text."""
+    from pwdsim.profiles.yamlio import decode_text, parse_yaml
+
+    try:
+        data, positions = parse_yaml(decode_text(text.encode("utf-8", "surrogatepass"), display),
+                                     display)
+    except ProfileError as exc:
+        return Report(display, diagnostics=exc.diagnostics)
+    return check_data(data, positions, display, folder)
+
+
 def check_together(reports: Sequence[Report], *, cohort: bool = False) -> None:
     """Apply the across-profile rules to the valid profiles among ``reports``, in place.
 

@@ -191,6 +191,16 @@ def _read_text(path: Path, name: str, profile: bool = False) -> str:
         raise fail(f"cannot be read: {exc.strerror or exc}") from None
     except ValueError:
         raise fail("is not a valid path: it holds a NUL byte") from None
+    return decode_text(raw, name)
+
+
+def decode_text(raw: bytes, name: str) -> str:
+    """The text of a file's bytes ``raw``: refused (``ProfileError``) when over ``MAX_BYTES``,
+    binary (a NUL byte) or not UTF-8. Shared by files read from disk and text a face (the
+    ``pwdsim serve`` page) sends, so that both are refused alike."""
+    def fail(message: str) -> ProfileError:
+        return ProfileError([Diagnostic(name, 0, 0, "error", "", message)])
+
     if len(raw) > MAX_BYTES:
         raise fail(f"is larger than {MAX_BYTES:,} bytes; pwdsim reads files of at most that size")
     if b"\x00" in raw:

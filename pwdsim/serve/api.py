@@ -1,0 +1,413 @@
+"""What the page asks, answered by the library: pure functions from a request's JSON to a
+response's JSON. No HTTP here (``pwdsim.serve.app`` routes to these).
+
+Every profile the page shows is checked by ``pwdsim.profiles.check`` and rendered by
+``pwdsim.report.profiles.validation_json``, the functions behind ``pwdsim validate --json``,
+so the page and the command cannot disagree; the optimum is ``pwdsim.sim.solve``'s. The page
+edits a form; the text it checks is the file's text with those edits applied
+(``pwdsim.serve.save.apply_edits``), and that text is what a save writes.
+
+A request that is malformed (a missing field, a wrong type) raises ``BadRequest``, which the
+app answers with status 400 and the message.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from decimal import Decimal, InvalidOperation
+from pathlib import Path
+from typing import Any
+
+from pwdsim.errors import PwdsimError
+from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
+
+#: The form's fields other than the response tables: path, kind, label.
+TOP_FIELDS: tuple[tuple[tuple[str, ...], str, str], ...] = (
+    (("name",), "text", "Name"),
+    (("cognition",), "text", "Cognition"),
+    (("description",), "text", "Description"),
+    (("source",), "text", "Source of the numbers"),
+    (("clinical", "mmse"), "number", "MMSE (0-30)"),
+    (("clinical", "moca"), "number", "MoCA (0-30)"),
+    (("clinical", "cdr"), "number", "CDR (0, 0.5, 1, 2 or 3)"),
+    (("clinical", "notes"), "text", "Clinical notes"),
+)
+#: The outcomes a person types per cell; ``none`` is computed (and rewritten where written).
+TYPED_OUTCOMES = ("relevant", "irrelevant")
+#: Profile files the page lists and opens.
+SUFFIXES = (".yaml", ".yml")
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+
+
+class BadRequest(PwdsimError):
+    """A request the page would never send: a missing or mistyped field, a refused path."""
+
+
+class NotFound(PwdsimError):
+    """A profile file or a training job that does not exist."""
+
+
+class Conflict(PwdsimError):
+    """The file changed on disk since the page opened it, or a new file's name is taken."""
+
+
+def field_kinds(levels: tuple[str, ...] = ENGAGEMENT_LEVELS) -> dict[tuple[str, ...], str]:
+    """Every editable path and its kind (``number`` or ``text``)."""
+    kinds = {path: kind for path, kind, _ in TOP_FIELDS}
+    for level in levels:
+        for difficulty in DIFFICULTIES:
+            for outcome in (*TYPED_OUTCOMES, "none"):
+                kinds[("responses", level, difficulty, outcome)] = "number"
+    return kinds
+
+
+KINDS = field_kinds()
+
+
+# ---- paths -----------------------------------------------------------------------------------
+
+
+def resolve(folder: Path, name: Any) -> Path:
+    """The profile file ``name`` (relative, as the page lists it) inside ``folder``.
+
+    Refused (``BadRequest``): anything but a plain relative path of a ``.yaml``/``.yml`` file,
+    an absolute path, ``..``, or a path that resolves (through a link) outside ``folder``.
+    """
+    if not isinstance(name, str) or not name or "\x00" in name or "\\" in name:
+        raise BadRequest("'path' must be the name of a profile file in the served folder")
+    relative = Path(name)
+    if relative.is_absolute() or name.startswith("/") or ".." in relative.parts:
+        raise BadRequest(f"'{name[:60]}' is outside the served folder; only the files listed "
+                         "can be opened or saved")
+    if relative.suffix not in SUFFIXES:
+        raise BadRequest(f"'{name[:60]}' is not a profile file: give a .yaml or .yml name")
+    root = folder.resolve()
+    target = (root / relative).resolve()
+    if not target.is_relative_to(root):
+        raise BadRequest(f"'{name[:60]}' leads outside the served folder; only the files listed "
+                         "can be opened or saved")
+    return target
+
+
+def profile_files(folder: Path) -> list[str]:
+    """The profile files of ``folder`` (not its subfolders), as the page names them."""
+    return sorted(p.name for p in folder.iterdir() if p.suffix in SUFFIXES and p.is_file())
+
+
+# ---- checking ----------------------------------------------------------------------------------
+
+
+def validation(text: str, display: str, folder: Path) -> tuple[dict[str, Any], Any]:
+    """``pwdsim validate --json``'s document for ``text`` as a file ``display`` in
+    ``folder``, and the ``Report`` (its profile is ``None`` when invalid)."""
+    from pwdsim.profiles.check import check_text, check_together
+    from pwdsim.report.profiles import validation_json
+
+    report = check_text(text, display, folder)
+    check_together([report])
+    return validation_json([report]), report
+
+
+def listing(folder: Path) -> dict[str, Any]:
+    """The profiles of ``folder`` with their status as ``pwdsim validate FOLDER`` gives it,
+    and the built-in profiles a new one can start from."""
+    from pwdsim.profiles.builtin import builtin_profiles, session_profiles
+    from pwdsim.profiles.check import check_paths
+
+    names = profile_files(folder)
+    reports = check_paths([folder / n for n in names]) if names else []
+    files = [{"path": n, "profile": r.profile.name if r.profile is not None else None,
+              "status": r.status(), "errors": len(r.errors), "warnings": len(r.warnings)}
+             for n, r in zip(names, reports)]
+    return {"folder": str(folder), "files": files,
+            "builtins": [*builtin_profiles(), *session_profiles()]}
+
+
+def solutions(profile: Any) -> list[dict[str, Any]]:
+    """Per engagement level, ``pwdsim solve --json``'s level with each action's label
+    (``[1.0, D]``), whether it is optimal, and V*."""
+    from pwdsim.report.notation import label
+    from pwdsim.report.runs import solution_json
+    from pwdsim.sim.settings_file import load_settings
+    from pwdsim.sim.solve import solve
+
+    solved = solve(profile, load_settings(None))
+    document = solution_json(profile, solved)
+    out = []
+    for level, solution in zip(document["levels"], solved):
+        for a, action in enumerate(level["actions"]):
+            action["label"] = label(solution.actions[a])
+            action["optimal"] = a in solution.optimal
+        level["optimal_labels"] = [label(solution.actions[a]) for a in solution.optimal]
+        level["v_star"] = solution.v_star
+        out.append(level)
+    return out
+
+
+# ---- the form ----------------------------------------------------------------------------------
+
+
+def form_of(text: str) -> dict[str, Any] | None:
+    """The form's values as written in ``text`` (each a string, ``None`` where absent), and
+    its engagement levels; ``None`` when the text is not a YAML mapping (an editor must fix
+    it first). A value that is a mapping or list where a value belongs is shown empty."""
+    import yaml
+
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+    except (yaml.YAMLError, RecursionError):
+        return None
+    if not isinstance(root, yaml.MappingNode):
+        return None
+
+    def at(node: Any, path: tuple[str, ...]) -> Any:
+        for key in path:
+            if not isinstance(node, yaml.MappingNode):
+                return None
+            node = next((v for k, v in node.value if isinstance(k, yaml.ScalarNode)
+                         and k.value == key), None)
+        return node
+
+    def value(path: tuple[str, ...]) -> str | None:
+        node = at(root, path)
+        return node.value if isinstance(node, yaml.ScalarNode) and node.tag != "tag:yaml.org,2002:null" else None
+
+    responses = at(root, ("responses",))
+    written = ([k.value for k, _ in responses.value if isinstance(k, yaml.ScalarNode)]
+               if isinstance(responses, yaml.MappingNode) else [])
+    levels = [lvl for lvl in ENGAGEMENT_LEVELS if lvl in written]
+    values = {".".join(path): value(path) for path in field_kinds(tuple(levels))}
+    dynamics = next(((k, v) for k, v in root.value if isinstance(k, yaml.ScalarNode)
+                     and k.value == "dynamics"), None)
+    dynamics_text = None
+    if dynamics is not None:  # shown read-only, as written
+        lines = text.splitlines()
+        dynamics_text = "\n".join(lines[dynamics[0].start_mark.line:dynamics[1].end_mark.line + 1])
+    return {"levels": levels, "values": values, "dynamics": dynamics is not None,
+            "dynamics_text": dynamics_text, "cognitions": list(COGNITION_LEVELS)}
+
+
+def parse_edits(edits: Any) -> list[tuple[tuple[str, ...], str | None]]:
+    """The request's ``edits`` (``{"responses.high.easy.relevant": "0.8", ...}``; ``null``
+    removes a key) as ``(path, value)``; ``BadRequest`` for any other shape or an unknown
+    field."""
+    if edits is None:
+        return []
+    if not isinstance(edits, dict):
+        raise BadRequest("'edits' must be an object of field: value")
+    out = []
+    for key, value in edits.items():
+        path = tuple(key.split("."))
+        if path not in KINDS:
+            raise BadRequest(f"'{key[:60]}' is not a field of the form")
+        if value is not None and not isinstance(value, str):
+            raise BadRequest(f"the value of '{key[:60]}' must be text (or null to remove it)")
+        out.append((path, None if value is None or value.strip() == "" else value))
+    return out
+
+
+def with_computed_none(edits: list[tuple[tuple[str, ...], str | None]],
+                       form: dict[str, Any] | None) -> list[tuple[tuple[str, ...], str | None]]:
+    """``edits`` and, for each cell whose relevant or irrelevant is edited and whose file
+    writes ``none``, ``none`` rewritten as 1 - relevant - irrelevant (exactly, in decimals) so
+    that the row still sums to 1; left as written when the numbers do not give one in [0, 1]
+    (the checker then says what is wrong)."""
+    if form is None:
+        return edits
+    values = dict(form["values"])
+    given = {path: value for path, value in edits}
+    values.update({".".join(p): v for p, v in given.items()})
+    extra = []
+    cells = {p[:3] for p in given if p[0] == "responses" and p[3] in TYPED_OUTCOMES}
+    for cell in sorted(cells):
+        none_path = (*cell, "none")
+        if none_path in given or form["values"].get(".".join(none_path)) is None:
+            continue
+        try:
+            rates = [Decimal(str(values[".".join((*cell, o))]).strip()) for o in TYPED_OUTCOMES]
+        except (InvalidOperation, KeyError, TypeError):
+            continue
+        rest = 1 - sum(rates)
+        if rest.is_finite() and 0 <= rest <= 1:
+            extra.append((none_path, _decimal_text(rest)))
+    return edits + extra
+
+
+def _decimal_text(x: Decimal) -> str:
+    """``0.1`` for Decimal('0.10'), ``0`` for Decimal('0.00'): the shortest plain form."""
+    text = format(x.normalize(), "f")
+    return "0" if text in ("-0", "0") else text
+
+
+def edited_text(text: str, edits: Any) -> tuple[str, dict[str, Any] | None]:
+    """``text`` with the request's ``edits`` applied (and ``none`` kept summing to 1), and the
+    form of the result. ``BadRequest`` when the text cannot be edited as a form."""
+    from pwdsim.serve.save import EditError, apply_edits
+
+    parsed = parse_edits(edits)
+    if not parsed:
+        return text, form_of(text)
+    form = form_of(text)
+    try:
+        new = apply_edits(text, with_computed_none(parsed, form), KINDS)
+    except EditError as exc:
+        raise BadRequest(str(exc)) from None
+    return new, form_of(new)
+
+
+def view(text: str, display: str, folder: Path) -> dict[str, Any]:
+    """What the page shows for ``text``: the validation document, the form, and when the
+    profile is valid the optimum per level (and ``none`` of each cell, computed)."""
+    document, report = validation(text, display, folder)
+    out: dict[str, Any] = {"text": text, "validation": document, "form": form_of(text),
+                           "solutions": None, "none": None}
+    if report.profile is not None and not report.errors:
+        profile = report.profile
+        out["solutions"] = solutions(profile)
+        out["none"] = {f"responses.{level}.{d}": row[2] for level in profile.levels
+                       for d, row in zip(DIFFICULTIES, profile.table(level))}
+    return out
+
+
+# ---- requests ----------------------------------------------------------------------------------
+
+
+def _field(body: Any, name: str, kind: type, *, required: bool = True) -> Any:
+    if not isinstance(body, dict):
+        raise BadRequest("the request must be a JSON object")
+    value = body.get(name)
+    if value is None and not required:
+        return None
+    if not isinstance(value, kind) or isinstance(value, bool):
+        what = {str: "text", int: "a whole number"}.get(kind, kind.__name__)
+        raise BadRequest(f"'{name}' is missing or is not {what}")
+    return value
+
+
+def open_profile(folder: Path, body: Any) -> dict[str, Any]:
+    """``{"path"}`` -> the file's text, its state (sha256, mtime) and ``view``."""
+    from pwdsim.profiles.yamlio import decode_text
+    from pwdsim.serve.save import file_state
+
+    name = _field(body, "path", str)
+    path = resolve(folder, name)
+    try:
+        raw = path.read_bytes()
+        state = file_state(path)
+    except (FileNotFoundError, IsADirectoryError):
+        raise NotFound(f"{name}: no such profile file in the served folder") from None
+    try:
+        text = decode_text(raw, name)
+    except PwdsimError:
+        text = raw.decode("utf-8", "replace")  # the checker says why below
+    return {"path": name, "sha256": state.sha256, "mtime_ns": state.mtime_ns,
+            **view(text, name, path.parent)}
+
+
+def check(folder: Path, body: Any) -> dict[str, Any]:
+    """``{"path", "text", "edits"}`` -> ``view`` of the text with the edits applied."""
+    name = _field(body, "path", str)
+    path = resolve(folder, name)
+    new, _ = edited_text(_field(body, "text", str), body.get("edits"))
+    return view(new, name, path.parent)
+
+
+def save(folder: Path, body: Any) -> dict[str, Any]:
+    """``{"path", "text", "edits", "sha256", "mtime_ns"}``: write the text with the edits to
+    the file, unless it changed on disk since it was opened (``Conflict``); -> ``open``'s
+    answer for the file as saved."""
+    from pwdsim.serve.save import ConflictError, FileState, save_text
+
+    name = _field(body, "path", str)
+    path = resolve(folder, name)
+    text = _field(body, "text", str)
+    opened = FileState(_field(body, "sha256", str), _field(body, "mtime_ns", int))
+    new, _ = edited_text(text, body.get("edits"))
+    try:
+        save_text(path, new, opened, base=text)
+    except ConflictError as exc:
+        raise Conflict(str(exc)) from None
+    return open_profile(folder, {"path": name})
+
+
+def new_profile(folder: Path, body: Any) -> dict[str, Any]:
+    """``{"name", "from"}``: write ``NAME.yaml`` as ``pwdsim new NAME --from FROM`` does
+    (refused when it exists: ``Conflict``) -> ``open``'s answer for it."""
+    from pwdsim.errors import ResultsError
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.profiles.template import profile_template
+    from pwdsim.results.atomic import write_atomic
+
+    name = _field(body, "name", str)
+    base = _field(body, "from", str)
+    if not _NAME.fullmatch(name):
+        raise BadRequest(f"'{name[:40]}' is not a valid profile name; use letters, digits, "
+                         "'-', '_' and '.', starting with a letter or digit")
+    from pwdsim.profiles.builtin import builtin_profiles, session_profiles
+
+    if base not in {**builtin_profiles(), **session_profiles()}:
+        raise BadRequest(f"'{base[:40]}' is not a built-in profile")
+    path = resolve(folder, f"{name}.yaml")
+    try:
+        write_atomic(path, profile_template(name, load_profile(base)))
+    except ResultsError:
+        raise Conflict(f"{name}.yaml already exists in the served folder; choose another "
+                       "name, or open it") from None
+    return open_profile(folder, {"path": f"{name}.yaml"})
+
+
+# ---- training ----------------------------------------------------------------------------------
+
+
+@dataclass
+class TrainJob:
+    """One "Train" press: the paper's experiment on the page's profile, in a thread."""
+
+    done: int = 0
+    total: int = 0
+    state: str = "running"  # running, done or failed
+    result: dict[str, Any] | None = None
+    error: str | None = None
+    messages: list[str] = field(default_factory=list)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"done": self.done, "total": self.total, "state": self.state,
+                "result": self.result, "error": self.error}
+
+
+def train_job(folder: Path, body: Any, settings: Any) -> tuple[TrainJob, Any]:
+    """``{"path", "text", "edits"}`` -> a ``TrainJob`` and the function that runs it (in a
+    thread the app starts). ``BadRequest`` when the profile has errors: the page says to fix
+    them first."""
+    name = _field(body, "path", str)
+    path = resolve(folder, name)
+    new, _ = edited_text(_field(body, "text", str), body.get("edits"))
+    _, report = validation(new, name, path.parent)
+    if report.profile is None or report.errors:
+        raise BadRequest("the profile has errors; fix them (each is shown beside its cell) "
+                         "before training")
+    job = TrainJob()
+
+    def run() -> None:
+        from pwdsim.report.runs import training_json
+        from pwdsim.sim.experiment import train
+
+        def progress(done: int, total: int) -> None:
+            job.done, job.total = done, total
+
+        try:
+            result = train(report.profile, settings, workers=1, progress=progress,
+                           chunk_size=TRAIN_CHUNK)
+            job.result = training_json(result)
+            job.state = "done"
+        except PwdsimError as exc:
+            job.error, job.state = str(exc), "failed"
+        except Exception as exc:  # noqa: BLE001 -- a thread's death must reach the page
+            job.error, job.state = f"training failed: {type(exc).__name__}: {exc}", "failed"
+
+    return job, run
+
+
+#: Replicas per progress report of the page's training (the engine's unit is larger).
+TRAIN_CHUNK = 10

@@ -1,0 +1,166 @@
+"""The page's web application (Starlette): the routes, and the checks every request passes.
+
+Security, as Jupyter's: the server listens on 127.0.0.1 only; every request must carry the
+random token of the address printed at start (``?token=`` on the page, the ``X-Pwdsim-Token``
+header on the API), compared in constant time; and its ``Host`` header must name the loopback
+address, so that a web page whose domain is made to resolve to 127.0.0.1 (DNS rebinding)
+cannot read it. Bodies over ``MAX_BODY`` bytes are refused (413) before they are parsed, and
+no path outside the served folder can be read or written (``pwdsim.serve.api.resolve``).
+"""
+
+from __future__ import annotations
+
+import hmac
+import json
+import threading
+import uuid
+from pathlib import Path
+from typing import Any
+
+from pwdsim.errors import PwdsimError
+from pwdsim.profiles.yamlio import MAX_BYTES
+from pwdsim.serve import api
+
+#: The largest request body read: a profile's largest text (``MAX_BYTES``) and its edits.
+MAX_BODY = MAX_BYTES + (64 << 10)
+#: ``Host`` header names accepted: the loopback address the server listens on.
+LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost"})
+#: Where the page's files are, shipped inside the package.
+STATIC = Path(__file__).resolve().parent / "static"
+TOKEN_HEADER = "x-pwdsim-token"
+
+_STATUS = {api.BadRequest: 400, api.NotFound: 404, api.Conflict: 409}
+
+
+class _TooLarge(Exception):
+    pass
+
+
+def create_app(folder: Path, token: str, *, initial: str | None = None,
+               train_settings: Any = None) -> Any:
+    """The Starlette app serving the profiles of ``folder`` to holders of ``token``.
+
+    ``initial``: the profile file the page opens first (``pwdsim serve PROFILE``);
+    ``train_settings``: the settings of the Train button (default: the paper's, 100 replicas).
+    """
+    from starlette.applications import Starlette
+    from starlette.concurrency import run_in_threadpool
+    from starlette.middleware import Middleware
+    from starlette.requests import Request
+    from starlette.responses import HTMLResponse, JSONResponse, Response
+    from starlette.routing import Mount, Route
+    from starlette.staticfiles import StaticFiles
+
+    folder = Path(folder).resolve()
+    jobs: dict[str, api.TrainJob] = {}
+    lock = threading.Lock()
+
+    def settings() -> Any:
+        if train_settings is not None:
+            return train_settings
+        from pwdsim.sim.settings_file import load_settings
+
+        return load_settings(None)
+
+    async def page(request: Request) -> Response:
+        html = (STATIC / "index.html").read_text(encoding="utf-8")
+        config = {"token": token, "initial": initial}
+        html = html.replace("{{CONFIG}}", json.dumps(config).replace("<", "\\u003c"))
+        html = html.replace("{{TOKEN}}", token)
+        return HTMLResponse(html, headers={"Cache-Control": "no-store",
+                                           "Referrer-Policy": "no-referrer"})
+
+    async def body_of(request: Request) -> Any:
+        length = request.headers.get("content-length")
+        if length is not None and (not length.isdigit() or int(length) > MAX_BODY):
+            raise _TooLarge
+        chunks, size = [], 0
+        async for chunk in request.stream():
+            size += len(chunk)
+            if size > MAX_BODY:
+                raise _TooLarge
+            chunks.append(chunk)
+        try:
+            return json.loads(b"".join(chunks).decode("utf-8"))
+        except (UnicodeDecodeError, ValueError):
+            raise api.BadRequest("the request body is not JSON") from None
+
+    def answer(function: Any, *args: Any) -> Any:
+        async def endpoint(request: Request) -> Response:
+            try:
+                body = await body_of(request) if request.method == "POST" else None
+                result = await run_in_threadpool(function, folder, *args, *(
+                    [body] if request.method == "POST" else []))
+            except _TooLarge:
+                return JSONResponse({"error": f"the request is larger than {MAX_BODY:,} bytes"},
+                                    status_code=413)
+            except PwdsimError as exc:
+                status = next((s for kind, s in _STATUS.items() if isinstance(exc, kind)), 400)
+                return JSONResponse({"error": str(exc), "conflict": status == 409},
+                                    status_code=status)
+            return JSONResponse(result)
+        return endpoint
+
+    def start_training(folder: Path, body: Any) -> dict[str, Any]:
+        with lock:
+            if any(j.state == "running" for j in jobs.values()):
+                raise api.Conflict("a training is running; wait for it to finish")
+            job, run = api.train_job(folder, body, settings())
+            key = uuid.uuid4().hex
+            jobs[key] = job
+        threading.Thread(target=run, name=f"pwdsim-train-{key[:8]}", daemon=True).start()
+        return {"job": key, **job.as_dict()}
+
+    async def training(request: Request) -> Response:
+        job = jobs.get(request.path_params["job"])
+        if job is None:
+            return JSONResponse({"error": "no such training job"}, status_code=404)
+        return JSONResponse(job.as_dict())
+
+    routes = [
+        Route("/", page),
+        Route("/api/profiles", answer(api.listing)),
+        Route("/api/open", answer(api.open_profile), methods=["POST"]),
+        Route("/api/check", answer(api.check), methods=["POST"]),
+        Route("/api/save", answer(api.save), methods=["POST"]),
+        Route("/api/new", answer(api.new_profile), methods=["POST"]),
+        Route("/api/train", answer(start_training), methods=["POST"]),
+        Route("/api/train/{job}", training),
+        Mount("/static", StaticFiles(directory=STATIC)),
+    ]
+    return Starlette(routes=routes, middleware=[Middleware(_Guard, token=token)])
+
+
+class _Guard:
+    """ASGI middleware: refuse (403) a request whose ``Host`` is not the loopback address, or
+    that lacks the token (in ``?token=`` or the ``X-Pwdsim-Token`` header)."""
+
+    def __init__(self, app: Any, token: str) -> None:
+        self.app = app
+        self.token = token.encode()
+
+    async def __call__(self, scope: Any, receive: Any, send: Any) -> None:
+        from starlette.datastructures import Headers, QueryParams
+        from starlette.responses import PlainTextResponse
+
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        headers = Headers(scope=scope)
+        if host_name(headers.get("host", "")) not in LOOPBACK_HOSTS:
+            refusal = ("refused: this server answers only at http://127.0.0.1 (the Host header "
+                       "named another address)")
+        else:
+            given = headers.get(TOKEN_HEADER) or QueryParams(scope.get("query_string", b"")).get(
+                "token") or ""
+            if hmac.compare_digest(given.encode(), self.token):
+                return await self.app(scope, receive, send)
+            refusal = ("refused: open the address pwdsim serve printed, with its token "
+                       "(?token=...)")
+        await PlainTextResponse(refusal, status_code=403)(scope, receive, send)
+
+
+def host_name(host: str) -> str:
+    """``127.0.0.1`` of a ``Host`` header ``127.0.0.1:8765``; ``[::1]`` kept whole."""
+    if host.startswith("["):
+        return host[: host.find("]") + 1]
+    return host.rsplit(":", 1)[0] if host.count(":") == 1 else host

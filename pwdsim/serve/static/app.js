@@ -1,0 +1,472 @@
+// pwdsim serve: the page. Plain JavaScript, no build step, nothing from the network.
+// Every check, optimum and training is the server's (the pwdsim library); this file only
+// shows them: it keeps the file as opened and the fields edited, and asks the server.
+"use strict";
+
+const CONFIG = JSON.parse(document.getElementById("config").textContent);
+const LEVEL_NAMES = { high: "High", medium: "Medium", low: "Low" };
+const DIFFICULTIES = ["easy", "moderate", "difficult"];
+const TYPED = ["relevant", "irrelevant"];
+const TOP = [
+  ["name", "Name", "text"], ["cognition", "Cognition", "select"],
+  ["description", "Description", "text", "wide"], ["source", "Source of the numbers", "text", "wide"],
+];
+const CLINICAL = [
+  ["clinical.mmse", "MMSE score (0-30)", "text"], ["clinical.moca", "MoCA score (0-30)", "text"],
+  ["clinical.cdr", "CDR global score (0, 0.5, 1, 2 or 3)", "text"],
+  ["clinical.notes", "Clinical notes", "text", "wide"],
+];
+const SEVERITY_WORD = { error: "✕ Error", warning: "! Warning", waived: "– Waived" };
+
+const $ = (id) => document.getElementById(id);
+let current = null;   // {path, text, sha256, mtime_ns, form}: the file as opened
+let edits = {};       // field -> value typed, for the fields that differ from the file
+let checkTimer = null;
+let requestNumber = 0;
+
+async function call(method, url, body) {
+  const response = await fetch(url, {
+    method, headers: { "Content-Type": "application/json", "X-Pwdsim-Token": CONFIG.token },
+    body: body === undefined ? undefined : JSON.stringify(body),
+  });
+  let data = null;
+  try { data = await response.json(); } catch (e) { data = { error: await response.text() }; }
+  return { status: response.status, data };
+}
+
+function announce(text) {
+  const status = $("status");
+  status.textContent = "";
+  setTimeout(() => { status.textContent = text; }, 30);
+}
+
+function el(tag, attrs = {}, ...children) {
+  const node = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (k === "class") node.className = v;
+    else if (k === "text") node.textContent = v;
+    else if (v !== null && v !== undefined && v !== false) node.setAttribute(k, v);
+  }
+  for (const child of children) node.append(child);
+  return node;
+}
+
+const fieldId = (key) => "f-" + key.replace(/\./g, "-");
+const msgId = (key) => "m-" + (key || "general").replace(/\./g, "-");
+
+// ---- the list of profiles ------------------------------------------------------------------
+
+async function loadList() {
+  const { data } = await call("GET", "api/profiles");
+  const list = $("profiles");
+  list.replaceChildren();
+  for (const file of data.files) {
+    const word = file.status === "ok" ? "✓ ok" : file.status === "warning"
+      ? `! ${file.warnings} warning${file.warnings === 1 ? "" : "s"}`
+      : `✕ ${file.errors} error${file.errors === 1 ? "" : "s"}`;
+    const button = el("button", { type: "button", "data-path": file.path,
+                                  "aria-current": current && current.path === file.path ? "true" : null },
+                      file.path, el("span", { class: "badge " + file.status, text: word }));
+    button.addEventListener("click", () => openProfile(file.path));
+    list.append(el("li", {}, button));
+  }
+  if (!data.files.length) list.append(el("li", { text: "No .yaml files here yet." }));
+  const select = $("new-from");
+  if (!select.options.length) {
+    for (const name of data.builtins) select.append(el("option", { value: name, text: name }));
+    select.value = data.builtins.includes("moderate") ? "moderate" : data.builtins[0];
+  }
+}
+
+async function openProfile(path) {
+  if (current && Object.keys(edits).length && current.path !== path &&
+      !confirm(`Discard your unsaved edits to ${current.path}?`)) return;
+  const { status, data } = await call("POST", "api/open", { path });
+  if (status !== 200) { showGeneralError(data.error); return; }
+  opened(data);
+  $("form-heading").focus();
+}
+
+function opened(data) {
+  current = { path: data.path, text: data.text, sha256: data.sha256, mtime_ns: data.mtime_ns,
+              form: data.form };
+  edits = {};
+  $("conflict").hidden = true;
+  $("save-message").textContent = "";
+  $("intro").hidden = true;
+  $("form-heading").textContent = `Profile ${data.path}`;
+  buildForm(data.form);
+  render(data);
+  loadList();
+}
+
+// ---- the form --------------------------------------------------------------------------------
+
+function fieldBlock(key, label, kind, wide, value, options) {
+  const id = fieldId(key);
+  const input = kind === "select"
+    ? el("select", { id, "data-key": key, "aria-describedby": msgId(key) },
+         ...options.map((o) => el("option", { value: o, text: o })))
+    : el("input", { id, "data-key": key, autocomplete: "off", "aria-describedby": msgId(key) });
+  input.value = value ?? "";
+  input.addEventListener(kind === "select" ? "change" : "input", edited);
+  return el("div", { class: "field" + (wide ? " wide" : "") },
+            el("label", { for: id, text: label }), input, el("div", { id: msgId(key) }));
+}
+
+function buildForm(form) {
+  const profileForm = $("profile-form");
+  if (!form) {
+    profileForm.hidden = true;
+    return;
+  }
+  profileForm.hidden = false;
+  const v = form.values;
+  $("top-fields").replaceChildren(...TOP.map(([key, label, kind, wide]) =>
+    fieldBlock(key, label, kind, wide, v[key], form.cognitions)));
+  $("clinical-fields").replaceChildren(...CLINICAL.map(([key, label, kind, wide]) =>
+    fieldBlock(key, label, kind, wide, v[key])));
+  const tables = [];
+  for (const level of form.levels) {
+    const table = el("table", { class: "rates", id: "t-" + level },
+                     el("caption", { text: `${LEVEL_NAMES[level]} engagement` }));
+    table.append(el("thead", {}, el("tr", {},
+      el("th", { scope: "col", text: "question" }), el("th", { scope: "col", text: "relevant" }),
+      el("th", { scope: "col", text: "irrelevant" }), el("th", { scope: "col", text: "none (computed)" }),
+      el("th", { scope: "col", text: "" }))));
+    const body = el("tbody");
+    DIFFICULTIES.forEach((difficulty, row) => {
+      const cell = `responses.${level}.${difficulty}`;
+      const tr = el("tr", {}, el("th", { scope: "row", text: difficulty }));
+      TYPED.forEach((outcome, col) => {
+        const key = `${cell}.${outcome}`;
+        const input = el("input", { id: fieldId(key), "data-key": key, "data-level": level,
+                                    "data-row": row, "data-col": col, inputmode: "decimal",
+                                    autocomplete: "off", "aria-describedby": `${msgId(key)} ${msgId(cell)}` });
+        input.value = v[key] ?? "";
+        input.addEventListener("input", edited);
+        input.addEventListener("paste", pasted);
+        const label = el("label", { for: fieldId(key), class: "visually-hidden",
+                                    text: `${LEVEL_NAMES[level]} engagement, ${difficulty} question, ${outcome}` });
+        tr.append(el("td", {}, label, input, el("div", { id: msgId(key) })));
+      });
+      tr.append(el("td", {}, el("output", { id: "none-" + cell.replace(/\./g, "-"),
+                                            "aria-label": `${LEVEL_NAMES[level]} engagement, ${difficulty} question, no response, computed` })));
+      tr.append(el("td", {}, el("div", { id: msgId(cell) })));
+      body.append(tr);
+    });
+    table.append(body);
+    tables.push(el("div", { class: "level-block" }, table, el("div", { id: msgId(`responses.${level}`) })));
+  }
+  tables.push(el("div", { id: msgId("responses") }));
+  $("tables").replaceChildren(...tables);
+  $("dynamics").hidden = !form.dynamics;
+  $("dynamics-text").textContent = form.dynamics_text || "";
+  updateNone();
+}
+
+function edited(event) {
+  const key = event.target.dataset.key;
+  const value = event.target.value;
+  const original = current.form.values[key] ?? "";
+  if (value === original) delete edits[key]; else edits[key] = value;
+  if (key.startsWith("responses.")) updateNone();
+  scheduleCheck();
+}
+
+function updateNone() {
+  // What the file's none would be: 1 - relevant - irrelevant, shown as the person types
+  // (the server writes it exactly, in decimals, where the file gives none).
+  for (const output of document.querySelectorAll("output[id^='none-']")) {
+    const cell = output.id.slice(5).replace(/-/g, ".");
+    const [r, i] = TYPED.map((o) => $(fieldId(`${cell}.${o}`)).value.trim());
+    const rest = 1 - Number(r) - Number(i);
+    output.textContent = r !== "" && i !== "" && Number.isFinite(rest)
+      ? String(Number(rest.toFixed(10))) : "–";
+  }
+}
+
+function pasted(event) {
+  // A block copied from a spreadsheet: rows of tab-separated cells, filled in from this cell
+  // rightwards and downwards (a third column, none, is computed and skipped).
+  const text = (event.clipboardData || window.clipboardData).getData("text");
+  if (!/[\t\n]/.test(text.trim())) return;
+  event.preventDefault();
+  const start = event.target;
+  const level = start.dataset.level;
+  const rows = text.replace(/\r/g, "").split("\n").filter((line) => line.trim() !== "")
+    .map((line) => line.split("\t").map((c) => c.trim()))
+    .filter((cells) => cells.some((c) => /^[-+]?[0-9.,eE]+$/.test(c)));
+  let filled = 0;
+  rows.forEach((cells, i) => {
+    const row = Number(start.dataset.row) + i;
+    if (row >= DIFFICULTIES.length) return;
+    cells.forEach((value, j) => {
+      const col = Number(start.dataset.col) + j;
+      if (col >= TYPED.length) return;
+      const input = $(fieldId(`responses.${level}.${DIFFICULTIES[row]}.${TYPED[col]}`));
+      input.value = value;
+      input.dispatchEvent(new Event("input"));
+      filled += 1;
+    });
+  });
+  announce(`pasted ${filled} value${filled === 1 ? "" : "s"} into the ${level} engagement table`);
+}
+
+function scheduleCheck() {
+  clearTimeout(checkTimer);
+  checkTimer = setTimeout(checkNow, 250);
+}
+
+async function checkNow() {
+  if (!current) return;
+  const number = ++requestNumber;
+  const { status, data } = await call("POST", "api/check",
+                                      { path: current.path, text: current.text, edits });
+  if (number !== requestNumber) return;  // a later check is on its way
+  if (status !== 200) { showGeneralError(data.error); return; }
+  render(data);
+}
+
+// ---- messages, optimum -------------------------------------------------------------------
+
+function showGeneralError(text) {
+  $("general").replaceChildren(el("p", { class: "msg error", role: "alert", text: "✕ " + text }));
+  announce(text);
+}
+
+function messageNode(d) {
+  const where = d.line ? ` (line ${d.line}, column ${d.col} of ${d.file} as saved)` : "";
+  const node = el("p", { class: "msg " + d.severity },
+                  el("strong", { text: SEVERITY_WORD[d.severity] + ": " }),
+                  (d.where && !document.getElementById(fieldId(d.where)) ? d.where + ": " : "") + d.message);
+  if (d.rule) node.append(" ", el("span", { class: "rule", text: `rule: ${d.rule}` }));
+  node.append(el("span", { class: "where", text: where }));
+  return node;
+}
+
+function placeFor(where) {
+  // The message box of the field, else of its cell, level or section, else the general one.
+  let key = where;
+  while (key) {
+    const box = document.getElementById(msgId(key));
+    if (box) return box;
+    key = key.includes(".") ? key.slice(0, key.lastIndexOf(".")) : "";
+  }
+  return $("general");
+}
+
+function render(data) {
+  for (const box of document.querySelectorAll("[id^='m-']")) box.replaceChildren();
+  $("general").replaceChildren();
+  for (const input of document.querySelectorAll("[data-key]")) {
+    input.removeAttribute("aria-invalid");
+    input.classList.remove("has-warning");
+  }
+  const file = data.validation.files[0];
+  const diagnostics = file.diagnostics;
+  for (const d of diagnostics) {
+    placeFor(d.where).append(messageNode(d));
+    let key = d.where;
+    const input = document.getElementById(fieldId(key));
+    if (input && d.severity === "error") input.setAttribute("aria-invalid", "true");
+    else if (input && d.severity === "warning") input.classList.add("has-warning");
+    else if (d.severity === "error") {
+      for (const o of TYPED) {
+        const cellInput = document.getElementById(fieldId(`${key}.${o}`));
+        if (cellInput) cellInput.setAttribute("aria-invalid", "true");
+      }
+    }
+  }
+  const errors = diagnostics.filter((d) => d.severity === "error").length;
+  const warnings = diagnostics.filter((d) => d.severity === "warning").length;
+  const summary = errors ? `✕ ${errors} error${errors === 1 ? "" : "s"}, ${warnings} warning${warnings === 1 ? "" : "s"}`
+    : warnings ? `! no errors, ${warnings} warning${warnings === 1 ? "" : "s"}` : "✓ no problems: the profile is valid";
+  $("general").prepend(el("p", { class: "summary " + file.status, id: "summary", text: summary }));
+  if (!data.form) {
+    $("general").append(el("p", { class: "msg error", text: "This file cannot be shown as a form " +
+      "until the problems above are fixed in a text editor; then choose it again." }));
+  }
+  const first = diagnostics.find((d) => d.severity === "error");
+  announce(first ? `${summary}. ${first.where ? first.where + ": " : ""}${first.message}` : summary);
+  renderSolutions(data.solutions);
+  $("save").disabled = !data.form;
+  $("train").disabled = !data.solutions;
+}
+
+function renderSolutions(solutions) {
+  const box = $("solutions");
+  if (!solutions) {
+    box.replaceChildren(el("p", { text: "Shown when the profile has no errors: fix the errors first." }));
+    return;
+  }
+  box.replaceChildren(...solutions.map((level) => {
+    const best = level.optimal_labels.join(" or ");
+    const gap = level.gap === null ? "" : `, ${level.gap.toFixed(4)} ahead of the next best`;
+    return el("div", { class: "solution", id: "solution-" + level.engagement },
+              el("h3", { text: `${LEVEL_NAMES[level.engagement] || level.engagement} engagement` }),
+              el("p", {}, "Best follow-up: ", el("span", { class: "best", id: "best-" + level.engagement, text: best }),
+                 ` (Q* = ${level.v_star.toFixed(4)}${gap})`),
+              barChart(level));
+  }));
+}
+
+function barChart(level) {
+  // Q* of each of the 12 actions: a bar each, the optimal ones dark and starred.
+  const ns = "http://www.w3.org/2000/svg";
+  const width = 340, height = 150, left = 34, bottom = 30, top = 8;
+  const values = level.actions.map((a) => a.value);
+  const lo = Math.min(0, ...values), hi = Math.max(0, ...values);
+  const y = (v) => top + (height - top - bottom) * (hi - v) / ((hi - lo) || 1);
+  const svg = document.createElementNS(ns, "svg");
+  svg.setAttribute("viewBox", `0 0 ${width} ${height}`);
+  svg.setAttribute("width", width);
+  svg.setAttribute("role", "img");
+  svg.setAttribute("aria-label", `Q* of every follow-up at ${level.engagement} engagement: ` +
+    level.actions.map((a) => `${a.label} ${a.value.toFixed(3)}${a.optimal ? " (best)" : ""}`).join(", "));
+  const add = (tag, attrs, text) => {
+    const node = document.createElementNS(ns, tag);
+    for (const [k, v] of Object.entries(attrs)) node.setAttribute(k, v);
+    if (text !== undefined) node.textContent = text;
+    svg.append(node);
+    return node;
+  };
+  add("line", { class: "axis", x1: left, x2: width, y1: y(0), y2: y(0) });
+  add("text", { x: left - 4, y: y(hi) + 8, "text-anchor": "end" }, hi.toFixed(2));
+  add("text", { x: left - 4, y: y(lo), "text-anchor": "end" }, lo.toFixed(2));
+  const step = (width - left) / values.length;
+  level.actions.forEach((a, i) => {
+    const x = left + i * step + 2;
+    const bar = add("rect", { class: "bar" + (a.optimal ? " optimal" : ""), x, width: step - 4,
+                              y: Math.min(y(a.value), y(0)), height: Math.max(1, Math.abs(y(a.value) - y(0))) });
+    const title = document.createElementNS(ns, "title");
+    title.textContent = `${a.label}: Q* = ${a.value.toFixed(4)}${a.optimal ? " (best)" : ""}`;
+    bar.append(title);
+    add("text", { x: x + (step - 4) / 2, y: height - bottom + 12, "text-anchor": "middle" },
+        a.label.slice(1, 4));
+    add("text", { x: x + (step - 4) / 2, y: height - bottom + 23, "text-anchor": "middle" },
+        a.label.slice(6, 7) + (a.optimal ? "★" : ""));
+  });
+  return svg;
+}
+
+// ---- save, new, train ----------------------------------------------------------------------
+
+async function save(event) {
+  event.preventDefault();
+  if (!current) return;
+  clearTimeout(checkTimer);
+  const { status, data } = await call("POST", "api/save", {
+    path: current.path, text: current.text, edits, sha256: current.sha256, mtime_ns: current.mtime_ns });
+  if (status === 409) {
+    $("conflict-text").textContent = "✕ Not saved: " + data.error;
+    $("conflict").hidden = false;
+    announce("Not saved: " + data.error);
+    $("reload").focus();
+    return;
+  }
+  if (status !== 200) { showGeneralError(data.error); return; }
+  opened(data);
+  const state = data.validation.files[0].status;
+  const said = `Saved ${data.path}` + (state === "ok" ? ": it validates." : state === "warning"
+    ? ": it validates, with warnings." : ": it has errors; pwdsim will refuse it until they are fixed.");
+  $("save-message").textContent = "✓ " + said;
+  announce(said);
+}
+
+async function newProfile(event) {
+  event.preventDefault();
+  const name = $("new-name").value.trim();
+  const { status, data } = await call("POST", "api/new", { name, from: $("new-from").value });
+  if (status !== 200) {
+    $("new-message").textContent = "✕ " + data.error;
+    return;
+  }
+  $("new-message").textContent = `✓ Created ${data.path}`;
+  $("new-name").value = "";
+  opened(data);
+  $("form-heading").focus();
+}
+
+async function train() {
+  const { status, data } = await call("POST", "api/train",
+                                      { path: current.path, text: current.text, edits });
+  $("training").hidden = false;
+  if (status !== 200) { $("train-status").textContent = "✕ " + data.error; return; }
+  $("train").disabled = true;
+  $("train-result").replaceChildren();
+  $("train-status").textContent = "Training…";
+  const job = data.job;
+  const poll = async () => {
+    const { data: state } = await call("GET", `api/train/${job}`);
+    const bar = $("train-progress");
+    bar.max = state.total || 1;
+    bar.value = state.done;
+    if (state.state === "running") { setTimeout(poll, 400); return; }
+    $("train").disabled = false;
+    if (state.state === "failed") { $("train-status").textContent = "✕ " + state.error; return; }
+    $("train-status").textContent = `✓ Trained ${state.result.seeds} replicas of ${state.result.agent}.`;
+    showTraining(state.result);
+  };
+  setTimeout(poll, 200);
+}
+
+function showTraining(result) {
+  const blocks = result.levels.map((level) => {
+    const learned = level.learned.map((a) =>
+      el("li", { text: `[${a.rate.toFixed(1)}, ${a.difficulty[0].toUpperCase()}] ${(a.share * 100).toFixed(0)}% of replicas` }));
+    const optimal = level.optimal.map((a) => `[${a.rate.toFixed(1)}, ${a.difficulty[0].toUpperCase()}]`).join(" or ");
+    return el("div", { class: "trained", id: "trained-" + level.engagement },
+              el("h4", { text: `${LEVEL_NAMES[level.engagement] || "Sessions"}${LEVEL_NAMES[level.engagement] ? " engagement" : ""}: learned policy (best ${optimal})` }),
+              el("ul", {}, ...learned),
+              curve(level.curves.average_return, "average return per epoch", level.optimal[0].value),
+              curve(level.curves.correct_policy, "share of replicas with the best policy", 1));
+  });
+  $("train-result").replaceChildren(...blocks);
+}
+
+function curve(data, title, reference) {
+  // The mean over replicas per epoch with its 95% band; a dashed line at the optimum.
+  const ns = "http://www.w3.org/2000/svg";
+  const width = 340, height = 110, left = 34, bottom = 18, top = 14;
+  const mean = data.mean.map((v) => v ?? 0);
+  const low = data.low.map((v, i) => v ?? mean[i]);
+  const high = data.high.map((v, i) => v ?? mean[i]);
+  const lo = Math.min(...low, reference), hi = Math.max(...high, reference);
+  const x = (i) => left + (width - left - 4) * i / Math.max(1, mean.length - 1);
+  const y = (v) => top + (height - top - bottom) * (hi - v) / ((hi - lo) || 1);
+  const svg = document.createElementNS(ns, "svg");
+  svg.setAttribute("viewBox", `0 0 ${width} ${height}`);
+  svg.setAttribute("width", width);
+  svg.setAttribute("role", "img");
+  svg.setAttribute("aria-label", `${title}: from ${mean[0].toFixed(3)} at epoch 1 to ` +
+    `${mean[mean.length - 1].toFixed(3)} at epoch ${mean.length}; the best is ${reference.toFixed(3)}`);
+  const add = (tag, attrs, text) => {
+    const node = document.createElementNS(ns, tag);
+    for (const [k, v] of Object.entries(attrs)) node.setAttribute(k, v);
+    if (text !== undefined) node.textContent = text;
+    svg.append(node);
+  };
+  const band = high.map((v, i) => `${x(i)},${y(v)}`).concat(
+    low.map((v, i) => `${x(i)},${y(v)}`).reverse()).join(" ");
+  add("text", { x: left, y: 10 }, title);
+  add("polygon", { class: "band", points: band });
+  add("line", { class: "ref", x1: left, x2: width - 4, y1: y(reference), y2: y(reference) });
+  add("polyline", { class: "line", points: mean.map((v, i) => `${x(i)},${y(v)}`).join(" ") });
+  add("line", { class: "axis", x1: left, x2: left, y1: top, y2: height - bottom });
+  add("text", { x: left - 4, y: y(hi) + 8, "text-anchor": "end" }, hi.toFixed(2));
+  add("text", { x: left - 4, y: y(lo), "text-anchor": "end" }, lo.toFixed(2));
+  add("text", { x: width - 4, y: height - 4, "text-anchor": "end" }, `epoch ${mean.length}`);
+  return svg;
+}
+
+// ---- start -------------------------------------------------------------------------------
+
+$("profile-form").addEventListener("submit", save);
+$("new-form").addEventListener("submit", newProfile);
+$("train").addEventListener("click", train);
+$("reload").addEventListener("click", () => { edits = {}; openProfile(current.path); });
+document.addEventListener("keydown", (event) => {
+  if ((event.ctrlKey || event.metaKey) && event.key === "s" && current) save(event);
+});
+loadList().then(() => { if (CONFIG.initial) openProfile(CONFIG.initial); });
