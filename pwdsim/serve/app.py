@@ -47,9 +47,17 @@ def create_app(folder: Path, token: str, *, initial: str | None = None,
     from starlette.concurrency import run_in_threadpool
     from starlette.middleware import Middleware
     from starlette.requests import Request
-    from starlette.responses import HTMLResponse, JSONResponse, Response
+    from starlette.responses import HTMLResponse, Response
+    from starlette.responses import JSONResponse as _JSONResponse
     from starlette.routing import Mount, Route
     from starlette.staticfiles import StaticFiles
+
+    class JSONResponse(_JSONResponse):
+        """JSON with every non-ASCII character escaped: a lone surrogate a request sent (which
+        the checker reports as not UTF-8) is echoed back instead of failing to encode."""
+
+        def render(self, content: Any) -> bytes:
+            return json.dumps(content, allow_nan=False, separators=(",", ":")).encode("ascii")
 
     folder = Path(folder).resolve()
     jobs: dict[str, api.TrainJob] = {}

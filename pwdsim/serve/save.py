@@ -71,7 +71,16 @@ def scalar_text(value: str, kind: str, *, flow: bool) -> str:
     if (kind == "text" and _PLAIN.fullmatch(value) and value == value.rstrip()
             and value.lower() not in _SPECIAL and not (flow and "," in value)):
         return value
-    return json.dumps(value, ensure_ascii=False)
+    return _double_quoted(value)
+
+
+def _double_quoted(value: str) -> str:
+    """``value`` as a YAML double-quoted scalar: JSON's escapes (YAML's too), and every
+    character YAML does not allow as written (controls, DEL, line separators) escaped."""
+    quoted = json.dumps(value, ensure_ascii=False)
+    return "".join(c if c.isprintable() else
+                   (f"\\u{ord(c):04x}" if ord(c) <= 0xFFFF else f"\\U{ord(c):08x}")
+                   for c in quoted)
 
 
 def apply_edits(text: str, edits: Iterable[tuple[Sequence[str], str | None]],

@@ -133,7 +133,7 @@ function buildForm(form) {
     table.append(el("thead", {}, el("tr", {},
       el("th", { scope: "col", text: "question" }), el("th", { scope: "col", text: "relevant" }),
       el("th", { scope: "col", text: "irrelevant" }), el("th", { scope: "col", text: "none (computed)" }),
-      el("th", { scope: "col", text: "" }))));
+      el("th", { scope: "col", text: "problems" }))));
     const body = el("tbody");
     DIFFICULTIES.forEach((difficulty, row) => {
       const cell = `responses.${level}.${difficulty}`;
@@ -148,11 +148,12 @@ function buildForm(form) {
         input.addEventListener("paste", pasted);
         const label = el("label", { for: fieldId(key), class: "visually-hidden",
                                     text: `${LEVEL_NAMES[level]} engagement, ${difficulty} question, ${outcome}` });
-        tr.append(el("td", {}, label, input, el("div", { id: msgId(key) })));
+        tr.append(el("td", {}, label, input));
       });
       tr.append(el("td", {}, el("output", { id: "none-" + cell.replace(/\./g, "-"),
                                             "aria-label": `${LEVEL_NAMES[level]} engagement, ${difficulty} question, no response, computed` })));
-      tr.append(el("td", {}, el("div", { id: msgId(cell) })));
+      tr.append(el("td", { class: "messages" }, ...TYPED.map((o) => el("div", { id: msgId(`${cell}.${o}`) })),
+                   el("div", { id: msgId(cell) })));
       body.append(tr);
     });
     table.append(body);
