@@ -228,7 +228,7 @@ def test_host_name_of_a_header():
                                   "/mci.yaml"])
 @pytest.mark.parametrize("route", ["/api/open", "/api/check", "/api/save"])
 def test_paths_outside_the_folder_are_refused(client, folder, path, route):
-    body = {"path": path, "text": "name: x\n", "sha256": "0", "mtime_ns": 0}
+    body = {"path": path, "text": "name: x\n", "sha256": "0", "mtime_ns": "0"}
     response = client.post(route, json=body)
     assert response.status_code == 400
     assert response.json()["error"]

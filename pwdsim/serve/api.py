@@ -13,6 +13,7 @@ app answers with status 400 and the message.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from decimal import Decimal, InvalidOperation
@@ -141,6 +142,8 @@ def solutions(profile: Any) -> list[dict[str, Any]]:
             action["optimal"] = a in solution.optimal
         level["optimal_labels"] = [label(solution.actions[a]) for a in solution.optimal]
         level["v_star"] = solution.v_star
+        if level["gap"] is not None and not math.isfinite(level["gap"]):
+            level["gap"] = None  # every action optimal: no next best (JSON has no infinity)
         out.append(level)
     return out
 
@@ -301,7 +304,8 @@ def open_profile(folder: Path, body: Any) -> dict[str, Any]:
         text = decode_text(raw, name)
     except PwdsimError:
         text = raw.decode("utf-8", "replace")  # the checker says why below
-    return {"path": name, "sha256": state.sha256, "mtime_ns": state.mtime_ns,
+    return {"path": name, "sha256": state.sha256, "mtime_ns": str(state.mtime_ns),  # text:
+            # JavaScript's numbers hold 53 bits, and a time in nanoseconds needs 61
             **view(text, name, path.parent)}
 
 
@@ -314,7 +318,7 @@ def check(folder: Path, body: Any) -> dict[str, Any]:
 
 
 def save(folder: Path, body: Any) -> dict[str, Any]:
-    """``{"path", "text", "edits", "sha256", "mtime_ns"}``: write the text with the edits to
+    """``{"path", "text", "edits", "sha256", "mtime_ns"}`` (as ``open`` gave them): write the text with the edits to
     the file, unless it changed on disk since it was opened (``Conflict``); -> ``open``'s
     answer for the file as saved."""
     from pwdsim.serve.save import ConflictError, FileState, save_text
@@ -322,7 +326,10 @@ def save(folder: Path, body: Any) -> dict[str, Any]:
     name = _field(body, "path", str)
     path = resolve(folder, name)
     text = _field(body, "text", str)
-    opened = FileState(_field(body, "sha256", str), _field(body, "mtime_ns", int))
+    mtime = _field(body, "mtime_ns", str)
+    if not mtime.isdigit():
+        raise BadRequest("'mtime_ns' must be the digits open gave")
+    opened = FileState(_field(body, "sha256", str), int(mtime))
     new, _ = edited_text(text, body.get("edits"))
     try:
         save_text(path, new, opened, base=text)
