@@ -766,7 +766,7 @@ def session(
 from pwdsim.serve.server import DEFAULT_PORT as _SERVE_PORT  # noqa: E402 (stdlib only)
 
 
-@app.command(short_help="Open a local web page to edit profiles, check them and see the optimum.")
+@app.command(short_help="Edit profiles in a local web page, checked as you type.")
 @_reports_errors
 def serve(
     target: Annotated[Optional[str], typer.Argument(

@@ -166,6 +166,32 @@ def test_edits_on_text_that_is_not_a_mapping_get_400(client):
     assert "mapping" in response.json()["error"]
 
 
+YAMLISH = st.lists(st.sampled_from(list("ab:{}[],-#'\"\n &*!|>\t") + [
+    "name: x\n", "responses:\n", "  high:\n", "    easy: ", "{relevant: 0.5}", "0.5"]),
+    max_size=30).map("".join)
+EDITS = st.dictionaries(st.sampled_from(sorted(".".join(p) for p in api.KINDS)),
+                        st.one_of(st.none(), st.text(max_size=8)), max_size=4)
+
+
+@pytest.fixture(scope="module")
+def module_client(tmp_path_factory):
+    return client_for(tmp_path_factory.mktemp("served"))
+
+
+@given(text=YAMLISH, edits=EDITS)
+def test_any_text_and_edits_get_an_answer_never_a_crash(module_client, text, edits):
+    response = module_client.post("/api/check", json={"path": "x.yaml", "text": text,
+                                                      "edits": edits})
+    assert response.status_code in (200, 400), response.text
+    assert response.json().get("error") if response.status_code == 400 else True
+
+
+def test_a_deeply_nested_text_gets_an_answer(client):
+    response = client.post("/api/check", json={"path": "x.yaml", "text": "[" * 100_000,
+                                               "edits": {"name": "x"}})
+    assert response.status_code == 400
+
+
 def test_an_oversized_body_is_refused_before_it_is_read(client):
     big = json.dumps({"path": "mci.yaml", "text": "#" * MAX_BODY})
     assert client.post("/api/check", content=big).status_code == 413

@@ -117,7 +117,7 @@ def _compose(text: str) -> Any:
 
     try:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
-    except yaml.YAMLError:
+    except (yaml.YAMLError, RecursionError):
         raise EditError("the file is not valid YAML; fix it in an editor (the messages say "
                         "where), then reload it here") from None
     if not isinstance(root, yaml.MappingNode):
@@ -156,11 +156,16 @@ def _restructure(text: str, edits: list[tuple[tuple[str, ...], str | None]]) -> 
     """Keys added or removed through ruamel.yaml's round trip (comments and order kept)."""
     from ruamel.yaml import YAML
     from ruamel.yaml.comments import CommentedMap
+    from ruamel.yaml.error import YAMLError
 
     yaml = YAML()  # round-trip mode
     yaml.width = 4096  # never fold a long line the user wrote on one
     yaml.preserve_quotes = True
-    document = yaml.load(text)
+    try:
+        document = yaml.load(text)
+    except (YAMLError, RecursionError):  # a duplicate key, which the checker reports too
+        raise EditError("a key cannot be added or removed while the file has the YAML "
+                        "problems shown; fix them first (in an editor if need be)") from None
     for path, new in edits:
         parent = document
         for key in path[:-1]:
