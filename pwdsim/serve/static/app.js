@@ -301,7 +301,11 @@ function renderSolutions(solutions) {
     box.replaceChildren(el("p", { text: "Shown when the profile has no errors: fix the errors first." }));
     return;
   }
-  box.replaceChildren(...solutions.map((level) => {
+  const note = current && current.form && current.form.dynamics
+    ? [el("p", { class: "hint", text: "For one exchange at each engagement level, as in the " +
+        "paper. This profile also has sessions: pwdsim solve shows the best plan for a whole " +
+        "session." })] : [];
+  box.replaceChildren(...note, ...solutions.map((level) => {
     const best = level.optimal_labels.join(" or ");
     const gap = level.gap === null ? "" : `, ${level.gap.toFixed(4)} ahead of the next best`;
     return el("div", { class: "solution", id: "solution-" + level.engagement },
@@ -420,7 +424,9 @@ function showTraining(result) {
     return el("div", { class: "trained", id: "trained-" + level.engagement },
               el("h4", { text: `${LEVEL_NAMES[level.engagement] || "Sessions"}${LEVEL_NAMES[level.engagement] ? " engagement" : ""}: learned policy (best ${optimal})` }),
               el("ul", {}, ...learned),
-              curve(level.curves.average_return, "average return per epoch", level.optimal[0].value),
+              // A session's return is a whole session's: the first turn's Q* is no reference.
+              curve(level.curves.average_return, "average return per epoch",
+                    LEVEL_NAMES[level.engagement] ? level.optimal[0].value : null),
               curve(level.curves.correct_policy, "share of replicas with the best policy", 1));
   });
   $("train-result").replaceChildren(...blocks);
@@ -433,7 +439,8 @@ function curve(data, title, reference) {
   const mean = data.mean.map((v) => v ?? 0);
   const low = data.low.map((v, i) => v ?? mean[i]);
   const high = data.high.map((v, i) => v ?? mean[i]);
-  const lo = Math.min(...low, reference), hi = Math.max(...high, reference);
+  const refs = reference === null ? [] : [reference];
+  const lo = Math.min(...low, ...refs), hi = Math.max(...high, ...refs);
   const x = (i) => left + (width - left - 4) * i / Math.max(1, mean.length - 1);
   const y = (v) => top + (height - top - bottom) * (hi - v) / ((hi - lo) || 1);
   const svg = document.createElementNS(ns, "svg");
@@ -441,7 +448,8 @@ function curve(data, title, reference) {
   svg.setAttribute("width", width);
   svg.setAttribute("role", "img");
   svg.setAttribute("aria-label", `${title}: from ${mean[0].toFixed(3)} at epoch 1 to ` +
-    `${mean[mean.length - 1].toFixed(3)} at epoch ${mean.length}; the best is ${reference.toFixed(3)}`);
+    `${mean[mean.length - 1].toFixed(3)} at epoch ${mean.length}` +
+    (reference === null ? "" : `; the best is ${reference.toFixed(3)}`));
   const add = (tag, attrs, text) => {
     const node = document.createElementNS(ns, tag);
     for (const [k, v] of Object.entries(attrs)) node.setAttribute(k, v);
@@ -452,7 +460,7 @@ function curve(data, title, reference) {
     low.map((v, i) => `${x(i)},${y(v)}`).reverse()).join(" ");
   add("text", { x: left, y: 10 }, title);
   add("polygon", { class: "band", points: band });
-  add("line", { class: "ref", x1: left, x2: width - 4, y1: y(reference), y2: y(reference) });
+  if (reference !== null) add("line", { class: "ref", x1: left, x2: width - 4, y1: y(reference), y2: y(reference) });
   add("polyline", { class: "line", points: mean.map((v, i) => `${x(i)},${y(v)}`).join(" ") });
   add("line", { class: "axis", x1: left, x2: left, y1: top, y2: height - bottom });
   add("text", { x: left - 4, y: y(hi) + 8, "text-anchor": "end" }, hi.toFixed(2));
