@@ -443,6 +443,62 @@ def test_removing_a_key_and_adding_one_keep_the_comments():
     assert yaml.safe_load(out) == {"name": "x", "cognition": "mci", "clinical": {"notes": "n"}}
 
 
+def test_keys_added_to_and_removed_from_a_template_move_no_other_line():
+    import difflib
+
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.profiles.template import profile_template
+
+    text = profile_template("alice", load_profile("mci"))
+    added = apply_edits(text, [(("clinical", "mmse"), "22"), (("clinical", "cdr"), "0.5"),
+                               (("description",), None)], KINDS)
+    diff = [line for line in difflib.ndiff(text.splitlines(), added.splitlines())
+            if line[:1] in "+-"]
+    assert diff == ["- description: Describe the person this profile stands for",
+                    "+ clinical:", "+   mmse: 22", "+   cdr: 0.5"]
+    removed = apply_edits(added, [(("clinical", "mmse"), None), (("clinical", "cdr"), None)],
+                          KINDS)
+    assert removed == text.replace("description: Describe the person this profile stands for\n",
+                                   "")
+
+
+FORM_TOP = [path for path, _, _ in api.TOP_FIELDS]
+
+
+@given(st.lists(st.tuples(st.sampled_from(FORM_TOP), st.one_of(
+    st.none(), st.integers(0, 30).map(str),
+    st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=12))),
+    max_size=6))
+def test_any_edits_of_the_top_fields_read_back_as_made_and_keep_every_comment(edits):
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.profiles.template import profile_template
+    from pwdsim.profiles.yamlio import parse_yaml
+
+    text = profile_template("alice", load_profile("mci"))
+    expected = parse_yaml(text, "t")[0]
+    for path, value in edits:
+        if KINDS[path] == "number" and value is not None and not value.isdigit():
+            value = "7"
+        section = expected.setdefault(path[0], {}) if len(path) == 2 else expected
+        if value is None:
+            section.pop(path[-1], None)
+        else:
+            section[path[-1]] = int(value) if KINDS[path] == "number" else value
+        if expected.get("clinical") == {}:
+            del expected["clinical"]
+        text = apply_edits(text, [(path, value)], KINDS)
+    assert parse_yaml(text, "t")[0] == expected
+    comments = [line for line in profile_template("alice", load_profile("mci")).splitlines()
+                if line.startswith("#")]
+    assert [line for line in text.splitlines() if line.startswith("#")] == comments
+
+
+def test_a_key_added_inside_a_row_goes_through_ruamel_and_keeps_comments():
+    text = "# c\nname: x  # n\nclinical: {mmse: 3}\n"
+    out = apply_edits(text, [(("clinical", "cdr"), "1")], KINDS)
+    assert out == "# c\nname: x  # n\nclinical: {mmse: 3, cdr: 1}\n"
+
+
 @given(st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=40))
 def test_any_text_typed_is_read_back_as_typed(value):
     from pwdsim.profiles.yamlio import parse_yaml

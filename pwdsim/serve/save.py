@@ -5,9 +5,11 @@ An edit is ``(path, value)``: ``path`` a tuple of keys (``("responses", "high", 
 "relevant")``), ``value`` what was typed in the form (``"0.8"``, ``"Mrs K"``) or ``None`` to
 remove the key. A value whose key the file already holds as a one-line scalar is rewritten in
 place, character for character, so the aligned flow rows of a profile (``easy:      {relevant:
-0.9, ...}``) keep their alignment. Adding or removing a key goes through ruamel.yaml's
-round-trip mode, which keeps comments and key order but not column alignment; no library splices
-a scalar in place, hence the few lines here that do.
+0.9, ...}``) keep their alignment. A key added to, or removed from, a block mapping is a whole
+line inserted or deleted (``clinical:`` and ``  mmse: 22`` appended after the last key). The
+rest (a key added inside a ``{...}`` row, a multi-line value replaced) goes through
+ruamel.yaml's round-trip mode, which keeps comments and key order but not the spaces that align
+columns. No library splices a value in place, hence the lines here that do.
 
 What is written is exactly the text the page checked (``apply_edits`` is pure), so the saved
 file validates as the page said.
@@ -109,7 +111,78 @@ def apply_edits(text: str, edits: Iterable[tuple[Sequence[str], str | None]],
             structural.append((path, new))
     for start, end, new in sorted(splices, reverse=True):
         text = text[:start] + new + text[end:]
-    return _restructure(text, structural) if structural else text
+    for i, (path, new) in enumerate(structural):
+        lines = _by_lines(text, path, new)
+        if lines is None:  # a {...} row, or a key sharing its line: ruamel for the rest
+            return _restructure(text, structural[i:])
+        text = lines
+    return text
+
+
+def _by_lines(text: str, path: tuple[str, ...], new: str | None) -> str | None:
+    """``text`` with the key at ``path`` added as ``key: new`` (with the mappings missing on
+    the way) or removed (``new`` None; a mapping it leaves empty goes too), by inserting or
+    deleting whole lines of a block mapping, so that nothing else moves. ``None`` where that
+    cannot be done (a ``{...}`` mapping, an empty value on the way, a key not first on its
+    line)."""
+    import yaml
+
+    root = _compose(text)
+    parent, depth = root, 0
+    while depth < len(path) - 1:
+        child = _child(parent, path[depth])
+        if child is None:
+            break
+        if not isinstance(child, yaml.MappingNode):
+            return None
+        parent, depth = child, depth + 1
+    if parent.flow_style or not parent.value:
+        return None
+    if new is None:
+        if depth < len(path) - 1 or _child(parent, path[-1]) is None:
+            return text  # nothing to remove
+        if len(parent.value) == 1 and len(path) > 1:
+            return _by_lines(text, path[:-1], None)
+        key, value = next((k, v) for k, v in parent.value if k.value == path[-1])
+        start = key.start_mark.index - key.start_mark.column
+        if text[start:key.start_mark.index].strip():
+            return None
+        return text[:start] + text[_line_end(text, _end_of(value)):]
+    if depth == len(path) - 1 and _child(parent, path[-1]) is not None:
+        return None  # a multi-line value replaced: ruamel
+    indent = parent.value[0][0].start_mark.column
+    missing = path[depth:]
+    block = "".join(" " * (indent + 2 * k) + f"{key}:" + (f" {new}" if k == len(missing) - 1
+                                                         else "") + "\n"
+                    for k, key in enumerate(missing))
+    at = _line_end(text, _end_of(parent.value[-1][1]))
+    if at == len(text) and text and not text.endswith("\n"):
+        block = "\n" + block
+    return text[:at] + block + text[at:]
+
+
+def _child(node: Any, key: str) -> Any:
+    return next((v for k, v in node.value if getattr(k, "value", None) == key), None)
+
+
+def _end_of(node: Any) -> Any:
+    """Where ``node``'s own text ends: a block collection's last value's end (its end mark
+    is the next token's start, past comments that belong to what follows)."""
+    import yaml
+
+    while (isinstance(node, (yaml.MappingNode, yaml.SequenceNode)) and not node.flow_style
+           and node.value):
+        last = node.value[-1]
+        node = last[1] if isinstance(node, yaml.MappingNode) else last
+    return node.end_mark
+
+
+def _line_end(text: str, mark: Any) -> int:
+    """The start of the line after ``mark`` (``mark`` itself when it starts a line)."""
+    if mark.column == 0:
+        return mark.index
+    newline = text.find("\n", mark.index)
+    return len(text) if newline < 0 else newline + 1
 
 
 def _compose(text: str) -> Any:
