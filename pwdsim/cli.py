@@ -20,6 +20,7 @@ from rich.console import Console
 
 from pwdsim import __version__
 from pwdsim.errors import PwdsimError
+from pwdsim.serve.server import DEFAULT_PORT as _SERVE_PORT  # the standard library's alone
 from pwdsim.sim.learners import NAMES_TEXT
 
 #: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
@@ -761,9 +762,6 @@ def session(
         _print_json(play_json(shown))
     else:
         stdout.print(play_table(shown))
-
-
-from pwdsim.serve.server import DEFAULT_PORT as _SERVE_PORT  # noqa: E402 (stdlib only)
 
 
 @app.command(short_help="Edit profiles in a local web page, checked as you type.")

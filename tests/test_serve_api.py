@@ -102,6 +102,17 @@ def test_check_answers_what_validate_json_says_of_the_same_text(client, folder, 
                                                            text)
 
 
+@pytest.mark.parametrize("raw", [b"name: caf\xe9\n", b"name: x\x00\n",
+                                 b"#" * (2 << 20)])
+def test_opening_a_file_that_is_not_text_says_what_validate_says(client, folder, run,
+                                                                  monkeypatch, raw):
+    (folder / "odd.yaml").write_bytes(raw)
+    view = opened(client, "odd.yaml")
+    monkeypatch.chdir(folder)
+    assert view["validation"] == json.loads(run("validate", "odd.yaml", "--json").stdout)
+    assert view["form"] is None and view["validation"]["ok"] is False
+
+
 def test_an_edit_is_checked_as_the_file_it_would_save(client, folder, run, monkeypatch):
     view = client.post("/api/check", json={"path": "mci.yaml", "text": MCI.read_text(),
                                            "edits": {CELL: "1.5"}}).json()

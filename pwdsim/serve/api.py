@@ -300,13 +300,19 @@ def open_profile(folder: Path, body: Any) -> dict[str, Any]:
         state = file_state(path)
     except (FileNotFoundError, IsADirectoryError):
         raise NotFound(f"{name}: no such profile file in the served folder") from None
+    opened = {"path": name, "sha256": state.sha256, "mtime_ns": str(state.mtime_ns)}  # text:
+    # JavaScript's numbers hold 53 bits, and a time in nanoseconds needs 61
     try:
         text = decode_text(raw, name)
-    except PwdsimError:
-        text = raw.decode("utf-8", "replace")  # the checker says why below
-    return {"path": name, "sha256": state.sha256, "mtime_ns": str(state.mtime_ns),  # text:
-            # JavaScript's numbers hold 53 bits, and a time in nanoseconds needs 61
-            **view(text, name, path.parent)}
+    except PwdsimError:  # too large, binary, not UTF-8: no form, validate's own messages
+        from pwdsim.profiles.check import check_file, check_together
+        from pwdsim.report.profiles import validation_json
+
+        report = check_file(path, display=name)
+        check_together([report])
+        return {**opened, "text": "", "validation": validation_json([report]), "form": None,
+                "solutions": None, "none": None}
+    return {**opened, **view(text, name, path.parent)}
 
 
 def check(folder: Path, body: Any) -> dict[str, Any]:
