@@ -1,12 +1,13 @@
 """`pwdsim serve` end to end: a real uvicorn server on a loopback port, driven in headless
-Chromium (Debian's, through Playwright's sync API; never `playwright install`). The tests write
-the screenshots docs/serve.md shows."""
+Chromium (Debian's, through Playwright's sync API; never `playwright install`). The tests take
+the screenshots docs/serve.md shows (written there with PWDSIM_SCREENSHOTS=docs)."""
 
 from __future__ import annotations
 
 import os
 import shutil
 import socket
+import tempfile
 import threading
 from pathlib import Path
 
@@ -27,7 +28,12 @@ if not os.access(CHROMIUM, os.X_OK):
 from pwdsim.serve.app import create_app  # noqa: E402
 from pwdsim.serve.server import server_for  # noqa: E402
 
-DOCS = Path(__file__).resolve().parent.parent / "docs"
+#: Where the screenshots go: docs/ when PWDSIM_SCREENSHOTS=docs (to refresh docs/serve.md's
+#: pictures), else a scratch folder, so that a test run leaves the source tree as it was.
+DOCS = (Path(__file__).resolve().parent.parent / "docs"
+        if os.environ.get("PWDSIM_SCREENSHOTS") == "docs"
+        else Path(tempfile.gettempdir()) / "pwdsim-screenshots")
+DOCS.mkdir(exist_ok=True)
 TOKEN = "browser-test-token"
 MCI = builtin_profiles()["mci"]
 ROW = "    difficult: {relevant: 0.5, irrelevant: 0.18, none: 0.32}"
