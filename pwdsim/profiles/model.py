@@ -8,11 +8,20 @@ unknown keys); the paper's modelling rules, which compare cells, live in ``pwdsi
 
 from __future__ import annotations
 
+import datetime
 from decimal import Decimal
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, StrictInt, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    StrictFloat,
+    StrictInt,
+    model_validator,
+)
 
 from pwdsim.vocab import (
     DIFFICULTIES,
@@ -20,6 +29,7 @@ from pwdsim.vocab import (
     Cognition,
     Difficulty,
     Engagement,
+    Outcome,
 )
 
 #: How far a given ``none`` may be from ``1 - relevant - irrelevant`` (the three summed exactly).
@@ -228,6 +238,27 @@ class Dynamics(_Strict):
     progression: Progression | None = None
 
 
+#: An observed count: a whole number, or, for a fit over hidden engagement (EM), an expected
+#: count, which may be fractional. Never negative.
+Count = Annotated[StrictInt | StrictFloat, Field(ge=0, allow_inf_nan=False)]
+
+
+class Provenance(_Strict):
+    """Where a fitted profile's numbers come from (``pwdsim fit``): the log, its checksum, the
+    date, the pwdsim version, the prior and the counts the numbers were fitted to."""
+
+    log: Annotated[str, Field(min_length=1)] = Field(description="The log's file name, as given.")
+    sha256: Annotated[str, Field(pattern=r"^[0-9a-f]{64}$")] = Field(
+        description="The SHA-256 of the log's bytes, in hex.")
+    date: datetime.date = Field(description="The date of the fit (YYYY-MM-DD, UTC).")
+    pwdsim: Annotated[str, Field(min_length=1)] = Field(description="The pwdsim version.")
+    prior: Annotated[StrictInt | StrictFloat, Field(ge=0, allow_inf_nan=False)] = Field(
+        description="The Dirichlet pseudo-count added to each response of each cell.")
+    counts: dict[Engagement, dict[Difficulty, dict[Outcome, Count]]] = Field(
+        description="Observed responses per engagement level and difficulty (expected counts, "
+        "possibly fractional, for a fit over hidden engagement).")
+
+
 class Profile(_Strict):
     """One simulated user: who they are, and how they respond to follow-up questions."""
 
@@ -249,6 +280,9 @@ class Profile(_Strict):
     dynamics: Dynamics | None = Field(
         default=None, description="Optional: sessions of several turns with changing engagement "
         "(docs/sessions.md). Without it, every episode is the paper's single exchange.")
+    provenance: Provenance | None = Field(
+        default=None, description="Optional: for a profile fitted from logs (pwdsim fit), where "
+        "its numbers come from (docs/data.md).")
     _folder: Path | None = PrivateAttr(default=None)
 
     @property

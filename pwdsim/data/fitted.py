@@ -1,0 +1,167 @@
+"""``pwdsim fit`` as one library call: a log read in a stream, counted, fitted, and written as
+a commented profile that validates, with its provenance and the fitted optimum per level."""
+
+from __future__ import annotations
+
+import datetime
+from dataclasses import dataclass, field
+from decimal import Decimal
+from pathlib import Path
+from typing import Any
+
+from pwdsim.data.counts import Counts, count_rows
+from pwdsim.data.fit import DEFAULT_PRIOR, PLACES, THIN, Fit, fit_counts, rounded_rates
+from pwdsim.data.logs import read_log
+from pwdsim.errors import SettingsError
+from pwdsim.profiles.sessions import ROWS
+from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, OUTCOMES
+
+
+@dataclass
+class FittedLog:
+    """What fitting a log gives: the ``fit``, the written ``profile`` (validated) and its YAML
+    ``text``, the log's ``counts``, its ``sha256``, the reader's ``notes``, and ``solutions``
+    (the fitted profile's exact optimum per level, ``pwdsim.sim.solve``)."""
+
+    log: str
+    fit: Fit
+    profile: Any
+    text: str
+    counts: Counts
+    sha256: str
+    notes: list[str] = field(default_factory=list)
+    solutions: list = field(default_factory=list)
+
+
+def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: float = DEFAULT_PRIOR,
+            solver: str = "auto", display: str | None = None,
+            date: datetime.date | None = None) -> FittedLog:
+    """Fit a profile called ``name`` of ``cognition`` to the log at ``path`` (its rates checked
+    against ``settings.rates``). ``SettingsError`` for a bad name, cognition or prior, or a
+    log whose engagement is not annotated; ``LogError`` for a bad log."""
+    from pwdsim import __version__
+    from pwdsim.profiles.check import check_data
+    from pwdsim.profiles.yamlio import parse_yaml
+    from pwdsim.sim.solve import solve
+
+    if cognition not in COGNITION_LEVELS:
+        raise SettingsError(f"--cognition {cognition!r} is not one of {', '.join(COGNITION_LEVELS)}")
+    reader = read_log(path, settings.rates, display)
+    counts = count_rows(reader.rows())
+    notes = list(reader.notes)
+    hidden = int(counts.hidden.sum())
+    if not counts.levels:
+        raise SettingsError(
+            f"{reader.display}: no row has its engagement annotated; the mixture fit over "
+            "hidden engagement (EM) is not part of pwdsim yet: annotate the engagement column "
+            "(high, medium, low), at least for the rows you can")
+    if hidden:
+        notes.append(f"left out {hidden} follow-ups whose engagement is blank (the fit over "
+                     "hidden engagement is not part of pwdsim yet)")
+    fit = fit_counts(counts, prior, solver)
+    text = profile_text(fit, name=name, cognition=cognition, log=Path(str(path)).name,
+                        sha256=reader.sha256, date=date or datetime.datetime.now(datetime.UTC).date(),
+                        version=__version__)
+    data, positions = parse_yaml(text, f"{name}.yaml")
+    report = check_data(data, positions, f"{name}.yaml")
+    if report.errors:  # a defect of the fit, never of the log: say so plainly
+        raise RuntimeError("the fitted profile does not validate: "
+                           + "; ".join(d.format() for d in report.errors))
+    return FittedLog(reader.display, fit, report.profile, text, counts, reader.sha256, notes,
+                     solve(report.profile, settings))
+
+
+def _number(x: float) -> str:
+    return repr(float(round(x, PLACES)))
+
+
+def _count(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() else repr(round(float(x), 6))
+
+
+def profile_text(fit: Fit, *, name: str, cognition: str, log: str, sha256: str,
+                 date: datetime.date, version: str) -> str:
+    """The commented YAML of the fitted profile (see ``pwdsim.profiles.template`` for the
+    style): each cell's counts and 95% intervals in a comment beside it, thin cells marked."""
+    rates = rounded_rates(fit.fitted)
+    lines = [
+        f"# Fitted by pwdsim {version} from {log} on {date.isoformat()} (docs/data.md).",
+        "# Each probability is the order-restricted estimate: the most likely numbers, with a",
+        f"# Dirichlet prior of {fit.prior:g} per response, that keep the paper's rules",
+        "# (difficulty-order, engagement-order). The comment after each cell gives its",
+        "# observations (n) and each probability's 95% credible interval, taken before the",
+        f"# constraint; 'thin' marks a cell with fewer than {THIN} observations, whose numbers",
+        "# come mostly from the prior and its neighbours.",
+        f"name: {name}",
+        f"cognition: {cognition}",
+        f"description: Fitted from {log}",
+        f"source: pwdsim fit {log} (sha256 {sha256[:12]}...)",
+        "responses:",
+    ]
+    for e, level in enumerate(fit.levels):
+        lines.append(f"  {level}:")
+        for j, difficulty in enumerate(DIFFICULTIES):
+            r, i = (float(round(x, PLACES)) for x in rates[e, j, :2])
+            none = 1 - Decimal(repr(r)) - Decimal(repr(i))
+            pad = " " * (len("difficult") - len(difficulty))
+            n = fit.answered[e, j]
+            ci = ", ".join(f"{o[:3]} {fit.interval[e, j, k, 0]:.2f}-{fit.interval[e, j, k, 1]:.2f}"
+                           for k, o in enumerate(OUTCOMES))
+            thin = "  thin" if n < THIN else ""
+            lines.append(f"    {difficulty}:{pad} {{relevant: {r!r}, irrelevant: {i!r}, "
+                         f"none: {float(none)!r}}}  # n={_count(n)}; 95% {ci}{thin}")
+    if fit.dynamics is not None:
+        lines += _dynamics_lines(fit, log)
+    lines += [
+        "# Where these numbers come from: the log, its checksum, the prior and the counts.",
+        "provenance:",
+        f"  log: {_quoted(log)}",
+        f"  sha256: {sha256}",
+        f"  date: {_quoted(date.isoformat())}",
+        f"  pwdsim: {_quoted(version)}",
+        f"  prior: {fit.prior!r}",
+        "  counts:",
+    ]
+    for e, level in enumerate(fit.levels):
+        lines.append(f"    {level}:")
+        for j, difficulty in enumerate(DIFFICULTIES):
+            pad = " " * (len("difficult") - len(difficulty))
+            cells = ", ".join(f"{o}: {_count(fit.counts[e, j, k])}" for k, o in enumerate(OUTCOMES))
+            lines.append(f"      {difficulty}:{pad} {{{cells}}}")
+    return "\n".join(lines) + "\n"
+
+
+def _quoted(text: str) -> str:
+    import json
+
+    return json.dumps(text)
+
+
+def _flow(dist: dict[str, float]) -> str:
+    return "{" + ", ".join(f"{k}: {v!r}" for k, v in dist.items()) + "}"
+
+
+def _dynamics_lines(fit: Fit, log: str) -> list[str]:
+    dyn = fit.dynamics
+    t = dyn["transitions"]
+    lines = [
+        "# The sessions: each row the posterior mean of the next engagement (the same prior",
+        "# per level), n the turns it was seen after.",
+        "dynamics:",
+        f"  source: fitted from {log}",
+        f"  turns: {dyn['turns']}",
+        f"  start: {_flow(dyn['start'])}",
+        "  engagement:",
+    ]
+    for e, level in enumerate(fit.levels):
+        lines.append(f"    {level}:")
+        for o, row in enumerate(ROWS):
+            value = dyn["engagement"][level][row]
+            if row == "no_follow_up":
+                lines.append(f"      {row}: {_flow(value)}  # n={_count(t[e, o].sum())}")
+                continue
+            lines.append(f"      {row}:")
+            for j, d in enumerate(DIFFICULTIES):
+                pad = " " * (len("difficult") - len(d))
+                lines.append(f"        {d}:{pad} {_flow(value[d])}  # n={_count(t[e, o, j].sum())}")
+    return lines

@@ -1,0 +1,291 @@
+"""Session logs: one row per turn, in CSV or JSON Lines (docs/logs.md).
+
+Columns: ``person, session, turn, engagement, rate, difficulty, followed_up, response``.
+``engagement`` is blank when it was not annotated; ``response`` (``relevant``, ``irrelevant``,
+``none``) is blank when the robot did not follow up. Extra columns are ignored and named in a
+note. The reader is a generator: it holds one row (and the set of sessions already finished, to
+catch a turn out of order) whatever the file's length. A bad row is a ``LogError`` at
+``FILE:LINE:COL``, where COL is the field's number in the row (a spreadsheet's column; for JSON
+Lines, 1).
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import NamedTuple
+
+from pwdsim.errors import PwdsimError
+from pwdsim.profiles.diagnostics import Diagnostic, clip, did_you_mean
+from pwdsim.vocab import DIFFICULTIES, ENGAGEMENT_LEVELS, OUTCOMES
+
+#: The columns of a log, in the order the writer writes them.
+COLUMNS = ("person", "session", "turn", "engagement", "rate", "difficulty", "followed_up",
+           "response")
+#: The columns a log must have (``engagement`` may be absent: nothing annotated).
+REQUIRED = tuple(c for c in COLUMNS if c != "engagement")
+TRUE_WORDS = ("true", "yes", "1")
+FALSE_WORDS = ("false", "no", "0")
+#: How far a rate in a log may be from one of the action set's (written as 0.30000000000000004).
+RATE_TOLERANCE = 1e-9
+
+
+class LogError(PwdsimError):
+    """A session log could not be read: the message says where (FILE:LINE:COL) and why."""
+
+    def __init__(self, diagnostic: Diagnostic):
+        self.diagnostic = diagnostic
+        super().__init__(problems=[diagnostic.format()])
+
+
+class LogRow(NamedTuple):
+    """One turn of a log. ``engagement`` and ``response`` are None when blank; ``line`` is the
+    row's line in the file (for messages)."""
+
+    person: str
+    session: str
+    turn: int
+    engagement: str | None
+    rate: float
+    difficulty: str
+    followed_up: bool
+    response: str | None
+    line: int = 0
+
+
+@dataclass
+class LogReader:
+    """A log file read row by row: ``rows()`` is a generator; ``notes`` (extra columns
+    ignored, the separator used) and ``sha256`` (of the bytes read, complete once ``rows()``
+    is exhausted) fill in as it goes. ``rates``: the action set's follow-up rates."""
+
+    path: Path
+    rates: tuple[float, ...]
+    display: str = ""
+    notes: list[str] = field(default_factory=list)
+    sha256: str = ""
+    rows_read: int = 0
+
+    def __post_init__(self) -> None:
+        self.path = Path(self.path)
+        self.display = self.display or str(self.path)
+
+    def error(self, line: int, col: int, where: str, message: str) -> LogError:
+        return LogError(Diagnostic(self.display, line, col, "error", where, message))
+
+    def rows(self) -> Iterator[LogRow]:
+        """Every row, checked, in file order; ``LogError`` at the first bad one."""
+        digest = hashlib.sha256()
+        try:
+            handle = open(self.path, "rb")
+        except FileNotFoundError:
+            raise self.error(0, 0, "", "no such file; give the path of a session log "
+                             "(docs/logs.md)") from None
+        except IsADirectoryError:
+            raise self.error(0, 0, "", "is a folder, not a log file") from None
+        with handle:
+            lines = self._decoded(handle, digest)
+            jsonl = self.path.suffix.lower() in (".jsonl", ".ndjson")
+            parsed = self._jsonl(lines) if jsonl else self._csv(lines)
+            order = _TurnOrder(self)
+            for raw, line, cols in parsed:
+                row = self._row(raw, line, cols)
+                order.check(row)
+                self.rows_read += 1
+                yield row
+        self.sha256 = digest.hexdigest()
+
+    def _decoded(self, handle, digest) -> Iterator[str]:
+        """The file's lines as text, the BOM dropped; a non-UTF-8 byte is an error at its
+        line and column (the character's position)."""
+        for number, raw in enumerate(handle, start=1):
+            digest.update(raw)
+            try:
+                text = raw.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                col = len(raw[:exc.start].decode("utf-8", errors="replace")) + 1
+                raise self.error(number, col, "", "the file is not UTF-8 text; save it as "
+                                 "UTF-8 (a spreadsheet's 'CSV UTF-8' format)") from None
+            if number == 1 and text.startswith("\ufeff"):
+                text = text[1:]
+            yield text
+
+    def _csv(self, lines: Iterator[str]) -> Iterator[tuple[dict, int, dict]]:
+        first = next(lines, None)
+        if first is None or not first.strip():
+            raise self.error(1, 1, "", "the log is empty; its first line names the columns: "
+                             + ", ".join(COLUMNS))
+        delimiter = ";" if first.count(";") > first.count(",") else ","
+        if delimiter == ";":
+            self.notes.append("columns separated by ';' (a spreadsheet's export)")
+        header = [h.strip() for h in next(csv.reader([first], delimiter=delimiter))]
+        cols = self._header(header, {name: i + 1 for i, name in enumerate(header)})
+        reader = csv.reader(lines, delimiter=delimiter)
+        for fields in reader:
+            line = reader.line_num + 1
+            if not any(f.strip() for f in fields):
+                continue
+            if len(fields) < len(header):
+                raise self.error(line, len(fields) + 1, header[len(fields)],
+                                 f"the row has {len(fields)} fields, the header "
+                                 f"{len(header)}; fill in every column (blank fields stay, "
+                                 "as empty between separators)")
+            yield dict(zip(header, fields)), line, cols
+
+    def _jsonl(self, lines: Iterator[str]) -> Iterator[tuple[dict, int, dict]]:
+        cols = None
+        for line, text in enumerate(lines, start=1):
+            if not text.strip():
+                continue
+            try:
+                raw = json.loads(text)
+            except ValueError as exc:
+                raise self.error(line, getattr(exc, "colno", 1), "", "not a JSON object: "
+                                 f"{getattr(exc, 'msg', 'invalid JSON')}; write one object "
+                                 "per line") from None
+            if not isinstance(raw, dict):
+                raise self.error(line, 1, "", "not a JSON object; write one object per line, "
+                                 "with the keys " + ", ".join(COLUMNS))
+            if cols is None:
+                cols = self._header(list(raw), {name: 1 for name in COLUMNS}, line)
+            for name in REQUIRED:
+                if name not in raw:
+                    raise self.error(line, 1, name, f"missing key '{name}'; every row needs "
+                                     + ", ".join(REQUIRED))
+            yield {k: "" if v is None else str(v).lower() if isinstance(v, bool) else str(v)
+                   for k, v in raw.items()}, line, cols
+
+    def _header(self, names: list[str], cols: dict[str, int], line: int = 1) -> dict[str, int]:
+        for name in REQUIRED:
+            if name not in names:
+                hint = next((did_you_mean(n, list(COLUMNS)) for n in names
+                             if did_you_mean(n, list(COLUMNS)).endswith(f"'{name}'?)")), "")
+                raise self.error(line, 1, "", f"missing column '{name}'{hint}; a log has the "
+                                 "columns " + ", ".join(COLUMNS) + " (engagement optional)")
+        extra = [clip(n) for n in names if n not in COLUMNS]
+        if extra:
+            self.notes.append("ignored the columns " + ", ".join(extra))
+        return cols
+
+    def _row(self, raw: dict, line: int, cols: dict[str, int]) -> LogRow:
+        def cell(name: str) -> str:
+            return raw.get(name, "").strip()
+
+        def bad(name: str, message: str) -> LogError:
+            return self.error(line, cols.get(name, 1), name, message)
+
+        turn_text = cell("turn")
+        try:
+            turn = int(turn_text)
+        except ValueError:
+            raise bad("turn", f"'{clip(turn_text)}' is not a turn number; number a session's "
+                      "turns 1, 2, 3, ...") from None
+        if turn < 1:
+            raise bad("turn", f"turn {turn}: number a session's turns from 1")
+        engagement = cell("engagement").lower() or None
+        if engagement is not None and engagement not in ENGAGEMENT_LEVELS:
+            raise bad("engagement", f"unknown engagement '{clip(engagement)}'"
+                      f"{did_you_mean(engagement, list(ENGAGEMENT_LEVELS))}; use "
+                      f"{', '.join(ENGAGEMENT_LEVELS)}, or leave it blank when not annotated")
+        rate_text = cell("rate")
+        try:
+            rate = float(rate_text.replace(",", "."))
+        except ValueError:
+            raise bad("rate", f"'{clip(rate_text)}' is not a follow-up rate; write a number "
+                      "such as 0.5") from None
+        known = [r for r in self.rates if abs(r - rate) <= RATE_TOLERANCE]
+        if not known:
+            raise bad("rate", f"rate {clip(rate_text)} is not in the action set ("
+                      + ", ".join(f"{r:g}" for r in self.rates) + "); use one of these, or "
+                      "give the rates in an experiment file (--experiment)")
+        difficulty = cell("difficulty").lower()
+        if difficulty not in DIFFICULTIES:
+            raise bad("difficulty", f"unknown difficulty '{clip(difficulty)}'"
+                      f"{did_you_mean(difficulty, list(DIFFICULTIES))}; use "
+                      + ", ".join(DIFFICULTIES))
+        followed_text = cell("followed_up").lower()
+        if followed_text not in TRUE_WORDS + FALSE_WORDS:
+            raise bad("followed_up", f"'{clip(followed_text)}' is not true or false; write "
+                      "true when the robot asked its follow-up question, else false")
+        followed = followed_text in TRUE_WORDS
+        response = cell("response").lower() or None
+        if response is not None and response not in OUTCOMES:
+            raise bad("response", f"unknown response '{clip(response)}'"
+                      f"{did_you_mean(response, list(OUTCOMES))}; use "
+                      f"{', '.join(OUTCOMES)}, or leave it blank when there was no follow-up")
+        if followed and response is None:
+            raise bad("response", "the robot followed up but no response is given; write "
+                      "relevant, irrelevant or none (none: the person did not answer)")
+        if not followed and response is not None:
+            raise bad("response", f"response '{response}' after no follow-up; leave it blank, "
+                      "or set followed_up to true")
+        return LogRow(cell("person"), cell("session"), turn, engagement, known[0], difficulty,
+                      followed, response, line)
+
+
+class _TurnOrder:
+    """Checks that each session's turns are 1, 2, 3, ... on consecutive rows. Holds the set of
+    sessions finished (one key per session, not per row)."""
+
+    def __init__(self, reader: LogReader):
+        self.reader = reader
+        self.current: tuple[str, str] | None = None
+        self.last = 0
+        self.finished: set[tuple[str, str]] = set()
+
+    def check(self, row: LogRow) -> None:
+        key = (row.person, row.session)
+        if key != self.current:
+            if self.current is not None:
+                self.finished.add(self.current)
+            if key in self.finished:
+                raise self._error(row, f"session '{clip(row.session)}' of '{clip(row.person)}' "
+                                  "appeared earlier in the log; keep a session's turns "
+                                  "together, in order")
+            self.current, self.last = key, 0
+        if row.turn != self.last + 1:
+            expected = self.last + 1
+            raise self._error(row, f"turn {row.turn} out of order: turn {expected} of this "
+                              "session was expected; sort the log by person, session and turn")
+        self.last = row.turn
+
+    def _error(self, row: LogRow, message: str) -> LogError:
+        return self.reader.error(row.line, 3, "turn", message)
+
+
+def read_log(path: Path | str, rates: Iterable[float], display: str | None = None) -> LogReader:
+    """A ``LogReader`` for ``path`` (``.csv``, or ``.jsonl`` for JSON Lines); iterate its
+    ``rows()``."""
+    return LogReader(Path(path), tuple(float(r) for r in rates), display or str(path))
+
+
+def log_format(path: Path | str) -> str:
+    """``jsonl`` for a ``.jsonl``/``.ndjson`` name, else ``csv``."""
+    return "jsonl" if Path(path).suffix.lower() in (".jsonl", ".ndjson") else "csv"
+
+
+def log_text(rows: Iterable[LogRow], fmt: str = "csv") -> str:
+    """The text of a log of ``rows`` in ``fmt`` (``csv`` or ``jsonl``)."""
+    out = io.StringIO()
+    if fmt == "jsonl":
+        for row in rows:
+            out.write(json.dumps(_as_record(row)) + "\n")
+        return out.getvalue()
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(COLUMNS)
+    for row in rows:
+        record = _as_record(row)
+        writer.writerow(["" if record[c] is None else str(record[c]).lower()
+                         if isinstance(record[c], bool) else record[c] for c in COLUMNS])
+    return out.getvalue()
+
+
+def _as_record(row: LogRow) -> dict:
+    return {"person": row.person, "session": row.session, "turn": row.turn,
+            "engagement": row.engagement, "rate": float(row.rate), "difficulty": row.difficulty,
+            "followed_up": bool(row.followed_up), "response": row.response}
