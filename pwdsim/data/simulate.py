@@ -122,3 +122,12 @@ def _sessions(profile, settings, n: int, policy: str | None) -> Iterator[LogRow]
             followed, response = RESPONSES[turn.outcome]
             yield LogRow(profile.name, str(k + 1), turn.turn, turn.engagement, turn.rate,
                          turn.difficulty, followed, response)
+
+
+def simulated_log(profile, settings, sessions: int, policy: str | None = None,
+                  agent: bool = False, fmt: str = "csv") -> tuple[str, int]:
+    """The text of a simulated log in ``fmt`` (``csv`` or ``jsonl``) and its number of rows."""
+    from pwdsim.data.logs import log_text
+
+    rows = list(simulate_log(profile, settings, sessions, policy, agent))
+    return log_text(rows, fmt), len(rows)
