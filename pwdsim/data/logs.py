@@ -3,10 +3,9 @@
 Columns: ``person, session, turn, engagement, rate, difficulty, followed_up, response``.
 ``engagement`` is blank when it was not annotated; ``response`` (``relevant``, ``irrelevant``,
 ``none``) is blank when the robot did not follow up. Extra columns are ignored and named in a
-note. The reader is a generator: it holds one row (and the set of sessions already finished, to
-catch a turn out of order) whatever the file's length. A bad row is a ``LogError`` at
-``FILE:LINE:COL``, where COL is the field's number in the row (a spreadsheet's column; for JSON
-Lines, 1).
+note. The reader is a generator: it holds one row whatever the file's length. A bad row is a
+``LogError`` at ``FILE:LINE:COL``, where COL is the field's number in the row (a spreadsheet's
+column; for JSON Lines, 1).
 """
 
 from __future__ import annotations
@@ -70,6 +69,7 @@ class LogReader:
     notes: list[str] = field(default_factory=list)
     sha256: str = ""
     rows_read: int = 0
+    turn_col: int = 1
 
     def __post_init__(self) -> None:
         self.path = Path(self.path)
@@ -167,6 +167,7 @@ class LogReader:
                              if did_you_mean(n, list(COLUMNS)).endswith(f"'{name}'?)")), "")
                 raise self.error(line, 1, "", f"missing column '{name}'{hint}; a log has the "
                                  "columns " + ", ".join(COLUMNS) + " (engagement optional)")
+        self.turn_col = cols.get("turn", 1)
         extra = [clip(n) for n in names if n not in COLUMNS]
         if extra:
             self.notes.append("ignored the columns " + ", ".join(extra))
@@ -229,33 +230,28 @@ class LogReader:
 
 
 class _TurnOrder:
-    """Checks that each session's turns are 1, 2, 3, ... on consecutive rows. Holds the set of
-    sessions finished (one key per session, not per row)."""
+    """Checks that each session's turns are 1, 2, 3, ... on consecutive rows, holding only the
+    current session: a session whose rows are split apart is caught where its second part
+    starts (at a turn other than 1); one given twice in full is not (that would need memory
+    growing with the sessions)."""
 
     def __init__(self, reader: LogReader):
         self.reader = reader
         self.current: tuple[str, str] | None = None
         self.last = 0
-        self.finished: set[tuple[str, str]] = set()
 
     def check(self, row: LogRow) -> None:
         key = (row.person, row.session)
         if key != self.current:
-            if self.current is not None:
-                self.finished.add(self.current)
-            if key in self.finished:
-                raise self._error(row, f"session '{clip(row.session)}' of '{clip(row.person)}' "
-                                  "appeared earlier in the log; keep a session's turns "
-                                  "together, in order")
             self.current, self.last = key, 0
         if row.turn != self.last + 1:
             expected = self.last + 1
-            raise self._error(row, f"turn {row.turn} out of order: turn {expected} of this "
-                              "session was expected; sort the log by person, session and turn")
+            where = "this session" if expected > 1 else "a session's first row"
+            raise self.reader.error(
+                row.line, self.reader.turn_col, "turn",
+                f"turn {row.turn} out of order: turn {expected} was expected at {where}; "
+                "sort the log by person, session and turn, a session's rows together")
         self.last = row.turn
-
-    def _error(self, row: LogRow, message: str) -> LogError:
-        return self.reader.error(row.line, 3, "turn", message)
 
 
 def read_log(path: Path | str, rates: Iterable[float], display: str | None = None) -> LogReader:
