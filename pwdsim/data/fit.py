@@ -56,8 +56,13 @@ CREDIBLE = 0.95
 THIN = 10
 #: Decimal places of the probabilities written to a profile (far finer than any interval).
 PLACES = 4
-#: A move by the constraint smaller than this is not reported (solver precision).
-MOVE_TOLERANCE = 1e-6
+#: A move by the constraint smaller than half the last decimal written is not reported (the
+#: interior-point solver is exact to about 1e-6).
+MOVE_TOLERANCE = 0.5 * 10 ** -PLACES
+
+#: Clarabel's stopping tolerances: tight, for numbers exact to about 1e-7 (27 unknowns: cheap).
+CLARABEL_TOLERANCES = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10,
+                       "tol_ktratio": 1e-8}
 
 RELEVANT, IRRELEVANT, NONE = range(3)
 
@@ -131,7 +136,8 @@ def _cvxpy(weights: np.ndarray, rules: list[Constraint]) -> np.ndarray:
     cons = [cp.sum(p, axis=1) == 1, p >= 0]
     cons += [p[c.big, c.k] >= p[c.small, c.k] for c in rules]
     problem = cp.Problem(cp.Maximize(cp.sum(cp.multiply(weights, cp.log(p)))), cons)
-    problem.solve(solver=cp.CLARABEL)
+    # Clarabel's default gaps (1e-8) leave the flat optimum of a few counts off by 1e-5.
+    problem.solve(solver=cp.CLARABEL, **CLARABEL_TOLERANCES)
     if p.value is None:  # cannot happen for positive weights: the uniform point is feasible
         raise RuntimeError(f"the convex fit failed: {problem.status}")
     return np.asarray(p.value)
