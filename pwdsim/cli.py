@@ -766,7 +766,7 @@ def session(
 # ---- data: logs and fitted profiles -------------------------------------------------------------
 
 
-@app.command(short_help="Write a session log simulated from a profile, for testing or planning.")
+@app.command(short_help="Write a session log simulated from a profile.")
 @_reports_errors
 def simulate(
     profile: ProfileArgument,
