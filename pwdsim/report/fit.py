@@ -66,7 +66,8 @@ def fit_view(result: Any) -> Group:
     thin = set(fit.thin())
     for e, level in enumerate(fit.levels):
         table = Table(title=f"{result.profile.name}, {level} engagement: fitted (95% interval, "
-                      "before the constraint)", title_justify="left", box=box.SIMPLE_HEAD)
+                      "before the constraint)", title_justify="left", box=box.SIMPLE_HEAD,
+                      show_edge=False, pad_edge=False)
         table.add_column("difficulty")
         table.add_column("n", justify="right")
         for outcome in OUTCOMES:
