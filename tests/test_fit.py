@@ -305,13 +305,58 @@ def test_the_written_profile_validates_and_records_its_provenance(run, tmp_path)
     assert "# n=" in out.read_text()
 
 
-def test_a_log_without_engagement_is_refused_with_what_to_do(run, tmp_path):
+def test_a_log_without_engagement_is_fitted_by_em_with_the_caveat(run, tmp_path):
     log = tmp_path / "hidden.csv"
-    log.write_text(",".join(COLUMNS) + "\nk,1,1,,1.0,easy,true,none\n")
-    result = run("fit", log, "--name", "k", "--cognition", "mci", "--out", tmp_path / "k.yaml")
-    assert result.exit_code == 1
-    assert "no row has its engagement annotated" in result.stderr
-    assert "annotate the engagement column" in result.stderr
+    rows = [r._replace(engagement=None) for r in simulate_log(load_profile(TRUE), Settings(), 300)]
+    log.write_text(log_text(rows))
+    out = tmp_path / "k.yaml"
+    result = run("fit", log, "--name", "k", "--cognition", "moderate", "--out", out)
+    assert result.exit_code == 0, result.output
+    text = " ".join(result.stdout.split())
+    assert "fitted by EM over the hidden level" in text
+    assert "not identified by the data alone" in text and "too narrow" in text
+    assert run("validate", out).exit_code == 0
+    counts = load_profile(out).provenance.counts
+    total = sum(v for lvl in counts.values() for d in lvl.values() for v in d.values())
+    assert math.isclose(total, sum(r.followed_up for r in rows), rel_tol=1e-9)
+    assert any(isinstance(v, float) and not v.is_integer()
+               for lvl in counts.values() for d in lvl.values() for v in d.values())
+
+
+def _session_turns(n: int, blank_every: int):
+    from pwdsim.data.hidden import turns_of
+
+    rows = list(simulate_log(load_profile("users/sessions/moderate-sessions.yaml"),
+                             Settings(seed=3), n))
+    if blank_every:
+        rows = [r._replace(engagement=None) if i % blank_every else r
+                for i, r in enumerate(rows)]
+    return rows, turns_of(iter(rows))
+
+
+def test_em_on_an_annotated_log_is_the_counting_fit():
+    # Every level known: the E-step's expected counts are the counts, exactly, and one
+    # M-step gives the annotated fit's numbers.
+    from pwdsim.data.hidden import em
+
+    rows, turns = _session_turns(30, 0)
+    counts = count_rows(iter(rows))
+    result = em(turns, counts.levels, 0.5)
+    assert np.allclose(result.responses, counts.responses)
+    assert np.allclose(result.start, counts.start)
+    assert np.allclose(result.transitions, counts.transitions)
+    assert np.allclose(result.p, fit_counts(counts).fitted, atol=1e-5)
+
+
+def test_em_never_lowers_the_objective():
+    from pwdsim.data.hidden import em
+
+    _, turns = _session_turns(30, 2)  # every other turn's engagement blank
+    objective = np.array(em(turns, ENGAGEMENT_LEVELS, 0.5).objective)
+    assert len(objective) > 3
+    # Each step maximises the expected complete-data objective (a GEM step); the cvxpy
+    # M-step is exact to about 1e-6 of the total weight (~600 here), hence the slack.
+    assert (np.diff(objective) >= -1e-6 * 600).all()
 
 
 def test_without_cvxpy_the_fallback_fits_and_says_so(monkeypatch, tmp_path):

@@ -38,6 +38,7 @@ The intervals
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from decimal import ROUND_HALF_EVEN, Decimal
 
@@ -136,15 +137,25 @@ def _cvxpy(weights: np.ndarray, rules: list[Constraint]) -> np.ndarray:
     cons = [cp.sum(p, axis=1) == 1, p >= 0]
     cons += [p[c.big, c.k] >= p[c.small, c.k] for c in rules]
     problem = cp.Problem(cp.Maximize(cp.sum(cp.multiply(weights, cp.log(p)))), cons)
-    # Clarabel's default gaps (1e-8) leave the flat optimum of a few counts off by 1e-5.
-    problem.solve(solver=cp.CLARABEL, **CLARABEL_TOLERANCES)
-    if p.value is None:  # cannot happen for positive weights: the uniform point is feasible
-        raise RuntimeError(f"the convex fit failed: {problem.status}")
-    return np.asarray(p.value)
+    # Clarabel's default gaps (1e-8) leave the flat optimum of a few counts off by 1e-5; at
+    # the tighter ones it may stop short ("optimal_inaccurate"): SLSQP then polishes from
+    # where it stopped (or from the uniform point if it has nothing).
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        try:
+            problem.solve(solver=cp.CLARABEL, **CLARABEL_TOLERANCES)
+        except cp.error.SolverError:
+            pass
+    if problem.status == "optimal" and p.value is not None:
+        return np.asarray(p.value)
+    start = None if p.value is None else np.clip(np.asarray(p.value), 1e-12, 1)
+    return _slsqp(weights, rules, start)
 
 
-def _slsqp(weights: np.ndarray, rules: list[Constraint]) -> np.ndarray:
-    """The fallback: SLSQP on the same program, from the uniform (feasible) point."""
+def _slsqp(weights: np.ndarray, rules: list[Constraint],
+           start: np.ndarray | None = None) -> np.ndarray:
+    """The fallback: SLSQP on the same program, from ``start`` (C, K), by default the uniform
+    point (feasible)."""
     from scipy.optimize import minimize
 
     c, k = weights.shape
@@ -162,7 +173,8 @@ def _slsqp(weights: np.ndarray, rules: list[Constraint]) -> np.ndarray:
     cons = [{"type": "eq", "fun": lambda x: a_eq @ x - 1, "jac": lambda x: a_eq}]
     if rules:
         cons.append({"type": "ineq", "fun": lambda x: a_in @ x, "jac": lambda x: a_in})
-    result = minimize(objective, np.full(c * k, 1 / k), jac=True, method="SLSQP",
+    x0 = np.full(c * k, 1 / k) if start is None else (start / start.sum(axis=1, keepdims=True)).ravel()
+    result = minimize(objective, x0, jac=True, method="SLSQP",
                       bounds=[(1e-12, 1)] * (c * k), constraints=cons,
                       options={"ftol": 1e-14, "maxiter": 1000})
     return result.x.reshape(c, k)
@@ -236,21 +248,37 @@ class Fit:
 
 
 def fit_counts(counts: Counts, prior: float = DEFAULT_PRIOR, solver: str = "auto") -> Fit:
-    """The fit of ``counts`` (annotated rows) with a Dirichlet ``prior`` per response."""
+    """The fit of ``counts`` (annotated rows) with a Dirichlet ``prior`` per response; for a
+    session log, the dynamics rows too."""
+    levels = counts.levels
+    index = [ENGAGEMENT_LEVELS.index(lvl) for lvl in levels]
+    fit = fit_table(counts.responses[index], levels, prior, solver)
+    if counts.is_sessions:
+        t = counts.transitions[np.ix_(index, range(len(ROWS)), range(3), index)]
+        fit.dynamics = fit_dynamics(t, counts.start[index], levels, prior, counts.turns)
+    return fit
+
+
+def check_prior(prior: float) -> None:
+    """``SettingsError`` unless ``prior`` is a finite non-negative number."""
     from pwdsim.errors import SettingsError
 
     if not (prior >= 0 and math.isfinite(prior)):
         raise SettingsError(f"--prior must be a non-negative number, not {prior}")
-    levels = counts.levels
-    index = [ENGAGEMENT_LEVELS.index(lvl) for lvl in levels]
-    n = counts.responses[index]  # (L, 3, 3)
+
+
+def fit_table(n: np.ndarray, levels: tuple[str, ...], prior: float = DEFAULT_PRIOR,
+              solver: str = "auto") -> Fit:
+    """The fit of the response counts ``n`` (L, 3, 3) of ``levels`` (most engaged first)."""
+    from pwdsim.errors import SettingsError
+
+    check_prior(prior)
     rules = constraints(len(levels))
     weights = (n + prior).reshape(-1, 3)
     if prior == 0 and (weights.sum(axis=1) == 0).any():
         raise SettingsError("a cell has no observations and --prior is 0: its numbers are not "
                             "defined; give a positive prior (the default is 0.5)")
-    chosen = "cvxpy" if solver == "auto" and _has_cvxpy() else ("scipy" if solver == "auto"
-                                                               else solver)
+    chosen = solver if solver != "auto" else ("cvxpy" if _has_cvxpy() else "scipy")
     with np.errstate(invalid="ignore", divide="ignore"):
         raw = n / n.sum(axis=-1, keepdims=True)
         smoothed = weights / weights.sum(axis=1, keepdims=True)
@@ -258,21 +286,18 @@ def fit_counts(counts: Counts, prior: float = DEFAULT_PRIOR, solver: str = "auto
     raw_flat = raw.reshape(-1, 3)
     broken = [(c, by) for c, by in violated(np.nan_to_num(raw_flat, nan=-np.inf), rules)
               if not np.isnan(raw_flat[[c.big, c.small]]).any() and by > 0]
-    fit = Fit(levels, float(prior), n, raw, smoothed.reshape(n.shape), fitted.reshape(n.shape),
-              credible(n, prior), broken, chosen if violated(smoothed, rules) else "none needed")
-    if counts.is_sessions:
-        fit.dynamics = fit_dynamics(counts, levels, prior)
-    return fit
+    return Fit(levels, float(prior), n, raw, smoothed.reshape(n.shape), fitted.reshape(n.shape),
+               credible(n, prior), broken, chosen if violated(smoothed, rules) else "none needed")
 
 
-def fit_dynamics(counts: Counts, levels: tuple[str, ...], prior: float) -> dict:
-    """The session rows as posterior means under a Dirichlet ``prior`` per next level:
-    ``{"turns", "start", "engagement": {level: {row: dist or {difficulty: dist}}}, "counts"}``
-    (the format of ``pwdsim.profiles.model.Dynamics``). ``no_follow_up`` pools the
-    difficulties (no question was asked); each response row is by difficulty asked."""
-    index = [ENGAGEMENT_LEVELS.index(lvl) for lvl in levels]
-    t = counts.transitions[np.ix_(index, range(len(ROWS)), range(3), index)]  # (L, 4, 3, L)
-    start = counts.start[index]
+def fit_dynamics(t: np.ndarray, start: np.ndarray, levels: tuple[str, ...], prior: float,
+                 turns: int) -> dict:
+    """The session rows from the transition counts ``t`` (L, 4, 3, L) of (level, outcome
+    row, difficulty asked, next level) and the start counts ``start`` (L,), as posterior means
+    under a Dirichlet ``prior`` per next level: ``{"turns", "start", "engagement": {level:
+    {row: dist or {difficulty: dist}}}, "transitions"}`` (the format of
+    ``pwdsim.profiles.model.Dynamics``). ``no_follow_up`` pools the difficulties (no question
+    was asked); each response row is by difficulty asked."""
     rows: dict = {}
     for e, lvl in enumerate(levels):
         rows[lvl] = {}
@@ -282,7 +307,7 @@ def fit_dynamics(counts: Counts, levels: tuple[str, ...], prior: float) -> dict:
             else:
                 rows[lvl][name] = {d: _distribution(t[e, o, j], levels, prior)
                                    for j, d in enumerate(DIFFICULTIES)}
-    return {"turns": counts.turns, "start": _distribution(start, levels, prior),
+    return {"turns": turns, "start": _distribution(start, levels, prior),
             "engagement": rows, "transitions": t}
 
 

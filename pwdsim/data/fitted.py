@@ -35,10 +35,13 @@ class FittedLog:
 
 def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: float = DEFAULT_PRIOR,
             solver: str = "auto", display: str | None = None,
-            date: datetime.date | None = None) -> FittedLog:
+            date: datetime.date | None = None,
+            levels: tuple[str, ...] | None = None) -> FittedLog:
     """Fit a profile called ``name`` of ``cognition`` to the log at ``path`` (its rates checked
-    against ``settings.rates``). ``SettingsError`` for a bad name, cognition or prior, or a
-    log whose engagement is not annotated; ``LogError`` for a bad log."""
+    against ``settings.rates``). A log whose engagement is blank on some rows is fitted by EM
+    over the hidden level (``pwdsim.data.hidden``), over the levels annotated, or ``levels``
+    (default: all three) when none is. ``SettingsError`` for a bad cognition or prior;
+    ``LogError`` for a bad log."""
     from pwdsim import __version__
     from pwdsim.profiles.check import check_data
     from pwdsim.profiles.yamlio import parse_yaml
@@ -49,16 +52,12 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
     reader = read_log(path, settings.rates, display)
     counts = count_rows(reader.rows())
     notes = list(reader.notes)
-    hidden = int(counts.hidden.sum())
-    if not counts.levels:
-        raise SettingsError(
-            f"{reader.display}: no row has its engagement annotated; the mixture fit over "
-            "hidden engagement (EM) is not part of pwdsim yet: annotate the engagement column "
-            "(high, medium, low), at least for the rows you can")
-    if hidden:
-        notes.append(f"left out {hidden} follow-ups whose engagement is blank (the fit over "
-                     "hidden engagement is not part of pwdsim yet)")
-    fit = fit_counts(counts, prior, solver)
+    if counts.rows == 0:
+        raise SettingsError(f"{reader.display}: the log has a header and no rows; nothing to fit")
+    if counts.annotated_rows == counts.rows:
+        fit = fit_counts(counts, prior, solver)
+    else:
+        fit = _fit_hidden(reader, counts, prior, solver, levels, notes)
     text = profile_text(fit, name=name, cognition=cognition, log=Path(str(path)).name,
                         sha256=reader.sha256, date=date or datetime.datetime.now(datetime.UTC).date(),
                         version=__version__)
@@ -69,6 +68,38 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
                            + "; ".join(d.format() for d in report.errors))
     return FittedLog(reader.display, fit, report.profile, text, counts, reader.sha256, notes,
                      solve(report.profile, settings))
+
+
+def _fit_hidden(reader, counts: Counts, prior: float, solver: str,
+                levels: tuple[str, ...] | None, notes: list[str]) -> Fit:
+    """EM over the hidden engagement (a second pass over the log, held as 3 bytes a turn)."""
+    from pwdsim.data.fit import check_prior, fit_dynamics, fit_table
+    from pwdsim.data.hidden import em, turns_of
+    from pwdsim.vocab import ENGAGEMENT_LEVELS
+
+    check_prior(prior)
+    if prior == 0:
+        raise SettingsError("the fit over hidden engagement needs a positive --prior (a level "
+                            "no turn is assigned to would have no numbers)")
+    turns = turns_of(reader.rows())
+    chosen = turns.annotated or tuple(levels or ENGAGEMENT_LEVELS)
+    result = em(turns, chosen, prior)
+    blank = counts.rows - counts.annotated_rows
+    notes.append(
+        f"engagement is blank on {blank:,} of {counts.rows:,} rows: fitted by EM over the hidden "
+        f"level ({len(result.objective)} iterations"
+        + ("" if result.converged else ", not converged") + "). Without annotation the levels "
+        "are not identified by the data alone: the engagement-order rule names them, the start "
+        "point and (in sessions) engagement's persistence do the rest. Treat the numbers as a "
+        "hypothesis; the counts are expected counts, and the intervals, which take them as "
+        "observed, are too narrow")
+    fit = fit_table(result.responses, chosen, prior, solver)
+    fit.solver = "EM, " + (solver if solver != "auto" else "cvxpy or scipy")
+    if counts.is_sessions:
+        fit.dynamics = fit_dynamics(result.transitions, result.start, chosen, prior,
+                                    counts.turns)
+    fit.notes.append("hidden")
+    return fit
 
 
 def _number(x: float) -> str:
