@@ -165,6 +165,17 @@ def test_the_rounded_numbers_keep_the_rules():
         assert np.allclose(r.sum(axis=-1), 1) and (r >= 0).all() and np.abs(r - p).max() < 2e-4
 
 
+def test_rounding_does_not_turn_a_solvers_1e_10_into_a_broken_rule():
+    # Rounding is monotone, so only a solver's tiny violation across a rounding boundary can
+    # break a rule once rounded: 0.50005 - 1e-10 and + 1e-10 round to 0.5 and 0.5001.
+    fitted = np.array([[[0.50005 - 1e-10, 0.2, 0.29995 + 1e-10],
+                        [0.50005 + 1e-10, 0.2, 0.29995 - 1e-10],
+                        [0.3, 0.2, 0.5]]])
+    r = rounded_rates(fitted)
+    assert not violated(r.reshape(-1, 3), constraints(1), tol=1e-12)
+    assert np.allclose(r.sum(axis=-1), 1)
+
+
 def test_the_intervals_are_the_dirichlet_marginals():
     from scipy.stats import beta
 

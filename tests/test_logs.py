@@ -49,6 +49,7 @@ def test_a_good_log_is_read_row_by_row(tmp_path):
     ("ann,1,3,high,1.0,easy,true,yes", ":4:8:", "unknown response 'yes'"),
     ("ann,1,3,high,0.5,easy,true,none", ":4:5:", "rate 0.5 is not in the action set"),
     ("ann,1,4,high,1.0,easy,true,none", ":4:3:", "turn 4 out of order: turn 3 was expected"),
+    ("ann,1,2,high,1.0,easy,true,none", ":4:3:", "turn 2 out of order: turn 3 was expected"),
     ("ann,1,3,hihg,1.0,easy,true,none", ":4:4:", "did you mean 'high'?"),
     ("ann,1,3,high,1.0,hard,true,none", ":4:6:", "unknown difficulty 'hard'"),
     ("ann,1,3,high,1.0,easy,maybe,none", ":4:7:", "not true or false"),

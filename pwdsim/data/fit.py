@@ -337,7 +337,6 @@ def rounded_rates(fitted: np.ndarray) -> np.ndarray:
     unit = 10 ** -PLACES
     r = np.round(fitted[..., RELEVANT] / unit) * unit
     n = np.round(fitted[..., NONE] / unit) * unit
-    r = np.minimum.accumulate(r, axis=1)
     n = np.maximum.accumulate(np.maximum.accumulate(n, axis=1), axis=0)
     r = np.minimum(r, 1 - n)
     r = np.minimum.accumulate(np.round(r / unit) * unit, axis=1)
