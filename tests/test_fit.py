@@ -402,3 +402,17 @@ def test_a_simulated_log_round_trips_through_the_text(tmp_path):
 
     assert np.array_equal(count_rows(read_log(path, Settings().rates).rows()).responses,
                           count_rows(iter(rows)).responses)
+
+
+def test_em_over_one_level_puts_every_follow_up_there():
+    # One level annotated, the rest blank: every turn is that level, and EM's expected counts
+    # are all the follow-ups' counts (an exact case: the chain has one state).
+    from pwdsim.data.hidden import em
+
+    rows, _ = _session_turns(10, 0)
+    rows = [r._replace(engagement="high" if i == 0 else None) for i, r in enumerate(rows)]
+    from pwdsim.data.hidden import turns_of
+
+    result = em(turns_of(iter(rows)), ("high",), 0.5)
+    pooled = count_rows(iter([r._replace(engagement="high") for r in rows])).responses[0]
+    assert np.allclose(result.responses[0], pooled) and len(result.objective) == 2

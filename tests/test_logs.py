@@ -130,8 +130,8 @@ def test_the_cli_reports_a_bad_log_in_one_line_and_exits_1(run, tmp_path):
                  tmp_path / "k.yaml")
     assert result.exit_code == 1
     assert result.stderr.strip().splitlines() == [
-        f"{path}:3:8: error: response: unknown response 'yes'; use relevant, irrelevant, none, "
-        "or leave it blank when there was no follow-up"]
+        (f"{path}:3:8: error: response: unknown response 'yes'; use relevant, irrelevant, "
+         "none, or leave it blank when there was no follow-up")]
     assert not (tmp_path / "k.yaml").exists()
 
 

@@ -173,7 +173,8 @@ def _slsqp(weights: np.ndarray, rules: list[Constraint],
     cons = [{"type": "eq", "fun": lambda x: a_eq @ x - 1, "jac": lambda x: a_eq}]
     if rules:
         cons.append({"type": "ineq", "fun": lambda x: a_in @ x, "jac": lambda x: a_in})
-    x0 = np.full(c * k, 1 / k) if start is None else (start / start.sum(axis=1, keepdims=True)).ravel()
+    x0 = (np.full(c * k, 1 / k) if start is None
+          else (start / start.sum(axis=1, keepdims=True)).ravel())
     result = minimize(objective, x0, jac=True, method="SLSQP",
                       bounds=[(1e-12, 1)] * (c * k), constraints=cons,
                       options={"ftol": 1e-14, "maxiter": 1000})

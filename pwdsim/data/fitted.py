@@ -48,7 +48,8 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
     from pwdsim.sim.solve import solve
 
     if cognition not in COGNITION_LEVELS:
-        raise SettingsError(f"--cognition {cognition!r} is not one of {', '.join(COGNITION_LEVELS)}")
+        raise SettingsError(f"--cognition {cognition!r} is not one of "
+                            f"{', '.join(COGNITION_LEVELS)}")
     reader = read_log(path, settings.rates, display)
     counts = count_rows(reader.rows())
     notes = list(reader.notes)
@@ -59,7 +60,8 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
     else:
         fit = _fit_hidden(reader, counts, prior, solver, levels, notes)
     text = profile_text(fit, name=name, cognition=cognition, log=Path(str(path)).name,
-                        sha256=reader.sha256, date=date or datetime.datetime.now(datetime.UTC).date(),
+                        sha256=reader.sha256,
+                        date=date or datetime.datetime.now(datetime.UTC).date(),
                         version=__version__)
     data, positions = parse_yaml(text, f"{name}.yaml")
     report = check_data(data, positions, f"{name}.yaml")

@@ -70,7 +70,7 @@ class Turns:
     def annotated(self) -> tuple[str, ...]:
         seen = set()
         for _, _, level in self.groups.values():
-            seen |= set(int(x) for x in np.unique(level) if x >= 0)
+            seen |= {int(x) for x in np.unique(level) if x >= 0}
         return tuple(lvl for i, lvl in enumerate(ENGAGEMENT_LEVELS) if i in seen)
 
 
@@ -125,7 +125,9 @@ def _initial(turns: Turns, n_levels: int):
     p = np.concatenate([(1 - none)[..., None] * answered[None], none[..., None]], axis=-1)
     pi = np.full(n_levels, 1 / n_levels)
     move = (1 - STAY) / (n_levels - 1) if n_levels > 1 else 0.0
-    stay = np.eye(n_levels) * STAY + (1 - np.eye(n_levels)) * move if n_levels > 1 else np.ones((1, 1))
+    stay = np.eye(n_levels) * STAY + (1 - np.eye(n_levels)) * move
+    if n_levels == 1:
+        stay = np.ones((1, 1))
     dyn = np.broadcast_to(stay[:, None, None, :], (n_levels, len(ROWS), 3, n_levels)).copy()
     return p, pi, dyn
 

@@ -117,7 +117,7 @@ def _sessions(profile, settings, n: int, policy: str | None) -> Iterator[LogRow]
         rng = replica_generator(int(settings.seed), k)
         chosen = act
         if policy == "random":
-            chosen = lambda t, s, rng=rng: int(rng.integers(session.n_actions))  # noqa: E731
+            chosen = lambda t, s, rng=rng: int(rng.integers(session.n_actions))
         for turn in play(session, chosen, rng, number=k, robot=robot):
             followed, response = RESPONSES[turn.outcome]
             yield LogRow(profile.name, str(k + 1), turn.turn, turn.engagement, turn.rate,

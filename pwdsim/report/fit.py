@@ -29,8 +29,7 @@ def _finite(x: float) -> float | None:
 
 def _short(x: float) -> str:
     """``.61`` for 0.61 (``1.00`` stays), so that a cell and its interval fit one line."""
-    text = f"{x:.2f}"
-    return text[1:] if text.startswith("0") else text
+    return f"{x:.2f}".removeprefix("0")
 
 
 def broken_lines(fit: Any) -> list[str]:
