@@ -88,11 +88,12 @@ def fit_view(result: Any) -> Group:
             "and the rules): " + "; ".join(f"{lvl} {d}" for lvl, d in sorted(
                 thin, key=lambda c: (fit.levels.index(c[0]), DIFFICULTIES.index(c[1]))))))
     broken = broken_lines(fit)
+    raw = "the expected counts' proportions" if "hidden" in fit.notes else "the raw proportions"
     if broken:
-        parts.append(Text("the raw proportions break the paper's rules:\n"
+        parts.append(Text(f"{raw} break the paper's rules:\n"
                           + "\n".join(f"  {line}" for line in broken)))
     else:
-        parts.append(Text("the raw proportions keep the paper's rules"))
+        parts.append(Text(f"{raw} keep the paper's rules"))
     moved = fit.moved()
     if moved:
         parts.append(Text("the constraint moved (from the unconstrained estimate):\n" + "\n".join(
@@ -133,7 +134,9 @@ def fit_json(result: Any, out: str | None = None) -> dict[str, Any]:
                   for lvl, d, o, a, b in fit.moved()],
         "optimal": {s.engagement: [label(s.actions[a]) for a in s.optimal]
                     for s in result.solutions},
-        "dynamics": fit.dynamics is not None,
+        "hidden_engagement": "hidden" in fit.notes,
+        "dynamics": None if fit.dynamics is None else {
+            k: v for k, v in fit.dynamics.items() if k != "transitions"},
     }
 
 
