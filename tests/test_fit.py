@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 from conftest import examples
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from pwdsim.data.counts import count_rows
@@ -82,7 +82,7 @@ def _brute_isotonic(y, w, increasing):
         steps = np.diff(fit) if increasing else -np.diff(fit)
         if (steps >= -1e-12).all():
             loss = float(w @ (y - fit) ** 2)
-            if best is None or loss < best[0] - 1e-12:
+            if best is None or loss < best[0]:  # exact: a 1e-15 gain is a different fit
                 best = (loss, fit)
     return best[1]
 
@@ -94,6 +94,7 @@ SERIES = st.integers(1, 6).flatmap(lambda n: st.tuples(
 
 @given(SERIES)
 @settings(max_examples=examples(100))
+@example(series=([1.192092896e-07, 0.0], [1.0, 1.0], False))  # a brute force that tied pooling
 def test_pava_equals_the_brute_force(series):
     y, w, increasing = (np.array(series[0]), np.array(series[1]), series[2])
     assert np.allclose(isotonic(y, w, increasing), _brute_isotonic(y, w, increasing),
