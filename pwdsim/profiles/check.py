@@ -29,7 +29,7 @@ are for the commands that simulate: their results could not be told apart.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -41,6 +41,7 @@ from pwdsim.profiles.diagnostics import (
     dotted,
     from_validation_error,
 )
+from pwdsim.profiles.ranges import has_ranges, range_rules
 from pwdsim.profiles.sessions import dynamics_rules
 from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
 
@@ -276,6 +277,19 @@ def _single_profile_rules(profile: Any, pos: Positions, file: str) -> list[Diagn
             return
         found.append(_rule_diag(report, path, "error", rule, message))
 
+    if has_ranges(profile):
+        found += _range_rules(profile, flag, pos, file)
+    else:
+        _point_rules(profile, flag)
+    for rule in sorted(waived):
+        found.append(_rule_diag(report, ("waivers", rule), "waived", rule,
+                                f"rule waived: {profile.waivers[rule]}"))
+    found += _provenance_checks(profile, pos, file)
+    return found
+
+
+def _point_rules(profile: Any, flag: Callable[[tuple[str, ...], str, str], None]) -> None:
+    """Rules a and b on a profile of single numbers: each compared pair of cells."""
     for level in profile.levels:
         rates = [profile.level(level).rates(d) for d in DIFFICULTIES]
         for easier, harder, r_easy, r_hard in zip(DIFFICULTIES, DIFFICULTIES[1:], rates, rates[1:]):
@@ -299,10 +313,6 @@ def _single_profile_rules(profile: Any, pos: Positions, file: str) -> list[Diagn
                      f"response rate (relevant + irrelevant) {b.relevant + b.irrelevant:g} is "
                      f"higher than {a.relevant + a.irrelevant:g} at {more} engagement; lower "
                      "engagement should not bring more responses")
-    for rule in sorted(waived):
-        found.append(_rule_diag(report, ("waivers", rule), "waived", rule,
-                                f"rule waived: {profile.waivers[rule]}"))
-    return found
 
 
 def _rule_diag(report: Report, path: tuple[str, ...], severity: str, rule: str,
@@ -314,3 +324,44 @@ def _rule_diag(report: Report, path: tuple[str, ...], severity: str, rule: str,
     elif severity != "waived":
         hint = f" [rule {rule}]"
     return Diagnostic(report.file, line, col, severity, dotted(path), message + hint, rule)
+
+
+def _range_rules(profile: Any, flag: Callable[[tuple[str, ...], str, str], None],
+                 pos: Positions, file: str) -> list[Diagnostic]:
+    """Rules a and b on a profile with ranges (``pwdsim.profiles.ranges``), and the warning
+    that every command but ``recommend`` runs the ranges' midpoints."""
+    found = []
+    for path, rule, message in range_rules(profile, set(profile.waivers)):
+        if rule is None:
+            line, col = pos.of_value(path)
+            found.append(Diagnostic(file, line, col, "error", dotted(path), message))
+        else:
+            flag(path, rule, message)
+    broken: list[str] = []
+    _point_rules(profile, lambda path, rule, message: broken.append(
+        f"{dotted(path[1:])} ({rule})"))
+    note = (f"; the midpoints break a rule at {', '.join(broken[:3])}, so those commands run a "
+            "person the rules exclude: narrow the ranges there" if broken else "")
+    line, col = pos.of_key(("responses",))
+    found.append(Diagnostic(
+        file, line, col, "warning", "responses",
+        "this profile gives ranges: pwdsim recommend draws profiles from them; every other "
+        "command runs one point, the midpoint of each range (both scaled down if they sum over "
+        "1), no response the rest" + note))
+    return found
+
+
+def _provenance_checks(profile: Any, pos: Positions, file: str) -> list[Diagnostic]:
+    """Counts of a fitted profile only for the levels it has."""
+    provenance = getattr(profile, "provenance", None)
+    if provenance is None:
+        return []
+    found = []
+    for level in provenance.counts:
+        if level not in profile.levels:
+            line, col = pos.of_key(("provenance", "counts", level))
+            found.append(Diagnostic(
+                file, line, col, "error", f"provenance.counts.{level}",
+                f"counts for {level} engagement, which the profile's responses do not have; "
+                "add that level to responses or remove its counts"))
+    return found

@@ -131,13 +131,18 @@ def _model_fields(model: type, path: Path) -> list[str]:
     for part in path:
         if not (isinstance(current, type) and issubclass(current, BaseModel)):
             return []
-        info = current.model_fields.get(str(part))
+        info = _keyed(current).get(str(part))
         if info is None:
             return []
         current = _inner_model(info.annotation)
     if isinstance(current, type) and issubclass(current, BaseModel):
-        return list(current.model_fields)
+        return list(_keyed(current))
     return []
+
+
+def _keyed(model: Any) -> dict[str, Any]:
+    """A model's fields by the key a file writes: the alias where a field has one."""
+    return {info.alias or name: info for name, info in model.model_fields.items()}
 
 
 def _inner_model(annotation: Any) -> Any:
@@ -314,7 +319,7 @@ def _allowed_range(model: type, loc: Path) -> str:
     for depth, part in enumerate(loc, 1):
         if not (isinstance(current, type) and issubclass(current, BaseModel)):
             return ""
-        info = current.model_fields.get(str(part))
+        info = _keyed(current).get(str(part))
         if info is None:
             return ""
         current = _inner_model(info.annotation)

@@ -8,11 +8,22 @@ unknown keys); the paper's modelling rules, which compare cells, live in ``pwdsi
 
 from __future__ import annotations
 
+import math
+import re
 from decimal import Decimal
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, StrictInt, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    StrictInt,
+    WithJsonSchema,
+    model_validator,
+)
 
 from pwdsim.vocab import (
     DIFFICULTIES,
@@ -20,6 +31,7 @@ from pwdsim.vocab import (
     Cognition,
     Difficulty,
     Engagement,
+    Outcome,
 )
 
 #: How far a given ``none`` may be from ``1 - relevant - irrelevant`` (the three summed exactly).
@@ -45,19 +57,129 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+#: A range as a profile writes it: ``0.6..0.8``, low first (docs/profiles.md, Ranges).
+RANGE_PATTERN = r"^\s*[0-9]*\.?[0-9]+\s*\.\.\s*[0-9]*\.?[0-9]+\s*$"
+_RANGE = re.compile(r"\s*(\S+?)\s*\.\.\s*(\S+?)\s*")
+
+
+class Range(_Strict):
+    """A probability known to lie between ``low`` and ``high`` (both included). A single number
+    is a range of width 0: ``Range(low=x, high=x)``."""
+
+    low: Probability
+    high: Probability
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Range:
+        if self.low > self.high:
+            raise ValueError(f"the range {self.low:g}..{self.high:g} is reversed; write the lower "
+                             f"number first: {self.high:g}..{self.low:g}")
+        return self
+
+    @property
+    def width(self) -> float:
+        return float(self.high) - float(self.low)
+
+    @property
+    def mid(self) -> float:
+        """The midpoint; exactly the number itself for a range of width 0."""
+        return self.low if self.low == self.high else (float(self.low) + float(self.high)) / 2
+
+    def text(self) -> str:
+        """``0.6..0.8``, or ``0.7`` for width 0: as a profile writes it."""
+        if self.low == self.high:
+            return repr(float(self.low))
+        return f"{float(self.low)!r}..{float(self.high)!r}"
+
+
+def _range_of(value: Any) -> Any:
+    """A number, or text such as ``"0.6..0.8"``, as the mapping of a ``Range``.
+
+    A single number is checked here as ``Probability`` checks one, raising pydantic's own error
+    types, so that its messages (a percentage, a decimal comma) are those of any probability."""
+    from pydantic_core import PydanticCustomError
+
+    if isinstance(value, Range):
+        return value
+    if isinstance(value, str) and ".." in value:
+        found = _RANGE.fullmatch(value)
+        try:
+            ends = [float(part) for part in found.groups()] if found else None
+        except ValueError:
+            ends = None
+        if ends is None or not all(math.isfinite(e) for e in ends):
+            raise ValueError("write a range as two numbers with two dots between them, low "
+                             "first: 0.6..0.8" + _hint_of(value))
+        if any(e < 0 for e in ends) or any(e > 1 for e in ends):
+            hint = ""
+            if all(0 <= e <= 100 for e in ends) and max(ends) > 1:
+                hint = f"; it looks like percentages: write {ends[0] / 100:g}..{ends[1] / 100:g}"
+            raise ValueError(f"{ends[0]:g}..{ends[1]:g} is out of range: both ends must be from 0 "
+                             "to 1" + hint)
+        return {"low": ends[0], "high": ends[1]}
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise PydanticCustomError("float_type", "Input should be a valid number")
+    if not math.isfinite(value):
+        raise PydanticCustomError("finite_number", "Input should be a finite number")
+    if value < 0:
+        raise PydanticCustomError("greater_than_equal", "Input should be at least 0", {"ge": 0})
+    if value > 1:
+        raise PydanticCustomError("less_than_equal", "Input should be at most 1", {"le": 1})
+    return {"low": value, "high": value}
+
+
+def _hint_of(text: str) -> str:
+    if "," in text:
+        return "; use decimal points, not commas"
+    if "%" in text:
+        return "; write probabilities from 0 to 1, not percentages"
+    return ""
+
+
+#: A probability or a range of them, as a ``Rates`` field: a number (``0.7``) or ``0.6..0.8``.
+ProbabilityRange = Annotated[
+    Range,
+    BeforeValidator(_range_of),
+    WithJsonSchema({"anyOf": [
+        {"type": "number", "minimum": 0, "maximum": 1},
+        {"type": "string", "pattern": RANGE_PATTERN,
+         "description": "A range of probabilities, low..high, e.g. 0.6..0.8."}]}),
+]
+
+
 class Rates(_Strict):
     """The response probabilities for one engagement level and one question difficulty."""
 
-    relevant: Probability = Field(description="Probability of a relevant response.")
-    irrelevant: Probability = Field(description="Probability of an irrelevant response.")
+    # ``relevant`` and ``irrelevant`` are each a number or a range (``0.6..0.8``); ``none`` is a
+    # number, only beside two numbers. As attributes, ``relevant``, ``irrelevant`` and
+    # ``no_response`` are the point every command but ``pwdsim recommend`` runs: the number
+    # itself, or for ranges the midpoints (scaled down together if they sum over 1), none the
+    # rest. ``relevant_range`` and ``irrelevant_range`` are the ranges as written.
+
+    relevant_range: ProbabilityRange = Field(
+        alias="relevant", description="Probability of a relevant response: a number, or a range "
+        "such as 0.6..0.8.")
+    irrelevant_range: ProbabilityRange = Field(
+        alias="irrelevant", description="Probability of an irrelevant response: a number, or a "
+        "range such as 0.1..0.2.")
     none: Probability | None = Field(
         default=None,
         description="Probability of no response. Optional: it is 1 - relevant - irrelevant, "
-        "and when given it must equal that.",
+        "and when given it must equal that. Not with ranges (it is then the rest).",
     )
 
     @model_validator(mode="after")
     def _sums_to_one(self) -> Rates:
+        if self.is_range:
+            if self.none is not None:
+                raise ValueError("leave none out when relevant or irrelevant is a range: no "
+                                 "response is then the rest, 1 - relevant - irrelevant")
+            low = _rest(self.relevant_range.low, self.irrelevant_range.low)
+            if low < -SUM_TOLERANCE:
+                raise ValueError(
+                    f"the lowest relevant and irrelevant rates sum to {1 - low:g}, more than 1, "
+                    "so no point of these ranges is a probability; lower one of the lows")
+            return self
         rest = _rest(self.relevant, self.irrelevant)
         if rest < -SUM_TOLERANCE:
             raise ValueError(
@@ -70,6 +192,27 @@ class Rates(_Strict):
                 f"none should be {max(rest, Decimal(0)):g} (or leave it out and it is computed)"
             )
         return self
+
+    @property
+    def is_range(self) -> bool:
+        """Whether ``relevant`` or ``irrelevant`` is a range of width above 0."""
+        return self.relevant_range.width > 0 or self.irrelevant_range.width > 0
+
+    def _point(self) -> tuple[float, float]:
+        r, i = self.relevant_range.mid, self.irrelevant_range.mid
+        if self.is_range and r + i > 1:
+            return r / (r + i), i / (r + i)
+        return r, i
+
+    @property
+    def relevant(self) -> float:
+        """The relevant rate: the number, or the point of the ranges (see the class)."""
+        return self._point()[0]
+
+    @property
+    def irrelevant(self) -> float:
+        """The irrelevant rate: the number, or the point of the ranges (see the class)."""
+        return self._point()[1]
 
     @property
     def no_response(self) -> float:
@@ -249,6 +392,9 @@ class Profile(_Strict):
     dynamics: Dynamics | None = Field(
         default=None, description="Optional: sessions of several turns with changing engagement "
         "(docs/sessions.md). Without it, every episode is the paper's single exchange.")
+    provenance: Provenance | None = Field(
+        default=None, description="Optional: where a fitted profile's numbers come from, and the "
+        "counts they were fitted to (docs/data.md).")
     _folder: Path | None = PrivateAttr(default=None)
 
     @property
@@ -285,3 +431,26 @@ class Profile(_Strict):
         relevant, irrelevant, none. Shape (3, 3), each row summing to 1."""
         lvl = self.level(engagement)
         return tuple(lvl.rates(d).triple() for d in DIFFICULTIES)
+
+
+# ---- provenance: a minimal stand-in for the fitting helper's section (issue 15), to be
+# reconciled with theirs at the merge; ``pwdsim recommend`` reads only ``prior`` and ``counts``.
+
+Count = Annotated[StrictInt, Field(ge=0)]
+
+
+class Provenance(_Strict):
+    """Where a fitted profile's numbers come from: the log, and the counts they were fitted to."""
+
+    log: str | None = Field(default=None, description="The log the profile was fitted to.")
+    sha256: Annotated[str, Field(pattern=r"^[0-9a-f]{64}$")] | None = Field(
+        default=None, description="The log's SHA-256, in hex.")
+    date: str | None = Field(default=None, description="When the profile was fitted.")
+    pwdsim: str | None = Field(default=None, description="The pwdsim version that fitted it.")
+    prior: Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)] = Field(
+        description="The Dirichlet pseudo-count per response.")
+    counts: dict[Engagement, dict[Difficulty, dict[Outcome, Count]]] = Field(
+        description="Observed responses per engagement level and difficulty.")
+
+
+Profile.model_rebuild()
