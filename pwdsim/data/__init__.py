@@ -1,0 +1,1 @@
+"""Profiles from data: uncertain numbers, how settled a recommendation is, spreadsheets."""

@@ -1,0 +1,199 @@
+"""Profiles drawn from uncertain numbers: uniform inside a profile's ranges, or from the posterior
+of a fitted profile's counts, and in both cases keeping the paper's rules a and b.
+
+A draw is a whole profile: every cell's (relevant, irrelevant, none). Two sources:
+
+- **ranges** (``relevant: 0.6..0.8``): uniform on the set of (relevant, irrelevant) values of
+  every cell that lie inside the ranges and keep the rules not waived (the polytope of
+  ``pwdsim.profiles.ranges``; no response is the rest, so the density is uniform in the
+  free (relevant, irrelevant) coordinates). Sampler: rejection from the box of the ranges,
+  the rules as the acceptance test, which is exact and independent; when its acceptance
+  would be under ``MIN_ACCEPTANCE``, hit-and-run inside the polytope instead (a Markov chain
+  whose stationary law is the same uniform; ``THIN`` steps per kept draw).
+- **posterior** (a profile with ``provenance.counts``): each cell's Dirichlet posterior,
+  ``Dirichlet(counts + prior)``, independent across cells, truncated to the rules by
+  rejection: the posterior under a Dirichlet prior restricted to the profiles that keep the
+  rules. The ranges, if any, are then not used.
+
+Cells with single numbers are fixed. Every draw keeps the rules (a test checks it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pwdsim.errors import SettingsError
+from pwdsim.profiles.ranges import Polytope, polytope
+from pwdsim.vocab import DIFFICULTIES, OUTCOMES
+
+#: Below this acceptance rejection sampling of ranges gives way to hit-and-run.
+MIN_ACCEPTANCE = 0.02
+#: Points tried in the pilot that measures the acceptance of rejection sampling.
+PILOT = 20_000
+#: Hit-and-run steps per kept draw, times the number of free coordinates; and burn-in draws.
+THIN = 10
+BURN_IN = 200
+#: A posterior whose rejection accepts fewer than this share is refused (see ``posterior``).
+MIN_POSTERIOR_ACCEPTANCE = 1e-3
+
+
+@dataclass(frozen=True, eq=False)
+class Draws:
+    """N profiles drawn from uncertain numbers. K cells.
+
+    ``cells``: (level, difficulty) of each cell; ``tables``: (N, K, 3) relevant, irrelevant,
+    none of each cell in each draw; ``source``: ``ranges``, ``posterior`` or ``point`` (no
+    uncertainty: every draw is the profile); ``sampler``: how they were drawn, in words;
+    ``acceptance``: the share of proposals the rejection sampler kept (1.0 for hit-and-run and
+    points)."""
+
+    cells: tuple[tuple[str, str], ...]
+    tables: np.ndarray
+    source: str
+    sampler: str
+    acceptance: float
+
+    def level(self, engagement: str) -> np.ndarray:
+        """The draws' tables at one level: (N, 3, 3), rows easy, moderate, difficult."""
+        rows = [self.cells.index((engagement, d)) for d in DIFFICULTIES]
+        return self.tables[:, rows, :]
+
+
+def counts_of(profile: Any) -> np.ndarray | None:
+    """A fitted profile's counts as (K, 3) over ``polytope(profile).cells`` and
+    relevant/irrelevant/none (0 where a cell has none), or None without provenance counts."""
+    provenance = getattr(profile, "provenance", None)
+    if provenance is None or not provenance.counts:
+        return None
+    cells = [(lvl, d) for lvl in profile.levels for d in DIFFICULTIES]
+    return np.array([[provenance.counts.get(lvl, {}).get(d, {}).get(o, 0) for o in OUTCOMES]
+                     for lvl, d in cells], dtype=float)
+
+
+def draw_profiles(profile: Any, n: int, rng: np.random.Generator) -> Draws:
+    """``n`` profiles consistent with ``profile``'s uncertain numbers and its rules: from the
+    posterior of its counts when it has them, else uniform inside its ranges."""
+    if n < 1:
+        raise SettingsError(f"--draws must be at least 1, not {n}")
+    counts = counts_of(profile)
+    poly = polytope(profile, profile.waivers)
+    if counts is not None:
+        return posterior(poly, counts, float(profile.provenance.prior), n, rng)
+    return uniform(poly, n, rng)
+
+
+def _tables(poly: Polytope, x: np.ndarray) -> np.ndarray:
+    """Points (N, 2K) as tables (N, K, 3), none the rest (never below 0)."""
+    pairs = x.reshape(len(x), len(poly.cells), 2)
+    rest = np.clip(1.0 - pairs.sum(axis=2, keepdims=True), 0.0, None)
+    return np.concatenate([pairs, rest], axis=2)
+
+
+def uniform(poly: Polytope, n: int, rng: np.random.Generator) -> Draws:
+    """``n`` points uniform on ``poly``: rejection from its box, else hit-and-run."""
+    free = poly.hi > poly.lo
+    if not free.any():
+        return Draws(poly.cells, np.repeat(_tables(poly, poly.lo[None]), n, axis=0), "point",
+                     "no ranges: every draw is the profile", 1.0)
+    pilot = _box(poly, free, PILOT, rng)
+    accepted = poly.contains(pilot)
+    acceptance = accepted.mean()
+    if acceptance < MIN_ACCEPTANCE:
+        x = hit_and_run(poly, n, rng)
+        return Draws(poly.cells, _tables(poly, x), "ranges",
+                     f"hit-and-run inside the rules (rejection would keep {acceptance:.2%})",
+                     float(acceptance))
+    kept = [pilot[accepted]]
+    tried, got = PILOT, int(accepted.sum())
+    while got < n:
+        batch = _box(poly, free, max(1024, int(1.2 * (n - got) / acceptance)), rng)
+        ok = poly.contains(batch)
+        kept.append(batch[ok])
+        tried, got = tried + len(batch), got + int(ok.sum())
+    x = np.concatenate(kept)[:n]
+    return Draws(poly.cells, _tables(poly, x), "ranges",
+                 f"rejection from the ranges, the rules as the test (kept {got / tried:.1%})",
+                 got / tried)
+
+
+def _box(poly: Polytope, free: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` points uniform on the box of the ranges: (n, 2K), fixed coordinates as written."""
+    x = np.repeat(poly.lo[None], n, axis=0)
+    x[:, free] = rng.uniform(poly.lo[free], poly.hi[free], size=(n, int(free.sum())))
+    return x
+
+
+def hit_and_run(poly: Polytope, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` points (n, 2K) of a hit-and-run chain uniform on ``poly``'s free coordinates.
+
+    Hand-written: scipy has no polytope sampler. From the Chebyshev centre (a linear program),
+    each step picks a uniform direction and a uniform point on the chord through the current
+    point; ``BURN_IN`` kept points are dropped first, and ``THIN`` x dimension steps separate
+    two kept ones. Uniform is the chain's stationary law (Smith, 1984)."""
+    from scipy.optimize import linprog
+
+    free = poly.hi > poly.lo
+    fixed = np.where(free, 0.0, poly.lo)
+    d = int(free.sum())
+    # every constraint on the free coordinates z: g z <= h
+    eye = np.eye(d)
+    g = np.vstack([poly.a[:, free], eye, -eye])
+    h = np.concatenate([poly.b - poly.a @ fixed, poly.hi[free], -poly.lo[free]])
+    keep = np.linalg.norm(g, axis=1) > 0
+    g, h = g[keep], h[keep]
+    norms = np.linalg.norm(g, axis=1)
+    centre = linprog(np.r_[np.zeros(d), -1.0], A_ub=np.c_[g, norms], b_ub=h,
+                     bounds=[(None, None)] * d + [(0, None)], method="highs")
+    if centre.status != 0 or centre.x[-1] <= 0:
+        raise SettingsError("the ranges leave no room to draw from (the rules pin them to a "
+                            "point or a face); widen them, or write single numbers")
+    z = centre.x[:d]
+    steps = THIN * d
+    out = np.empty((n, d))
+    for k in range(-BURN_IN, n):
+        for _ in range(steps):
+            u = rng.normal(size=d)
+            u /= np.linalg.norm(u)
+            gu = g @ u
+            slack = h - g @ z
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = slack / gu
+            high = t[gu > 0].min(initial=np.inf)
+            low = t[gu < 0].max(initial=-np.inf)
+            z = z + rng.uniform(low, high) * u
+        if k >= 0:
+            out[k] = z
+    x = np.repeat(poly.lo[None], n, axis=0)
+    x[:, free] = out
+    return x
+
+
+def posterior(poly: Polytope, counts: np.ndarray, prior: float, n: int,
+              rng: np.random.Generator) -> Draws:
+    """``n`` profiles from the cells' Dirichlet posteriors (``counts``: (K, 3)) truncated to
+    the rules by rejection; refused if under ``MIN_POSTERIOR_ACCEPTANCE`` are kept."""
+    rules = Polytope(poly.cells, np.zeros_like(poly.lo), np.ones_like(poly.hi), poly.a, poly.b)
+    kept, tried, got = [], 0, 0
+    while got < n:
+        batch = max(1024, 2 * (n - got))
+        tables = dirichlet(counts + prior, batch, rng)
+        ok = rules.contains(tables[:, :, :2].reshape(batch, -1))
+        kept.append(tables[ok])
+        tried, got = tried + batch, got + int(ok.sum())
+        if tried >= 50 * n + 10_000 and got / tried < MIN_POSTERIOR_ACCEPTANCE:
+            raise SettingsError(f"the counts' posterior keeps the rules in only {got / tried:.2%} "
+                                "of draws; the counts contradict the rules (waive one, or check "
+                                "the log)")
+    return Draws(poly.cells, np.concatenate(kept)[:n], "posterior",
+                 f"each cell's Dirichlet posterior (prior {prior:g} per response), the rules by "
+                 f"rejection (kept {got / tried:.1%})", got / tried)
+
+
+def dirichlet(alpha: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` draws of independent Dirichlet rows: ``alpha`` (K, 3) -> (n, K, 3), by normalised
+    gamma variates (vectorised, unlike ``Generator.dirichlet``)."""
+    g = rng.standard_gamma(np.broadcast_to(alpha, (n, *alpha.shape)))
+    return g / g.sum(axis=-1, keepdims=True)
