@@ -211,17 +211,50 @@ def validate(
 def show(
     profile: ProfileArgument,
     as_json: JsonOption = False,
+    as_csv: Annotated[bool, typer.Option(
+        "--csv", help="Print the response table as CSV, as pwdsim import reads it.")] = False,
 ) -> None:
     """Show a profile's response probabilities as the paper prints them."""
     from pwdsim.profiles.check import load_profile
     from pwdsim.report.profiles import profile_json, profile_tables
 
     loaded = load_profile(profile)
+    if as_csv:
+        from pwdsim.data.spreadsheet import table_csv
+
+        sys.stdout.write(table_csv(loaded))
+        return
     if as_json:
         _print_json(profile_json(loaded))
         return
     for table in profile_tables(loaded):
         stdout.print(table)
+
+
+@app.command(name="import", short_help="Turn a spreadsheet's response table into a profile.")
+@_reports_errors
+def import_(
+    table: Annotated[Path, typer.Argument(metavar="TABLE", help="A CSV file: columns engagement, "
+                                          "difficulty, relevant, irrelevant and optionally none.",
+                                          show_default=False)],
+    name: Annotated[str, typer.Option("--name", metavar="NAME", help="The profile's name.",
+                                      show_default=False)],
+    cognition: Annotated[str, typer.Option(
+        "--cognition", metavar="LEVEL", help="The person's cognition: unimpaired, mci, moderate "
+        "or severe.", show_default=False)],
+    out: Annotated[Path, typer.Option("--out", metavar="FILE", help="Where to write the profile.",
+                                      show_default=False)],
+    force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
+) -> None:
+    """Turn a spreadsheet's response table into a commented profile that validates (docs/data.md)."""
+    from pwdsim.data.spreadsheet import import_table
+    from pwdsim.results.atomic import write_atomic
+
+    imported = import_table(table, name, cognition)
+    write_atomic(out, imported.text, overwrite=force)
+    for note in imported.notes:
+        _fail(f"note: {note}")
+    _fail(f"wrote {out}; check it with: pwdsim validate {out}")
 
 
 @app.command(short_help="Print the JSON Schema of the profile format, for editors.")
@@ -444,6 +477,43 @@ def solve(
         stdout.print(solution_table(loaded, solution, settings))
     if references is not None:
         stdout.print(session_view(loaded, session, references, hidden))
+
+
+@app.command(short_help="The best follow-up, and how settled it is over the profile's uncertain numbers.")
+@_reports_errors
+def recommend(
+    profile: ProfileArgument,
+    engagement: EngagementOption = "all",
+    draws: Annotated[Optional[int], typer.Option(
+        "--draws", metavar="N", help="Profiles to draw from the ranges or the fitted counts. "
+        "Default: 4000.", show_default=False)] = None,
+    seed: SeedOption = None,
+    settled: Annotated[Optional[float], typer.Option(
+        "--settled", metavar="X", help="The share of draws in which the advice must be best to "
+        "count as settled. Default: 0.9.", show_default=False)] = None,
+    experiment: ExperimentOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """The best follow-up per engagement level, and how settled it is: the share of the
+    profiles a profile's ranges (or a fitted profile's counts) allow in which it is best,
+    and what would settle it (docs/data.md)."""
+    from pwdsim.data.recommend import DRAWS, SETTLED_SHARE
+    from pwdsim.data.recommend import recommend as recommend_profile
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.report.recommend import recommendation_json, recommendation_view
+    from pwdsim.sim.defaults import DEFAULTS
+    from pwdsim.sim.settings_file import load_settings
+
+    settings = load_settings(experiment)
+    loaded = load_profile(profile)
+    rec = recommend_profile(loaded, settings, _levels(loaded, engagement),
+                            draws=DRAWS if draws is None else draws,
+                            seed=DEFAULTS["seed"] if seed is None else seed,
+                            threshold=SETTLED_SHARE if settled is None else settled)
+    if as_json:
+        _print_json(recommendation_json(rec))
+        return
+    stdout.print(recommendation_view(rec))
 
 
 @app.command(short_help="Train a learner on a simulated user: policy, curves, convergence.")

@@ -49,6 +49,8 @@ def profile_template(name: str, base: Any, *, dynamics: bool = False) -> str:
         "# to the robot's follow-up question. No response is the rest: 1 - relevant - irrelevant.",
         "# Rules: harder questions never get more relevant responses, nor fewer no-responses;",
         "# lower engagement never gets more responses (relevant + irrelevant).",
+        "# A number you are unsure of can be a range, low..high: relevant: 0.6..0.8 (then leave",
+        "# none out); pwdsim recommend says how settled the advice is over the ranges.",
         "responses:",
     ]
     for level in base.levels:
@@ -57,8 +59,8 @@ def profile_template(name: str, base: Any, *, dynamics: bool = False) -> str:
             rates = base.level(level).rates(difficulty)
             pad = " " * (len("difficult") - len(difficulty))
             lines.append(
-                f"    {difficulty}:{pad} {{relevant: {float(rates.relevant)!r}, "
-                f"irrelevant: {float(rates.irrelevant)!r}}}"
+                f"    {difficulty}:{pad} {{relevant: {rates.relevant_range.text()}, "
+                f"irrelevant: {rates.irrelevant_range.text()}}}"
             )
     if dynamics:
         lines += dynamics_template(base)

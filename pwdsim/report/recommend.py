@@ -1,0 +1,119 @@
+"""What ``pwdsim recommend`` prints: the advice in plain words, a table per level, and JSON.
+
+Pure functions: nothing prints. The numbers come from ``pwdsim.data.recommend``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rich.console import Group
+from rich.table import Table
+from rich.text import Text
+
+_WORDS = {"easy": "an easy", "moderate": "a moderate", "difficult": "a difficult"}
+
+
+def _how_often(rate: float) -> str:
+    """``after every answer``, ``after 7 answers in 10``, ``after 45% of answers``."""
+    if rate >= 1:
+        return "after every answer"
+    tenths = rate * 10
+    if abs(tenths - round(tenths)) < 1e-9:
+        return f"after {round(tenths)} answer{'s' if round(tenths) != 1 else ''} in 10"
+    return f"after {rate:.0%} of answers"
+
+
+def _share(share: float) -> str:
+    if share >= 1:
+        return "100%"
+    return f"{share:.1%}" if share >= 0.995 or share < 0.01 else f"{share:.0%}"
+
+
+def advice(verdict: Any) -> str:
+    """The recommendation at one level in plain words, as a caregiver is told it."""
+    rate, difficulty = verdict.actions[verdict.best]
+    best = verdict.share[verdict.best]
+    sentence = f"Ask {_WORDS[difficulty]} question {_how_often(rate)}."
+    if verdict.runner_up is None:
+        return sentence + " This is best in every profile these numbers allow."
+    other_rate, other = verdict.actions[verdict.runner_up]
+    if other_rate == rate:
+        otherwise, chosen = f"{_WORDS[other]} one", difficulty
+    else:
+        otherwise = f"asking {_WORDS[other]} question {_how_often(other_rate)}"
+        chosen = verdict.labels[verdict.best]
+    cost = (f"otherwise {otherwise} is best, and choosing {chosen} then costs "
+            f"{verdict.cost:.2f} points per question.")
+    if verdict.settled:
+        return f"{sentence} This is best in {_share(best)} of the profiles these numbers allow; {cost}"
+    text = (f"Not settled. {sentence[:-1]} is best in only {_share(best)} of the profiles these "
+            f"numbers allow (below the {_share(verdict.threshold)} asked for); {cost}")
+    return text + " " + _what_settles(verdict)
+
+
+def _what_settles(verdict: Any) -> str:
+    top = [s for s in verdict.sensitivity[:3]]
+    parts = []
+    if top:
+        first, value, share = top[0]
+        known = (f"knowing it exactly is worth {value:.4f} points per question" if value > 0 else
+                 f"it explains {share:.0%} of the uncertainty in the margin between the two")
+        rest = ", then ".join(name for name, *_ in top[1:])
+        parts.append(f"The number that matters most is {first} ({known})"
+                     + (f"; then {rest}." if rest else "."))
+    if verdict.more_data:
+        if verdict.settles_at is not None:
+            parts.append(f"About {verdict.settles_at:,} more observed responses, spread over the "
+                         "cells as the log's are, would settle it (in at least half of the "
+                         "futures the counts allow).")
+        else:
+            most = verdict.more_data[-1][1]
+            parts.append(f"Even {most:,} more observed responses in the log's mix would not "
+                         "settle it in half the futures the counts allow: observe the cells "
+                         "named above instead.")
+    return " ".join(parts)
+
+
+def recommendation_view(rec: Any) -> Group:
+    """Per level: the advice, then a table of the actions optimal in any draw."""
+    parts: list[Any] = [Text(f"{rec.profile.name}: {len(rec.draws.tables):,} profiles drawn "
+                             f"({rec.draws.sampler}; seed {rec.seed})")]
+    for verdict in rec.verdicts:
+        table = Table(title=f"{verdict.engagement} engagement", title_justify="left")
+        table.add_column("action")
+        table.add_column("best in", justify="right")
+        table.add_column("expected regret", justify="right")
+        shown = [a for a in range(len(verdict.labels)) if verdict.share[a] > 0 or a == verdict.best]
+        for a in sorted(shown, key=lambda a: -verdict.share[a]):
+            table.add_row(verdict.labels[a], _share(float(verdict.share[a])),
+                          f"{verdict.regret[a]:.4f}")
+        parts += [table, Text(advice(verdict)), Text("")]
+    return Group(*parts)
+
+
+def recommendation_json(rec: Any) -> dict[str, Any]:
+    """``{"profile", "draws", "source", "sampler", "acceptance", "seed", "levels": [...]}``."""
+    levels = []
+    for v in rec.verdicts:
+        levels.append({
+            "engagement": v.engagement,
+            "recommended": v.labels[v.best],
+            "settled": v.settled,
+            "threshold": v.threshold,
+            "advice": advice(v),
+            "actions": [{"action": v.labels[a], "share_optimal": float(v.share[a]),
+                         "expected_regret": float(v.regret[a])} for a in range(len(v.labels))],
+            "runner_up": v.labels[v.runner_up] if v.runner_up is not None else None,
+            "cost_when_not_best": v.cost,
+            "evpi": v.evpi,
+            "sensitivity": [{"number": name, "evppi": value, "margin_variance_share": share}
+                            for name, value, share in v.sensitivity],
+            "more_data": [{"factor": f, "responses": n, "share_settled": s}
+                          for f, n, s in v.more_data],
+            "settles_at": v.settles_at,
+        })
+    return {"profile": rec.profile.name, "draws": int(len(rec.draws.tables)),
+            "source": rec.draws.source, "sampler": rec.draws.sampler,
+            "acceptance": rec.draws.acceptance, "seed": rec.seed, "observed": rec.observed,
+            "levels": levels}
