@@ -85,7 +85,7 @@ class Verdict:
     not (None if it always is); ``cost``: ``best``'s mean regret in those draws;
     ``sensitivity``: (number, EVPPI, share of the margin's variance), most telling first; ``evpi``: the value of knowing every
     number exactly; ``more_data``: the preposterior analysis (fitted profiles, unsettled only):
-    (factor, new responses, share of futures settled) rows; ``settles_at``: the first row's
+    (factor, new responses, share of futures settled, futures left out) rows; ``settles_at``: the first row's
     new responses whose share reaches ``PREPOSTERIOR_SURE``, or None."""
 
     engagement: str
@@ -100,7 +100,7 @@ class Verdict:
     cost: float
     sensitivity: list[tuple[str, float, float]]
     evpi: float
-    more_data: list[tuple[float, int, float]] = field(default_factory=list)
+    more_data: list[tuple[float, int, float, int]] = field(default_factory=list)
     settles_at: int | None = None
 
     @property
@@ -197,34 +197,49 @@ def _sensitivity(lvl: str, q: np.ndarray, drawn: Draws, best: int,
 
 def _with_more_data(verdict: Verdict, profile: Any, model: Any, counts: np.ndarray,
                     threshold: float, rng: np.random.Generator) -> Verdict:
-    """``verdict`` with the preposterior analysis of more data in the log's mix of cells."""
-    poly = polytope(profile, profile.waivers)
-    rules = Polytope(poly.cells, np.zeros_like(poly.lo), np.ones_like(poly.hi), poly.a, poly.b)
-    prior = float(profile.provenance.prior)
-    observed = counts.sum(axis=1)  # (K,)
-    truths = _truncated(rules, counts + prior, PREPOSTERIOR_OUTER, rng)  # (M, K, 3)
+    """``verdict`` with the preposterior analysis of more data in the log's mix of cells.
+
+    Only the level's own three cells and its difficulty order are drawn here (the engagement
+    order, which ties them to other levels, is left out: an approximation that keeps
+    rejection's acceptance workable when new data pile up against a rule); a simulated future
+    whose posterior keeps that rule too rarely to give ``PREPOSTERIOR_INNER`` draws is left out
+    of the share, and counted in the row's fourth number."""
+    poly = polytope(profile, {*profile.waivers, "engagement-order"})
     rows = [poly.cells.index((verdict.engagement, d)) for d in DIFFICULTIES]
+    coords = np.ravel([[2 * k, 2 * k + 1] for k in rows])
+    used = (poly.a[:, coords] != 0).any(axis=1) & (np.delete(poly.a, coords, axis=1) == 0).all(axis=1)
+    rules = Polytope(tuple(poly.cells[k] for k in rows), np.zeros(6), np.ones(6),
+                     poly.a[used][:, coords], poly.b[used])
+    prior = float(profile.provenance.prior)
+    mine = counts[rows]
+    observed = mine.sum(axis=1)  # (3,)
+    truths = _truncated(rules, mine + prior, PREPOSTERIOR_OUTER, rng)  # (M, 3, 3)
     table = []
     settles_at = None
     for factor in PREPOSTERIOR_FACTORS:
-        new_n = np.rint(observed * factor).astype(int)  # (K,)
-        settled = 0
+        new_n = np.rint(counts.sum(axis=1) * factor).astype(int)  # (K,): every cell's share
+        settled = skipped = 0
         for truth in truths:
-            new = np.stack([rng.multinomial(m, p) for m, p in zip(new_n, truth)])
-            inner = _truncated(rules, counts + new + prior, PREPOSTERIOR_INNER, rng)
-            q = q_values(inner[:, rows, :], model)
+            new = np.stack([rng.multinomial(m, p) for m, p in zip(new_n[rows], truth)])
+            inner = _truncated(rules, mine + new + prior, PREPOSTERIOR_INNER, rng, strict=False)
+            if inner is None:
+                skipped += 1
+                continue
+            q = q_values(inner, model)
             settled += np.bincount(q.argmax(axis=1), minlength=q.shape[1]).max() \
                 >= threshold * len(q)
-        share = settled / len(truths)
-        table.append((float(factor), int(new_n.sum()), share))
+        share = settled / max(1, len(truths) - skipped)
+        table.append((float(factor), int(new_n.sum()), share, skipped))
         if settles_at is None and share >= PREPOSTERIOR_SURE:
             settles_at = int(new_n.sum())
             break
     return Verdict(**{**verdict.__dict__, "more_data": table, "settles_at": settles_at})
 
 
-def _truncated(rules: Polytope, alpha: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` draws (n, K, 3) of the Dirichlet rows ``alpha`` (K, 3) that keep the rules."""
+def _truncated(rules: Polytope, alpha: np.ndarray, n: int, rng: np.random.Generator,
+               strict: bool = True) -> np.ndarray | None:
+    """``n`` draws (n, K, 3) of the Dirichlet rows ``alpha`` (K, 3) that keep the rules; when
+    fewer than 1 in 1000 do, an error (``strict``) or None."""
     kept, got, tried = [], 0, 0
     while got < n:
         batch = max(256, 2 * (n - got))
@@ -233,5 +248,7 @@ def _truncated(rules: Polytope, alpha: np.ndarray, n: int, rng: np.random.Genera
         kept.append(tables[ok])
         got, tried = got + int(ok.sum()), tried + batch
         if tried > 1000 * n and got < n:
-            raise SettingsError("the posterior keeps the rules too rarely to draw from")
+            if not strict:
+                return None
+            raise SettingsError("the counts' posterior keeps the rules too rarely to draw from")
     return np.concatenate(kept)[:n]

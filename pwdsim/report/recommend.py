@@ -47,7 +47,8 @@ def advice(verdict: Any) -> str:
             f"{verdict.cost:.2f} points per question.")
     if verdict.settled:
         return f"{sentence} This is best in {_share(best)} of the profiles these numbers allow; {cost}"
-    text = (f"Not settled. {sentence[:-1]} is best in only {_share(best)} of the profiles these "
+    asking = f"asking {_WORDS[difficulty]} question {_how_often(rate)}"
+    text = (f"Not settled: {asking} is best in only {_share(best)} of the profiles these "
             f"numbers allow (below the {_share(verdict.threshold)} asked for); {cost}")
     return text + " " + _what_settles(verdict)
 
@@ -109,8 +110,8 @@ def recommendation_json(rec: Any) -> dict[str, Any]:
             "evpi": v.evpi,
             "sensitivity": [{"number": name, "evppi": value, "margin_variance_share": share}
                             for name, value, share in v.sensitivity],
-            "more_data": [{"factor": f, "responses": n, "share_settled": s}
-                          for f, n, s in v.more_data],
+            "more_data": [{"factor": f, "responses": n, "share_settled": s, "left_out": k}
+                          for f, n, s, k in v.more_data],
             "settles_at": v.settles_at,
         })
     return {"profile": rec.profile.name, "draws": int(len(rec.draws.tables)),
