@@ -1,0 +1,315 @@
+"""Uncertain numbers: ranges in profiles, the sampler, the vectorised Q*, and recommend."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from pwdsim.data import uncertain
+from pwdsim.data.recommend import q_values, recommend
+from pwdsim.data.uncertain import draw_profiles
+from pwdsim.profiles.builtin import builtin_profiles
+from pwdsim.profiles.check import check_data, check_file, load_profile
+from pwdsim.profiles.diagnostics import Positions
+from pwdsim.profiles.model import Profile
+from pwdsim.profiles.ranges import polytope
+from pwdsim.sim.mdp import compile_model
+from pwdsim.sim.settings import Settings
+from pwdsim.sim.solve import solve
+from pwdsim.vocab import DIFFICULTIES
+
+FITTED = Path(__file__).parent / "data" / "fitted-moderate.yaml"
+
+
+def widened(profile, width: float, name: str = "moderate-pm") -> dict:
+    """``profile`` as a document whose every relevant and irrelevant is ``x-w..x+w`` (cut to
+    [0, 1]): the +-0.05 profile of docs/data.md."""
+    def text(x: float) -> str:
+        return f"{max(0.0, round(x - width, 10))!r}..{min(1.0, round(x + width, 10))!r}"
+    return {"name": name, "cognition": profile.cognition, "responses": {
+        lvl: {d: {"relevant": text(profile.level(lvl).rates(d).relevant),
+                  "irrelevant": text(profile.level(lvl).rates(d).irrelevant)}
+              for d in DIFFICULTIES} for lvl in profile.levels}}
+
+
+def checked(document: dict):
+    return check_data(document, Positions(), "p.yaml")
+
+
+ROWS = """\
+name: r
+cognition: moderate
+responses:
+  high:
+    easy:      {relevant: 0.65..0.75, irrelevant: 0.15..0.25}
+    moderate:  {relevant: MOD, irrelevant: 0.17..0.27}
+    difficult: {relevant: 0.45..0.55, irrelevant: 0.18..0.28}
+"""
+
+
+@pytest.mark.parametrize("cell, where", [
+    ("0.7..0.6", "responses.high.moderate.relevant: the range 0.7..0.6 is reversed; write the "
+                 "lower number first: 0.6..0.7"),
+    ("0.6..1.2", "responses.high.moderate.relevant: 0.6..1.2 is out of range: both ends must be "
+                 "from 0 to 1"),
+    ("60..70", "responses.high.moderate.relevant: 60..70 is out of range: both ends must be from "
+               "0 to 1; it looks like percentages: write 0.6..0.7"),
+    ("0.6-0.7", "responses.high.moderate.relevant: expected a number, found the text '0.6-0.7'"),
+    ("0.6...0.7", "responses.high.moderate.relevant: write a range as two numbers"),
+    ("0.8..0.9", "responses.high.moderate.relevant: the relevant rate is at least 0.8 here but "
+                 "at most 0.75 for easy questions"),
+])
+def test_a_bad_range_is_told_at_its_line_and_column(write, cell, where):
+    path = write(ROWS.replace("MOD", cell))
+    errors = check_file(path).errors
+    assert len(errors) == 1
+    assert errors[0].format().startswith(f"{path}:6:27: error: {where}")
+
+
+def test_lows_over_one_and_none_beside_a_range_are_refused_at_the_cell(write):
+    path = write(ROWS.replace("MOD", "0.6..0.7").replace(
+        "irrelevant: 0.17..0.27}", "irrelevant: 0.45..0.5}").replace(
+        "{relevant: 0.45..0.55, irrelevant: 0.18..0.28}",
+        "{relevant: 0.45..0.55, irrelevant: 0.2, none: 0.3}"))
+    lines = [d.format() for d in check_file(path).errors]
+    assert lines == [
+        f"{path}:6:16: error: responses.high.moderate: the lowest relevant and irrelevant rates "
+        "sum to 1.05, more than 1, so no point of these ranges is a probability; lower one of "
+        "the lows",
+        f"{path}:7:16: error: responses.high.difficult: leave none out when relevant or "
+        "irrelevant is a range: no response is then the rest, 1 - relevant - irrelevant"]
+
+
+#: Each pair of cells can keep the rules, but not all at once: medium.moderate's response rate
+#: must be under high.moderate's, which r + i ties under high.easy's (0.7 at most), while its
+#: own low end is 0.71 (the chain high.easy -> high.moderate -> medium.moderate).
+JOINT = """\
+name: joint
+cognition: moderate
+responses:
+  high:
+    easy:      {relevant: 0.5..0.6, irrelevant: 0.1}
+    moderate:  {relevant: 0.45..0.55, irrelevant: 0.2}
+    difficult: {relevant: 0.1..0.2, irrelevant: 0.1}
+  medium:
+    easy:      {relevant: 0.6..0.8, irrelevant: 0.1}
+    moderate:  {relevant: 0.6..0.7, irrelevant: 0.11}
+    difficult: {relevant: 0.05..0.1, irrelevant: 0.1}
+"""
+
+
+def test_ranges_no_single_point_of_which_keeps_the_rules_are_an_error(write):
+    path = write(JOINT)
+    report = check_file(path)
+    assert [d.format() for d in report.errors] == [
+        f"{path}:3:1: error: responses: each pair of cells can keep the rules, but no single "
+        "choice of numbers inside all these ranges keeps them all at once; widen or move some "
+        "ranges (pwdsim validate on the midpoints, written as single numbers, shows where they "
+        "clash)"]
+    waived = write(JOINT + "waivers:\n  engagement-order: Talks more when less engaged, as "
+                   "her daughter says\n")
+    assert not check_file(waived).errors
+
+
+def test_a_valid_range_profile_warns_that_other_commands_run_its_midpoints(write):
+    report = check_file(write(ROWS.replace("MOD", "0.58..0.68")))
+    assert not report.errors
+    assert [d.where for d in report.warnings] == ["responses"]
+    assert "midpoint of each range" in report.warnings[0].message
+    rates = report.profile.level("high").rates("moderate")
+    assert rates.triple() == pytest.approx((0.63, 0.22, 0.15), abs=1e-15)
+
+
+@pytest.mark.parametrize("name", list(builtin_profiles()))
+def test_width_zero_ranges_are_todays_numbers_bit_for_bit(name):
+    """Every built-in user with each number written as a range of width 0 (``0.7..0.7``, none
+    left out) reads to the same tables and solves to the same Q*, bit for bit."""
+    profile = load_profile(name)
+
+    def same(x: float) -> str:
+        return f"{x!r}..{x!r}"
+    report = checked({"name": name, "cognition": profile.cognition, "responses": {
+        lvl: {d: {"relevant": same(profile.level(lvl).rates(d).relevant),
+                  "irrelevant": same(profile.level(lvl).rates(d).irrelevant)}
+              for d in DIFFICULTIES} for lvl in profile.levels}})
+    assert not report.diagnostics  # no range of width above 0: no warning either
+    settings = Settings()
+    for lvl in profile.levels:
+        assert report.profile.table(lvl) == profile.table(lvl)
+        assert np.array_equal(solve(report.profile, settings, lvl)[0].q,
+                              solve(profile, settings, lvl)[0].q)
+
+
+def test_single_numbers_read_exactly_as_written():
+    profile = load_profile("moderate")
+    rates = profile.level("high").rates("moderate")
+    assert (rates.relevant, rates.irrelevant, rates.no_response) == (0.63, 0.22, 0.15)
+    assert not rates.is_range
+
+
+def _keeps_rules(tables: np.ndarray, cells) -> np.ndarray:
+    """The rules checked directly on tables (N, K, 3), independently of the polytope."""
+    index = {cell: k for k, cell in enumerate(cells)}
+    ok = np.ones(len(tables), bool)
+    tol = 1e-9
+    levels = [lvl for lvl in ("high", "medium", "low") if (lvl, "easy") in index]
+    for lvl in levels:
+        for e, h in zip(DIFFICULTIES, DIFFICULTIES[1:]):
+            a, b = tables[:, index[(lvl, e)]], tables[:, index[(lvl, h)]]
+            ok &= (b[:, 0] <= a[:, 0] + tol) & (b[:, 2] >= a[:, 2] - tol)
+    for d in DIFFICULTIES:
+        for more, less in zip(levels, levels[1:]):
+            a, b = tables[:, index[(more, d)]], tables[:, index[(less, d)]]
+            ok &= b[:, :2].sum(1) <= a[:, :2].sum(1) + tol
+    ok &= (tables >= -tol).all(axis=(1, 2)) & (np.abs(tables.sum(axis=2) - 1) < 1e-12).all(axis=1)
+    return ok
+
+
+def test_every_draw_keeps_the_rules_and_the_ranges():
+    profile = checked(widened(load_profile("moderate"), 0.1)).profile
+    drawn = draw_profiles(profile, 3000, np.random.default_rng(1))
+    assert _keeps_rules(drawn.tables, drawn.cells).all()
+    poly = polytope(profile)
+    pairs = drawn.tables[:, :, :2].reshape(len(drawn.tables), -1)
+    assert ((pairs >= poly.lo - 1e-12) & (pairs <= poly.hi + 1e-12)).all()
+    # the rules do cut the box here: some points of the box break them
+    box = np.random.default_rng(2).uniform(poly.lo, poly.hi, size=(3000, poly.lo.size))
+    assert not poly.contains(box).all()
+
+
+#: One free number: high.moderate.relevant in 0.5..0.8; the rules cut it to [0.5, 0.7]
+#: (at most easy's 0.7; at least difficult's 0.5), so uniform on the rules is U(0.5, 0.7) and
+#: rejection keeps 2/3 of the box.
+ONE_D = {"name": "one", "cognition": "moderate", "responses": {"high": {
+    "easy": {"relevant": 0.7, "irrelevant": 0.2},
+    "moderate": {"relevant": "0.5..0.8", "irrelevant": 0.1},
+    "difficult": {"relevant": 0.5, "irrelevant": 0.1}}}}
+
+
+@pytest.mark.parametrize("sampler", ["rejection", "hit-and-run"])
+def test_draws_are_uniform_on_the_set_the_rules_allow(monkeypatch, sampler):
+    if sampler == "hit-and-run":
+        monkeypatch.setattr(uncertain, "MIN_ACCEPTANCE", 1.01)
+    profile = checked(ONE_D).profile
+    drawn = draw_profiles(profile, 4000, np.random.default_rng(3))
+    x = drawn.level("high")[:, 1, 0]
+    assert sampler.split("-")[0] in drawn.sampler
+    # Kolmogorov-Smirnov against U(0.5, 0.7): a fixed seed, refused below p = 0.001 (a uniform
+    # sample fails this one time in a thousand; a sampler ignoring the rules, U(0.5, 0.8), fails
+    # with p ~ 1e-80 at this size)
+    assert stats.kstest(x, stats.uniform(0.5, 0.2).cdf).pvalue > 1e-3
+    assert x.min() >= 0.5 and x.max() <= 0.7 + 1e-12
+    if sampler == "rejection":
+        # the pilot of 20,000 keeps 2/3 of them: binomial sd sqrt(2/9 / 20000) = 0.0033; 5 sd
+        assert abs(drawn.acceptance - 2 / 3) < 5 * np.sqrt(2 / 9 / uncertain.PILOT)
+
+
+def test_vectorised_q_equals_solve_draw_by_draw():
+    profile = checked(widened(load_profile("moderate"), 0.05)).profile
+    settings = Settings()
+    drawn = draw_profiles(profile, 25, np.random.default_rng(4))
+    for lvl in profile.levels:
+        q = q_values(drawn.level(lvl), compile_model(profile, lvl, settings))
+        for k in range(len(q)):
+            table = drawn.level(lvl)[k]
+            one = Profile.model_validate({"name": "d", "cognition": "moderate", "responses": {
+                lvl: {d: {"relevant": float(table[j, 0]), "irrelevant": float(table[j, 1])}
+                      for j, d in enumerate(DIFFICULTIES)}}})
+            np.testing.assert_allclose(q[k], solve(one, settings, lvl)[0].q, rtol=0, atol=1e-12)
+
+
+def test_moderate_high_plus_minus_005_shares_are_stable_across_seeds():
+    profile = checked(widened(load_profile("moderate"), 0.05)).profile
+    n = 4000
+    shares = []
+    for seed in range(4):
+        verdict = recommend(profile, Settings(), "high", draws=n, seed=seed).verdicts[0]
+        labels = list(verdict.labels)
+        d, m = verdict.share[labels.index("[1.0, D]")], verdict.share[labels.index("[1.0, M]")]
+        assert d + m == pytest.approx(1.0)  # only the paper's "D or M" cell is ever optimal
+        assert verdict.labels[verdict.best] == "[1.0, D]" and not verdict.settled
+        shares.append(d)
+    p = float(np.mean(shares))
+    # two seeds' shares are independent binomial proportions: their difference has sd
+    # sqrt(2 p (1 - p) / n) (0.0075 here); 4.5 sd bounds every pair of four with room to spare
+    bound = 4.5 * np.sqrt(2 * p * (1 - p) / n)
+    assert max(shares) - min(shares) < bound
+    assert 0.80 < p < 0.93
+
+
+def test_the_same_seed_gives_the_same_draws_and_another_seed_others():
+    profile = checked(widened(load_profile("moderate"), 0.05)).profile
+    a = recommend(profile, Settings(), "high", draws=500, seed=7)
+    b = recommend(profile, Settings(), "high", draws=500, seed=7)
+    c = recommend(profile, Settings(), "high", draws=500, seed=8)
+    assert np.array_equal(a.draws.tables, b.draws.tables)
+    assert not np.array_equal(a.draws.tables, c.draws.tables)
+
+
+def test_an_unsettled_fitted_profile_says_how_much_more_data_would_settle_it():
+    profile = load_profile(FITTED)
+    rec = recommend(profile, Settings(), "high", draws=2000, seed=0)
+    verdict = rec.verdicts[0]
+    assert rec.draws.source == "posterior" and rec.observed == 270
+    assert _keeps_rules(rec.draws.tables, rec.draws.cells).all()
+    assert not verdict.settled
+    shares = [row[2] for row in verdict.more_data]
+    assert verdict.settles_at == verdict.more_data[-1][1]
+    assert shares[-1] >= 0.5 > max(shares[:-1], default=0)
+    assert verdict.sensitivity[0][0].startswith("high.")
+
+
+def test_posterior_draws_are_the_dirichlet_posterior_given_the_rules():
+    """The sampler's draws against an independent reference: numpy's own Dirichlet per cell,
+    kept where the rules (checked directly) hold. Every cell's mean relevant rate agrees within
+    5 standard errors of the difference of two independent means (sqrt(v/n1 + v/n2))."""
+    profile = load_profile(FITTED)
+    drawn = draw_profiles(profile, 4000, np.random.default_rng(5))
+    counts = uncertain.counts_of(profile) + 0.5
+    rng = np.random.default_rng(6)
+    reference = np.stack([rng.dirichlet(alpha, size=40_000) for alpha in counts], axis=1)
+    reference = reference[_keeps_rules(reference, drawn.cells)]
+    assert len(reference) > 2000
+    a, b = drawn.tables[:, :, 0], reference[:, :, 0]
+    se = np.sqrt(a.var(axis=0) / len(a) + b.var(axis=0) / len(b))
+    assert (np.abs(a.mean(axis=0) - b.mean(axis=0)) < 5 * se).all()
+    # and the truncation matters here: the unconstrained posterior mean of high.easy differs
+    assert abs(a.mean(axis=0)[0] - 23.5 / 31.5) > 10 * se[0]
+
+
+def test_counts_for_a_level_the_profile_lacks_are_an_error(write):
+    text = FITTED.read_text().replace("    low:\n      easy:      {relevant: 10",
+                                      "    lowe:\n      easy:      {relevant: 10")
+    report = check_file(write(text))
+    assert report.errors and "provenance.counts.lowe" in report.errors[0].format()
+
+
+def test_recommend_refuses_a_session_profile(run):
+    result = run("recommend", "moderate-sessions")
+    assert result.exit_code == 1
+    assert "one-step model" in result.stderr
+
+
+def test_recommend_cli_prints_the_plain_words_and_json(run, write):
+    path = write(json.dumps(widened(load_profile("moderate"), 0.05)), "pm.yaml")
+    result = run("recommend", path, "-e", "high", "--draws", "2000")
+    assert result.exit_code == 0, result.stderr
+    assert "Not settled: asking a difficult question after every answer is best in only" \
+        in " ".join(result.stdout.split())
+    document = json.loads(run("recommend", path, "-e", "high", "--json", "--draws", "500").stdout)
+    level = document["levels"][0]
+    assert level["recommended"] == "[1.0, D]" and document["source"] == "ranges"
+    assert sum(a["share_optimal"] for a in level["actions"]) == pytest.approx(1.0)
+    settled = run("recommend", path, "-e", "high", "--settled", "0.5", "--json", "--draws", "500")
+    assert json.loads(settled.stdout)["levels"][0]["settled"] is True
+
+
+def test_a_profile_without_ranges_is_settled_in_every_draw():
+    rec = recommend(load_profile("moderate"), Settings(), None, draws=50)
+    for verdict, exact in zip(rec.verdicts, solve(load_profile("moderate"), Settings())):
+        assert verdict.share[verdict.best] == 1.0 and verdict.best == exact.optimal[0]
+        assert verdict.runner_up is None
