@@ -479,7 +479,7 @@ def solve(
         stdout.print(session_view(loaded, session, references, hidden))
 
 
-@app.command(short_help="The best follow-up, and how settled it is over the profile's uncertain numbers.")
+@app.command(short_help="The best follow-up, and how settled it is over uncertain numbers.")
 @_reports_errors
 def recommend(
     profile: ProfileArgument,

@@ -101,7 +101,7 @@ def read_table(path: Path | str, *, display: str | None = None) -> tuple[dict, P
         if key in columns:
             fail(header_row, k, key, f"the column '{key}' is given twice; keep one")
         elif key not in COLUMNS:
-            fail(header_row, k, "", f"unknown column '{short(heading.strip())[:30]}'"
+            fail(header_row, k, "", f"unknown column {short(heading.strip(), 30)}"
                  f"{did_you_mean(key, list(COLUMNS))}; the columns are "
                  f"{', '.join(REQUIRED)} and optionally none")
         else:
