@@ -486,11 +486,11 @@ def recommend(
     engagement: EngagementOption = "all",
     draws: Annotated[Optional[int], typer.Option(
         "--draws", metavar="N", help="Profiles to draw from the ranges or the fitted counts. "
-        "Default: 4000.", show_default=False)] = None,
+        + _default("draws"), show_default=False)] = None,
     seed: SeedOption = None,
     settled: Annotated[Optional[float], typer.Option(
         "--settled", metavar="X", help="The share of draws in which the advice must be best to "
-        "count as settled. Default: 0.9.", show_default=False)] = None,
+        "count as settled. " + _default("settled"), show_default=False)] = None,
     experiment: ExperimentOption = None,
     as_json: JsonOption = False,
 ) -> None:

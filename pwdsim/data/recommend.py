@@ -42,13 +42,14 @@ from pwdsim.sim.mdp import (
     RELEVANT,
     compile_model,
 )
+from pwdsim.sim.defaults import DEFAULTS
 from pwdsim.sim.seeding import replica_generator
 from pwdsim.vocab import DIFFICULTIES
 
-#: Profiles drawn by default.
-DRAWS = 4000
+#: Profiles drawn by default (``pwdsim.sim.defaults``).
+DRAWS = DEFAULTS["draws"]
 #: A recommendation optimal in fewer than this share of the draws is not settled.
-SETTLED_SHARE = 0.9
+SETTLED_SHARE = DEFAULTS["settled"]
 #: Bins of one number's drawn values for its EVPPI.
 EVPPI_BINS = 20
 #: Preposterior analysis: futures simulated, profiles drawn from each updated posterior, and the

@@ -14,4 +14,6 @@ DEFAULTS = {
     "seeds": 100,  # not the paper's, which shows one run
     "seed": 0,
     "observe": "outcome",  # sessions: learners see the last outcome, as the paper's robot
+    "draws": 4000,  # recommend: profiles drawn from uncertain numbers (share's sd <= 0.008)
+    "settled": 0.9,  # recommend: the share of draws in which advice must be best to be settled
 }
