@@ -200,7 +200,7 @@ def test_draws_are_uniform_on_the_set_the_rules_allow(monkeypatch, sampler):
     assert sampler.split("-")[0] in drawn.sampler
     # Kolmogorov-Smirnov against U(0.5, 0.7): a fixed seed, refused below p = 0.001 (a uniform
     # sample fails this one time in a thousand; a sampler ignoring the rules, U(0.5, 0.8), fails
-    # with p ~ 1e-80 at this size)
+    # with p below 1e-300 at this size)
     assert stats.kstest(x, stats.uniform(0.5, 0.2).cdf).pvalue > 1e-3
     assert x.min() >= 0.5 and x.max() <= 0.7 + 1e-12
     if sampler == "rejection":
@@ -313,3 +313,27 @@ def test_a_profile_without_ranges_is_settled_in_every_draw():
     for verdict, exact in zip(rec.verdicts, solve(load_profile("moderate"), Settings())):
         assert verdict.share[verdict.best] == 1.0 and verdict.best == exact.optimal[0]
         assert verdict.runner_up is None
+
+
+#: Two free numbers, high.easy.relevant and high.moderate.relevant, each in 0.5..0.7; the rule
+#: r_moderate <= r_easy cuts the square to a triangle, on which r_easy has the density
+#: 2 (x - 0.5) / 0.2^2: CDF ((x - 0.5) / 0.2)^2.
+TRIANGLE = {"name": "tri", "cognition": "moderate", "responses": {"high": {
+    "easy": {"relevant": "0.5..0.7", "irrelevant": 0.1},
+    "moderate": {"relevant": "0.5..0.7", "irrelevant": 0.1},
+    "difficult": {"relevant": 0.4, "irrelevant": 0.1}}}}
+
+
+@pytest.mark.parametrize("sampler", ["rejection", "hit-and-run"])
+def test_draws_are_uniform_on_a_triangle_the_rules_cut(monkeypatch, sampler):
+    if sampler == "hit-and-run":
+        monkeypatch.setattr(uncertain, "MIN_ACCEPTANCE", 1.01)
+    drawn = draw_profiles(checked(TRIANGLE).profile, 2000, np.random.default_rng(9))
+    easy, moderate = drawn.level("high")[:, 0, 0], drawn.level("high")[:, 1, 0]
+    assert (moderate <= easy + 1e-12).all()
+    # KS against the triangle's marginal; hit-and-run's kept draws are 20 steps apart, nearly
+    # independent, so the same p > 0.001 (a fixed seed) holds; ignoring the rule (uniform on
+    # the square) gives p ~ 1e-120 here
+    cdf = lambda x: np.clip((x - 0.5) / 0.2, 0, 1) ** 2  # noqa: E731
+    assert stats.kstest(easy, cdf).pvalue > 1e-3
+    assert stats.kstest(0.7 - moderate + 0.5, cdf).pvalue > 1e-3
