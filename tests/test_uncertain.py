@@ -337,3 +337,16 @@ def test_draws_are_uniform_on_a_triangle_the_rules_cut(monkeypatch, sampler):
     cdf = lambda x: np.clip((x - 0.5) / 0.2, 0, 1) ** 2  # noqa: E731
     assert stats.kstest(easy, cdf).pvalue > 1e-3
     assert stats.kstest(0.7 - moderate + 0.5, cdf).pvalue > 1e-3
+
+
+def test_a_range_profile_dumps_as_it_is_written_and_trains_at_its_midpoints(write):
+    """A profile made in Python is recorded as its dump (``sim.run.profile_source``): ranges
+    dump as ``0.6..0.8`` and numbers as numbers, and the dump reads back to the same profile."""
+    from pwdsim.sim.run import profile_source
+
+    profile = load_profile(write(ROWS.replace("MOD", "0.58..0.68")))
+    dumped = profile.model_dump(mode="json", exclude_none=True)["responses"]["high"]
+    assert dumped["moderate"] == {"relevant": "0.58..0.68", "irrelevant": "0.17..0.27"}
+    assert profile_source(profile).profile == profile
+    assert load_profile("moderate").model_dump()["responses"]["high"]["easy"] == {
+        "relevant": 0.7, "irrelevant": 0.2, "none": 0.1}

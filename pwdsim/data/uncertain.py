@@ -8,8 +8,9 @@ A draw is a whole profile: every cell's (relevant, irrelevant, none). Two source
   ``pwdsim.profiles.ranges``; no response is the rest, so the density is uniform in the
   free (relevant, irrelevant) coordinates). Sampler: rejection from the box of the ranges,
   the rules as the acceptance test, which is exact and independent; when its acceptance
-  would be under ``MIN_ACCEPTANCE``, hit-and-run inside the polytope instead (a Markov chain
-  whose stationary law is the same uniform; ``THIN`` steps per kept draw).
+  would be under ``MIN_ACCEPTANCE``, hit-and-run inside the polytope instead (``CHAINS``
+  Markov chains whose stationary law is the same uniform; ``THIN`` steps per coordinate
+  between two kept draws).
 - **posterior** (a profile with ``provenance.counts``): each cell's Dirichlet posterior,
   ``Dirichlet(counts + prior)``, independent across cells, truncated to the rules by
   rejection: the posterior under a Dirichlet prior restricted to the profiles that keep the
@@ -33,9 +34,11 @@ from pwdsim.vocab import DIFFICULTIES, OUTCOMES
 MIN_ACCEPTANCE = 0.02
 #: Points tried in the pilot that measures the acceptance of rejection sampling.
 PILOT = 20_000
-#: Hit-and-run steps per kept draw, times the number of free coordinates; and burn-in draws.
+#: Hit-and-run: chains run side by side; steps per kept draw, times the number of free
+#: coordinates; and draws' worth of steps each chain takes before it keeps one.
+CHAINS = 200
 THIN = 10
-BURN_IN = 200
+BURN_IN = 20
 #: A posterior whose rejection accepts fewer than this share is refused (see ``posterior``).
 MIN_POSTERIOR_ACCEPTANCE = 1e-3
 
@@ -127,12 +130,14 @@ def _box(poly: Polytope, free: np.ndarray, n: int, rng: np.random.Generator) -> 
 
 
 def hit_and_run(poly: Polytope, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` points (n, 2K) of a hit-and-run chain uniform on ``poly``'s free coordinates.
+    """``n`` points (n, 2K) uniform on ``poly``'s free coordinates, from ``CHAINS`` hit-and-run
+    chains run side by side (numpy over the chains).
 
-    Hand-written: scipy has no polytope sampler. From the Chebyshev centre (a linear program),
-    each step picks a uniform direction and a uniform point on the chord through the current
-    point; ``BURN_IN`` kept points are dropped first, and ``THIN`` x dimension steps separate
-    two kept ones. Uniform is the chain's stationary law (Smith, 1984)."""
+    Hand-written: scipy has no polytope sampler. Every chain starts at the Chebyshev centre (a
+    linear program); each step picks a uniform direction and a uniform point on the chord
+    through the current point, and uniform is the chain's stationary law (Smith, 1984). Each
+    chain first takes ``BURN_IN`` x ``THIN`` x dimension steps, then keeps one point every
+    ``THIN`` x dimension steps."""
     from scipy.optimize import linprog
 
     free = poly.hi > poly.lo
@@ -150,24 +155,26 @@ def hit_and_run(poly: Polytope, n: int, rng: np.random.Generator) -> np.ndarray:
     if centre.status != 0 or centre.x[-1] <= 0:
         raise SettingsError("the ranges leave no room to draw from (the rules pin them to a "
                             "point or a face); widen them, or write single numbers")
-    z = centre.x[:d]
+    chains = min(n, CHAINS)
+    per_chain = -(-n // chains)
+    z = np.repeat(centre.x[:d][None], chains, axis=0)  # (C, d)
     steps = THIN * d
-    out = np.empty((n, d))
-    for k in range(-BURN_IN, n):
+    out = np.empty((per_chain, chains, d))
+    for k in range(-BURN_IN, per_chain):
         for _ in range(steps):
-            u = rng.normal(size=d)
-            u /= np.linalg.norm(u)
-            gu = g @ u
-            slack = h - g @ z
+            u = rng.normal(size=(chains, d))
+            u /= np.linalg.norm(u, axis=1, keepdims=True)
+            gu = u @ g.T  # (C, m)
+            slack = h[None] - z @ g.T
             with np.errstate(divide="ignore", invalid="ignore"):
                 t = slack / gu
-            high = t[gu > 0].min(initial=np.inf)
-            low = t[gu < 0].max(initial=-np.inf)
-            z = z + rng.uniform(low, high) * u
+            high = np.where(gu > 0, t, np.inf).min(axis=1)
+            low = np.where(gu < 0, t, -np.inf).max(axis=1)
+            z = z + rng.uniform(low, high)[:, None] * u
         if k >= 0:
             out[k] = z
     x = np.repeat(poly.lo[None], n, axis=0)
-    x[:, free] = out
+    x[:, free] = out.reshape(-1, d)[:n]
     return x
 
 

@@ -22,6 +22,7 @@ from pydantic import (
     PrivateAttr,
     StrictInt,
     WithJsonSchema,
+    model_serializer,
     model_validator,
 )
 
@@ -84,6 +85,10 @@ class Range(_Strict):
     def mid(self) -> float:
         """The midpoint; exactly the number itself for a range of width 0."""
         return self.low if self.low == self.high else (float(self.low) + float(self.high)) / 2
+
+    def written(self) -> float | str:
+        """As a profile writes it: the number for width 0, else ``text()``."""
+        return float(self.low) if self.low == self.high else self.text()
 
     def text(self) -> str:
         """``0.6..0.8``, or ``0.7`` for width 0: as a profile writes it."""
@@ -192,6 +197,17 @@ class Rates(_Strict):
                 f"none should be {max(rest, Decimal(0)):g} (or leave it out and it is computed)"
             )
         return self
+
+    @model_serializer(mode="wrap")
+    def _as_written(self, handler: Any) -> dict[str, Any]:
+        """Dumped as a profile writes it: ``relevant: 0.7`` or ``relevant: 0.6..0.8``."""
+        dumped = handler(self)
+        out: dict[str, Any] = {key: written.written() for key, written in
+                               (("relevant", self.relevant_range),
+                                ("irrelevant", self.irrelevant_range))}
+        if "none" in dumped:
+            out["none"] = dumped["none"]
+        return out
 
     @property
     def is_range(self) -> bool:

@@ -18,11 +18,12 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from pwdsim.vocab import DIFFICULTIES, ENGAGEMENT_LEVELS
+
+if TYPE_CHECKING:
+    import numpy as np
 
 #: Bounds are compared with this slack, as single numbers are (``check.ORDER_TOLERANCE``).
 TOLERANCE = 1e-9
@@ -55,6 +56,8 @@ class Polytope:
 
 def polytope(profile: Any, waived: Iterable[str] = ()) -> Polytope:
     """The ``Polytope`` of ``profile``'s ranges and the rules it does not waive."""
+    import numpy as np  # here, so that checking a profile of single numbers needs no numpy
+
     waived = set(waived)
     cells = tuple((lvl, d) for lvl in profile.levels for d in DIFFICULTIES)
     index = {cell: k for k, cell in enumerate(cells)}
@@ -156,6 +159,7 @@ def _pair_findings(profile: Any) -> Iterator[tuple[tuple[str, ...], str, str]]:
 
 def feasible(poly: Polytope) -> bool:
     """Whether ``poly`` has a point: a linear program (scipy's HiGHS) with no objective."""
+    import numpy as np
     from scipy.optimize import linprog
 
     result = linprog(np.zeros(poly.lo.size), A_ub=poly.a, b_ub=poly.b + TOLERANCE,
