@@ -124,6 +124,17 @@ def test_a_valid_range_profile_warns_that_other_commands_run_its_midpoints(write
     assert rates.triple() == pytest.approx((0.63, 0.22, 0.15), abs=1e-15)
 
 
+def test_overlapping_ranges_are_valid_even_where_their_midpoints_break_a_rule(write):
+    """moderate's relevant 0.7..0.74 overlaps easy's 0.65..0.75: some point keeps the rule
+    (0.7 <= 0.75), so no error; but the midpoints (0.72 > 0.70) break it, which the warning
+    names."""
+    report = check_file(write(ROWS.replace("MOD", "0.7..0.74")))
+    assert not report.errors
+    (warning,) = report.warnings
+    assert "the midpoints break a rule at high.moderate.relevant (difficulty-order)" \
+        in warning.message
+
+
 @pytest.mark.parametrize("name", list(builtin_profiles()))
 def test_width_zero_ranges_are_todays_numbers_bit_for_bit(name):
     """Every built-in user with each number written as a range of width 0 (``0.7..0.7``, none
@@ -208,9 +219,13 @@ def test_draws_are_uniform_on_the_set_the_rules_allow(monkeypatch, sampler):
         assert abs(drawn.acceptance - 2 / 3) < 5 * np.sqrt(2 / 9 / uncertain.PILOT)
 
 
-def test_vectorised_q_equals_solve_draw_by_draw():
+@pytest.mark.parametrize("rewards", [None, {"no_follow_up": {"base": 0.3},
+                                      "irrelevant": {"base": 0.1, "per_difficulty": 0.2}}])
+def test_vectorised_q_equals_solve_draw_by_draw(rewards):
+    """Under the paper's rewards, and under rewards where every outcome's term counts (the
+    paper's no-follow-up reward is 0, which would hide a wrong rate factor)."""
     profile = checked(widened(load_profile("moderate"), 0.05)).profile
-    settings = Settings()
+    settings = Settings() if rewards is None else Settings(rewards=rewards)
     drawn = draw_profiles(profile, 25, np.random.default_rng(4))
     for lvl in profile.levels:
         q = q_values(drawn.level(lvl), compile_model(profile, lvl, settings))
