@@ -365,3 +365,15 @@ def test_a_range_profile_dumps_as_it_is_written_and_trains_at_its_midpoints(writ
     assert profile_source(profile).profile == profile
     assert load_profile("moderate").model_dump()["responses"]["high"]["easy"] == {
         "relevant": 0.7, "irrelevant": 0.2, "none": 0.1}
+
+
+def test_show_prints_ranges_as_written_and_json_gives_them_beside_the_midpoints(run, write):
+    path = write(ROWS.replace("MOD", "0.58..0.68"))
+    shown = run("show", path)
+    assert shown.exit_code == 0
+    assert "0.65..0.75" in shown.stdout and "0.05..0.25" in shown.stdout  # none's range
+    document = json.loads(run("show", path, "--json").stdout)
+    assert document["ranges"]["high"]["moderate"] == {"relevant": [0.58, 0.68],
+                                                       "irrelevant": [0.17, 0.27]}
+    assert document["responses"]["high"]["moderate"]["relevant"] == pytest.approx(0.63)
+    assert "ranges" not in json.loads(run("show", "moderate", "--json").stdout)

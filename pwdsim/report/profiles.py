@@ -64,7 +64,18 @@ def profile_tables(profile: Any) -> list[Table]:
         for outcome in OUTCOMES:
             table.add_column(outcome, justify="right")
         for difficulty, row in zip(DIFFICULTIES, profile.table(level)):
-            table.add_row(difficulty, *(f"{p:g}" for p in row))
+            rates = profile.level(level).rates(difficulty)
+            if rates.is_range:  # as written; none's range is what the other two leave
+                r, i = rates.relevant_range, rates.irrelevant_range
+                rest = f"{max(0.0, 1 - r.high - i.high):.10g}..{1 - r.low - i.low:.10g}"
+                table.add_row(difficulty, f"{r.low:g}..{r.high:g}", f"{i.low:g}..{i.high:g}",
+                              rest)
+            else:
+                table.add_row(difficulty, *(f"{p:g}" for p in row))
+        if any(profile.level(level).rates(d).is_range for d in DIFFICULTIES):
+            table.caption = ("ranges: pwdsim recommend draws inside them; other commands run "
+                             "their midpoints")
+            table.caption_justify = "left"
         tables.append(table)
     if profile.dynamics is not None:
         tables += dynamics_tables(profile)
@@ -102,7 +113,8 @@ def dynamics_tables(profile: Any) -> list[Table]:
 
 def profile_json(profile: Any) -> dict[str, Any]:
     """``{"name", "cognition", "responses": {level: {difficulty: {outcome: p}}}}``, ``none``
-    filled in; with ``"dynamics"`` as written (levels left out of a row are 0) when the
+    filled in (for a range, the midpoint other commands run, with ``"ranges"``: {level:
+    {difficulty: {"relevant": [low, high], "irrelevant": [low, high]}}} beside it); with ``"dynamics"`` as written (levels left out of a row are 0) when the
     profile has sessions."""
     document = {
         "name": profile.name,
@@ -115,6 +127,13 @@ def profile_json(profile: Any) -> dict[str, Any]:
             for level in profile.levels
         },
     }
+    ranged = {level: {d: {"relevant": [rates.relevant_range.low, rates.relevant_range.high],
+                          "irrelevant": [rates.irrelevant_range.low, rates.irrelevant_range.high]}
+                      for d in DIFFICULTIES
+                      if (rates := profile.level(level).rates(d)).is_range}
+              for level in profile.levels}
+    if any(ranged.values()):  # "responses" then holds the midpoints other commands run
+        document["ranges"] = {level: cells for level, cells in ranged.items() if cells}
     if profile.dynamics is not None:
         document["dynamics"] = profile.dynamics.model_dump(mode="json", exclude_none=True)
     return document
