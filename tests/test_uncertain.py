@@ -377,3 +377,22 @@ def test_show_prints_ranges_as_written_and_json_gives_them_beside_the_midpoints(
                                                        "irrelevant": [0.17, 0.27]}
     assert document["responses"]["high"]["moderate"]["relevant"] == pytest.approx(0.63)
     assert "ranges" not in json.loads(run("show", "moderate", "--json").stdout)
+
+
+def test_cohort_rules_compare_ranges_by_their_ends(write):
+    """A severe profile whose relevant range reaches above mci's number is not a finding (some
+    numbers in it keep the rule); one whose whole range lies above it is."""
+    from pwdsim.profiles.check import check_paths
+
+    def severe(cell: str) -> Path:
+        return write(f"name: s\ncognition: severe\nresponses:\n  high:\n"
+                     f"    easy:      {{relevant: {cell}, irrelevant: 0.05}}\n"
+                     "    moderate:  {relevant: 0.1, irrelevant: 0.05}\n"
+                     "    difficult: {relevant: 0.1, irrelevant: 0.05}\n")
+    mci_easy = load_profile("mci").level("high").rates("easy").relevant  # 0.9
+    overlapping = check_paths([severe(f"0.5..{mci_easy + 0.05:g}"), "mci"], cohort=True)[0]
+    assert not [d for d in overlapping.diagnostics if d.rule == "cognition-relevant"]
+    above = check_paths([severe(f"{mci_easy + 0.01:g}..0.95"), "mci"], cohort=True)[0]
+    (finding,) = [d for d in above.diagnostics if d.rule == "cognition-relevant"]
+    assert finding.severity == "error" and "relevant rate 0.91..0.95 is higher than 0.9" \
+        in finding.message

@@ -171,17 +171,25 @@ def _cognition_findings(lower: Any, higher: Any) -> Iterable[tuple[tuple[str, ..
             mine = lower.level(level).rates(difficulty)
             theirs = higher.level(level).rates(difficulty)
             cell = ("responses", level, difficulty)
-            if mine.relevant > theirs.relevant + ORDER_TOLERANCE:
+            # ranges: a finding only when no numbers inside the two cells' ranges keep the rule
+            m_rel, t_rel = mine.relevant_range, theirs.relevant_range
+            if m_rel.low > t_rel.high + ORDER_TOLERANCE:
                 yield ((*cell, "relevant"), "cognition-relevant",
-                       f"relevant rate {mine.relevant:g} is higher than {theirs.relevant:g} of "
+                       f"relevant rate {_shown(m_rel)} is higher than {_shown(t_rel)} of "
                        f"{_who(higher)}, whose cognition is higher; the paper expects "
                        f"{lower.cognition} to respond relevantly no more often")
+            m_irr, t_irr = mine.irrelevant_range, theirs.irrelevant_range
             if (lower.cognition != COGNITION_LEVELS[-1]
-                    and mine.irrelevant < theirs.irrelevant - ORDER_TOLERANCE):
+                    and m_irr.high < t_irr.low - ORDER_TOLERANCE):
                 yield ((*cell, "irrelevant"), "cognition-irrelevant",
-                       f"irrelevant rate {mine.irrelevant:g} is lower than {theirs.irrelevant:g} "
+                       f"irrelevant rate {_shown(m_irr)} is lower than {_shown(t_irr)} "
                        f"of {_who(higher)}; the paper expects irrelevant responses to rise as "
                        "cognition falls")
+
+
+def _shown(written: Any) -> str:
+    """``0.7``, or ``0.6..0.8`` for a range: a rate in a message."""
+    return f"{written.low:g}" if written.width == 0 else f"{written.low:g}..{written.high:g}"
 
 
 def duplicate_names(
