@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 from rich.console import Group
 from rich.table import Table
 from rich.text import Text
@@ -104,6 +105,8 @@ def recommendation_json(rec: Any) -> dict[str, Any]:
             "threshold": v.threshold,
             "advice": advice(v),
             "actions": [{"action": v.labels[a], "share_optimal": float(v.share[a]),
+                         # the share's Monte Carlo standard error, sqrt(p (1 - p) / N)
+                         "share_se": float(np.sqrt(v.share[a] * (1 - v.share[a]) / v.draws)),
                          "expected_regret": float(v.regret[a])} for a in range(len(v.labels))],
             "runner_up": v.labels[v.runner_up] if v.runner_up is not None else None,
             "cost_when_not_best": v.cost,
