@@ -396,3 +396,14 @@ def test_cohort_rules_compare_ranges_by_their_ends(write):
     (finding,) = [d for d in above.diagnostics if d.rule == "cognition-relevant"]
     assert finding.severity == "error" and "relevant rate 0.91..0.95 is higher than 0.9" \
         in finding.message
+
+
+def test_a_level_gets_the_same_answer_alone_or_with_the_others():
+    """Draws use stream 0 of the seed and a level's preposterior futures stream 1 + its index,
+    so asking for one level repeats what asking for all gives for it."""
+    profile = load_profile(FITTED)
+    alone = recommend(profile, Settings(), "medium", draws=600, seed=3).verdicts[0]
+    together = recommend(profile, Settings(), None, draws=600, seed=3).verdicts[1]
+    assert together.engagement == "medium"
+    assert np.array_equal(alone.share, together.share)
+    assert alone.more_data == together.more_data and alone.more_data

@@ -44,7 +44,7 @@ from pwdsim.sim.mdp import (
 )
 from pwdsim.sim.defaults import DEFAULTS
 from pwdsim.sim.seeding import replica_generator
-from pwdsim.vocab import DIFFICULTIES
+from pwdsim.vocab import DIFFICULTIES, ENGAGEMENT_LEVELS
 
 #: Profiles drawn by default (``pwdsim.sim.defaults``).
 DRAWS = DEFAULTS["draws"]
@@ -135,12 +135,14 @@ def recommend(profile: Any, settings: Any, engagement: str | None = None, *, dra
     drawn = draw_profiles(profile, draws, replica_generator(seed, 0))
     counts = counts_of(profile)
     verdicts = []
-    for k, lvl in enumerate(levels):
+    for lvl in levels:
         q = q_values(drawn.level(lvl), models[lvl])
         verdict = _verdict(lvl, models[lvl], q, drawn, threshold)
         if counts is not None and not verdict.settled:
+            # stream 1 + the level's index: the same futures whichever levels are asked for
+            stream = 1 + ENGAGEMENT_LEVELS.index(lvl)
             verdict = _with_more_data(verdict, profile, models[lvl], counts, threshold,
-                                      replica_generator(seed, 1 + k))
+                                      replica_generator(seed, stream))
         verdicts.append(verdict)
     observed = int(counts.sum()) if counts is not None else None
     return Recommendation(profile, verdicts, drawn, seed, observed)
