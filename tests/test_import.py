@@ -86,6 +86,11 @@ def _errors(path: Path) -> list[str]:
     (COMMA.replace("0.63", "0.75"),
      "t.csv:3:3: error: responses.high.moderate.relevant: relevant rate 0.75 is higher than 0.7 "
      "for easy questions"),
+    (SEMICOLON.replace("63;22;15", "63;22;25"),
+     "t.csv:3:1: error: responses.high.moderate: relevant + irrelevant + none is 1.10, not 1; "
+     "none should be 0.15"),
+    (COMMA.replace("0.63,0.22", "0.63..0.5,0.22"),
+     "t.csv:3:3: error: responses.high.moderate.relevant: the range 0.63..0.5 is reversed"),
     ("", "t.csv:1:1: error: the table is empty"),
     (b"engagement,difficulty,relevant,irrelevant\nhigh,easy,0.7,0.2\n\xff\n", "t.csv:3:1: error: "
      "is not UTF-8 text; save it as 'CSV UTF-8' from the spreadsheet"),
@@ -93,6 +98,12 @@ def _errors(path: Path) -> list[str]:
 def test_every_bad_input_is_told_at_its_row_and_column(table, text, expected):
     lines = _errors(table(text))
     assert any(line.split("/")[-1].startswith(expected) for line in lines), lines
+
+
+def test_a_missing_file_is_told_so(tmp_path):
+    with pytest.raises(ProfileError) as caught:
+        import_table(tmp_path / "nosuch.csv", "k", "moderate")
+    assert caught.value.lines()[0].endswith("nosuch.csv: error: no such file; check the path")
 
 
 def test_a_header_without_the_columns_is_told_which(table):
