@@ -349,7 +349,8 @@ def test_draws_are_uniform_on_a_triangle_the_rules_cut(monkeypatch, sampler):
     # KS against the triangle's marginal; hit-and-run's kept draws are 20 steps apart, nearly
     # independent, so the same p > 0.001 (a fixed seed) holds; ignoring the rule (uniform on
     # the square) gives p ~ 1e-120 here
-    cdf = lambda x: np.clip((x - 0.5) / 0.2, 0, 1) ** 2  # noqa: E731
+    def cdf(x):
+        return np.clip((x - 0.5) / 0.2, 0, 1) ** 2
     assert stats.kstest(easy, cdf).pvalue > 1e-3
     assert stats.kstest(0.7 - moderate + 0.5, cdf).pvalue > 1e-3
 

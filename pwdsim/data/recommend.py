@@ -34,6 +34,7 @@ import numpy as np
 from pwdsim.data.uncertain import Draws, counts_of, dirichlet, draw_profiles
 from pwdsim.errors import SettingsError
 from pwdsim.profiles.ranges import Polytope, polytope
+from pwdsim.sim.defaults import DEFAULTS
 from pwdsim.sim.mdp import (
     IRRELEVANT,
     NO_FOLLOW_UP,
@@ -42,7 +43,6 @@ from pwdsim.sim.mdp import (
     RELEVANT,
     compile_model,
 )
-from pwdsim.sim.defaults import DEFAULTS
 from pwdsim.sim.seeding import replica_generator
 from pwdsim.vocab import DIFFICULTIES, ENGAGEMENT_LEVELS
 
@@ -215,7 +215,6 @@ def _with_more_data(verdict: Verdict, profile: Any, model: Any, counts: np.ndarr
                      poly.a[used][:, coords], poly.b[used])
     prior = float(profile.provenance.prior)
     mine = counts[rows]
-    observed = mine.sum(axis=1)  # (3,)
     truths = _truncated(rules, mine + prior, PREPOSTERIOR_OUTER, rng)  # (M, 3, 3)
     table = []
     settles_at = None

@@ -117,7 +117,7 @@ def recommendation_json(rec: Any) -> dict[str, Any]:
                           for f, n, s, k in v.more_data],
             "settles_at": v.settles_at,
         })
-    return {"profile": rec.profile.name, "draws": int(len(rec.draws.tables)),
+    return {"profile": rec.profile.name, "draws": len(rec.draws.tables),
             "source": rec.draws.source, "sampler": rec.draws.sampler,
             "acceptance": rec.draws.acceptance, "seed": rec.seed, "observed": rec.observed,
             "levels": levels}
