@@ -408,3 +408,14 @@ def test_a_level_gets_the_same_answer_alone_or_with_the_others():
     assert together.engagement == "medium"
     assert np.array_equal(alone.share, together.share)
     assert alone.more_data == together.more_data and alone.more_data
+
+
+@pytest.mark.parametrize("option, message", [
+    (("--draws", "0"), "error: --draws must be at least 1, not 0"),
+    (("--settled", "1.5"), "error: --settled must be more than 0 and at most 1, not 1.5"),
+    (("-e", "middle"), "error: unknown engagement level 'middle'"),
+])
+def test_recommend_refuses_bad_options_with_one_line(run, option, message):
+    result = run("recommend", "moderate", *option)
+    assert result.exit_code == 1
+    assert result.stderr.startswith(message) and "Traceback" not in result.stderr
