@@ -222,21 +222,26 @@ def read_record(folder: Path) -> Replayable:
             lines.append(f"{path}: error: settings.{option.replace('-', '_')}: {message}")
         raise ResultsError(problems=lines) from None
     _check_consistent(path, record, settings)
-    sources = tuple(_replayed(path, f"profiles[{i}]", p) for i, p in enumerate(record.profiles))
+    sources = tuple(_replayed(path, (f"profiles[{i}]", f"profiles.{i}"), p)
+                    for i, p in enumerate(record.profiles))
     return Replayable(record, settings, sources)
 
 
-def _replayed(path: Path, where: str, p: RecordedProfile) -> ProfileSource:
+def _replayed(path: Path, where: tuple[str, str], p: RecordedProfile) -> ProfileSource:
     """The source of one recorded profile, rebuilt from its text (its target's too, and used
-    in place of any file), after checking both against their hashes and names."""
+    in place of any file), after checking both against their hashes and names. ``where``: the
+    entry as a message names it (``profiles[0]``) and as a file name for the text's lines
+    (``profiles.0``)."""
+    field, display = where
     if text_hash(p.content) != p.sha256:
-        raise ResultsError(problems=[f"{path}: error: {where}.content does not match its sha256; "
+        raise ResultsError(problems=[f"{path}: error: {field}.content does not match its sha256; "
                                      "the record was edited or damaged"])
-    target = None if p.target is None else _replayed(path, f"{where}.target", p.target)
-    profile = profile_from_content(p.content, f"{path}[{where}.content]",
+    target = None if p.target is None else _replayed(
+        path, (f"{field}.target", f"{display}.target"), p.target)
+    profile = profile_from_content(p.content, f"{path}[{display}.content]",
                                    target=target and target.profile)
     if profile.name != p.name:
-        raise ResultsError(problems=[f"{path}: error: {where}.name is '{p.name[:40]}' but its "
+        raise ResultsError(problems=[f"{path}: error: {field}.name is '{p.name[:40]}' but its "
                                      f"content names '{profile.name}'; the record was edited"])
     return ProfileSource(p.spec, p.path, p.content, p.sha256, profile, target)
 
