@@ -28,6 +28,10 @@ ucb_c: 2.0                   # ucb1: bonus (reward range) x sqrt(2 ln t / n), Au
 ucb_discount: 0.999          # ucb-discounted: counts fade over about 1,000 decisions in a state
 thompson_prior: 1.0          # thompson, thompson-structured, thompson-ordered: Dirichlet(1, ..., 1) prior
 thompson_exact_below: 50.0   # thompson, thompson-structured, thompson-ordered: exact below 50 pseudo-counts
+psrl_prior_strength: 10.0    # psrl-belief: 10 pseudo-answers per response row, on the built-in user
+psrl_resample: 2.0           # psrl-belief: a new model once the turns seen have doubled
+psrl_sweeps: 2               # psrl-belief: two sweeps over the sessions so far before each draw
+psrl_grid: 8                 # psrl-belief: its planner's belief grid, 1/8 apart
 # Section II.A: one-step episodic tasks; the paper gives no discount, and with one step
 # it has no effect (1.0 is undiscounted).
 gamma: 1.0

@@ -14,4 +14,8 @@ DEFAULTS = {
     "seeds": 100,  # not the paper's, which shows one run
     "seed": 0,
     "observe": "outcome",  # sessions: learners see the last outcome, as the paper's robot
+    "psrl_prior_strength": 10.0,  # psrl-belief: pseudo-answers per response row (docs/hidden.md)
+    "psrl_resample": 2.0,  # psrl-belief: a new model when the turns seen have doubled
+    "psrl_sweeps": 2,  # psrl-belief: sweeps over the sessions so far before each draw
+    "psrl_grid": 8,  # psrl-belief: the planner's belief grid, 1/8 apart (45 points, 3 levels)
 }

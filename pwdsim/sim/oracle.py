@@ -168,9 +168,18 @@ class HiddenReferences:
     memoryless: object
 
 
+@functools.lru_cache(maxsize=4)
+def hidden_solution(session: SessionModel):
+    """``(Pomdp, BeliefSolution)`` of a session's first session (kept for the last four
+    session models, by identity: a run asks for it for its job and for its references)."""
+    from pwdsim.sim.belief import from_session, solve_pomdp
+
+    pomdp = from_session(session)
+    return pomdp, solve_pomdp(pomdp)
+
+
 def hidden_references(session: SessionModel) -> HiddenReferences:
     """The belief-space optimum and the best memoryless policy of a session's first session."""
-    from pwdsim.sim.belief import from_session, solve_pomdp
     from pwdsim.sim.memoryless import best_memoryless
 
-    return HiddenReferences(solve_pomdp(from_session(session)), best_memoryless(session))
+    return HiddenReferences(hidden_solution(session)[1], best_memoryless(session))

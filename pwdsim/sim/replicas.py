@@ -110,21 +110,30 @@ def make_job(model, settings) -> Job:
 
 def _session_job(session, settings, learner) -> Job:
     """The job of a session model: the learner reads the first session's true-state model
-    and keeps its memory over the observations; the gaps are each session's oracle's."""
+    and keeps its memory over the observations; the gaps are each session's oracle's. A
+    learner that models sessions (``SESSIONS = True``: it tracks the hidden engagement) is
+    given the whole ``SessionModel`` by ``params`` and ``memory`` instead."""
     from pwdsim.sim.oracle import references
 
-    if hasattr(learner, "memory"):  # a prior over the model's states: not what it sees here
+    sessions = getattr(learner, "SESSIONS", False)  # it models sessions: given the whole model
+    if hasattr(learner, "memory") and not sessions:  # a prior over states it does not see here
         raise SettingsError(f"{settings.agent} models the paper's one-step dialogue, or states "
                             "it sees fully; in a session the person's engagement is hidden and "
                             "episodes are many turns. Use q-learning, sarsa, expected-sarsa, "
-                            "epsilon-decay, ucb1 or random (docs/sessions.md)")
+                            "epsilon-decay, ucb1, random, belief or psrl-belief "
+                            "(docs/sessions.md, docs/hidden.md)")
     refs = references(session)
-    params = learner.params(settings, session.model)
+    params = learner.params(settings, session if sessions else session.model)
     from pwdsim.sim.session import final_session
 
     shape = (session.n_observations, session.n_actions)
     first = refs.oracle_level_q(final_session(session, settings), session.model.start_state)
     certain = np.flatnonzero(session.start == 1.0)
+    if sessions:
+        q0, stats0 = (np.array(x, dtype=np.float64, order="C")
+                      for x in learner.memory(params, session))
+    else:
+        q0, stats0 = np.zeros(shape), np.zeros((*shape, learner.N_STATS))
     return Job(
         learner=settings.agent,
         params=params,
@@ -143,8 +152,8 @@ def _session_job(session, settings, learner) -> Job:
         seed=int(settings.seed),
         gap=np.ascontiguousarray(refs.gap),
         optimal=first >= first.max() - OPTIMAL_TOLERANCE,
-        q0=np.zeros(shape),
-        stats0=np.zeros((*shape, learner.N_STATS)),
+        q0=q0,
+        stats0=stats0,
     )
 
 

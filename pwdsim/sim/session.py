@@ -66,7 +66,8 @@ class SessionModel:
     ``observation`` which of ``OBSERVATIONS`` learners see, ``observe`` (T, S) int64 the
     observation index of each true state at each turn, ``observations`` their names;
     ``model`` the ``DialogueModel`` of session 0 over the true states (for learners that read
-    the rewards or the actions), ``profile_name``.
+    the rewards or the actions), ``profile_name``, ``cognition`` the profile's stated one (a
+    Bayesian learner's prior may be centred on the built-in user of it).
     """
 
     levels: tuple[str, ...]
@@ -81,6 +82,7 @@ class SessionModel:
     observations: tuple[str, ...]
     model: DialogueModel
     profile_name: str
+    cognition: str = ""
 
     @property
     def n_sessions(self) -> int:
@@ -205,7 +207,8 @@ def compile_session(profile, settings, *, observation: str = "outcome",
     for k in range(1, transition.shape[0]):
         check_model(DialogueModel(**{**model.__dict__, "transition": transition[k]}))
     return SessionModel(levels, actions, transition, reward, start, turns,
-                        float(settings.gamma), observation, observe, names, model, profile.name)
+                        float(settings.gamma), observation, observe, names, model, profile.name,
+                        profile.cognition)
 
 
 def _observations(observation: str, levels: tuple[str, ...], turns: int):

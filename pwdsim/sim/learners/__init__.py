@@ -19,6 +19,12 @@ A learner module defines (see ``q_learning`` for the model to copy):
 - ``Params`` should hold numbers only: the kernel passes it to every inlined ``select`` and
   ``update``, and an array inside it costs two atomic reference counts per call (measured:
   they nearly doubled a Thompson sampler's decision time); put arrays into ``stats`` instead;
+- a learner of sessions with hidden engagement (``belief``, ``psrl-belief``) sets
+  ``SESSIONS = True``: its ``params(settings, session)`` and ``memory(params, session)`` are
+  given the whole ``pwdsim.sim.session.SessionModel`` (and raise ``SettingsError`` for a
+  one-step model); ``stats`` is then its memory in any shape (one flat block, read through
+  ``stats.reshape(-1)``), since what it keeps (a belief, a turn, alpha-vectors, a posterior)
+  is not per observed state;
 - ``select(q, stats, s, params, rng) -> int`` and
   ``update(q, stats, s, a, r, s2, done, params) -> float``, compiled with
   ``numba.njit(cache=True, inline="always")``. ``q``: (S, A), ``stats``: (S, A, N_STATS);
@@ -39,11 +45,15 @@ from types import ModuleType
 
 @dataclass(frozen=True)
 class LearnerSpec:
-    """One registered learner: its name in settings, its module, and a line about it."""
+    """One registered learner: its name in settings, its module, a line about it, and the
+    models it runs on (``one-step``: the paper's exchange; ``sessions``: a profile with
+    dynamics). A learner refuses the others with a ``SettingsError``; ``models`` is what
+    the commands' defaults read, so that the default set of learners runs everywhere."""
 
     name: str
     module: str
     description: str
+    models: tuple[str, ...] = ("one-step", "sessions")
 
 
 LEARNERS: dict[str, LearnerSpec] = {
@@ -88,22 +98,46 @@ LEARNERS: dict[str, LearnerSpec] = {
             "thompson",
             "pwdsim.sim.learners.thompson",
             "Thompson sampling, a Dirichlet posterior over each action's outcomes.",
+            models=("one-step",),
         ),
         LearnerSpec(
             "thompson-structured",
             "pwdsim.sim.learners.thompson_structured",
             "Thompson sampling of the responses per difficulty, shared by all rates.",
+            models=("one-step",),
         ),
         LearnerSpec(
             "thompson-ordered",
             "pwdsim.sim.learners.thompson_ordered",
             "Structured Thompson sampling that keeps the paper's difficulty order.",
+            models=("one-step",),
+        ),
+        LearnerSpec(
+            "belief",
+            "pwdsim.sim.learners.belief",
+            "Sessions: a reference that knows the profile's numbers, filters the hidden "
+            "engagement exactly and plays the certified belief-space policy.",
+            models=("sessions",),
+        ),
+        LearnerSpec(
+            "psrl-belief",
+            "pwdsim.sim.learners.psrl_belief",
+            "Sessions: posterior sampling (PSRL) of the responses and dynamics with engagement "
+            "hidden, planned on each sampled model's beliefs.",
+            models=("sessions",),
         ),
     )
 }
 
 #: The learners' names, in registry order.
 LEARNER_NAMES: tuple[str, ...] = tuple(LEARNERS)
+
+
+
+def names_for(kind: str) -> tuple[str, ...]:
+    """The learners that run on models of ``kind`` (``one-step`` or ``sessions``)."""
+    return tuple(n for n, spec in LEARNERS.items() if kind in spec.models)
+
 
 #: The names as a sentence lists them, for help texts: "q-learning, random, ... or the last".
 NAMES_TEXT = ", ".join(LEARNER_NAMES[:-1]) + " or " + LEARNER_NAMES[-1]

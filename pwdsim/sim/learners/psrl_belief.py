@@ -1,0 +1,551 @@
+"""Posterior sampling (PSRL) over sessions with hidden engagement: learn the person, plan on beliefs.
+
+Why the name: this is posterior sampling for reinforcement learning (Osband, Russo and Van Roy
+2013), not Thompson sampling of an action's value as ``thompson`` does: once per session (or
+fewer, below) it draws a whole model of the person from its posterior and plays that model's
+belief-space policy for the whole session.
+
+Assumes: the number of engagement levels, that engagement is hidden and each turn's outcome
+seen (``observe: outcome``), the reward of each outcome and each action's rate and difficulty
+(the robot's own design), and the model's form: the outcome depends on the level and the
+difficulty asked (no follow-up with probability 1 - rate), the next level on the level, the
+outcome and the difficulty. It does not know the numbers.
+
+Prior: independent Dirichlets over each response row ``(level, difficulty) -> (relevant,
+irrelevant, none)``, each dynamics row ``(level, outcome, difficulty) -> next level`` and the
+start row. Response rows are ``Dirichlet(1 + psrl_prior_strength * c)``, ``c`` the built-in
+user of the person's stated cognition at that level (``users/<cognition>.yaml``, the paper's
+tables; a flat row where it has no such level); dynamics and start rows are flat,
+``Dirichlet(1, ..., 1)``, since no built-in user has dynamics. A centred response prior is also
+what tells the levels apart: with a flat prior every level is alike, and so is every update
+below, so the levels are never told apart.
+
+Posterior: exact updating is intractable (each turn's hidden level doubles the mixture's
+components), so it is the quasi-Bayes approximation of Smith and Makov (1978) (equivalently,
+assumed-density filtering with fractional counts): each turn, with the posterior-mean model,
+the joint posterior over (level before, level after) given the outcome, from the filtered
+belief, ``w(e, f) ∝ b(e) P(o | e, a) P(f | e, o, d)``, is added as fractional counts to the
+response row ``(e, d)`` (its marginal in e; not after no follow-up, which says nothing of the
+responses), the dynamics rows ``(e, o, d)`` and, at a session's first turn, the start row; the
+filtered belief moves to ``sum_e w(e, .)``. The weights of one turn are the exact posterior of
+its components under the current Dirichlets (a product of their means); the projection back
+to one Dirichlet per row matches the means, not the variances, and the belief is filtered,
+not smoothed (later turns do not revise it). At the true numbers the expected counts are
+those of the truth (the filtered weights average to the joint law), so the truth is a fixed
+point.
+
+Behaviour: at the first turn of a session, when the turns seen have grown by the factor
+``psrl_resample`` since the last draw (at once at the start; then at 20, 40, 80, ... turns on
+a 20-turn profile: the doubling schedule of lazy PSRL, e.g. Ouyang et al. 2017's TSDE), it
+draws a model from the posterior (one normalised gamma variate per entry of every row) and
+plans on it: point-based value iteration (Pineau et al. 2003) over the ``psrl_grid``
+resolution grid of the simplex and the sampled start belief, the same backup as
+``pwdsim.sim.belief.solve_pomdp`` without its reachable points and pruning, compiled. Each
+turn it plays the action of the vector best at its belief under the sampled model, and filters
+that belief after each outcome by Bayes' rule under the sampled model. The planner's loss
+against the exact solver on the true model is measured in docs/hidden.md.
+
+Memory: ``q[0, a]`` the sampled model's value of asking ``a`` first at its start belief (the
+reported action is its first question); the other rows 0. ``stats`` is one flat block (read
+through ``stats.reshape(-1)``), laid out by ``layout``: the counters, the action tables, the
+Dirichlet parameters, both beliefs, the sampled model, the grid, the vectors and scratch.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from pwdsim.sim.jit import njit
+from pwdsim.sim.learners.belief import check_session
+from pwdsim.sim.learners.posterior import gamma_variate
+
+#: A session model's learner: ``params`` and ``memory`` are given the ``SessionModel``.
+SESSIONS = True
+
+#: The counters at the start of the flat memory: the turn of the session, the turns seen at
+#: the last draw, the turns seen, the draws made.
+TURN, DRAWN_AT, SEEN, DRAWS, STORED = range(5)
+
+#: The most sessions it keeps for its sweeps (20 turns each: 9.6 MB); later ones are counted
+#: once, as they end, and kept as counts.
+CAPACITY = 30_000
+
+#: Outcomes: no follow-up, relevant, irrelevant, none (``pwdsim.sim.belief.OUTCOMES``).
+N_OUTCOMES = 4
+
+#: Responses to a follow-up: relevant, irrelevant, none.
+N_RESPONSES = 3
+
+
+class Params(NamedTuple):
+    """Sizes, settings and the offsets of the flat memory (see ``layout``)."""
+
+    n_levels: int
+    n_actions: int
+    n_difficulties: int
+    n_turns: int
+    n_points: int
+    gamma: float
+    resample: float
+    strength: float
+    sweeps: int
+    rate: int
+    difficulty: int
+    reward: int
+    resp: int
+    dyn: int
+    start: int
+    acting: int
+    s_resp: int
+    s_dyn: int
+    s_start: int
+    kernel: int
+    expected: int
+    grid: int
+    alphas: int
+    actions: int
+    history: int
+    forward: int
+    backward: int
+    xi: int
+    g: int
+    vec: int
+    best: int
+    prior: int
+    fresh: int
+    extra: int
+    sessions: int
+    size: int
+    posterior: int
+    capacity: int
+
+
+def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
+           n_points: int, capacity: int) -> dict[str, int]:
+    """The offsets of each block of the flat memory, and its ``size``. E levels, A actions,
+    D difficulties, O = 4 outcomes, T turns, P points: ``rate`` (A,), ``difficulty`` (A,)
+    index, ``reward`` (A, O); the Dirichlet parameters ``resp`` (E, D, 3), ``dyn`` (E, O, D,
+    E), ``start`` (E,); the filtered belief under the posterior mean ``belief`` (E,) and under
+    the sampled model ``acting`` (E,); the sampled rows ``s_resp``, ``s_dyn``, ``s_start``;
+    the sampled model's ``kernel`` (E, A, O, E) and ``expected`` reward (E, A); the ``grid``
+    (P, E), its last point the sampled start; the vectors ``alphas`` (T, P, E) and their
+    ``actions`` (T, P); this session's ``history`` (T, 2) of (action, outcome), and scratch
+    for its pass, ``forward``, ``backward`` (T, E), ``xi`` (T, E, E); scratch ``g`` (A, O, P,
+    E), ``vec``, ``best`` (E,); the prior ``prior``, a sweep's new counts ``fresh`` and the
+    counts of the sessions not kept ``extra``, each laid out as ``resp``, ``dyn``, ``start``
+    are (``posterior`` numbers); the sessions kept, ``sessions`` (capacity, T, 2)."""
+    e, a, d, t, p, o = n_levels, n_actions, n_difficulties, n_turns, n_points, N_OUTCOMES
+    sizes = [("rate", a), ("difficulty", a), ("reward", a * o), ("resp", e * d * N_RESPONSES),
+             ("dyn", e * o * d * e), ("start", e), ("acting", e),
+             ("s_resp", e * d * N_RESPONSES), ("s_dyn", e * o * d * e), ("s_start", e),
+             ("kernel", e * a * o * e), ("expected", e * a), ("grid", p * e),
+             ("alphas", t * p * e), ("actions", t * p), ("history", 2 * t), ("forward", t * e),
+             ("backward", t * e), ("xi", t * e * e), ("g", a * o * p * e), ("vec", e),
+             ("best", e)]
+    posterior = e * d * N_RESPONSES + e * o * d * e + e
+    sizes += [("prior", posterior), ("fresh", posterior), ("extra", posterior),
+              ("sessions", capacity * 2 * t)]
+    offsets, at = {}, 5
+    for name, n in sizes:
+        offsets[name] = at
+        at += n
+    offsets["size"] = at
+    offsets["posterior"] = posterior
+    offsets["capacity"] = capacity
+    return offsets
+
+
+def params(settings, model=None) -> Params:
+    """The sizes of ``model`` (a ``SessionModel``) and the settings ``gamma``,
+    ``psrl_resample``, ``psrl_prior_strength`` and ``psrl_grid``."""
+    from pwdsim.sim.belief import simplex_grid
+    from pwdsim.vocab import DIFFICULTIES
+
+    check_session("psrl-belief", settings, model)
+    e = len(model.levels)
+    p = len(simplex_grid(e, int(settings.psrl_grid))) + 1
+    capacity = min(int(settings.epochs) * int(settings.episodes_per_epoch), CAPACITY)
+    offsets = layout(e, model.n_actions, len(DIFFICULTIES), model.turns, p,
+                     capacity if settings.psrl_sweeps > 0 else 0)
+    return Params(e, model.n_actions, len(DIFFICULTIES), model.turns, p, float(settings.gamma),
+                  float(settings.psrl_resample), float(settings.psrl_prior_strength),
+                  int(settings.psrl_sweeps), **offsets)
+
+
+def prior_centre(model) -> np.ndarray | None:
+    """(E, D, 3): the built-in user of ``model``'s cognition (its responses by level), NaN
+    rows for levels it lacks; None when there is no built-in user of that cognition."""
+    from pwdsim.profiles.builtin import builtin_profiles
+    from pwdsim.profiles.check import load_profile
+
+    path = builtin_profiles().get(model.cognition)
+    if path is None:
+        return None
+    user = load_profile(path)
+    return np.array([user.table(lvl) if lvl in user.levels else np.full((3, 3), np.nan)
+                     for lvl in model.levels])
+
+
+def memory(params: Params, model) -> tuple[np.ndarray, np.ndarray]:
+    """``q`` (5, A) zeros and ``stats`` (5, A, k), the flat memory of ``layout`` with the
+    prior."""
+    from pwdsim.vocab import DIFFICULTIES
+
+    p = params
+    strength = p.strength
+    n_obs, n_a = model.n_observations, model.n_actions
+    per_row = -(-p.size // (n_obs * n_a))
+    flat = np.zeros(n_obs * n_a * per_row)
+    flat[p.rate:p.rate + n_a] = [rate for rate, _ in model.actions]
+    flat[p.difficulty:p.difficulty + n_a] = [DIFFICULTIES.index(d) for _, d in model.actions]
+    flat[p.reward:p.reward + n_a * N_OUTCOMES] = model.reward[0, :, 1:1 + N_OUTCOMES].ravel()
+    resp = np.ones((p.n_levels, p.n_difficulties, N_RESPONSES))
+    centre = prior_centre(model)
+    if centre is not None and strength > 0:
+        resp += strength * np.nan_to_num(centre, nan=0.0)
+    flat[p.resp:p.dyn] = resp.ravel()
+    flat[p.dyn:p.start] = 1.0
+    flat[p.start:p.acting] = 1.0
+    flat[p.prior:p.prior + p.posterior] = flat[p.resp:p.resp + p.posterior]
+    grid = _grid_of(p)
+    flat[p.grid:p.grid + grid.size] = grid.ravel()
+    return np.zeros((n_obs, n_a)), flat.reshape(n_obs, n_a, per_row)
+
+
+def _grid_of(params: Params) -> np.ndarray:
+    """The grid (P, E): the simplex grid whose size is P - 1, then the start slot (uniform
+    until a model is drawn)."""
+    from math import comb
+
+    from pwdsim.sim.belief import simplex_grid
+
+    e = params.n_levels
+    r = 0
+    while comb(r + e - 1, e - 1) < params.n_points - 1:
+        r += 1
+    return np.vstack([simplex_grid(e, r), np.full((1, e), 1.0 / e)])
+
+
+@njit(cache=True, inline="always")
+def _draw_row(flat, src, dst, n, rng):
+    """A Dirichlet draw with parameters ``flat[src:src + n]`` into ``flat[dst:dst + n]``."""
+    total = 0.0
+    for i in range(n):
+        x = gamma_variate(rng, flat[src + i])
+        flat[dst + i] = x
+        total += x
+    for i in range(n):
+        flat[dst + i] /= total
+
+
+@njit(cache=True)
+def draw_model(flat, p, rng):
+    """Draw a model from the posterior into the sampled rows and build its ``kernel`` (E, A,
+    O, E) ``P(o, f | e, a)`` and ``expected`` reward (E, A); the grid's last point becomes its
+    start belief."""
+    e_n, d_n, o_n = p.n_levels, p.n_difficulties, N_OUTCOMES
+    for row in range(e_n * d_n):
+        _draw_row(flat, p.resp + row * N_RESPONSES, p.s_resp + row * N_RESPONSES, N_RESPONSES,
+                  rng)
+    for row in range(e_n * o_n * d_n):
+        _draw_row(flat, p.dyn + row * e_n, p.s_dyn + row * e_n, e_n, rng)
+    _draw_row(flat, p.start, p.s_start, e_n, rng)
+    for e in range(e_n):
+        flat[p.grid + (p.n_points - 1) * e_n + e] = flat[p.s_start + e]
+        for a in range(p.n_actions):
+            rate = flat[p.rate + a]
+            d = int(flat[p.difficulty + a])
+            mean = 0.0
+            for o in range(o_n):
+                if o == 0:
+                    po = 1.0 - rate
+                else:
+                    po = rate * flat[p.s_resp + (e * d_n + d) * N_RESPONSES + o - 1]
+                mean += po * flat[p.reward + a * o_n + o]
+                dyn = p.s_dyn + ((e * o_n + o) * d_n + d) * e_n
+                row = p.kernel + ((e * p.n_actions + a) * o_n + o) * e_n
+                for f in range(e_n):
+                    flat[row + f] = po * flat[dyn + f]
+            flat[p.expected + e * p.n_actions + a] = mean
+
+
+@njit(cache=True)
+def plan(flat, p, q):
+    """Point-based value iteration on the sampled model over the grid, backward over the
+    turns: each point's vector and action per turn (``alphas``, ``actions``). ``q[0, a]``
+    becomes the value at the start point of asking ``a`` first."""
+    e_n, a_n, o_n, n_p = p.n_levels, p.n_actions, N_OUTCOMES, p.n_points
+    for t in range(p.n_turns - 1, -1, -1):
+        last = t == p.n_turns - 1
+        nxt = p.alphas + (t + 1) * n_p * e_n
+        if not last:  # g[a, o, i, e] = gamma sum_f K[e, a, o, f] alpha_{t+1, i}(f)
+            for a in range(a_n):
+                for o in range(o_n):
+                    for i in range(n_p):
+                        for e in range(e_n):
+                            row = p.kernel + ((e * a_n + a) * o_n + o) * e_n
+                            v = 0.0
+                            for f in range(e_n):
+                                v += flat[row + f] * flat[nxt + i * e_n + f]
+                            flat[p.g + ((a * o_n + o) * n_p + i) * e_n + e] = p.gamma * v
+        for j in range(n_p):
+            point = p.grid + j * e_n
+            best_value = -np.inf
+            best_action = 0
+            for a in range(a_n):
+                for e in range(e_n):
+                    flat[p.vec + e] = flat[p.expected + e * a_n + a]
+                if not last:
+                    for o in range(o_n):
+                        top = -np.inf
+                        pick = 0
+                        for i in range(n_p):
+                            base = p.g + ((a * o_n + o) * n_p + i) * e_n
+                            v = 0.0
+                            for e in range(e_n):
+                                v += flat[base + e] * flat[point + e]
+                            if v > top:
+                                top = v
+                                pick = i
+                        base = p.g + ((a * o_n + o) * n_p + pick) * e_n
+                        for e in range(e_n):
+                            flat[p.vec + e] += flat[base + e]
+                value = 0.0
+                for e in range(e_n):
+                    value += flat[p.vec + e] * flat[point + e]
+                if t == 0 and j == n_p - 1:
+                    q[0, a] = value
+                if value > best_value:
+                    best_value = value
+                    best_action = a
+                    for e in range(e_n):
+                        flat[p.best + e] = flat[p.vec + e]
+            out = p.alphas + (t * n_p + j) * e_n
+            for e in range(e_n):
+                flat[out + e] = flat[p.best + e]
+            flat[p.actions + t * n_p + j] = best_action
+
+
+@njit(cache=True, inline="always")
+def _start_session(q, flat, p, rng):
+    """A session begins: draw and plan when due; the belief to the sampled start."""
+    due = flat[DRAWS] == 0.0 or flat[SEEN] >= p.resample * flat[DRAWN_AT]
+    if due:
+        for _ in range(p.sweeps if flat[STORED] > 0 else 0):
+            sweep(flat, p)
+        draw_model(flat, p, rng)
+        plan(flat, p, q)
+        flat[DRAWN_AT] = flat[SEEN]
+        flat[DRAWS] += 1.0
+    flat[TURN] = 0.0
+    for e in range(p.n_levels):
+        flat[p.acting + e] = flat[p.s_start + e]
+
+
+@njit(cache=True, inline="always")
+def select(q, stats, s, params, rng):
+    """The sampled model's policy at the current turn and acting belief; observation ``s ==
+    0`` (Q) starts a session. ``q``: (5, A), ``stats``: the flat memory."""
+    p = params
+    flat = stats.reshape(stats.size)
+    if s == 0:
+        _start_session(q, flat, p, rng)
+    t = min(int(flat[TURN]), p.n_turns - 1)
+    e_n = p.n_levels
+    best = -np.inf
+    choice = 0
+    for j in range(p.n_points):
+        base = p.alphas + (t * p.n_points + j) * e_n
+        v = 0.0
+        for e in range(e_n):
+            v += flat[base + e] * flat[p.acting + e]
+        if v > best:
+            best = v
+            choice = j
+    return int(flat[p.actions + t * p.n_points + choice])
+
+
+@njit(cache=True, inline="always")
+def response_probability(flat, p, resp, e, a, o):
+    """P(outcome ``o`` | level ``e``, action ``a``): under the mean of the Dirichlet response
+    rows at ``flat[resp:]``, or, with ``resp < 0``, the sampled rows."""
+    rate = flat[p.rate + a]
+    if o == 0:
+        return 1.0 - rate
+    row = (e * p.n_difficulties + int(flat[p.difficulty + a])) * N_RESPONSES
+    if resp >= 0:
+        return rate * flat[resp + row + o - 1] / (
+            flat[resp + row] + flat[resp + row + 1] + flat[resp + row + 2])
+    return rate * flat[p.s_resp + row + o - 1]
+
+
+@njit(cache=True)
+def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_dyn,
+                  dst_start):
+    """One session's expected counts: the forward-backward pass over its ``n`` turns
+    (``flat[hist:]`` (n, 2): each turn's action and outcome) under the mean of the
+    Dirichlets at ``src_resp``, ``src_dyn``, ``src_start`` (``forward``, ``backward``
+    (n, E) and ``xi`` (n - 1, E, E) as scratch), then the counts added to those at
+    ``dst_*`` (which may be the same: every posterior is computed before any is added):
+    the start row gets ``P(e_0 | session)``, the response row of (level, difficulty) at each
+    turn with a follow-up ``P(e_t | session)``, the dynamics row of (e_t, outcome_t,
+    difficulty_t) the pair ``P(e_t, e_t+1 | session)``."""
+    e_n, d_n, o_n = p.n_levels, p.n_difficulties, N_OUTCOMES
+    fw, bw = p.forward, p.backward
+    total = 0.0
+    for e in range(e_n):
+        total += flat[src_start + e]
+    for e in range(e_n):
+        flat[p.vec + e] = flat[src_start + e] / total  # the prior of e_0
+    for t in range(n):  # forward, normalised at each turn
+        a = int(flat[hist + 2 * t])
+        o = int(flat[hist + 2 * t + 1])
+        d = int(flat[p.difficulty + a])
+        norm = 0.0
+        for e in range(e_n):
+            x = flat[p.vec + e] * response_probability(flat, p, src_resp, e, a, o)
+            flat[fw + t * e_n + e] = x
+            norm += x
+        for e in range(e_n):
+            flat[fw + t * e_n + e] /= norm
+        for f in range(e_n):
+            flat[p.vec + f] = 0.0
+        for e in range(e_n):
+            dyn = src_dyn + ((e * o_n + o) * d_n + d) * e_n
+            row = 0.0
+            for f in range(e_n):
+                row += flat[dyn + f]
+            for f in range(e_n):
+                flat[p.vec + f] += flat[fw + t * e_n + e] * flat[dyn + f] / row
+    for e in range(e_n):
+        flat[bw + (n - 1) * e_n + e] = 1.0
+    for t in range(n - 2, -1, -1):  # backward, normalised at each turn
+        a = int(flat[hist + 2 * t])
+        o = int(flat[hist + 2 * t + 1])
+        a2 = int(flat[hist + 2 * t + 2])
+        o2 = int(flat[hist + 2 * t + 3])
+        d = int(flat[p.difficulty + a])
+        for f in range(e_n):
+            flat[p.best + f] = (response_probability(flat, p, src_resp, f, a2, o2)
+                                * flat[bw + (t + 1) * e_n + f])
+        norm = 0.0
+        for e in range(e_n):
+            dyn = src_dyn + ((e * o_n + o) * d_n + d) * e_n
+            row = 0.0
+            x = 0.0
+            for f in range(e_n):
+                row += flat[dyn + f]
+                x += flat[dyn + f] * flat[p.best + f]
+            flat[bw + t * e_n + e] = x / row
+            norm += x / row
+        for e in range(e_n):
+            flat[bw + t * e_n + e] /= norm
+    xi = p.xi
+    for t in range(n - 1):  # the pairs, before any count changes the means
+        a = int(flat[hist + 2 * t])
+        o = int(flat[hist + 2 * t + 1])
+        a2 = int(flat[hist + 2 * t + 2])
+        o2 = int(flat[hist + 2 * t + 3])
+        d = int(flat[p.difficulty + a])
+        for f in range(e_n):
+            flat[p.best + f] = (response_probability(flat, p, src_resp, f, a2, o2)
+                                * flat[bw + (t + 1) * e_n + f])
+        norm = 0.0
+        for e in range(e_n):
+            dyn = src_dyn + ((e * o_n + o) * d_n + d) * e_n
+            row = 0.0
+            for f in range(e_n):
+                row += flat[dyn + f]
+            for f in range(e_n):
+                x = flat[fw + t * e_n + e] * flat[dyn + f] / row * flat[p.best + f]
+                flat[xi + (t * e_n + e) * e_n + f] = x
+                norm += x
+        for k in range(e_n * e_n):
+            flat[xi + t * e_n * e_n + k] /= norm
+    for t in range(n):  # the levels' posteriors, into backward
+        norm = 0.0
+        for e in range(e_n):
+            norm += flat[fw + t * e_n + e] * flat[bw + t * e_n + e]
+        for e in range(e_n):
+            flat[bw + t * e_n + e] = flat[fw + t * e_n + e] * flat[bw + t * e_n + e] / norm
+    for t in range(n):  # the counts
+        a = int(flat[hist + 2 * t])
+        o = int(flat[hist + 2 * t + 1])
+        d = int(flat[p.difficulty + a])
+        for e in range(e_n):
+            g = flat[bw + t * e_n + e]
+            if t == 0:
+                flat[dst_start + e] += g
+            if o > 0:
+                flat[dst_resp + (e * d_n + d) * N_RESPONSES + o - 1] += g
+            if t + 1 < n:
+                dyn = dst_dyn + ((e * o_n + o) * d_n + d) * e_n
+                for f in range(e_n):
+                    flat[dyn + f] += flat[xi + (t * e_n + e) * e_n + f]
+
+
+@njit(cache=True)
+def end_session(flat, p, n):
+    """A session of ``n`` turns ended: its counts, by one pass under the current posterior
+    mean, added to the posterior (and to ``extra`` when it cannot be kept for the sweeps);
+    kept in ``sessions`` while there is room."""
+    if p.sweeps > 0 and flat[STORED] < p.capacity and n == p.n_turns:
+        kept = p.sessions + int(flat[STORED]) * 2 * p.n_turns
+        for k in range(2 * n):
+            flat[kept + k] = flat[p.history + k]
+        flat[STORED] += 1.0
+    elif p.sweeps > 0:
+        learn_session(flat, p, p.history, n, p.resp, p.dyn, p.start, p.extra,
+                      p.extra + (p.dyn - p.resp), p.extra + (p.start - p.resp))
+    learn_session(flat, p, p.history, n, p.resp, p.dyn, p.start, p.resp, p.dyn, p.start)
+
+
+@njit(cache=True)
+def sweep(flat, p):
+    """One sweep of variational Bayes over every session kept: the posterior becomes the
+    prior, plus the counts of the sessions not kept, plus each kept session's expected
+    counts under the current posterior mean (one EM iteration on the Dirichlets' counts)."""
+    m = p.posterior
+    for k in range(m):
+        flat[p.fresh + k] = flat[p.prior + k] + flat[p.extra + k]
+    dyn = p.fresh + (p.dyn - p.resp)
+    start = p.fresh + (p.start - p.resp)
+    for i in range(int(flat[STORED])):
+        learn_session(flat, p, p.sessions + i * 2 * p.n_turns, p.n_turns, p.resp, p.dyn,
+                      p.start, p.fresh, dyn, start)
+    for k in range(m):
+        flat[p.resp + k] = flat[p.fresh + k]
+
+
+@njit(cache=True, inline="always")
+def update(q, stats, s, a, r, s2, done, params):
+    """Learn from outcome ``s2`` (1..4: NF, RR, IR, NR), filter the acting belief under the
+    sampled model, count the turn; returns 0 (``q`` changes only when it plans)."""
+    p = params
+    flat = stats.reshape(stats.size)
+    o = s2 - 1
+    t = min(int(flat[TURN]), p.n_turns - 1)
+    flat[p.history + 2 * t] = a
+    flat[p.history + 2 * t + 1] = o
+    e_n = p.n_levels
+    total = 0.0
+    for f in range(e_n):
+        flat[p.vec + f] = 0.0
+    for e in range(e_n):
+        be = flat[p.acting + e]
+        row = p.kernel + ((e * p.n_actions + a) * N_OUTCOMES + o) * e_n
+        for f in range(e_n):
+            flat[p.vec + f] += be * flat[row + f]
+    for f in range(e_n):
+        total += flat[p.vec + f]
+    if total > 0.0:
+        for f in range(e_n):
+            flat[p.acting + f] = flat[p.vec + f] / total
+    flat[TURN] += 1.0
+    flat[SEEN] += 1.0
+    if done:
+        end_session(flat, p, t + 1)
+        flat[TURN] = 0.0
+    return 0.0
