@@ -620,13 +620,13 @@ def plot(
 
     require_matplotlib()
     names = _profile_names(profiles, all_profiles)
-    from pwdsim.sim.compare import parse_agents
-    from pwdsim.sim.learners import LEARNER_NAMES
+    from pwdsim.sim.compare import default_agents, parse_agents
 
-    chosen = list(parse_agents(agents, default=LEARNER_NAMES if compare else PLOT_AGENTS))
+    sources = _profile_sources(names)
+    everyone = default_agents([s.profile for s in sources])
+    chosen = list(parse_agents(agents, default=everyone if compare else PLOT_AGENTS))
     settings = load_settings(experiment, agent=chosen[0], seeds=seeds, seed=seed, epochs=epochs,
                              episodes_per_epoch=episodes_per_epoch)
-    sources = _profile_sources(names)
     to_folder = plot_target(out, force=force) == "folder"
     if to_folder:
         check_results_folder(out, force=force)
@@ -685,7 +685,8 @@ def compare(
     all_profiles: Annotated[bool, typer.Option("--all", help="Every built-in profile.")] = False,
     agents: Annotated[Optional[list[str]], typer.Option(
         "--agent", "--agents", metavar="NAME", help=f"The learners to compare: {AGENTS_GIVEN}, "
-        "e.g. --agent q-learning,thompson-structured. Default: every learner.",
+        "e.g. --agent q-learning,thompson-structured. Default: every learner that runs on the "
+        "profiles given (docs/learners.md).",
         show_default=False)] = None,
     engagement: EngagementOption = "all",
     seeds: SeedsOption = None,
@@ -706,11 +707,13 @@ def compare(
     from pwdsim.sim.compare import comparison_of, parse_agents
     from pwdsim.sim.settings_file import load_settings
 
-    chosen = parse_agents(agents)
+    from pwdsim.sim.compare import default_agents
+
     names = _profile_names(profiles, all_profiles)
+    sources = _profile_sources(names)
+    chosen = parse_agents(agents, default=default_agents([s.profile for s in sources]))
     settings = load_settings(experiment, agent=chosen[0], seeds=seeds, seed=seed, epochs=epochs,
                              episodes_per_epoch=episodes_per_epoch, observe=observe)
-    sources = _profile_sources(names)
     if out is not None:
         check_results_folder(out, force=force)
     run = _run("compare", sources, settings, engagement, workers, quiet, agents=list(chosen),

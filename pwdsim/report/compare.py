@@ -46,10 +46,12 @@ def compare_table(row: Any, seeds: int) -> Table:
     """One profile at one level: a line per learner with its correct-policy rate, cumulative
     regret (mean and 95% interval), last epoch's average return and median epoch at which
     its policy became optimal; the best of each column in bold and marked ``*``."""
+    hidden = getattr(row, "hidden", None)
+    blind = "" if hidden is None else f", hidden (belief-space) optimum {hidden:.3f}"
     table = Table(
         title=PolicyText(
-            f"{row.profile_name}, {where(row.engagement)}: {optimum_text(row.solution)}, "
-            f"{seeds} replica{'s' if seeds != 1 else ''}"),
+            f"{row.profile_name}, {where(row.engagement)}: {optimum_text(row.solution)}"
+            f"{blind}, {seeds} replica{'s' if seeds != 1 else ''}"),
         title_justify="left",
     )
     table.add_column("learner", no_wrap=True)
@@ -58,6 +60,8 @@ def compare_table(row: Any, seeds: int) -> Table:
     table.add_column("95% interval", justify="right", no_wrap=True)
     table.add_column("return", justify="right")
     table.add_column("optimal\nfrom", justify="right")
+    if hidden is not None:
+        table.add_column("below\nhidden", justify="right")
     summaries = row.summaries()
     best = [
         _best([s.correct_rate for s in summaries], higher=True),
@@ -71,7 +75,8 @@ def compare_table(row: Any, seeds: int) -> Table:
                  _epoch(s.median_epoch_optimal)]
         marked = [Text(c + BEST_MARK, style="bold") if i in b and not (k == 3 and c == "never")
                   else Text(c) for k, (c, b) in enumerate(zip(cells, best))]
-        table.add_row(s.agent, marked[0], marked[1], interval, marked[2], marked[3])
+        extra = [] if hidden is None else [Text(f"{s.hidden_gap:+.3f}")]
+        table.add_row(s.agent, marked[0], marked[1], interval, marked[2], marked[3], *extra)
     return table
 
 
@@ -85,7 +90,10 @@ def compare_view(comparison: Any) -> Group:
         "whose recommended action at the end is exactly optimal; regret: cumulative, the sum "
         "over every episode of V* - Q*(chosen action), mean and 95% interval; return: mean "
         "return of the last epoch; optimal from: median first epoch from which the recommended "
-        "action stays optimal (never: not in half the replicas). *: the best in its column."
+        "action stays optimal (never: not in half the replicas); below hidden (sessions): "
+        "the belief-space optimum, the best a robot that cannot see engagement can expect, "
+        "minus the last epoch's return (the regret is against the oracle, who sees it). "
+        "*: the best in its column."
     )
     return Group(*(compare_table(row, seeds) for row in comparison.rows), note,
                  PolicyText(policy_legend()))
@@ -99,12 +107,17 @@ def _summary_json(s: Any) -> dict[str, Any]:
         "regret_ci": None if s.regret_ci is None else [s.regret_ci[0], s.regret_ci[1]],
         "last_return": s.last_return,
         "median_epoch_optimal": _finite(s.median_epoch_optimal),
+        **({} if s.hidden_gap is None else {
+            "hidden_gap": s.hidden_gap,
+            "hidden_gap_ci": None if s.hidden_gap_ci is None else list(s.hidden_gap_ci)}),
     }
 
 
 def compare_json(comparison: Any, *, curves: bool = False) -> dict[str, Any]:
     """``{"seeds", "rows": [{"profile", "engagement", "optimal", "learners": [{"agent",
-    "correct_rate", "regret_mean", "regret_ci", "last_return", "median_epoch_optimal"}]}]}``.
+    "correct_rate", "regret_mean", "regret_ci", "last_return", "median_epoch_optimal"}]}]}``;
+    a session row also has ``"hidden"`` (the belief-space optimum) and each of its learners
+    ``"hidden_gap"`` (that minus ``last_return``) and ``"hidden_gap_ci"``.
 
     ``median_epoch_optimal`` is null when fewer than half the replicas end optimal. With
     ``curves``, each learner also carries ``"curves"``: ``{metric: {"mean", "low", "high"}}``
@@ -130,6 +143,7 @@ def compare_json(comparison: Any, *, curves: bool = False) -> dict[str, Any]:
             "optimal": [{"rate": actions[a][0], "difficulty": actions[a][1],
                          "value": float(row.solution.q[a])} for a in row.solution.optimal],
             "learners": learners,
+            **({} if getattr(row, "hidden", None) is None else {"hidden": row.hidden}),
         })
     document: dict[str, Any] = {"seeds": int(comparison.settings.seeds), "rows": rows}
     if curves:

@@ -29,7 +29,9 @@ class LearnerSummary:
     (mean over replicas, 95% Student t interval, ``None`` for one replica); ``last_return``:
     the mean return of the last epoch; ``median_epoch_optimal``: the median first epoch from
     which the recommended action stays optimal (``inf``: fewer than half the replicas end
-    optimal).
+    optimal); ``hidden_gap``, on sessions, the belief-space optimum (the best a robot that
+    cannot see engagement can expect) minus ``last_return``, and its 95% interval
+    ``hidden_gap_ci`` (None elsewhere).
     """
 
     agent: str
@@ -38,24 +40,29 @@ class LearnerSummary:
     regret_ci: tuple[float, float] | None
     last_return: float
     median_epoch_optimal: float
+    hidden_gap: float | None = None
+    hidden_gap_ci: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True, eq=False)
 class CompareRow:
     """One profile at one engagement level: each learner's ``LevelResult``, in the order
-    asked for."""
+    asked for; ``hidden``, for a profile with sessions, the belief-space optimum of its first
+    session (``pwdsim.sim.oracle.hidden_solution``: the certified lower bound, the value of
+    a policy a blind robot can play), else None."""
 
     profile_name: str
     cognition: str
     engagement: str
     results: dict[str, LevelResult]
+    hidden: float | None = None
 
     @property
     def solution(self):
         return next(iter(self.results.values())).solution
 
     def summaries(self) -> list[LearnerSummary]:
-        return [summarise(agent, level) for agent, level in self.results.items()]
+        return [summarise(agent, level, self.hidden) for agent, level in self.results.items()]
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,10 +75,17 @@ class Comparison:
     rows: list[CompareRow]
 
 
-def summarise(agent: str, level: LevelResult) -> LearnerSummary:
-    """The ``LearnerSummary`` of one learner's ``LevelResult``."""
+def summarise(agent: str, level: LevelResult, hidden: float | None = None) -> LearnerSummary:
+    """The ``LearnerSummary`` of one learner's ``LevelResult`` (``hidden``: the belief-space
+    optimum of a session row)."""
     regret = level.curves["cumulative_regret"]
     low, high = float(regret.low[-1]), float(regret.high[-1])
+    ret = level.curves["average_return"]
+    gap = gap_ci = None
+    if hidden is not None:
+        gap = hidden - float(ret.mean[-1])
+        if not math.isnan(float(ret.low[-1])):
+            gap_ci = (hidden - float(ret.high[-1]), hidden - float(ret.low[-1]))
     return LearnerSummary(
         agent=agent,
         correct_rate=level.correct_rate(),
@@ -79,7 +93,20 @@ def summarise(agent: str, level: LevelResult) -> LearnerSummary:
         regret_ci=None if math.isnan(low) else (low, high),
         last_return=float(level.curves["average_return"].mean[-1]),
         median_epoch_optimal=level.median_optimal_epoch(),
+        hidden_gap=gap,
+        hidden_gap_ci=gap_ci,
     )
+
+
+def hidden_value(profile, settings) -> float | None:
+    """The belief-space optimum of ``profile``'s first session under ``settings`` (None for a
+    profile without sessions)."""
+    if profile.dynamics is None:
+        return None
+    from pwdsim.sim.oracle import hidden_solution, session_references
+
+    session, _ = session_references(profile, settings, "outcome")
+    return float(hidden_solution(session)[1].lower)
 
 
 def parse_agents(given: str | Sequence[str] | None,
@@ -105,6 +132,15 @@ def parse_agents(given: str | Sequence[str] | None,
     return names
 
 
+def default_agents(profiles: Sequence) -> tuple[str, ...]:
+    """The learners ``compare`` runs when none is named: every registered learner that runs
+    on each of ``profiles`` (one-step ones, or ones with sessions; ``LearnerSpec.models``)."""
+    from pwdsim.sim.learners import LEARNERS
+
+    kinds = {"one-step" if p.dynamics is None else "sessions" for p in profiles}
+    return tuple(n for n, spec in LEARNERS.items() if kinds <= set(spec.models))
+
+
 def compare(
     profiles: Sequence,
     settings,
@@ -126,9 +162,10 @@ def compare(
                                    workers=workers, progress=report)
     rows = []
     for j, profile in enumerate(profiles):
+        hidden = hidden_value(profile, settings)
         for i, level in enumerate(runs[agents[0], j].levels):
             rows.append(CompareRow(profile.name, profile.cognition, level.engagement,
-                                   {a: runs[a, j].levels[i] for a in agents}))
+                                   {a: runs[a, j].levels[i] for a in agents}, hidden))
     return Comparison(settings, tuple(agents), rows)
 
 
@@ -139,7 +176,8 @@ def comparison_of(run) -> Comparison:
     for source in run.sources:
         per_agent = {a: run.result(source.name, a) for a in run.agents}
         first = per_agent[run.agents[0]]
+        hidden = hidden_value(source.profile, run.settings)
         for i, level in enumerate(first.levels):
             rows.append(CompareRow(source.name, source.profile.cognition, level.engagement,
-                                   {a: per_agent[a].levels[i] for a in run.agents}))
+                                   {a: per_agent[a].levels[i] for a in run.agents}, hidden))
     return Comparison(run.settings, tuple(run.agents), rows)

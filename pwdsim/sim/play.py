@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pwdsim.errors import SettingsError
+from pwdsim.sim.learners import load as load_learner
 from pwdsim.sim.mdp import STATES, cumulative
 from pwdsim.sim.seeding import check_seed, replica_generator
 
@@ -152,6 +153,8 @@ def play_session(profile, settings, policy: str | None = None) -> ShownSession:
         turns = play(session, None, play_generator(settings.seed), robot=robot)
         name = "belief (the best plan on its belief; engagement hidden)"
         return ShownSession(profile.name, name, int(settings.seed), turns, solution.lower)
+    if policy is None and getattr(load_learner(settings.agent), "SESSIONS", False):
+        return _learner_session(profile, session, settings)
     if policy is None:
         q = trained_q(make_job(session, settings), settings.seed)
         act = greedy_policy(session, q)
@@ -166,6 +169,33 @@ def play_session(profile, settings, policy: str | None = None) -> ShownSession:
             session.transition[0], session.reward, session.turns, session.gamma, table)[0])
     turns = play(session, act, play_generator(settings.seed))
     return ShownSession(profile.name, name, int(settings.seed), turns, expected)
+
+
+#: Sessions that estimate a trained belief learner's expected return in ``pwdsim session``.
+ESTIMATE_SESSIONS = 1000
+
+
+def _learner_session(profile, session, settings) -> ShownSession:
+    """Session 0 played by a learner that tracks the hidden engagement (``belief``,
+    ``psrl-belief``) as replica 0 of ``pwdsim train`` left it: its own robot
+    (``learner.robot``), the belief it chose from shown at each turn. Its expected return is
+    the solver's value for ``belief``; for a learner whose model is its own, the mean of
+    ``ESTIMATE_SESSIONS`` simulated sessions (on their own stream of the seed)."""
+    from pwdsim.sim.replicas import make_job, run_replica
+
+    learner = load_learner(settings.agent)
+    job = make_job(session, settings)
+    run = run_replica(job, replica_generator(settings.seed, 0))
+    robot, exact = learner.robot(job.params, run.q, run.stats, session)
+    turns = play(session, None, play_generator(settings.seed), robot=robot)
+    name = f"{settings.agent} after {settings.epochs} epochs (engagement hidden; its belief shown"
+    if exact is None:
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(
+            entropy=check_seed(settings.seed), spawn_key=(*PLAY_KEY, 1))))
+        exact = float(np.mean([sum(t.reward for t in play(session, None, rng, robot=robot))
+                               for _ in range(ESTIMATE_SESSIONS)]))
+        name += f"; expected return estimated from {ESTIMATE_SESSIONS:,} sessions"
+    return ShownSession(profile.name, name + ")", int(settings.seed), turns, exact)
 
 
 def simulate_robot(session, robot, n: int, seed: int) -> np.ndarray:

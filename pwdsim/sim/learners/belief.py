@@ -184,3 +184,12 @@ def update(q, stats, s, a, r, s2, done, params):
         for e in range(p.n_levels):
             flat[p.belief + e] = flat[p.start + e]
     return 0.0
+
+
+def robot(params: Params, q, stats, session):
+    """The robot this learner is (``pwdsim.sim.belief.BeliefRobot``), for ``pwdsim session``,
+    and its expected session return, the solver's value."""
+    from pwdsim.sim.belief import BeliefRobot
+
+    pomdp, solution = solved(session)
+    return BeliefRobot(pomdp, solution), solution.lower

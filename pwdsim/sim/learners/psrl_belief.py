@@ -549,3 +549,32 @@ def update(q, stats, s, a, r, s2, done, params):
         end_session(flat, p, t + 1)
         flat[TURN] = 0.0
     return 0.0
+
+
+def sampled_pomdp(params: Params, stats, session):
+    """The model last drawn, as a ``pwdsim.sim.belief.Pomdp``, and its planned policy as a
+    ``BeliefSolution`` (``lower``: its value at its own start belief; ``upper``: NaN)."""
+    from pwdsim.sim.belief import OUTCOMES, BeliefSolution, Pomdp
+
+    p = params
+    flat = np.asarray(stats).reshape(-1)
+    e, a, t, n = p.n_levels, p.n_actions, p.n_turns, p.n_points
+    kernel = flat[p.kernel:p.kernel + e * a * N_OUTCOMES * e].reshape(e, a, N_OUTCOMES, e)
+    pomdp = Pomdp(kernel.copy(), flat[p.expected:p.expected + e * a].reshape(e, a).copy(),
+                  flat[p.s_start:p.s_start + e].copy(), t, p.gamma, session.levels,
+                  session.actions, OUTCOMES)
+    alphas = flat[p.alphas:p.alphas + t * n * e].reshape(t, n, e)
+    actions = flat[p.actions:p.actions + t * n].reshape(t, n).astype(np.int64)
+    start = alphas[0] @ pomdp.start
+    solution = BeliefSolution(float(start.max()), float("nan"), list(alphas.copy()),
+                              list(actions), flat[p.grid:p.grid + n * e].reshape(n, e).copy())
+    return pomdp, solution
+
+
+def robot(params: Params, q, stats, session):
+    """The robot this learner is after training: its last drawn model's belief and policy
+    (``pwdsim.sim.belief.BeliefRobot``), for ``pwdsim session``; its expected return on the
+    person is not known exactly (None)."""
+    from pwdsim.sim.belief import BeliefRobot
+
+    return BeliefRobot(*sampled_pomdp(params, stats, session)), None
