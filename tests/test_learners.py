@@ -20,6 +20,7 @@ from pwdsim.errors import SettingsError
 from pwdsim.profiles.model import Profile
 from pwdsim.sim.learners import (
     LEARNER_NAMES,
+    names_for,
     epsilon_decay,
     expected_sarsa,
     load,
@@ -497,7 +498,20 @@ def test_structured_sampler_is_fooled_when_responses_depend_on_the_rate():
 # ---- every learner: determinism and invariants (hypothesis) ---------------------------------
 
 
-@pytest.mark.parametrize("agent", LEARNER_NAMES)
+#: The learners of the paper's one-step model (belief and psrl-belief refuse it: see
+#: test_session_learners_refuse_one_step; their own tests are in test_belief_learners.py).
+ONE_STEP = names_for("one-step")
+
+
+def test_session_learners_refuse_one_step():
+    assert set(LEARNER_NAMES) - set(ONE_STEP) == {"belief", "psrl-belief"}
+    for agent in ("belief", "psrl-belief"):
+        model, settings = _model("mci", "medium", agent=agent, epochs=1, episodes_per_epoch=1)
+        with pytest.raises(SettingsError, match="has no dynamics.*moderate-sessions"):
+            make_job(model, settings)
+
+
+@pytest.mark.parametrize("agent", ONE_STEP)
 def test_every_learner_is_seeded_and_prefix_stable(agent):
     model, settings = _model("mci", "medium", agent=agent, epochs=4, episodes_per_epoch=30, seeds=5)
     job = make_job(model, settings)
@@ -519,7 +533,7 @@ def _cases(draw):
         rel = draw(_probability)
         rows[d] = {"relevant": rel, "irrelevant": (1 - rel) * draw(_probability)}
     profile = Profile.model_validate({"name": "h", "cognition": "mci", "responses": {"high": rows}})
-    settings = Settings(agent=draw(st.sampled_from(LEARNER_NAMES)), epochs=3,
+    settings = Settings(agent=draw(st.sampled_from(ONE_STEP)), epochs=3,
                         episodes_per_epoch=draw(st.integers(1, 30)),
                         thompson_prior=draw(st.floats(0.05, 5)),
                         epsilon_decay_scale=draw(st.floats(0.5, 500)))
