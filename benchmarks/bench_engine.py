@@ -8,7 +8,7 @@ such an experiment is usually written as: one Python iteration per episode, draw
 compile (or cache load) is excluded by a warm-up run; each figure is the best of
 ``--repeat`` timings, so that a burst of other load on the machine does not set it. The memory figure is the peak of Python
 and numpy allocations (tracemalloc) during a large run in one process, and the process's peak
-resident size. Every learner of ``pwdsim.sim.learners`` is then timed on one core
+resident size. Every one-step learner of ``pwdsim.sim.learners`` is then timed on one core
 (``--learner-replicas`` replicas each) in timings alternating with Q-learning's, and reported
 with the median ratio of the pairs (``bench_learners`` says why).
 """
@@ -92,12 +92,12 @@ def bench_learners(settings, replicas, repeat):
     pairs in a row, and its ratio is the median of the pairs' ratios: a pair shares the
     machine's state of the moment. Returns ``(agent, best episodes/s, Q-learning's best in
     the same pairs, median ratio)`` per learner."""
-    from pwdsim.sim.learners import LEARNER_NAMES
+    from pwdsim.sim.learners import names_for
 
     profile = pwdsim.load_profile(USER)
     paper = settings.model_copy(update={"agent": "q-learning", "seeds": replicas})
     rows = []
-    for agent in LEARNER_NAMES:
+    for agent in names_for("one-step"):  # the session learners: bench_belief.py
         per = settings.model_copy(update={"agent": agent, "seeds": replicas})
         train(profile, per.model_copy(update={"seeds": 2, "epochs": 2}), LEVEL,
               workers=1)  # compile or load the cache

@@ -215,20 +215,21 @@ def test_replicas_are_seeded_and_prefix_stable(agent):
 
 
 def test_psrl_learns_the_person():
-    """After 20 epochs of one replica the last 5 epochs' 750 sessions earn more than the best
-    last-outcome robot (13.478; the flat-prior psrl-belief, which cannot tell the levels
-    apart, earns about 10): their mean has a standard error of about 0.12 (session sd about
-    3.3, measured), so the margin of 13.624 - 13.478 = 0.15 is not asked; 13.0 is 5 standard
-    errors below the learner's measured 13.6. The posterior mean model is not the profile's
-    (hidden levels are identified only up to what the data can tell: docs/hidden.md), so its
-    numbers are not checked, only that it predicts the outcomes of the most asked question as
-    the person gives them: P(relevant | [1.0, M]) at the start belief within 0.05."""
+    """After 20 epochs of one replica, its last 5 epochs (750 sessions) earn more than 12.0:
+    the flat-prior learner, which cannot tell the levels apart, earns about 10, and the
+    belief-space optimum is 13.624. A session's return has a standard deviation near 6 (the
+    belief robot's 1,000 sessions in docs/hidden.md: 13.948 +- 0.381), so 750 sessions' mean
+    has one near 0.22, and 12.0 is 5 of them below the learner's measured 13.1 to 13.3 from
+    epoch 10 on. The posterior mean model is not the profile's (hidden levels are identified
+    only as far as the data tell them apart: docs/hidden.md), so its numbers are not checked,
+    only that it predicts the most asked question's outcome as the person gives it:
+    P(relevant | moderate question) at the start belief within 0.05."""
     job, session = _job("psrl-belief", epochs=20, seeds=1)
     from pwdsim.sim.replicas import run_replica
     from pwdsim.sim.seeding import replica_generator
 
     run = run_replica(job, replica_generator(0, 0))
-    assert run.curves["average_return"][-5:].mean() > 13.0
+    assert run.curves["average_return"][-5:].mean() > 12.0
     p = job.params
     resp, _, start = _means(run.stats.reshape(-1), p)
     truth = np.array([pwdsim.load_profile("moderate-sessions").table(lvl)

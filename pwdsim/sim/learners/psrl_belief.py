@@ -106,6 +106,7 @@ class Params(NamedTuple):
     grid: int
     alphas: int
     actions: int
+    counts: int
     history: int
     forward: int
     backward: int
@@ -131,7 +132,7 @@ def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
     the sampled model ``acting`` (E,); the sampled rows ``s_resp``, ``s_dyn``, ``s_start``;
     the sampled model's ``kernel`` (E, A, O, E) and ``expected`` reward (E, A); the ``grid``
     (P, E), its last point the sampled start; the vectors ``alphas`` (T, P, E) and their
-    ``actions`` (T, P); this session's ``history`` (T, 2) of (action, outcome), and scratch
+    ``actions`` (T, P), the first ``counts[t]`` of turn t distinct; this session's ``history`` (T, 2) of (action, outcome), and scratch
     for its pass, ``forward``, ``backward`` (T, E), ``xi`` (T, E, E); scratch ``g`` (A, O, P,
     E), ``vec``, ``best`` (E,); the prior ``prior``, a sweep's new counts ``fresh`` and the
     counts of the sessions not kept ``extra``, each laid out as ``resp``, ``dyn``, ``start``
@@ -141,7 +142,7 @@ def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
              ("dyn", e * o * d * e), ("start", e), ("acting", e),
              ("s_resp", e * d * N_RESPONSES), ("s_dyn", e * o * d * e), ("s_start", e),
              ("kernel", e * a * o * e), ("expected", e * a), ("grid", p * e),
-             ("alphas", t * p * e), ("actions", t * p), ("history", 2 * t), ("forward", t * e),
+             ("alphas", t * p * e), ("actions", t * p), ("counts", t), ("history", 2 * t), ("forward", t * e),
              ("backward", t * e), ("xi", t * e * e), ("g", a * o * p * e), ("vec", e),
              ("best", e)]
     posterior = e * d * N_RESPONSES + e * o * d * e + e
@@ -280,10 +281,11 @@ def plan(flat, p, q):
     for t in range(p.n_turns - 1, -1, -1):
         last = t == p.n_turns - 1
         nxt = p.alphas + (t + 1) * n_p * e_n
+        n_next = 0 if last else int(flat[p.counts + t + 1])
         if not last:  # g[a, o, i, e] = gamma sum_f K[e, a, o, f] alpha_{t+1, i}(f)
             for a in range(a_n):
                 for o in range(o_n):
-                    for i in range(n_p):
+                    for i in range(n_next):
                         for e in range(e_n):
                             row = p.kernel + ((e * a_n + a) * o_n + o) * e_n
                             v = 0.0
@@ -301,7 +303,7 @@ def plan(flat, p, q):
                     for o in range(o_n):
                         top = -np.inf
                         pick = 0
-                        for i in range(n_p):
+                        for i in range(n_next):
                             base = p.g + ((a * o_n + o) * n_p + i) * e_n
                             v = 0.0
                             for e in range(e_n):
@@ -322,10 +324,25 @@ def plan(flat, p, q):
                     best_action = a
                     for e in range(e_n):
                         flat[p.best + e] = flat[p.vec + e]
-            out = p.alphas + (t * n_p + j) * e_n
-            for e in range(e_n):
-                flat[out + e] = flat[p.best + e]
-            flat[p.actions + t * n_p + j] = best_action
+            # keep the vector unless an identical one (the same plan) is kept already
+            kept = int(flat[p.counts + t]) if j > 0 else 0
+            same = False
+            for i in range(kept):
+                other = p.alphas + (t * n_p + i) * e_n
+                same = True
+                for e in range(e_n):
+                    if flat[other + e] != flat[p.best + e]:
+                        same = False
+                        break
+                if same:
+                    break
+            if not same:
+                out = p.alphas + (t * n_p + kept) * e_n
+                for e in range(e_n):
+                    flat[out + e] = flat[p.best + e]
+                flat[p.actions + t * n_p + kept] = best_action
+                kept += 1
+            flat[p.counts + t] = kept
 
 
 @njit(cache=True, inline="always")
@@ -356,7 +373,7 @@ def select(q, stats, s, params, rng):
     e_n = p.n_levels
     best = -np.inf
     choice = 0
-    for j in range(p.n_points):
+    for j in range(int(flat[p.counts + t])):
         base = p.alphas + (t * p.n_points + j) * e_n
         v = 0.0
         for e in range(e_n):
@@ -565,9 +582,12 @@ def sampled_pomdp(params: Params, stats, session):
                   session.actions, OUTCOMES)
     alphas = flat[p.alphas:p.alphas + t * n * e].reshape(t, n, e)
     actions = flat[p.actions:p.actions + t * n].reshape(t, n).astype(np.int64)
-    start = alphas[0] @ pomdp.start
-    solution = BeliefSolution(float(start.max()), float("nan"), list(alphas.copy()),
-                              list(actions), flat[p.grid:p.grid + n * e].reshape(n, e).copy())
+    counts = flat[p.counts:p.counts + t].astype(np.int64)
+    kept = [alphas[k, :counts[k]].copy() for k in range(t)]
+    start = kept[0] @ pomdp.start
+    solution = BeliefSolution(float(start.max()), float("nan"), kept,
+                              [actions[k, :counts[k]].copy() for k in range(t)],
+                              flat[p.grid:p.grid + n * e].reshape(n, e).copy())
     return pomdp, solution
 
 
