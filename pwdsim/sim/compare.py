@@ -47,9 +47,9 @@ class LearnerSummary:
 @dataclass(frozen=True, eq=False)
 class CompareRow:
     """One profile at one engagement level: each learner's ``LevelResult``, in the order
-    asked for; ``hidden``, for a profile with sessions, the belief-space optimum of its first
-    session (``pwdsim.sim.oracle.hidden_solution``: the certified lower bound, the value of
-    a policy a blind robot can play), else None."""
+    asked for; ``hidden``, for a profile with sessions, the belief-space optimum of its
+    session as the person is at the end of training (``hidden_value``: the certified lower
+    bound, the value of a policy a blind robot can play), else None."""
 
     profile_name: str
     cognition: str
@@ -99,14 +99,17 @@ def summarise(agent: str, level: LevelResult, hidden: float | None = None) -> Le
 
 
 def hidden_value(profile, settings) -> float | None:
-    """The belief-space optimum of ``profile``'s first session under ``settings`` (None for a
-    profile without sessions)."""
+    """The belief-space optimum under ``settings`` of ``profile``'s session as the person is
+    at the end of training (the last session's, for a person who declines: what the last
+    epoch's return is compared with, as the oracle's is); None for a profile without
+    sessions."""
     if profile.dynamics is None:
         return None
     from pwdsim.sim.oracle import hidden_solution, session_references
+    from pwdsim.sim.session import final_session
 
     session, _ = session_references(profile, settings, "outcome")
-    return float(hidden_solution(session)[1].lower)
+    return float(hidden_solution(session, final_session(session, settings))[1].lower)
 
 
 def parse_agents(given: str | Sequence[str] | None,

@@ -169,12 +169,13 @@ class HiddenReferences:
 
 
 @functools.lru_cache(maxsize=4)
-def hidden_solution(session: SessionModel):
-    """``(Pomdp, BeliefSolution)`` of a session's first session (kept for the last four
-    session models, by identity: a run asks for it for its job and for its references)."""
+def hidden_solution(session: SessionModel, number: int = 0):
+    """``(Pomdp, BeliefSolution)`` of session ``number`` (its responses under progression) of
+    a session model (kept for the last four, by identity: a run asks for it for its job and
+    for its references)."""
     from pwdsim.sim.belief import from_session, solve_pomdp
 
-    pomdp = from_session(session)
+    pomdp = from_session(session, number)
     return pomdp, solve_pomdp(pomdp)
 
 
