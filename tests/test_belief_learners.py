@@ -265,3 +265,30 @@ def test_solver_value_is_what_belief_solves():
     session, _ = _session()
     pomdp, solution = hidden_solution(session)
     assert solution.lower == pytest.approx(solve_pomdp(pomdp).lower, abs=1e-12)
+
+
+def test_compare_defaults_to_the_learners_that_run_on_the_profiles():
+    from pwdsim.sim.compare import default_agents
+
+    sessions = default_agents([pwdsim.load_profile("moderate-sessions")])
+    one_step = default_agents([pwdsim.load_profile("moderate")])
+    both = default_agents([pwdsim.load_profile("moderate"), pwdsim.load_profile("mci-sessions")])
+    assert {"belief", "psrl-belief", "q-learning"} <= set(sessions)
+    assert not {"thompson", "thompson-structured", "thompson-ordered"} & set(sessions)
+    assert not {"belief", "psrl-belief"} & set(one_step) and "thompson" in one_step
+    assert set(both) == set(sessions) & set(one_step)
+
+
+def test_compare_reports_the_gap_to_the_hidden_optimum():
+    from pwdsim.report.compare import compare_json
+    from pwdsim.sim.compare import compare
+
+    profile = pwdsim.load_profile("moderate-sessions")
+    comparison = compare([profile], Settings(seeds=2, epochs=2), agents=("belief",))
+    row = compare_json(comparison)["rows"][0]
+    _, solution = hidden_solution(_session()[0])
+    assert row["hidden"] == pytest.approx(solution.lower)
+    entry = row["learners"][0]
+    assert entry["hidden_gap"] == pytest.approx(row["hidden"] - entry["last_return"])
+    low, high = entry["hidden_gap_ci"]
+    assert low <= entry["hidden_gap"] <= high

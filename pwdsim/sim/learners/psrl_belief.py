@@ -20,19 +20,18 @@ tables; a flat row where it has no such level); dynamics and start rows are flat
 what tells the levels apart: with a flat prior every level is alike, and so is every update
 below, so the levels are never told apart.
 
-Posterior: exact updating is intractable (each turn's hidden level doubles the mixture's
-components), so it is the quasi-Bayes approximation of Smith and Makov (1978) (equivalently,
-assumed-density filtering with fractional counts): each turn, with the posterior-mean model,
-the joint posterior over (level before, level after) given the outcome, from the filtered
-belief, ``w(e, f) ∝ b(e) P(o | e, a) P(f | e, o, d)``, is added as fractional counts to the
-response row ``(e, d)`` (its marginal in e; not after no follow-up, which says nothing of the
-responses), the dynamics rows ``(e, o, d)`` and, at a session's first turn, the start row; the
-filtered belief moves to ``sum_e w(e, .)``. The weights of one turn are the exact posterior of
-its components under the current Dirichlets (a product of their means); the projection back
-to one Dirichlet per row matches the means, not the variances, and the belief is filtered,
-not smoothed (later turns do not revise it). At the true numbers the expected counts are
-those of the truth (the filtered weights average to the joint law), so the truth is a fixed
-point.
+Posterior: exact updating is intractable (each hidden turn multiplies the mixture's
+components), so it is variational Bayes for hidden Markov models with Dirichlet rows (MacKay
+1997; Beal 2003), with the posterior mean in place of the geometric mean in the E-step. At a
+session's end a forward-backward pass over its turns under the posterior mean gives the
+expected counts, which are added: the start row gets ``P(e_0 | session)``, the response row
+(level, difficulty) of each turn with a follow-up ``P(e_t | session)`` (no follow-up says
+nothing of the responses), the dynamics row (e_t, outcome_t, difficulty_t) the pair
+``P(e_t, e_t+1 | session)``. Before each draw, ``psrl_sweeps`` sweeps re-count every session
+kept under the current posterior (the posterior becomes the prior plus those counts: one EM
+iteration on the counts each), since the counts of early sessions, taken under a poor model,
+would otherwise stay (docs/hidden.md measures both). The levels it learns are identified
+only as far as the outcomes tell them apart, not as the profile's.
 
 Behaviour: at the first turn of a session, when the turns seen have grown by the factor
 ``psrl_resample`` since the last draw (at once at the start; then at 20, 40, 80, ... turns on
@@ -48,7 +47,8 @@ against the exact solver on the true model is measured in docs/hidden.md.
 Memory: ``q[0, a]`` the sampled model's value of asking ``a`` first at its start belief (the
 reported action is its first question); the other rows 0. ``stats`` is one flat block (read
 through ``stats.reshape(-1)``), laid out by ``layout``: the counters, the action tables, the
-Dirichlet parameters, both beliefs, the sampled model, the grid, the vectors and scratch.
+Dirichlet parameters, the belief, the sampled model, the grid, the vectors, the sessions
+kept and scratch.
 """
 
 from __future__ import annotations
