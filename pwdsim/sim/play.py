@@ -133,7 +133,9 @@ class ShownSession:
 def play_session(profile, settings, policy: str | None = None) -> ShownSession:
     """Session 0 of ``profile`` (which must have dynamics) played by ``policy`` (``oracle``,
     ``myopic``, ``belief``, an action such as ``[1.0, M]``) or, when None, by
-    ``settings.agent`` acting greedily after ``settings.epochs`` epochs of training (replica 0 of ``pwdsim train``).
+    ``settings.agent`` acting greedily after ``settings.epochs`` epochs of training (replica 0 of ``pwdsim train``);
+    a learner that tracks the hidden engagement (``belief``, ``psrl-belief``) plays as its
+    own robot, its belief shown.
     The session's draws come from ``play_generator(settings.seed)``."""
     from pwdsim.sim.oracle import greedy_value, policy_values, session_references
     from pwdsim.sim.replicas import make_job

@@ -24,7 +24,8 @@ A learner module defines (see ``q_learning`` for the model to copy):
   given the whole ``pwdsim.sim.session.SessionModel`` (and raise ``SettingsError`` for a
   one-step model); ``stats`` is then its memory in any shape (one flat block, read through
   ``stats.reshape(-1)``), since what it keeps (a belief, a turn, alpha-vectors, a posterior)
-  is not per observed state;
+  is not per observed state; and ``robot(params, q, stats, session) -> (BeliefRobot,
+  expected return or None)`` is what ``pwdsim session`` plays after training;
 - ``select(q, stats, s, params, rng) -> int`` and
   ``update(q, stats, s, a, r, s2, done, params) -> float``, compiled with
   ``numba.njit(cache=True, inline="always")``. ``q``: (S, A), ``stats``: (S, A, N_STATS);
@@ -131,7 +132,6 @@ LEARNERS: dict[str, LearnerSpec] = {
 
 #: The learners' names, in registry order.
 LEARNER_NAMES: tuple[str, ...] = tuple(LEARNERS)
-
 
 
 def names_for(kind: str) -> tuple[str, ...]:

@@ -1,4 +1,4 @@
-"""Posterior sampling (PSRL) over sessions with hidden engagement: learn the person, plan on beliefs.
+"""Posterior sampling (PSRL) over sessions with hidden engagement: learn the person, plan.
 
 Why the name: this is posterior sampling for reinforcement learning (Osband, Russo and Van Roy
 2013), not Thompson sampling of an action's value as ``thompson`` does: once per session (or
@@ -128,13 +128,13 @@ def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
     """The offsets of each block of the flat memory, and its ``size``. E levels, A actions,
     D difficulties, O = 4 outcomes, T turns, P points: ``rate`` (A,), ``difficulty`` (A,)
     index, ``reward`` (A, O); the Dirichlet parameters ``resp`` (E, D, 3), ``dyn`` (E, O, D,
-    E), ``start`` (E,); the filtered belief under the posterior mean ``belief`` (E,) and under
-    the sampled model ``acting`` (E,); the sampled rows ``s_resp``, ``s_dyn``, ``s_start``;
-    the sampled model's ``kernel`` (E, A, O, E) and ``expected`` reward (E, A); the ``grid``
-    (P, E), its last point the sampled start; the vectors ``alphas`` (T, P, E) and their
-    ``actions`` (T, P), the first ``counts[t]`` of turn t distinct; this session's ``history`` (T, 2) of (action, outcome), and scratch
-    for its pass, ``forward``, ``backward`` (T, E), ``xi`` (T, E, E); scratch ``g`` (A, O, P,
-    E), ``vec``, ``best`` (E,); the prior ``prior``, a sweep's new counts ``fresh`` and the
+    E), ``start`` (E,); the belief under the sampled model ``acting`` (E,); the sampled rows
+    ``s_resp``, ``s_dyn``, ``s_start``; the sampled model's ``kernel`` (E, A, O, E) and
+    ``expected`` reward (E, A); the ``grid`` (P, E), its last point the sampled start; the
+    vectors ``alphas`` (T, P, E) and their ``actions`` (T, P), the first ``counts[t]`` of turn
+    t distinct; this session's ``history`` (T, 2) of (action, outcome), and scratch for its
+    pass, ``forward``, ``backward`` (T, E), ``xi`` (T, E, E); scratch ``g`` (A, O, P, E),
+    ``vec``, ``best`` (E,); the prior ``prior``, a sweep's new counts ``fresh`` and the
     counts of the sessions not kept ``extra``, each laid out as ``resp``, ``dyn``, ``start``
     are (``posterior`` numbers); the sessions kept, ``sessions`` (capacity, T, 2)."""
     e, a, d, t, p, o = n_levels, n_actions, n_difficulties, n_turns, n_points, N_OUTCOMES
@@ -142,7 +142,8 @@ def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
              ("dyn", e * o * d * e), ("start", e), ("acting", e),
              ("s_resp", e * d * N_RESPONSES), ("s_dyn", e * o * d * e), ("s_start", e),
              ("kernel", e * a * o * e), ("expected", e * a), ("grid", p * e),
-             ("alphas", t * p * e), ("actions", t * p), ("counts", t), ("history", 2 * t), ("forward", t * e),
+             ("alphas", t * p * e), ("actions", t * p), ("counts", t), ("history", 2 * t),
+             ("forward", t * e),
              ("backward", t * e), ("xi", t * e * e), ("g", a * o * p * e), ("vec", e),
              ("best", e)]
     posterior = e * d * N_RESPONSES + e * o * d * e + e
