@@ -31,10 +31,10 @@ _checked: set[Path] = set()
 
 def compiled_sources() -> list[Path]:
     """The sources whose code numba compiles into pwdsim's cached functions, or whose
-    constants it freezes in: the kernel, this module, the whole ``pwdsim.sim.learners``
+    constants it freezes in: the kernels, this module, the whole ``pwdsim.sim.learners``
     package, ``pwdsim.sim.mdp`` and ``pwdsim.vocab``, in a stable order."""
     sim = Path(__file__).resolve().parent
-    return [sim / "jit.py", sim / "kernel.py", *sorted((sim / "learners").glob("*.py")),
+    return [sim / "jit.py", sim / "kernel.py", sim / "q_kernel.py", sim / "pcg64.py", *sorted((sim / "learners").glob("*.py")),
             sim / "mdp.py", sim.parent / "vocab.py"]
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -17,7 +18,7 @@ from pwdsim.errors import SettingsError
 from pwdsim.sim.learners import load as load_learner
 from pwdsim.sim.mdp import DialogueModel, cumulative
 from pwdsim.sim.metrics import convergence_epoch, optimal_from_epoch
-from pwdsim.sim.seeding import replica_generator
+from pwdsim.sim.seeding import pcg64_state, replica_generator, set_pcg64_state
 from pwdsim.sim.solve import OPTIMAL_TOLERANCE, value_iteration
 
 #: The per-epoch metrics the kernel records, in the order of its outputs.
@@ -64,6 +65,13 @@ class Job:
     @property
     def shape(self) -> tuple[int, int]:
         return self.cum.shape[1], self.cum.shape[2]
+
+    @cached_property
+    def outcome_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``pwdsim.sim.q_kernel.outcome_tables`` of this job, for Q-learning's kernel."""
+        from pwdsim.sim.q_kernel import outcome_tables
+
+        return outcome_tables(self.cum, self.reward)
 
 
 def make_job(model, settings) -> Job:
@@ -159,13 +167,32 @@ class ReplicaRun:
     stats: np.ndarray
 
 
-def run_replica(job: Job, rng: np.random.Generator) -> ReplicaRun:
-    """Train one replica of ``job`` on ``rng`` (its state advances)."""
-    from pwdsim.sim.kernel import run_epochs
+def run_replica(job: Job, rng: np.random.Generator, general: bool = False) -> ReplicaRun:
+    """Train one replica of ``job`` on ``rng`` (its state advances).
 
+    Q-learning on a PCG64 generator runs in its own kernel (``pwdsim.sim.q_kernel``), every
+    other learner in the general one (``pwdsim.sim.kernel``); ``general=True`` runs
+    Q-learning in the general one too. Both give the same numbers bit for bit, and leave
+    ``rng`` in the same state."""
     q, stats = job.q0.copy(), job.stats0.copy()
     out = {m: np.empty(job.epochs) for m in KERNEL_METRICS}
     greedy = np.empty(job.epochs, dtype=np.int64)
+    state = None if general or job.learner != "q-learning" else pcg64_state(rng)
+    if state is not None:
+        from pwdsim.sim.q_kernel import run_q_learning
+
+        args = (
+            job.params.epsilon, job.params.alpha, job.params.gamma, *job.outcome_tables,
+            job.terminal, job.start, job.start_cum, job.fixed_start, job.observe,
+            job.report_state, job.max_steps, job.gamma, job.episodes, q, state,
+            out["average_return"], out["v_question"], out["sum_updates"],
+            out["sum_abs_updates"], greedy, job.gap, out["choice_regret"],
+        )
+        _compiled_for(run_q_learning, args)(*args)
+        set_pcg64_state(rng, state)
+        return ReplicaRun(out, greedy, q, stats)
+    from pwdsim.sim.kernel import run_epochs
+
     args = (
         job.params, job.cum, job.reward, job.terminal, job.start, job.start_cum,
         job.fixed_start, job.observe, job.report_state, job.max_steps, job.gamma, job.episodes,

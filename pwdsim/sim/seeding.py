@@ -26,3 +26,24 @@ def replica_sequence(seed: int, k: int) -> np.random.SeedSequence:
 def replica_generator(seed: int, k: int) -> np.random.Generator:
     """The generator (PCG64) of replica ``k`` of root seed ``seed``."""
     return np.random.Generator(np.random.PCG64(replica_sequence(seed, k)))
+
+
+_LOW = (1 << 64) - 1
+
+
+def pcg64_state(rng: np.random.Generator) -> np.ndarray | None:
+    """``(state_hi, state_lo, inc_hi, inc_lo)`` (4,) uint64 of ``rng``'s PCG64, for
+    ``pwdsim.sim.pcg64``; None when its bit generator is not numpy's ``PCG64``."""
+    if type(rng.bit_generator) is not np.random.PCG64:
+        return None
+    s = rng.bit_generator.state["state"]
+    return np.array([s["state"] >> 64, s["state"] & _LOW, s["inc"] >> 64, s["inc"] & _LOW],
+                    dtype=np.uint64)
+
+
+def set_pcg64_state(rng: np.random.Generator, state: np.ndarray) -> None:
+    """Set ``rng``'s PCG64 to ``state`` (as ``pcg64_state`` gives it), its other fields kept."""
+    full = rng.bit_generator.state
+    hi, lo, inc_hi, inc_lo = (int(x) for x in state)
+    full["state"] = {"state": (hi << 64) | lo, "inc": (inc_hi << 64) | inc_lo}
+    rng.bit_generator.state = full

@@ -1,0 +1,289 @@
+"""Q-learning's own kernel: the general kernel's numbers, bit for bit, at about twice its pace.
+
+``pwdsim.sim.kernel.run_epochs`` runs any learner through the learner contract (``select``
+and ``update`` taking the generator). Q-learning, the paper's agent and the one most runs
+train, gets this dedicated version of the same loop. It draws the same uniforms in the same
+order, does the same arithmetic in the same order, and so gives the same numbers bit for bit
+(a test compares the two on one-step models, longer dialogues, random starts and sessions);
+what differs is only how the work is laid out:
+
+- **the generator inlined**: the replica's PCG64 runs in the loop itself
+  (``pwdsim.sim.pcg64``), the same doubles numpy's ``rng.random()`` gives, one per draw as
+  before, without a call through a function pointer each; the ``Generator`` is left where
+  the general kernel leaves it. (Drawing blocks of uniforms into a reused buffer with
+  ``rng.random()`` was measured first: it still paid one call per double.)
+- **the greedy action kept up to date**: for each observation the highest value, the first
+  action reaching it and how many do (``best``, ``first``, ``ties``), changed after each
+  update in O(1) unless the only greedy action lost value (then the row is scanned). The
+  greedy choice, the bootstrap ``max q[o']``, V(start) and the reported greedy action read
+  them instead of scanning every action.
+- **per-action outcome tables**: for each (episode slice, state, action) only the outcomes
+  of positive probability, with their cumulative probabilities, next states and rewards
+  (``outcome_tables``); the outcome is the number of thresholds at or below the draw, counted
+  without branches over a fixed width (the first index whose threshold exceeds the draw, as
+  the general kernel's scan finds it, since thresholds are non-decreasing).
+- **a one-step path**: when every episode is one step from a certain start (the paper's
+  model), the loop has no inner loop, no discount and no next observation.
+
+The loop's pieces are written out in it, not called as inlined helpers: numba's
+``inline="always"`` of a helper taking the row arrays made the loop three to four times
+slower (measured: 6 against 23 M episodes per second for the same code), so what is shared
+between the two paths is repeated, and a test holds both to the general kernel.
+
+Its functions are declared through ``pwdsim.sim.jit.njit``, ``nogil``: replicas run in
+threads (``pwdsim.sim.threads``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pwdsim.sim.jit import njit
+from pwdsim.sim.pcg64 import advance
+
+#: Threshold of a padding entry of the outcome tables: above every draw in [0, 1).
+PAD = 2.0
+
+
+def outcome_tables(cum: np.ndarray, reward: np.ndarray):
+    """The outcomes of positive probability of each (slice k, state s, action a), for
+    sampling: ``thresholds`` (K, S, A, M) their cumulative probabilities, padded with ``PAD``;
+    ``following`` (K, S, A, M) int64 their next states; ``rewards`` (K, S, A, M) their rewards
+    ``R[s, a, s']``. ``cum``: (K, S, A, S) as ``pwdsim.sim.mdp.cumulative`` makes it (each row
+    1.0 from its last positive entry on); ``reward`` (S, A, S). M is the most outcomes of
+    positive probability of any row (at least 1).
+
+    A zero-probability entry repeats the threshold before it (or is 0 first, or 1.0 after the
+    last positive one), so it is never the first threshold above a draw: dropping it leaves
+    every draw's outcome unchanged."""
+    n_k, n_s, n_a, _ = cum.shape
+    previous = np.concatenate([np.zeros((n_k, n_s, n_a, 1)), cum[..., :-1]], axis=-1)
+    positive = cum > previous
+    width = max(int(positive.sum(axis=-1).max()), 1)
+    thresholds = np.full((n_k, n_s, n_a, width), PAD)
+    following = np.zeros((n_k, n_s, n_a, width), dtype=np.int64)
+    rewards = np.zeros((n_k, n_s, n_a, width))
+    for k, s, a in np.ndindex(n_k, n_s, n_a):
+        nxt = np.flatnonzero(positive[k, s, a])
+        thresholds[k, s, a, : nxt.size] = cum[k, s, a, nxt]
+        following[k, s, a, : nxt.size] = nxt
+        rewards[k, s, a, : nxt.size] = reward[s, a, nxt]
+    return thresholds, following, rewards
+
+
+@njit(cache=True, nogil=True)
+def run_q_learning(
+    epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, start, start_cum,
+    fixed_start, observe, report_state, max_steps, gamma, episodes, q, state, out_return, out_v,
+    out_updates, out_abs, out_greedy, gap, out_choice_regret,
+):
+    """``pwdsim.sim.kernel.run_epochs`` for Q-learning (``epsilon``, ``alpha``, ``gamma_q``
+    its ``Params``), with the model's transitions as ``outcome_tables`` (``thresholds``,
+    ``following``, ``rewards``: (K, S, A, M)) and the generator as its PCG64 ``state`` (4,)
+    uint64 (``pwdsim.sim.pcg64.state_of``), advanced in place. Every other argument and every
+    output as ``run_epochs``'s; the same draws, in the same order (one ``rng.random()`` each).
+    """
+    n_sessions = thresholds.shape[0]
+    width = thresholds.shape[3]
+    gap_sessions = gap.shape[0]
+    gap_steps = gap.shape[1]
+    obs_steps = observe.shape[0]
+    n_states = start.shape[0]
+    n_obs, n_actions = q.shape
+    hi, lo, inc_hi, inc_lo = state[0], state[1], state[2], state[3]
+    # Per observation: the highest value, the first action with it, how many have it.
+    best = np.empty(n_obs)
+    first = np.empty(n_obs, dtype=np.int64)
+    ties = np.empty(n_obs, dtype=np.int64)
+    for o in range(n_obs):
+        b = q[o, 0]
+        f = 0
+        c = 1
+        for a2 in range(1, n_actions):
+            v = q[o, a2]
+            if v > b:
+                b = v
+                f = a2
+                c = 1
+            elif v == b:
+                c += 1
+        best[o] = b
+        first[o] = f
+        ties[o] = c
+    one_step = max_steps == 1 and fixed_start >= 0 and not terminal[fixed_start]
+    n_done = 0
+    for e in range(out_return.shape[0]):
+        seen = 0.0
+        for s0 in range(n_states):
+            if start[s0] > 0.0:
+                seen += start[s0] * best[observe[0, s0]]
+        out_v[e] = seen
+        total = 0.0
+        updates = 0.0
+        absolute = 0.0
+        forgone = 0.0
+        if one_step:  # the paper's model: one step from a certain start, then the end
+            s = fixed_start
+            o = observe[0, s]
+            for _ in range(episodes):
+                ks = min(n_done, n_sessions - 1)
+                hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
+                if u < epsilon:
+                    hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
+                    a = min(int(u * n_actions), n_actions - 1)
+                elif ties[o] == 1:
+                    a = first[o]
+                else:  # several greedy actions: the k-th of them, in index order
+                    hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
+                    count = ties[o]
+                    k = min(int(u * count), count - 1)
+                    b = best[o]
+                    a = first[o]
+                    while True:
+                        if q[o, a] == b:
+                            if k == 0:
+                                break
+                            k -= 1
+                        a += 1
+                hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
+                j = 0
+                for i in range(width):
+                    j += thresholds[ks, s, a, i] <= u
+                target = rewards[ks, s, a, j]
+                old = q[o, a]
+                change = alpha * (target - old)
+                new = old + change
+                q[o, a] = new
+                b = best[o]
+                if new > b:
+                    best[o] = new
+                    first[o] = a
+                    ties[o] = 1
+                elif new == b:
+                    if old != b:
+                        ties[o] += 1
+                        if a < first[o]:
+                            first[o] = a
+                elif old == b:  # a greedy action lost value
+                    if ties[o] == 1:  # the only one: scan the row
+                        b = q[o, 0]
+                        f = 0
+                        c = 1
+                        for a2 in range(1, n_actions):
+                            v = q[o, a2]
+                            if v > b:
+                                b = v
+                                f = a2
+                                c = 1
+                            elif v == b:
+                                c += 1
+                        best[o] = b
+                        first[o] = f
+                        ties[o] = c
+                    else:
+                        ties[o] -= 1
+                        if first[o] == a:
+                            f = a + 1
+                            while q[o, f] != b:
+                                f += 1
+                            first[o] = f
+                updates += change
+                absolute += abs(change)
+                total += target
+                forgone += gap[min(n_done, gap_sessions - 1), 0, s, a]
+                n_done += 1
+        else:
+            for _ in range(episodes):
+                ks = min(n_done, n_sessions - 1)
+                kg = min(n_done, gap_sessions - 1)
+                s = fixed_start
+                if s < 0:
+                    hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
+                    s = 0
+                    while u >= start_cum[s]:
+                        s += 1
+                ret = 0.0
+                discount = 1.0
+                steps = 0
+                while not terminal[s] and steps < max_steps:
+                    o = observe[min(steps, obs_steps - 1), s]
+                    hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
+                    if u < epsilon:
+                        hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
+                        a = min(int(u * n_actions), n_actions - 1)
+                    elif ties[o] == 1:
+                        a = first[o]
+                    else:  # several greedy actions: the k-th of them, in index order
+                        hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
+                        count = ties[o]
+                        k = min(int(u * count), count - 1)
+                        b = best[o]
+                        a = first[o]
+                        while True:
+                            if q[o, a] == b:
+                                if k == 0:
+                                    break
+                                k -= 1
+                            a += 1
+                    hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
+                    j = 0
+                    for i in range(width):
+                        j += thresholds[ks, s, a, i] <= u
+                    s2 = following[ks, s, a, j]
+                    r = rewards[ks, s, a, j]
+                    target = r
+                    if not (terminal[s2] or steps + 1 >= max_steps):
+                        target += gamma_q * best[observe[min(steps + 1, obs_steps - 1), s2]]
+                    old = q[o, a]
+                    change = alpha * (target - old)
+                    new = old + change
+                    q[o, a] = new
+                    b = best[o]
+                    if new > b:
+                        best[o] = new
+                        first[o] = a
+                        ties[o] = 1
+                    elif new == b:
+                        if old != b:
+                            ties[o] += 1
+                            if a < first[o]:
+                                first[o] = a
+                    elif old == b:  # a greedy action lost value
+                        if ties[o] == 1:  # the only one: scan the row
+                            b = q[o, 0]
+                            f = 0
+                            c = 1
+                            for a2 in range(1, n_actions):
+                                v = q[o, a2]
+                                if v > b:
+                                    b = v
+                                    f = a2
+                                    c = 1
+                                elif v == b:
+                                    c += 1
+                            best[o] = b
+                            first[o] = f
+                            ties[o] = c
+                        else:
+                            ties[o] -= 1
+                            if first[o] == a:
+                                f = a + 1
+                                while q[o, f] != b:
+                                    f += 1
+                                first[o] = f
+                    updates += change
+                    absolute += abs(change)
+                    ret += discount * r
+                    forgone += discount * gap[kg, min(steps, gap_steps - 1), s, a]
+                    discount *= gamma
+                    s = s2
+                    steps += 1
+                total += ret
+                n_done += 1
+        out_return[e] = total / episodes
+        out_updates[e] = updates
+        out_abs[e] = absolute
+        out_choice_regret[e] = forgone / episodes
+        out_greedy[e] = first[observe[0, report_state]]
+    state[0] = hi
+    state[1] = lo
