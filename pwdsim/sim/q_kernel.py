@@ -13,10 +13,16 @@ what differs is only how the work is laid out:
   the general kernel leaves it. (Drawing blocks of uniforms into a reused buffer with
   ``rng.random()`` was measured first: it still paid one call per double.)
 - **the greedy action kept up to date**: for each observation the highest value, the first
-  action reaching it and how many do (``best``, ``first``, ``ties``), changed after each
-  update in O(1) unless the only greedy action lost value (then the row is scanned). The
-  greedy choice, the bootstrap ``max q[o']``, V(start) and the reported greedy action read
-  them instead of scanning every action.
+  action reaching it and the highest value of the others (``best``, ``first``, ``second``),
+  changed after each update in O(1); the row is scanned again (``_rescan``) only when the
+  greedy action falls to the runner-up, a tie forms, or the runner-up itself loses value.
+  The greedy choice, the bootstrap ``max q[o']``, V(start) and the reported greedy action
+  read them instead of scanning every action; a tie (``second == best``) is resolved by
+  ``_tied`` as the general kernel resolves it. Beside saving the scan, the branches become
+  predictable: the greedy action's value going up or down (a coin flip each step, which
+  the scan's bookkeeping had to branch on) rarely changes which action leads. Measured:
+  this took the one-step kernel from about 1.5 to about 3.5 times the general kernel's
+  rate.
 - **per-action outcome tables**: for each (episode slice, state, action) only the outcomes
   of positive probability, with their cumulative probabilities, next states and rewards
   (``outcome_tables``); the outcome is the number of thresholds at or below the draw, counted
@@ -26,9 +32,10 @@ what differs is only how the work is laid out:
   model), the loop has no inner loop, no discount and no next observation.
 
 The loop's pieces are written out in it, not called as inlined helpers: numba's
-``inline="always"`` of a helper taking the row arrays made the loop three to four times
-slower (measured: 6 against 23 M episodes per second for the same code), so what is shared
-between the two paths is repeated, and a test holds both to the general kernel.
+``inline="always"`` of helpers taking the row arrays made the loop three to four times
+slower (measured: 6 against 23 M episodes per second for the same code), and plain calls
+cost as much; only what runs rarely (``_rescan``, ``_tied``) is a function. What the two
+paths share is therefore repeated, and a test holds both to the general kernel.
 
 Its functions are declared through ``pwdsim.sim.jit.njit``, ``nogil``: replicas run in
 threads (``pwdsim.sim.threads``).
@@ -71,6 +78,47 @@ def outcome_tables(cum: np.ndarray, reward: np.ndarray):
     return thresholds, following, rewards
 
 
+@njit(cache=True)
+def _rescan(q, o, best, first, second):
+    """Set ``best[o]``, ``first[o]`` and ``second[o]`` from row ``o`` of ``q`` (O, A): its
+    highest value, the first action with it, and the highest value of the other actions
+    (``-inf`` if there are none; equal to ``best[o]`` when several actions tie for it). Not
+    inlined: it runs only when the greedy action loses its lead, or a tie or the runner-up
+    changes."""
+    n_actions = q.shape[1]
+    b = q[o, 0]
+    f = 0
+    for a in range(1, n_actions):
+        if q[o, a] > b:
+            b = q[o, a]
+            f = a
+    runner_up = -np.inf
+    for a in range(n_actions):
+        if a != f and q[o, a] > runner_up:
+            runner_up = q[o, a]
+    best[o] = b
+    first[o] = f
+    second[o] = runner_up
+
+
+@njit(cache=True)
+def _tied(q, o, b, u):
+    """The greedy action one uniform ``u`` picks when several actions of row ``o`` of ``q``
+    tie for its highest value ``b``: the ``min(floor(u k), k - 1)``-th of the ``k`` tied
+    ones, in index order, as ``pwdsim.sim.learners.tabular.greedy_uniform_ties`` picks it."""
+    n_actions = q.shape[1]
+    count = 0
+    for a in range(n_actions):
+        count += q[o, a] == b
+    k = min(int(u * count), count - 1)
+    for a in range(n_actions):
+        if q[o, a] == b:
+            if k == 0:
+                return a
+            k -= 1
+    return -1  # unreachable: b is in the row
+
+
 @njit(cache=True, nogil=True)
 def run_q_learning(
     epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, start, start_cum,
@@ -80,7 +128,7 @@ def run_q_learning(
     """``pwdsim.sim.kernel.run_epochs`` for Q-learning (``epsilon``, ``alpha``, ``gamma_q``
     its ``Params``), with the model's transitions as ``outcome_tables`` (``thresholds``,
     ``following``, ``rewards``: (K, S, A, M)) and the generator as its PCG64 ``state`` (4,)
-    uint64 (``pwdsim.sim.pcg64.state_of``), advanced in place. Every other argument and every
+    uint64 (``pwdsim.sim.seeding.pcg64_state``), advanced in place. Every other argument and every
     output as ``run_epochs``'s; the same draws, in the same order (one ``rng.random()`` each).
     """
     n_sessions = thresholds.shape[0]
@@ -91,25 +139,12 @@ def run_q_learning(
     n_states = start.shape[0]
     n_obs, n_actions = q.shape
     hi, lo, inc_hi, inc_lo = state[0], state[1], state[2], state[3]
-    # Per observation: the highest value, the first action with it, how many have it.
+    # Per observation: the highest value, the first action with it, the runner-up's value.
     best = np.empty(n_obs)
     first = np.empty(n_obs, dtype=np.int64)
-    ties = np.empty(n_obs, dtype=np.int64)
+    second = np.empty(n_obs)
     for o in range(n_obs):
-        b = q[o, 0]
-        f = 0
-        c = 1
-        for a2 in range(1, n_actions):
-            v = q[o, a2]
-            if v > b:
-                b = v
-                f = a2
-                c = 1
-            elif v == b:
-                c += 1
-        best[o] = b
-        first[o] = f
-        ties[o] = c
+        _rescan(q, o, best, first, second)
     one_step = max_steps == 1 and fixed_start >= 0 and not terminal[fixed_start]
     n_done = 0
     for e in range(out_return.shape[0]):
@@ -131,20 +166,11 @@ def run_q_learning(
                 if u < epsilon:
                     hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
                     a = min(int(u * n_actions), n_actions - 1)
-                elif ties[o] == 1:
+                elif second[o] < best[o]:
                     a = first[o]
                 else:  # several greedy actions: the k-th of them, in index order
                     hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
-                    count = ties[o]
-                    k = min(int(u * count), count - 1)
-                    b = best[o]
-                    a = first[o]
-                    while True:
-                        if q[o, a] == b:
-                            if k == 0:
-                                break
-                            k -= 1
-                        a += 1
+                    a = _tied(q, o, best[o], u)
                 hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
                 j = 0
                 for i in range(width):
@@ -154,39 +180,19 @@ def run_q_learning(
                 change = alpha * (target - old)
                 new = old + change
                 q[o, a] = new
-                b = best[o]
-                if new > b:
+                if a == first[o]:
+                    if new > second[o]:
+                        best[o] = new
+                    else:
+                        _rescan(q, o, best, first, second)
+                elif new > best[o]:
+                    second[o] = best[o]
                     best[o] = new
                     first[o] = a
-                    ties[o] = 1
-                elif new == b:
-                    if old != b:
-                        ties[o] += 1
-                        if a < first[o]:
-                            first[o] = a
-                elif old == b:  # a greedy action lost value
-                    if ties[o] == 1:  # the only one: scan the row
-                        b = q[o, 0]
-                        f = 0
-                        c = 1
-                        for a2 in range(1, n_actions):
-                            v = q[o, a2]
-                            if v > b:
-                                b = v
-                                f = a2
-                                c = 1
-                            elif v == b:
-                                c += 1
-                        best[o] = b
-                        first[o] = f
-                        ties[o] = c
-                    else:
-                        ties[o] -= 1
-                        if first[o] == a:
-                            f = a + 1
-                            while q[o, f] != b:
-                                f += 1
-                            first[o] = f
+                elif new > second[o] and new != best[o]:
+                    second[o] = new
+                elif new == best[o] or (old == second[o] and new < old):
+                    _rescan(q, o, best, first, second)
                 updates += change
                 absolute += abs(change)
                 total += target
@@ -211,20 +217,11 @@ def run_q_learning(
                     if u < epsilon:
                         hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
                         a = min(int(u * n_actions), n_actions - 1)
-                    elif ties[o] == 1:
+                    elif second[o] < best[o]:
                         a = first[o]
                     else:  # several greedy actions: the k-th of them, in index order
                         hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
-                        count = ties[o]
-                        k = min(int(u * count), count - 1)
-                        b = best[o]
-                        a = first[o]
-                        while True:
-                            if q[o, a] == b:
-                                if k == 0:
-                                    break
-                                k -= 1
-                            a += 1
+                        a = _tied(q, o, best[o], u)
                     hi, lo, u = advance(hi, lo, inc_hi, inc_lo)
                     j = 0
                     for i in range(width):
@@ -238,39 +235,19 @@ def run_q_learning(
                     change = alpha * (target - old)
                     new = old + change
                     q[o, a] = new
-                    b = best[o]
-                    if new > b:
+                    if a == first[o]:
+                        if new > second[o]:
+                            best[o] = new
+                        else:
+                            _rescan(q, o, best, first, second)
+                    elif new > best[o]:
+                        second[o] = best[o]
                         best[o] = new
                         first[o] = a
-                        ties[o] = 1
-                    elif new == b:
-                        if old != b:
-                            ties[o] += 1
-                            if a < first[o]:
-                                first[o] = a
-                    elif old == b:  # a greedy action lost value
-                        if ties[o] == 1:  # the only one: scan the row
-                            b = q[o, 0]
-                            f = 0
-                            c = 1
-                            for a2 in range(1, n_actions):
-                                v = q[o, a2]
-                                if v > b:
-                                    b = v
-                                    f = a2
-                                    c = 1
-                                elif v == b:
-                                    c += 1
-                            best[o] = b
-                            first[o] = f
-                            ties[o] = c
-                        else:
-                            ties[o] -= 1
-                            if first[o] == a:
-                                f = a + 1
-                                while q[o, f] != b:
-                                    f += 1
-                                first[o] = f
+                    elif new > second[o] and new != best[o]:
+                        second[o] = new
+                    elif new == best[o] or (old == second[o] and new < old):
+                        _rescan(q, o, best, first, second)
                     updates += change
                     absolute += abs(change)
                     ret += discount * r
