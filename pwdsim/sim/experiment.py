@@ -1,8 +1,8 @@
 """Training an ensemble of replicas of a learner on a profile, and what the run reports.
 
 ``train`` compiles one model per engagement level, runs ``settings.seeds`` replicas of the
-learner on it in chunks of replica indices (in this process, or in a pool of worker processes
-for large ensembles), and aggregates per-epoch statistics as chunks arrive, so that memory
+learner on it in chunks of replica indices (in threads on every core by default, in this
+thread, or in a pool of worker processes when asked), and aggregates per-epoch statistics as chunks arrive, so that memory
 stays bounded; per-replica curves are kept only when asked for.
 
 Replica ``k`` always gets the generator ``pwdsim.sim.seeding.replica_generator(seed, k)``, at
@@ -34,6 +34,7 @@ from pwdsim.sim.metrics import (
     wilson_interval,
 )
 from pwdsim.sim.pool import Pool
+from pwdsim.sim.threads import ThreadPool
 from pwdsim.sim.replicas import KERNEL_METRICS, ChunkResult, Job, make_job, run_chunk
 from pwdsim.sim.session import SESSION_LEVEL
 from pwdsim.sim.solve import Solution, solution_of
@@ -45,11 +46,6 @@ METRICS: tuple[str, ...] = (*KERNEL_METRICS, "regret", "cumulative_regret", "cor
 
 #: Replicas per chunk: the unit of work sent to a worker and of progress reports.
 CHUNK_SIZE = 128
-
-#: With ``workers=None``, a pool is used only for at least this many episodes in all (about
-#: ten seconds on one core): spawning a worker and loading numba's cached kernel costs one to
-#: two seconds (docs/performance.md), which a smaller run would not win back.
-POOL_MIN_EPISODES = 100_000_000
 
 #: Chunks in flight per worker: enough to keep each busy, few enough to bound memory.
 CHUNKS_IN_FLIGHT_PER_WORKER = 2
@@ -134,7 +130,8 @@ def train(
     """Train ``settings.seeds`` replicas of ``settings.agent`` on ``profile`` at
     ``engagement`` (every level the profile has when ``None``).
 
-    ``workers``: processes to use (``None``: all cores for a large run, else 1);
+    ``workers``: processes to use (``None``: a thread per core, which needs no start-up,
+    ``pwdsim.sim.threads``; 1: this thread only);
     ``keep_curves``: keep every replica's per-epoch curves; ``progress(done, total)`` is called
     in this process after each chunk, counting replica-epochs. Raises ``SettingsError`` for a
     level the profile lacks or a bad ``workers`` or ``chunk_size``.
@@ -142,10 +139,7 @@ def train(
     levels = _levels(profile, engagement)
     n = int(settings.seeds)
     chunk_size = _positive(chunk_size, "chunk_size")
-    episodes = len(levels) * n * settings.epochs * settings.episodes_per_epoch
-    n_workers = _workers(workers, episodes)
     n_chunks = -(-n // chunk_size)
-    n_workers = max(1, min(n_workers, n_chunks * len(levels)))
     total = len(levels) * n * settings.epochs
     done = 0
 
@@ -156,7 +150,7 @@ def train(
             progress(done, total)
 
     results = []
-    pool = Pool(n_workers) if n_workers > 1 else None
+    pool = _executor(workers, n, n_chunks * len(levels))
     try:
         for level in levels:
             if level == SESSION_LEVEL:
@@ -215,14 +209,19 @@ def _positive(value, name: str) -> int:
     return int(value)
 
 
-def _workers(workers: int | None, episodes: int) -> int:
-    """The number of processes: as given, or all cores for a large run."""
+def _executor(workers: int | None, n: int, n_chunks: int) -> Pool | ThreadPool | None:
+    """Where chunks run: with ``workers=None``, threads on every core (none for a single
+    replica, nor on one core); with ``workers=N``, N processes (one: this thread). None:
+    in this thread."""
     if workers is None:
-        return (os.cpu_count() or 1) if episodes >= POOL_MIN_EPISODES else 1
-    return _positive(workers, "workers")
+        cores = os.cpu_count() or 1
+        return ThreadPool(min(cores, n)) if cores > 1 and n > 1 else None
+    n_workers = min(_positive(workers, "workers"), n_chunks)
+    return Pool(n_workers) if n_workers > 1 else None
 
 
-def _run_chunks(job: Job, n: int, chunk_size: int, pool: Pool | None) -> Iterator[ChunkResult]:
+def _run_chunks(job: Job, n: int, chunk_size: int,
+                pool: Pool | ThreadPool | None) -> Iterator[ChunkResult]:
     """The chunks of replicas ``0..n-1``, in index order, each computed in this process or in
     the pool with at most ``CHUNKS_IN_FLIGHT_PER_WORKER`` per worker pending at a time."""
     bounds = [(start, min(start + chunk_size, n)) for start in range(0, n, chunk_size)]

@@ -39,7 +39,7 @@ def sample_row(cum_row, u):
     return j
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def run_epochs(
     params, cum, reward, terminal, start, start_cum, fixed_start, observe, report_state,
     max_steps, gamma, episodes, q, stats, rng, out_return, out_v, out_updates, out_abs,

@@ -68,3 +68,90 @@ def fill(state, out):
         hi, lo, out[i] = advance(hi, lo, state[2], state[3])
     state[0] = hi
     state[1] = lo
+
+
+# numpy's SeedSequence constants (numpy/random/bit_generator.pyx), for ``replica_states``.
+_INIT_A = 0x43B0D7E5
+_MULT_A = 0x931E8875
+_INIT_B = 0x8B51F9DD
+_MULT_B = 0x58F38DED
+_MIX_MULT_L = 0xCA01F9DD
+_MIX_MULT_R = 0x4973F715
+_MASK32 = 0xFFFFFFFF
+
+
+@njit(cache=True, inline="always")
+def _hashmix(value, h):
+    """SeedSequence's ``hashmix``: returns ``(mixed value, next hash constant)`` (32 bits
+    each, held in uint64)."""
+    mask = np.uint64(_MASK32)
+    value = (value ^ h) & mask
+    h = (h * np.uint64(_MULT_A)) & mask
+    value = (value * h) & mask
+    return value ^ (value >> np.uint64(16)), h
+
+
+@njit(cache=True, inline="always")
+def _mix(x, y):
+    """SeedSequence's ``mix`` of two 32-bit words."""
+    mask = np.uint64(_MASK32)
+    r = (np.uint64(_MIX_MULT_L) * x - np.uint64(_MIX_MULT_R) * y) & mask
+    return r ^ (r >> np.uint64(16))
+
+
+@njit(cache=True, nogil=True)
+def replica_states(run_words, start, out):
+    """The PCG64 states of replicas ``start..start+n-1`` into ``out`` (n, 4) uint64, as
+    ``(state_hi, state_lo, inc_hi, inc_lo)``: what
+    ``numpy.random.PCG64(SeedSequence(entropy=seed, spawn_key=(k,)))`` holds, without making
+    either (``pwdsim.sim.seeding.replica_generator`` takes about 20 us a replica in Python,
+    this a fraction of a microsecond). ``run_words`` (W,) uint64: the root seed's 32-bit
+    words, least significant first, padded with zeros to at least 4
+    (``pwdsim.sim.seeding.entropy_words``). SeedSequence's pool mixing and ``generate_state(4,
+    uint64)``, then numpy's PCG64 seeding; a test checks both against numpy."""
+    mask = np.uint64(_MASK32)
+    n_run = run_words.shape[0]
+    entropy = np.empty(n_run + 2, dtype=np.uint64)
+    entropy[:n_run] = run_words
+    pool = np.empty(4, dtype=np.uint64)
+    words = np.empty(8, dtype=np.uint64)
+    for i in range(out.shape[0]):
+        k = np.uint64(start + i)
+        n = n_run + 1
+        entropy[n_run] = k & mask
+        if k >> np.uint64(32):
+            entropy[n_run + 1] = k >> np.uint64(32)
+            n += 1
+        h = np.uint64(_INIT_A)
+        for j in range(4):
+            pool[j], h = _hashmix(entropy[j], h)
+        for src in range(4):
+            for dst in range(4):
+                if src != dst:
+                    v, h = _hashmix(pool[src], h)
+                    pool[dst] = _mix(pool[dst], v)
+        for src in range(4, n):
+            for dst in range(4):
+                v, h = _hashmix(entropy[src], h)
+                pool[dst] = _mix(pool[dst], v)
+        hb = np.uint64(_INIT_B)
+        for j in range(8):
+            v = pool[j % 4] ^ hb
+            hb = (hb * np.uint64(_MULT_B)) & mask
+            v = (v * hb) & mask
+            words[j] = v ^ (v >> np.uint64(16))
+        # generate_state(4, uint64): little-endian pairs; PCG64 seed = (w0, w1), inc = (w2, w3)
+        init_hi = words[0] | (words[1] << np.uint64(32))
+        init_lo = words[2] | (words[3] << np.uint64(32))
+        seq_hi = words[4] | (words[5] << np.uint64(32))
+        seq_lo = words[6] | (words[7] << np.uint64(32))
+        inc_hi = (seq_hi << np.uint64(1)) | (seq_lo >> np.uint64(63))
+        inc_lo = (seq_lo << np.uint64(1)) | np.uint64(1)
+        # pcg_setseq_128_srandom_r: state 0, one step (state = inc), add the seed, one step
+        lo = inc_lo + init_lo
+        hi = inc_hi + init_hi + np.uint64(1 if lo < inc_lo else 0)
+        hi, lo = _step(hi, lo, inc_hi, inc_lo)
+        out[i, 0] = hi
+        out[i, 1] = lo
+        out[i, 2] = inc_hi
+        out[i, 3] = inc_lo

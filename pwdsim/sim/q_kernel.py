@@ -46,7 +46,7 @@ from __future__ import annotations
 import numpy as np
 
 from pwdsim.sim.jit import njit
-from pwdsim.sim.pcg64 import advance
+from pwdsim.sim.pcg64 import advance, replica_states
 
 #: Threshold of a padding entry of the outcome tables: above every draw in [0, 1).
 PAD = 2.0
@@ -264,3 +264,29 @@ def run_q_learning(
         out_greedy[e] = first[observe[0, report_state]]
     state[0] = hi
     state[1] = lo
+
+
+@njit(cache=True, nogil=True)
+def run_q_learning_replicas(
+    epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, start, start_cum,
+    fixed_start, observe, report_state, max_steps, gamma, episodes, q0, run_words, first,
+    out_return, out_v, out_updates, out_abs, out_greedy, gap, out_choice_regret, out_final_v,
+):
+    """``run_q_learning`` for replicas ``first..first+n-1`` in one call: replica ``first + i``
+    from ``q0`` (O, A) on its own PCG64 (``replica_states`` of the root seed's ``run_words``),
+    its outputs in row i of ``out_*`` (n, E), and ``out_final_v[i]`` the highest value of
+    ``q[observe[0, report_state]]`` at its end. Python is not entered between replicas, so
+    threads running other parts keep running."""
+    states = np.empty((out_return.shape[0], 4), dtype=np.uint64)
+    replica_states(run_words, first, states)
+    q = np.empty_like(q0)
+    o = observe[0, report_state]
+    for i in range(states.shape[0]):
+        q[:, :] = q0
+        run_q_learning(
+            epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, start,
+            start_cum, fixed_start, observe, report_state, max_steps, gamma, episodes, q,
+            states[i], out_return[i], out_v[i], out_updates[i], out_abs[i], out_greedy[i], gap,
+            out_choice_regret[i],
+        )
+        out_final_v[i] = q[o].max()

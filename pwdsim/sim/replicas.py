@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from dataclasses import replace as dataclass_replace
 from functools import cached_property
 
 import numpy as np
@@ -18,7 +19,12 @@ from pwdsim.errors import SettingsError
 from pwdsim.sim.learners import load as load_learner
 from pwdsim.sim.mdp import DialogueModel, cumulative
 from pwdsim.sim.metrics import convergence_epoch, optimal_from_epoch
-from pwdsim.sim.seeding import pcg64_state, replica_generator, set_pcg64_state
+from pwdsim.sim.seeding import (
+    pcg64_state,
+    replica_generator,
+    entropy_words,
+    set_pcg64_state,
+)
 from pwdsim.sim.solve import OPTIMAL_TOLERANCE, value_iteration
 
 #: The per-epoch metrics the kernel records, in the order of its outputs.
@@ -264,18 +270,39 @@ class Cancelled(Exception):
     """A chunk stopped before its end: the run it belongs to was interrupted."""
 
 
-def run_chunk(
+@dataclass(frozen=True, eq=False)
+class Replicas:
+    """The raw records of replicas ``start..start+n-1``, before their summaries: ``curves``
+    (n, E) per metric, ``greedy`` (n, E) int64, ``final_v`` (n,)."""
+
+    start: int
+    curves: dict[str, np.ndarray]
+    greedy: np.ndarray
+    final_v: np.ndarray
+
+
+def run_replicas(
     job: Job, start: int, stop: int, cancelled: Callable[[], bool] | None = None
-) -> ChunkResult:
+) -> Replicas:
     """Run replicas ``start..stop-1`` of ``job``, each on its own generator.
 
     ``cancelled()``, when given, is asked before each replica, and raises ``Cancelled`` when
-    true: how a worker process stops soon after Ctrl-C (``pwdsim.sim.pool``).
+    true: how a worker process or thread stops soon after Ctrl-C (``pwdsim.sim.pool``,
+    ``pwdsim.sim.threads``).
     """
     n = stop - start
     curves = {m: np.empty((n, job.epochs)) for m in KERNEL_METRICS}
     greedy = np.empty((n, job.epochs), dtype=np.int64)
     final_v = np.empty(n)
+    if job.learner == "q-learning":
+        for a in range(0, n, BATCH):
+            if cancelled is not None and cancelled():
+                raise Cancelled(f"replicas {start + a}..{stop - 1} not run: the run was "
+                                "interrupted")
+            b = min(a + BATCH, n)
+            _q_learning_batch(job, start + a, [curves[m][a:b] for m in KERNEL_METRICS],
+                              greedy[a:b], final_v[a:b])
+        return Replicas(start, curves, greedy, final_v)
     for i in range(n):
         if cancelled is not None and cancelled():
             raise Cancelled(f"replicas {start + i}..{stop - 1} not run: the run was interrupted")
@@ -284,6 +311,57 @@ def run_chunk(
             curves[m][i] = run.curves[m]
         greedy[i] = run.greedy
         final_v[i] = run.q[job.observe[0, job.report_state]].max()
+    return Replicas(start, curves, greedy, final_v)
+
+
+#: Q-learning's replicas per call of its kernel in ``run_replicas``: few enough that a Ctrl-C
+#: is answered within about 20 ms, many enough that Python's share is small.
+BATCH = 16
+
+
+def _q_learning_batch(job: Job, start: int, out: list[np.ndarray], greedy: np.ndarray,
+                      final_v: np.ndarray) -> None:
+    """Replicas ``start..start+n-1`` of a Q-learning ``job`` in one call of
+    ``run_q_learning_replicas``, into ``out`` (the (n, E) rows of ``KERNEL_METRICS``),
+    ``greedy`` (n, E) and ``final_v`` (n,). The same numbers as ``run_replica``'s: the
+    kernel seeds each replica's PCG64 itself (``pwdsim.sim.pcg64.replica_states``), as
+    ``replica_generator`` would, and Python is not entered between replicas."""
+    from pwdsim.sim.q_kernel import run_q_learning_replicas
+
+    args = (
+        job.params.epsilon, job.params.alpha, job.params.gamma, *job.outcome_tables,
+        job.terminal, job.start, job.start_cum, job.fixed_start, job.observe, job.report_state,
+        job.max_steps, job.gamma, job.episodes, job.q0, entropy_words(job.seed), start, out[0],
+        out[1], out[2], out[3],
+        greedy, job.gap, out[4], final_v,
+    )
+    _compiled_for(run_q_learning_replicas, args)(*args)
+
+
+def chunk_of(job: Job, parts: list[Replicas]) -> ChunkResult:
+    """The ``ChunkResult`` of consecutive ``parts`` (in index order, the first's ``start``
+    the chunk's): the same, value for value, whichever way the chunk was split."""
+    if len(parts) == 1:
+        curves, greedy, final_v = parts[0].curves, parts[0].greedy, parts[0].final_v
+    else:
+        curves = {m: np.concatenate([p.curves[m] for p in parts]) for m in KERNEL_METRICS}
+        greedy = np.concatenate([p.greedy for p in parts])
+        final_v = np.concatenate([p.final_v for p in parts])
     correct = job.optimal[greedy]
-    return ChunkResult(start, curves, greedy[:, -1].copy(), final_v, convergence_epoch(greedy),
-                       correct, optimal_from_epoch(correct))
+    return ChunkResult(parts[0].start, curves, greedy[:, -1].copy(), final_v,
+                       convergence_epoch(greedy), correct, optimal_from_epoch(correct))
+
+
+def run_chunk(
+    job: Job, start: int, stop: int, cancelled: Callable[[], bool] | None = None
+) -> ChunkResult:
+    """Run replicas ``start..stop-1`` of ``job``, each on its own generator, and summarise
+    them (``cancelled`` as for ``run_replicas``)."""
+    return chunk_of(job, [run_replicas(job, start, stop, cancelled)])
+
+
+def prepare(job: Job) -> None:
+    """Compile (or load from numba's cache) the kernel ``job`` runs in, in this thread, so
+    that threads running its replicas find it ready (and a Ctrl-C while compiling stops
+    this thread, not a worker)."""
+    run_replicas(dataclass_replace(job, epochs=1, episodes=1), 0, 1)

@@ -30,6 +30,17 @@ def replica_generator(seed: int, k: int) -> np.random.Generator:
 
 _LOW = (1 << 64) - 1
 
+def entropy_words(seed: int) -> np.ndarray:
+    """The root seed's 32-bit words, least significant first, padded with zeros to at least
+    4 (SeedSequence's pool size), as uint64: what ``pwdsim.sim.pcg64.replica_states`` reads
+    (SeedSequence pads the run entropy so when there is a spawn key)."""
+    seed = check_seed(seed)
+    words = []
+    while seed:
+        words.append(seed & 0xFFFFFFFF)
+        seed >>= 32
+    return np.array(words + [0] * max(4 - len(words), 0), dtype=np.uint64)
+
 
 def pcg64_state(rng: np.random.Generator) -> np.ndarray | None:
     """``(state_hi, state_lo, inc_hi, inc_lo)`` (4,) uint64 of ``rng``'s PCG64, for
