@@ -108,3 +108,35 @@ def test_ctrl_c_leaves_an_existing_results_folder_as_it_was(tmp_path, run):
                                    MOMENTS["importing numba"])
     assert (status, stderr) == (130, "interrupted\n")
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+
+
+def _threads(pid: int) -> int:
+    try:
+        return len(list(Path(f"/proc/{pid}/task").iterdir()))
+    except OSError:
+        return 0
+
+
+def test_ctrl_c_while_threads_train_is_one_line_and_exit_130(tmp_path):
+    """The default runs replicas in threads (``pwdsim.sim.threads``): Ctrl-C once they train
+    (numba loaded, two more threads than the main one) is the same one line and status 130,
+    and the command ends (its threads stop before their next batch) with nothing written."""
+    out = tmp_path / "results"
+    process = subprocess.Popen([sys.executable, "-m", "pwdsim", "train", "moderate", "--seeds",
+                                "20000", "--quiet", "--out", str(out)], cwd=tmp_path,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    try:
+        deadline = time.monotonic() + LIMIT
+        while not (_has_loaded(process.pid, "llvmlite") and _threads(process.pid) >= 3):
+            assert process.poll() is None, f"ended before training: {process.stderr.read()}"
+            assert time.monotonic() < deadline, "it never started its threads"
+            time.sleep(0.002)  # polling /proc, not timing the test
+        os.killpg(process.pid, signal.SIGINT)
+        _, stderr = process.communicate(timeout=LIMIT)
+    except BaseException:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.communicate()
+        raise
+    assert (process.returncode, stderr) == (130, "interrupted\n")
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == []

@@ -72,6 +72,49 @@ def test_one_and_two_workers_agree_exactly_with_more_chunks_than_in_flight():
             assert np.array_equal(getattr(one.curves[m], part), getattr(two.curves[m], part))
 
 
+@pytest.mark.parametrize("agent", ["q-learning", "ucb1"])
+@pytest.mark.parametrize("n, chunk", [(30, 3), (7, 128), (2, 1)])
+def test_threads_agree_exactly_with_one_thread(monkeypatch, agent, n, chunk):
+    """The default, a thread per core, gives one thread's numbers exactly: with more chunks
+    than in flight, with one chunk split among the threads, and with chunks of a replica
+    (a part empty); for Q-learning's batched kernel and for the general kernel. Three threads
+    even on a machine with fewer cores, so that the split is uneven."""
+    monkeypatch.setattr("pwdsim.sim.experiment.os.cpu_count", lambda: 3)
+    settings = dict(agent=agent, chunk_size=chunk)
+    one = _train_agent(n, workers=1, **settings).levels[0]
+    threads = _train_agent(n, **settings).levels[0]
+    _same(one, threads, n)
+    for m in METRICS:
+        for part in ("mean", "low", "high"):
+            assert np.array_equal(getattr(one.curves[m], part), getattr(threads.curves[m], part))
+
+
+def _train_agent(seeds, agent, **kwargs):
+    settings = Settings(seeds=seeds, agent=agent, **SMALL)
+    return train(pwdsim.load_profile("moderate"), settings, "high", keep_curves=True, **kwargs)
+
+
+def test_a_thread_pool_stops_before_the_next_batch_once_closed():
+    """``close`` makes a running part stop before its next batch of replicas (``Cancelled``)
+    and cancels the parts not started, so the chunk has no result, and no thread is left
+    running."""
+    import threading
+    from concurrent.futures import CancelledError
+
+    from pwdsim.sim.mdp import compile_model
+    from pwdsim.sim.replicas import Cancelled, make_job
+    from pwdsim.sim.threads import ThreadPool
+
+    settings = Settings(seeds=4000, epochs=2, episodes_per_epoch=200)  # 1.6 M episodes
+    job = make_job(compile_model(pwdsim.load_profile("moderate"), "high", settings), settings)
+    pool = ThreadPool(2)
+    chunk = pool.submit(job, 0, 4000)
+    pool.close()
+    with pytest.raises((Cancelled, CancelledError)):
+        chunk.result()
+    assert not any(t.name.startswith("pwdsim-replicas") for t in threading.enumerate())
+
+
 def test_progress_reaches_the_total():
     calls = []
     _train(9, chunk_size=4, progress=lambda done, total: calls.append((done, total)))
