@@ -304,8 +304,9 @@ ExperimentOption = Annotated[
 ]
 WorkersOption = Annotated[
     Optional[int],
-    typer.Option("--workers", metavar="N", help="Processes to run replicas in. Default: the "
-                 "machine's cores for large runs, one for small ones.", show_default=False),
+    typer.Option("--workers", metavar="N", help="Processes to run replicas in (1: this "
+                 "process only). Default: a thread per core, which needs no start-up.",
+                 show_default=False),
 ]
 QuietOption = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
 EpochsOption = Annotated[
