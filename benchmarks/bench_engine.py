@@ -292,7 +292,8 @@ def engine_table(args, paper):
           f"{limit / 1e6:,.0f} M | {limit / rows['tight']:.0f} | "
           f"{limit / rows['random-tie']:.0f} | {limit / rows['reference']:.0f} |")
     print()
-    print(f"engine, 1 core, against the engine before issue 18: {rows['one'] / rows['general']:.2f}x")
+    print("engine, 1 core, against the engine before issue 18: "
+          f"{rows['one'] / rows['general']:.2f}x")
     print(f"engine, {cores} threads against 1 core: {rows['threads'] / rows['one']:.2f}x; "
           f"the command's: {rows['command'] / rows['command-one']:.2f}x")
     print(f"engine's share of the generator's limit: 1 core {rows['one'] / limit:.1%}, "

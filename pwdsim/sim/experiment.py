@@ -2,8 +2,8 @@
 
 ``train`` compiles one model per engagement level, runs ``settings.seeds`` replicas of the
 learner on it in chunks of replica indices (in threads on every core by default, in this
-thread, or in a pool of worker processes when asked), and aggregates per-epoch statistics as chunks arrive, so that memory
-stays bounded; per-replica curves are kept only when asked for.
+thread, or in a pool of worker processes when asked), and aggregates per-epoch statistics as
+chunks arrive, so that memory stays bounded; per-replica curves are kept only when asked for.
 
 Replica ``k`` always gets the generator ``pwdsim.sim.seeding.replica_generator(seed, k)``, at
 every level (common random numbers across levels), so its results do not depend on how many

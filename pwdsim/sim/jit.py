@@ -34,7 +34,8 @@ def compiled_sources() -> list[Path]:
     constants it freezes in: the kernels, this module, the whole ``pwdsim.sim.learners``
     package, ``pwdsim.sim.mdp`` and ``pwdsim.vocab``, in a stable order."""
     sim = Path(__file__).resolve().parent
-    return [sim / "jit.py", sim / "kernel.py", sim / "q_kernel.py", sim / "pcg64.py", *sorted((sim / "learners").glob("*.py")),
+    return [sim / "jit.py", sim / "kernel.py", sim / "q_kernel.py", sim / "pcg64.py",
+            *sorted((sim / "learners").glob("*.py")),
             sim / "mdp.py", sim.parent / "vocab.py"]
 
 
