@@ -48,7 +48,7 @@ import numba
 import numpy as np
 
 import pwdsim
-from pwdsim.sim.experiment import session_model, train
+from pwdsim.sim.experiment import train
 from pwdsim.sim.mdp import QUESTION, compile_model
 from pwdsim.sim.replicas import make_job, run_replica
 from pwdsim.sim.seeding import replica_generator
@@ -247,7 +247,7 @@ def peak_memory(settings):
 
 def engine_table(args, paper):
     """Measure every row, then print them as one table with the ratios between them."""
-    best = lambda f, *a, **k: max(f(*a, **k) for _ in range(args.repeat))  # noqa: E731
+    best = lambda f, *a, **k: max(f(*a, **k) for _ in range(args.repeat))
     cores = os.cpu_count() or 1
     n = args.replicas
     many = paper.model_copy(update={"seeds": n})
@@ -282,7 +282,7 @@ def engine_table(args, paper):
     }
     print(f"\n{n * paper.epochs * paper.episodes_per_epoch / 1e6:.0f} M episodes per engine "
           f"run; each figure the best of {args.repeat}\n")
-    print(f"| run | per second | x tight loop | x random-tie loop | x reference |")
+    print("| run | per second | x tight loop | x random-tie loop | x reference |")
     print("| --- | ---: | ---: | ---: | ---: |")
     for key, rate in rows.items():
         print(f"| {labels[key]} | {rate / 1e6:,.2f} M | {rate / rows['tight']:.1f} | "

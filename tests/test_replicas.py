@@ -80,7 +80,7 @@ def test_threads_agree_exactly_with_one_thread(monkeypatch, agent, n, chunk):
     (a part empty); for Q-learning's batched kernel and for the general kernel. Three threads
     even on a machine with fewer cores, so that the split is uneven."""
     monkeypatch.setattr("pwdsim.sim.experiment.os.cpu_count", lambda: 3)
-    settings = dict(agent=agent, chunk_size=chunk)
+    settings = {"agent": agent, "chunk_size": chunk}
     one = _train_agent(n, workers=1, **settings).levels[0]
     threads = _train_agent(n, **settings).levels[0]
     _same(one, threads, n)

@@ -34,11 +34,11 @@ from pwdsim.sim.metrics import (
     wilson_interval,
 )
 from pwdsim.sim.pool import Pool
-from pwdsim.sim.threads import ThreadPool
 from pwdsim.sim.replicas import KERNEL_METRICS, ChunkResult, Job, make_job, run_chunk
 from pwdsim.sim.session import SESSION_LEVEL
 from pwdsim.sim.solve import Solution, solution_of
 from pwdsim.sim.stats import CONFIDENCE, Curve, Moments
+from pwdsim.sim.threads import ThreadPool
 
 #: The per-epoch metrics a run reports: the kernel's; the regret V*(start) - return; the
 #: cumulative regret of the choices; the share of replicas whose greedy action is optimal.

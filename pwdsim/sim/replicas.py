@@ -20,9 +20,9 @@ from pwdsim.sim.learners import load as load_learner
 from pwdsim.sim.mdp import DialogueModel, cumulative
 from pwdsim.sim.metrics import convergence_epoch, optimal_from_epoch
 from pwdsim.sim.seeding import (
+    entropy_words,
     pcg64_state,
     replica_generator,
-    entropy_words,
     set_pcg64_state,
 )
 from pwdsim.sim.solve import OPTIMAL_TOLERANCE, value_iteration
@@ -286,7 +286,8 @@ def run_replicas(
 ) -> Replicas:
     """Run replicas ``start..stop-1`` of ``job``, each on its own generator.
 
-    ``cancelled()``, when given, is asked before each replica, and raises ``Cancelled`` when
+    ``cancelled()``, when given, is asked before each replica (before each ``BATCH`` of
+    them for Q-learning, which runs them in one call each), and raises ``Cancelled`` when
     true: how a worker process or thread stops soon after Ctrl-C (``pwdsim.sim.pool``,
     ``pwdsim.sim.threads``).
     """
@@ -331,9 +332,8 @@ def _q_learning_batch(job: Job, start: int, out: list[np.ndarray], greedy: np.nd
     args = (
         job.params.epsilon, job.params.alpha, job.params.gamma, *job.outcome_tables,
         job.terminal, job.start, job.start_cum, job.fixed_start, job.observe, job.report_state,
-        job.max_steps, job.gamma, job.episodes, job.q0, entropy_words(job.seed), start, out[0],
-        out[1], out[2], out[3],
-        greedy, job.gap, out[4], final_v,
+        job.max_steps, job.gamma, job.episodes, job.q0, entropy_words(job.seed), start,
+        out[0], out[1], out[2], out[3], greedy, job.gap, out[4], final_v,
     )
     _compiled_for(run_q_learning_replicas, args)(*args)
 
