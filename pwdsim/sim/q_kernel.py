@@ -1,4 +1,4 @@
-"""Q-learning's own kernel: the general kernel's numbers, bit for bit, at about twice its pace.
+"""Q-learning's own kernel: the general kernel's numbers, bit for bit, about four times faster.
 
 ``pwdsim.sim.kernel.run_epochs`` runs any learner through the learner contract (``select``
 and ``update`` taking the generator). Q-learning, the paper's agent and the one most runs
