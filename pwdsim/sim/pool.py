@@ -55,6 +55,13 @@ class Pool:
         with deferred():
             return self._executor.submit(_run_chunk, job, start, stop)
 
+    def submit_call(self, function, *args) -> Future:
+        """Run ``function(*args)`` in a worker (a picklable, module-level function): for work
+        that is not a chunk of one job, such as a sweep's cells (``pwdsim.sweep``). It is not
+        stopped early by ``close``, which terminates it after ``STOP_GRACE``."""
+        with deferred():
+            return self._executor.submit(function, *args)
+
     def close(self) -> None:
         """Cancel the chunks not started, stop the running ones before their next replica,
         and return once every worker has exited (a Ctrl-C meanwhile is taken afterwards)."""

@@ -1,0 +1,229 @@
+"""Running cells: one cell's numbers (``compute_cell``), and the executors that run many.
+
+A task is a whole cell (``pwdsim train`` of one profile at one level, all its replicas, in
+one process), so that a task takes from a fraction of a second to minutes and the cost of
+sending it is negligible. A cell's numbers are ``pwdsim.sim.compare.summarise`` of that
+training run, the numbers ``pwdsim compare`` prints; they depend only on the cell (its
+replicas are seeded from its root seed), never on where or in what order it runs.
+
+Executors:
+
+- ``local``: ``pwdsim.sim.pool.Pool``, spawned processes on this machine (SIGINT ignored in
+  them; the command answers Ctrl-C). A worker that dies (killed, out of memory) breaks
+  Python's pool: every cell then in flight is sent again to a new pool, up to
+  ``MAX_ATTEMPTS`` times each; a cell in flight at that many deaths is recorded as failed.
+- ``dask``: Dask distributed (the ``dask`` extra): a ``LocalCluster`` of ``workers``
+  processes of one thread each, or the scheduler at ``scheduler``. Dask itself reruns the
+  task of a worker that dies (its ``allowed-failures``, 3 by default); a task that exhausts
+  them (``KilledWorker``) is recorded as failed.
+
+Each worker process loads numba's compiled kernel once, from the on-disk cache
+(``pwdsim.sim.jit``), and keeps it for every task it runs.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Iterable
+from typing import Any
+
+from pwdsim.errors import DependencyError, PwdsimError, SettingsError, install_command
+
+#: How often a cell is sent again after the worker running it died, before it is failed.
+MAX_ATTEMPTS = 3
+
+#: Cells in flight per local worker: enough to keep each busy, few enough that a dead worker
+#: costs little to redo.
+IN_FLIGHT_PER_WORKER = 2
+
+#: The metric columns of ``cells.csv``, as ``pwdsim compare`` names them (its regret interval
+#: in two columns), and what the exact optimum and the learned policy are.
+METRIC_COLUMNS = ("correct_rate", "regret_mean", "regret_low", "regret_high", "last_return",
+                  "median_epoch_optimal", "optimal", "base_optimal", "learned", "learned_share")
+
+OnResult = Callable[[int, dict[str, Any]], None]
+
+
+def compute_cell(cell) -> dict[str, Any]:
+    """The numbers of one cell: ``{"status": "ok", metric: value}`` or ``{"status":
+    "failed", "error": message}`` for a cell that cannot run (a learner refusing a model).
+    Runs in a worker; the numbers equal ``pwdsim train`` (and ``pwdsim compare``) of it."""
+    from pwdsim.report.notation import label
+    from pwdsim.sim.compare import summarise
+    from pwdsim.sim.experiment import train
+
+    try:
+        result = train(cell.profile, cell.settings, cell.engagement, workers=1)
+        level = result.levels[0]
+        s = summarise(cell.settings.agent, level)
+        solution = level.solution
+        action, share = level.policy_shares()[0]
+        base = ""
+        if cell.base_profile is not None:
+            base = _optimal_text(_solution(cell.base_profile, cell.settings, cell.engagement))
+        return {
+            "status": "ok",
+            "correct_rate": s.correct_rate,
+            "regret_mean": s.regret_mean,
+            "regret_low": s.regret_ci[0] if s.regret_ci is not None else math.nan,
+            "regret_high": s.regret_ci[1] if s.regret_ci is not None else math.nan,
+            "last_return": s.last_return,
+            "median_epoch_optimal": s.median_epoch_optimal,
+            "optimal": _optimal_text(solution),
+            "base_optimal": base,
+            "learned": label(solution.actions[action]),
+            "learned_share": share,
+            "error": "",
+        }
+    except PwdsimError as exc:
+        return {"status": "failed", "error": " ".join(exc.lines())}
+    except MemoryError:
+        return {"status": "failed", "error": "not enough memory for this cell; lower its seeds "
+                "or epochs"}
+
+
+def _optimal_text(solution) -> str:
+    from pwdsim.report.notation import label
+
+    return " or ".join(label(solution.actions[a]) for a in solution.optimal)
+
+
+def _solution(profile, settings, engagement: str):
+    """The exact solution a learner is measured against at ``engagement``, as ``train`` has it."""
+    from pwdsim.sim.experiment import session_model
+    from pwdsim.sim.mdp import compile_model
+    from pwdsim.sim.session import SESSION_LEVEL
+    from pwdsim.sim.solve import solution_of
+
+    if engagement == SESSION_LEVEL:
+        return session_model(profile, settings)[1]
+    return solution_of(compile_model(profile, engagement, settings), float(settings.gamma))
+
+
+def failed(message: str) -> dict[str, Any]:
+    return {"status": "failed", "error": message}
+
+
+def run_local(cells: Iterable, on_result: OnResult, *, workers: int | None = None) -> None:
+    """Run ``cells`` in a local pool of ``workers`` processes (default: the machine's cores),
+    calling ``on_result(index, row)`` in this process as each finishes, in any order."""
+    from concurrent.futures import FIRST_COMPLETED, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    from pwdsim.sim.pool import Pool
+
+    todo = list(cells)
+    n = _workers(workers, len(todo))
+    attempts = {c.index: 0 for c in todo}
+    queue = list(reversed(todo))  # popped from the end: in cell order
+    while queue:
+        pool = Pool(n)
+        pending: dict = {}
+        broken = False
+        try:
+            while queue or pending:
+                while queue and len(pending) < IN_FLIGHT_PER_WORKER * n and not broken:
+                    cell = queue.pop()
+                    attempts[cell.index] += 1
+                    pending[pool.submit_call(compute_cell, cell)] = cell
+                if not pending:
+                    break
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    cell = pending.pop(future)
+                    try:
+                        row = future.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        if attempts[cell.index] >= MAX_ATTEMPTS:
+                            on_result(cell.index, failed(
+                                f"the worker running this cell died {MAX_ATTEMPTS} times "
+                                "(out of memory, or killed)"))
+                        else:
+                            queue.append(cell)
+                        continue
+                    on_result(cell.index, row)
+                if broken and not pending:
+                    break
+        finally:
+            pool.close()
+
+
+def _workers(workers: int | None, n_cells: int) -> int:
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise SettingsError(f"--workers must be a whole number of at least 1, not {workers!r}")
+    return max(1, min(workers, n_cells))
+
+
+def require_dask() -> None:
+    """``DependencyError`` naming the extra when Dask distributed is not installed."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise DependencyError(f"--executor dask needs Dask distributed; install it with: "
+                              f"{install_command('dask')}") from None
+
+
+def run_dask(cells: Iterable, on_result: OnResult, *, workers: int | None = None,
+             scheduler: str | None = None) -> None:
+    """Run ``cells`` on Dask: a ``LocalCluster`` of ``workers`` processes (default: the
+    machine's cores) started here and stopped at the end, or the cluster whose scheduler is
+    at ``scheduler`` (``tcp://host:8786``). ``on_result(index, row)`` as each finishes."""
+    require_dask()
+    import logging
+
+    from distributed import Client, LocalCluster, as_completed
+    from distributed.client import FutureCancelledError
+
+    todo = list(cells)
+    for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler"):
+        logging.getLogger(name).setLevel(logging.ERROR)  # a worker's death is ours to report
+    cluster = None
+    try:
+        if scheduler is not None:
+            try:
+                client = Client(scheduler, timeout="10s")
+            except (OSError, TimeoutError) as exc:
+                raise SettingsError(f"--scheduler {scheduler}: cannot reach a Dask scheduler "
+                                    f"there ({exc}); start one (dask scheduler), or leave "
+                                    "--scheduler out to start a cluster here") from None
+        else:
+            from pwdsim.sim.interrupts import deferred
+
+            n = _workers(workers, len(todo))
+            with deferred():
+                cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.ERROR)
+                client = Client(cluster)
+        try:
+            futures = {}
+            for cell in todo:
+                future = client.submit(compute_cell, cell, key=f"pwdsim-cell-{cell.key}",
+                                       pure=False)
+                futures[future] = cell
+            for future in as_completed(futures):
+                cell = futures[future]
+                try:
+                    row = future.result()
+                except FutureCancelledError:
+                    row = failed("the Dask task was cancelled")
+                except Exception as exc:  # KilledWorker: its worker died allowed-failures times
+                    row = failed(f"the Dask worker running this cell died too often "
+                                 f"({type(exc).__name__}); is it out of memory?")
+                on_result(cell.index, row)
+        finally:
+            client.close()
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def worker_pids(executor: Any = None) -> list[int]:
+    """The process ids of the local pool's workers (for tests that kill one)."""
+    import psutil
+
+    return [p.pid for p in psutil.Process().children(recursive=False)
+            if "spawn_main" in " ".join(p.cmdline())]
