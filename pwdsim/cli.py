@@ -607,6 +607,19 @@ def plot(
     compare: Annotated[bool, typer.Option(
         "--compare", help="Draw learners side by side instead: cumulative regret and correct-policy "
         "rate over epochs, one line per learner (default: every learner).")] = False,
+    sweep_dir: Annotated[Optional[Path], typer.Option(
+        "--sweep", metavar="DIR", help="Draw a sweep's results folder instead: a heatmap of "
+        "--metric over --x and --y, the values written in the cells, or lines over --x alone.",
+        show_default=False)] = None,
+    x_axis: Annotated[Optional[str], typer.Option(
+        "--x", metavar="AXIS", help="With --sweep: the axis across (alpha, learner, ...).",
+        show_default=False)] = None,
+    y_axis: Annotated[Optional[str], typer.Option(
+        "--y", metavar="AXIS", help="With --sweep: the axis up, for a heatmap.",
+        show_default=False)] = None,
+    metric: Annotated[str, typer.Option(
+        "--metric", metavar="NAME", help="With --sweep: the column drawn (correct_rate, "
+        "regret_mean, last_return, median_epoch_optimal, ...).")] = "correct_rate",
 ) -> None:
     """Draw the paper's Fig. 3: learning curves per engagement level, mean and 95% band."""
     from pwdsim.report.figures import (
@@ -619,6 +632,12 @@ def plot(
     from pwdsim.sim.settings_file import load_settings
 
     require_matplotlib()
+    if sweep_dir is not None:
+        _plot_sweep(sweep_dir, out, x_axis, y_axis, metric, title, force, bool(profiles or
+                                                                             all_profiles))
+        return
+    if x_axis is not None or y_axis is not None:
+        raise typer.BadParameter("--x and --y draw a sweep: give --sweep DIR", param_hint="--x")
     names = _profile_names(profiles, all_profiles)
     from pwdsim.sim.compare import parse_agents
     from pwdsim.sim.learners import LEARNER_NAMES
@@ -649,6 +668,26 @@ def plot(
 
         save_figure(figure, out, overwrite=force)
         _fail(f"wrote {out}")
+
+
+def _plot_sweep(folder: Path, out: Path, x: str | None, y: str | None, metric: str,
+                title: str | None, force: bool, profiles_given: bool) -> None:
+    """``pwdsim plot --sweep``: the sweep's figure, written to ``out`` (a figure file)."""
+    from pwdsim.report.figures import figure_format, save_figure
+    from pwdsim.report.figures_sweep import sweep_figure
+    from pwdsim.sweep import read_cells
+
+    if profiles_given:
+        raise typer.BadParameter("--sweep draws a sweep's results; give no profiles",
+                                 param_hint="--sweep")
+    if x is None:
+        raise typer.BadParameter("--sweep needs --x AXIS (and --y AXIS for a heatmap)",
+                                 param_hint="--x")
+    figure_format(out)
+    columns, rows = read_cells(folder)
+    save_figure(sweep_figure(rows, columns, x=x, y=y, metric=metric, title=title), out,
+                overwrite=force)
+    _fail(f"wrote {out}")
 
 
 @app.command(short_help="Replay a saved run; exit 0 if every number is the same.")
@@ -761,6 +800,97 @@ def session(
         _print_json(play_json(shown))
     else:
         stdout.print(play_table(shown))
+
+
+# ---- sweeps ------------------------------------------------------------------------------
+
+#: Seconds between the progress lines a sweep writes when stderr is not a terminal (a log).
+SWEEP_LOG_SECONDS = 30.0
+
+
+@contextlib.contextmanager
+def _sweep_progress(quiet: bool) -> Iterator[Callable[[int, int, int, float], None] | None]:
+    """A sweep's ``progress(done, total, failed, seconds)``: a bar on a terminal; else a line
+    every ``SWEEP_LOG_SECONDS`` and one at the end (cells done / total, rate, time left)."""
+    from pwdsim.report.sweeps import progress_text
+
+    if quiet:
+        yield None
+        return
+    first: list[int] = []
+    if stderr.is_terminal:
+        from rich.progress import BarColumn, Progress, TextColumn
+
+        with Progress(BarColumn(), TextColumn("{task.description}"), console=stderr,
+                      transient=True) as bar:
+            task = bar.add_task("sweep", total=None)
+
+            def draw(done: int, total: int, failed: int, seconds: float) -> None:
+                first.append(done) if not first else None
+                bar.update(task, completed=done, total=total,
+                           description=progress_text(done, total, failed, seconds,
+                                                     ran=done - first[0]))
+
+            yield draw
+        return
+    import time
+
+    last = [time.monotonic()]
+
+    def log(done: int, total: int, failed: int, seconds: float) -> None:
+        first.append(done) if not first else None
+        now = time.monotonic()
+        if done == total or now - last[0] >= SWEEP_LOG_SECONDS:
+            last[0] = now
+            _fail(progress_text(done, total, failed, seconds, ran=done - first[0]))
+
+    yield log
+
+
+@app.command(short_help="Run a sweep of experiments: a grid of profiles, learners and settings.")
+@_reports_errors
+def sweep(
+    sweep_file: Annotated[Path, typer.Argument(metavar="SWEEP.yaml", help="The sweep file: its "
+                                               "axes or cells (docs/sweeps.md).")],
+    out: Annotated[Optional[Path], typer.Option(
+        "--out", metavar="DIR", help="The results folder: sweep.yaml, run.json, cells.csv. "
+        "Default: the sweep file's name, in the current folder.", show_default=False)] = None,
+    resume: Annotated[bool, typer.Option(
+        "--resume", help="Go on with the sweep in --out: skip the cells it has finished.")] = False,
+    executor: Annotated[str, typer.Option(
+        "--executor", metavar="NAME", help="Where cells run: local (processes on this machine) "
+        "or dask (Dask distributed: a cluster started here, or --scheduler's).")] = "local",
+    scheduler: Annotated[Optional[str], typer.Option(
+        "--scheduler", metavar="ADDRESS", help="With --executor dask: the scheduler of an "
+        "existing cluster, such as tcp://host:8786.", show_default=False)] = None,
+    workers: Annotated[Optional[int], typer.Option(
+        "--workers", metavar="N", help="Processes (local) or Dask workers started here. "
+        "Default: the machine's cores.", show_default=False)] = None,
+    yes: Annotated[bool, typer.Option(
+        "--yes", help="Run a sweep of more than 1,000 cells without asking.")] = False,
+    quiet: QuietOption = False,
+    as_json: JsonOption = False,
+) -> None:
+    """Run a sweep of experiments: a grid of profiles, learners and settings, resumable."""
+    from pwdsim.report.sweeps import sweep_json, sweep_view
+    from pwdsim.sweep import load_sweep, run_sweep
+
+    folder = out if out is not None else Path(sweep_file.stem)
+    loaded = load_sweep(sweep_file, confirm=yes)
+    try:
+        with _sweep_progress(quiet) as progress:
+            result = run_sweep(loaded, folder, resume=resume, executor=executor, workers=workers,
+                               scheduler=scheduler, progress=progress, argv=_argv())
+    except KeyboardInterrupt:
+        _fail(f"interrupted; the finished cells are in {folder}/cells.csv; go on with: pwdsim "
+              f"sweep {sweep_file} --out {folder} --resume")
+        raise typer.Exit(130) from None
+    document = (result.rows, result.columns, result.counts)
+    extra = {"folder": result.folder, "ran": result.ran, "kept": result.kept}
+    if as_json:
+        _print_json(sweep_json(*document, **extra))
+    else:
+        stdout.print(sweep_view(*document, **extra))
 
 
 def main() -> None:

@@ -237,9 +237,9 @@ def read_rows(path: Path, sweep) -> dict[int, dict[str, str]]:
     return rows
 
 
-def read_cells(folder: Path | str) -> list[dict[str, str]]:
-    """The rows of a sweep's ``cells.csv`` (``pwdsim plot --sweep``), as text, in cell order;
-    ``ResultsError`` if the folder holds none."""
+def read_cells(folder: Path | str) -> tuple[list[str], list[dict[str, str]]]:
+    """The columns and rows of a sweep's ``cells.csv`` (``pwdsim plot --sweep``), as text, in
+    cell order; ``ResultsError`` if the folder holds none."""
     path = Path(folder) / CELLS_FILE
     if not Path(folder).is_dir():
         raise ResultsError(f"{folder}: no such folder; give a folder written by `pwdsim sweep`")
@@ -251,9 +251,10 @@ def read_cells(folder: Path | str) -> list[dict[str, str]]:
     except (OSError, UnicodeDecodeError) as exc:
         raise ResultsError(f"{path}: cannot be read: {exc}") from None
     reader = csv.DictReader(io.StringIO(content))
-    if not reader.fieldnames or "status" not in reader.fieldnames:
-        raise ResultsError(f"{path}:1: error: not a sweep's cells.csv (no status column)")
-    return list(reader)
+    if not reader.fieldnames or not {"cell", "key", "status"} <= set(reader.fieldnames):
+        raise ResultsError(f"{path}:1: error: not a sweep's cells.csv (no cell, key and status "
+                           "columns)")
+    return list(reader.fieldnames), list(reader)
 
 
 def parquet_bytes(content: str) -> bytes | None:
