@@ -85,10 +85,7 @@ def load_sweep(path: Path | str, *, confirm: bool = False, max_cells: int = MAX_
         groups[value.path] = _resolve(spec, value, problems)
     if problems:
         fail(problems)
-    combos = _combinations(spec)
-    count = 0
-    for combo in combos:
-        count += _count(groups[combo["profile"].path], combo.get("engagement"))
+    count = sum(_count(spec, cell, groups) for cell in spec.cells)
     if count > max_cells and not confirm:
         raise SettingsError(f"{spec.path}: the sweep has {count:,} cells, more than "
                             f"{max_cells:,}; check its axes, then run it again with --yes")
@@ -96,7 +93,7 @@ def load_sweep(path: Path | str, *, confirm: bool = False, max_cells: int = MAX_
         fail([spec.at(("axes",), "the sweep has no cells")])
     for path, group in groups.items():
         groups[path] = _materialise(group)
-    return _expand(spec, combos, groups)
+    return _expand(spec, groups)
 
 
 def _profile_values(spec: Spec) -> list[Value]:
@@ -105,14 +102,55 @@ def _profile_values(spec: Spec) -> list[Value]:
     return values
 
 
-def _combinations(spec: Spec) -> list[dict[str, Value]]:
-    """Every explicit cell crossed with the grid of the axes, in order."""
-    names = list(spec.axes)
-    out = []
+def _walk(spec: Spec, groups: dict[tuple, list]):
+    """Every cell's choices, in order: ``{axis: (Value, what it stands for)}``, where a
+    profile stands for a ``Choice`` and ``engagement: all`` for each level of the profile
+    chosen (so that a folder, the copies and the levels expand in place)."""
+    names_of_axes = list(spec.axes)
+
+    def walk(names: list[str], values: dict, chosen: dict):
+        if not names:
+            yield chosen
+            return
+        name, rest = names[0], names[1:]
+        for value in values[name]:
+            if name == "profile":
+                for choice in groups[value.path]:
+                    yield from walk(rest, values, {**chosen, name: (value, choice)})
+            elif name == "engagement" and value.value == "all":
+                levels = _levels(chosen["profile"][1].source.profile) if "profile" in chosen \
+                    else [None]
+                for level in levels:
+                    yield from walk(rest, values, {**chosen, name: (value, level)})
+            else:
+                yield from walk(rest, values, {**chosen, name: (value, value.value)})
+
     for cell in spec.cells:
-        for values in itertools.product(*(spec.axes[n] for n in names)):
-            out.append({**cell, **dict(zip(names, values))})
-    return out
+        names = [n for n in cell] + [n for n in names_of_axes if n not in cell]
+        if "profile" in names:  # first, so that engagement: all knows its levels
+            names.remove("profile")
+            names.insert(0, "profile")
+        values = {**{n: [v] for n, v in cell.items()}, **spec.axes}
+        yield from walk(names, values, {})
+
+
+def _count(spec: Spec, cell: dict, groups: dict[tuple, list]) -> int:
+    """The cells an explicit cell (crossed with the axes) expands into, copies not drawn."""
+    values = {**{n: [v] for n, v in cell.items()}, **spec.axes}
+    others = 1
+    for name, given in values.items():
+        if name not in ("profile", "engagement"):
+            others *= len(given)
+    total = 0
+    for value in values["profile"]:
+        for entry in groups[value.path]:
+            choice, copies = (entry, 1) if isinstance(entry, Choice) else (entry[0],
+                                                                            entry[1].copies)
+            levels = len(_levels(choice.source.profile))
+            engagement = sum(levels if v.value == "all" else 1
+                             for v in values.get("engagement", [Value("all", ())]))
+            total += copies * engagement * others
+    return total
 
 
 def _resolve(spec: Spec, value: Value, problems: list[Diagnostic]) -> list:
@@ -160,16 +198,6 @@ def _levels(profile) -> list[str]:
     return [SESSION_LEVEL] if profile.dynamics is not None else list(profile.levels)
 
 
-def _count(group: list, engagement: Value | None) -> int:
-    total = 0
-    for entry in group:
-        choice, copies = (entry, 1) if isinstance(entry, Choice) else (entry[0], entry[1].copies)
-        levels = len(_levels(choice.source.profile)) if engagement is None or \
-            engagement.value == "all" else 1
-        total += copies * levels
-    return total
-
-
 def _materialise(group: list) -> list[Choice]:
     """The group's choices, each perturbation drawn into its copies."""
     from pwdsim.sim.run import profile_from_content, text_hash
@@ -194,13 +222,13 @@ def _materialise(group: list) -> list[Choice]:
     return out
 
 
-def _expand(spec: Spec, combos: list[dict[str, Value]], groups: dict[tuple, list]) -> Sweep:
-    from pwdsim.sim.settings import Settings
+def _expand(spec: Spec, groups: dict[tuple, list]) -> Sweep:
     from pwdsim.sim.session import SESSION_LEVEL
+    from pwdsim.sim.settings import Settings
 
     perturbed = any(c.copy is not None for g in groups.values() for c in g)
-    settings_axes = [n for n in dict.fromkeys(n for combo in combos for n in combo)
-                     if n not in ("profile", "engagement", "learner")]
+    names = dict.fromkeys([*(n for cell in spec.cells for n in cell), *spec.axes])
+    settings_axes = [n for n in names if n not in ("profile", "engagement", "learner")]
     columns = ("profile", *(("base", "copy") if perturbed else ()), "engagement", "learner",
                *settings_axes)
     base = spec.settings.model_dump()
@@ -208,54 +236,58 @@ def _expand(spec: Spec, combos: list[dict[str, Value]], groups: dict[tuple, list
     problems: list[Diagnostic] = []
     seen: dict[str, int] = {}
     sources: dict[str, Any] = {}
-    for combo in combos:
-        learner = combo["learner"].value if "learner" in combo else spec.settings.agent
-        updates = {n: combo[n].value for n in settings_axes if n in combo}
-        try:
-            settings = Settings.model_validate({**base, **updates, "agent": learner})
-        except Exception as exc:  # a combination no value alone shows (pydantic's message)
-            where = combo[settings_axes[0]].path if settings_axes else ("axes",)
-            problems.append(spec.at(where, f"this combination of settings is invalid: "
-                                    f"{str(exc).splitlines()[-1].strip()[:200]}"))
-            continue
-        engagement = combo.get("engagement")
-        for choice in groups[combo["profile"].path]:
-            profile = choice.source.profile
-            sources.setdefault(choice.source.sha256 + choice.name, choice.source)
-            have = _levels(profile)
-            if engagement is None or engagement.value == "all":
-                levels = have
-            elif engagement.value in have:
-                levels = [engagement.value]
+    validated: dict[tuple, Any] = {}
+    for chosen in _walk(spec, groups):
+        learner = chosen["learner"][1] if "learner" in chosen else spec.settings.agent
+        updates = tuple((n, chosen[n][1]) for n in settings_axes if n in chosen)
+        settings = validated.get((learner, updates))
+        if settings is None:
+            try:
+                settings = Settings.model_validate({**base, **dict(updates), "agent": learner})
+            except Exception as exc:  # a combination no value alone shows (pydantic's message)
+                where = chosen[settings_axes[0]][0].path if settings_axes else ("axes",)
+                problems.append(spec.at(where, "this combination of settings is invalid: "
+                                        f"{str(exc).splitlines()[-1].strip()[:200]}"))
+                continue
+            validated[learner, updates] = settings
+        value, choice = chosen["profile"]
+        profile = choice.source.profile
+        sources.setdefault(choice.source.sha256 + choice.name, choice.source)
+        have = _levels(profile)
+        level = chosen["engagement"][1] if "engagement" in chosen else None
+        if level is None:  # no engagement axis: every level, here
+            levels = have
+        elif level in have:
+            levels = [level]
+        else:
+            if profile.dynamics is not None:
+                message = (f"profile '{choice.name}' has sessions, in which engagement changes "
+                           f"from turn to turn: its one level is '{SESSION_LEVEL}'; use "
+                           "engagement: all or session for it")
             else:
-                if profile.dynamics is not None:
-                    message = (f"profile '{choice.name}' has sessions, in which engagement changes "
-                               f"from turn to turn: its one level is '{SESSION_LEVEL}'; use "
-                               "engagement: all or session for it")
-                else:
-                    message = (f"profile '{choice.name}' has no '{engagement.value}' level (it has "
-                               f"{', '.join(have)})")
-                problems.append(spec.at(engagement.path, message))
-                break
-            for level in levels:
-                key = cell_key(choice.source.sha256, level, settings)
-                if key in seen:
-                    problems.append(spec.at(combo["profile"].path, f"cell {len(cells) + 1} "
-                                            f"({choice.name}, {level}) is cell {seen[key] + 1} "
-                                            "again: an axis repeats a value"))
-                    break
-                seen[key] = len(cells)
-                axes = {"profile": choice.name}
-                if perturbed:
-                    axes["base"] = choice.base.name if choice.base is not None else choice.name
-                    axes["copy"] = choice.copy
-                axes["engagement"] = level
-                axes["learner"] = learner
-                for n in settings_axes:
-                    axes[n] = getattr(settings, n)
-                cells.append(Cell(len(cells), key, axes, profile, level, settings,
-                                  choice.base.profile if choice.base is not None else None))
-        if len(problems) > 20:
+                message = (f"profile '{choice.name}' has no '{level}' level (it has "
+                           f"{', '.join(have)})")
+            problems.append(spec.at(chosen["engagement"][0].path, message))
+            levels = []
+        for level in levels:
+            key = cell_key(choice.source.sha256, level, settings)
+            if key in seen:
+                problems.append(spec.at(value.path, f"cell {len(cells) + 1} ({choice.name}, "
+                                        f"{level}) is cell {seen[key] + 1} again: the same "
+                                        "experiment twice"))
+                continue
+            seen[key] = len(cells)
+            axes = {"profile": choice.name}
+            if perturbed:
+                axes["base"] = choice.base.name if choice.base is not None else choice.name
+                axes["copy"] = choice.copy
+            axes["engagement"] = level
+            axes["learner"] = learner
+            for n in settings_axes:
+                axes[n] = getattr(settings, n)
+            cells.append(Cell(len(cells), key, axes, profile, level, settings,
+                              choice.base.profile if choice.base is not None else None))
+        if len(problems) >= 20:
             break
     if problems:
         fail(problems[:20])

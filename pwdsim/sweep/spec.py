@@ -320,8 +320,8 @@ def _cell_axis(name: str) -> str | None:
 def _unknown(name: str, *, cell: bool = False, setting: bool = False) -> str:
     settings = setting_names()
     special = [] if setting else (list(SPECIAL_AXES.values()) if cell else list(SPECIAL_AXES))
-    kind = "setting" if setting else ("cell's axis" if cell else "axis")
-    return (f"'{name[:40]}' is not a {kind}{did_you_mean(name, special + settings)}; "
+    kind = "a setting" if setting else ("a cell's axis" if cell else "an axis")
+    return (f"'{name[:40]}' is not {kind}{did_you_mean(name, special + settings)}; "
             + (f"the axes are {', '.join(special)}, or a setting: " if special else "the settings are ")
             + ", ".join(settings))
 
