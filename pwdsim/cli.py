@@ -847,7 +847,7 @@ def _sweep_progress(quiet: bool) -> Iterator[Callable[[int, int, int, float], No
     yield log
 
 
-@app.command(short_help="Run a sweep of experiments: a grid of profiles, learners and settings.")
+@app.command(short_help="Run many experiments from a sweep file, here or on Dask.")
 @_reports_errors
 def sweep(
     sweep_file: Annotated[Path, typer.Argument(metavar="SWEEP.yaml", help="The sweep file: its "

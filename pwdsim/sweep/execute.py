@@ -44,6 +44,12 @@ METRIC_COLUMNS = ("correct_rate", "regret_mean", "regret_low", "regret_high", "l
 
 OnResult = Callable[[int, dict[str, Any]], None]
 
+#: What a sweep whose workers die as they start is told: the usual cause is a script that
+#: runs a sweep without ``if __name__ == "__main__":``, which each spawned worker re-runs.
+NO_MAIN_GUARD = ("the worker processes died as they started, twice; if a Python script runs "
+                 "this sweep, put the call under if __name__ == \"__main__\": (each worker "
+                 "imports the script again; docs/sweeps.md)")
+
 
 def compute_cell(cell) -> dict[str, Any]:
     """The numbers of one cell: ``{"status": "ok", metric: value}`` or ``{"status":
@@ -117,10 +123,12 @@ def run_local(cells: Iterable, on_result: OnResult, *, workers: int | None = Non
     n = _workers(workers, len(todo))
     attempts = {c.index: 0 for c in todo}
     queue = list(reversed(todo))  # popped from the end: in cell order
+    dead_pools = 0  # pools in a row that broke before finishing any cell
     while queue:
         pool = Pool(n)
         pending: dict = {}
         broken = False
+        finished = 0
         try:
             while queue or pending:
                 while queue and len(pending) < IN_FLIGHT_PER_WORKER * n and not broken:
@@ -143,11 +151,15 @@ def run_local(cells: Iterable, on_result: OnResult, *, workers: int | None = Non
                         else:
                             queue.append(cell)
                         continue
+                    finished += 1
                     on_result(cell.index, row)
                 if broken and not pending:
                     break
         finally:
             pool.close()
+        dead_pools = dead_pools + 1 if broken and not finished else 0
+        if dead_pools >= 2:
+            raise SettingsError(NO_MAIN_GUARD)
 
 
 def _workers(workers: int | None, n_cells: int) -> int:
