@@ -321,3 +321,12 @@ def test_the_heatmap_writes_each_cells_value():
     texts = {(round(t.get_position()[0]), round(t.get_position()[1])): t.get_text()
              for t in ax.texts}
     assert texts == {(0, 0): "25%", (1, 0): "50%", (0, 1): "75%", (1, 1): "100%"}
+
+
+def test_engagement_all_expands_into_each_level_in_place(tmp_path):
+    sweep = load_sweep(write(tmp_path, "axes:\n  profiles: [mci, unimpaired-sessions]\n"
+                             "  engagement: [all]\n  learners: [q-learning, ucb1]\n"))
+    assert [(c.axes["profile"], c.engagement, c.axes["learner"]) for c in sweep.cells] == [
+        ("mci", level, learner) for level in ("high", "medium", "low")
+        for learner in ("q-learning", "ucb1")] + [
+        ("unimpaired-sessions", "session", learner) for learner in ("q-learning", "ucb1")]

@@ -232,10 +232,3 @@ def run_dask(cells: Iterable, on_result: OnResult, *, workers: int | None = None
         if cluster is not None:
             cluster.close()
 
-
-def worker_pids(executor: Any = None) -> list[int]:
-    """The process ids of the local pool's workers (for tests that kill one)."""
-    import psutil
-
-    return [p.pid for p in psutil.Process().children(recursive=False)
-            if "spawn_main" in " ".join(p.cmdline())]

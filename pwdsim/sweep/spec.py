@@ -169,8 +169,9 @@ def parse_sweep(path: Path | str) -> Spec:
     """Read and check a sweep file. Raises ``SettingsError`` with one ``FILE:LINE:COL`` line
     per mistake: the YAML, the shape, an unknown axis or setting (with the names allowed), a
     value no cell could run with, an axis named twice."""
-    from pwdsim.profiles.yamlio import parse_yaml
-    from pwdsim.profiles.yamlio import _read_text  # the same checks as every other file
+    # the text is kept (sweep.yaml in the results folder), so it is read here and parsed
+    # apart, with the reader's own checks (size, binary content, UTF-8)
+    from pwdsim.profiles.yamlio import _read_text, parse_yaml
 
     path = Path(path)
     try:
@@ -225,10 +226,11 @@ def parse_sweep(path: Path | str) -> Spec:
     return Spec(path, text, document, positions, settings, axes, cells)
 
 
-def _validated(model: type, data: Any, prefix: tuple, file: Path, positions: Positions):
+def _validated(model: type, data: Any, prefix: tuple, file: Path, positions: Positions, *,
+               settings: bool = False):
     """``model.model_validate(data)``; ``SettingsError`` with every mistake, at its line."""
     problems: list[Diagnostic] = []
-    result = validate_at(model, data, prefix, file, positions, problems)
+    result = validate_at(model, data, prefix, file, positions, problems, settings=settings)
     if problems:
         fail(problems)
     return result
@@ -274,16 +276,8 @@ def _base_settings(document: SweepFile, file: Path, positions: Positions):
     if problems:
         fail(problems)
     merged = {**base, **document.settings}
-    return _validated_settings(merged, ("settings",), file, positions, document.settings)
-
-
-def _validated_settings(data: dict, prefix: tuple, file: Path, positions: Positions,
-                        given: dict):
-    """``Settings`` of ``data``; a mistake can only be in ``given`` (the experiment's values
-    were checked when it was read), so each is reported at its line under ``prefix``."""
-    from pwdsim.sim.settings import Settings
-
-    return _validated(Settings, data, prefix, file, positions)
+    # a mistake can only be in settings: (the experiment's values were checked as it was read)
+    return _validated(Settings, merged, ("settings",), file, positions, settings=True)
 
 
 def setting_error(name: str, value: Any, settings) -> str | None:
