@@ -23,8 +23,11 @@ Each worker process loads numba's compiled kernel once, from the on-disk cache
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
+import signal
+import threading
 from collections.abc import Callable, Iterable
 from typing import Any
 
@@ -179,6 +182,24 @@ def require_dask() -> None:
                               f"{install_command('dask')}") from None
 
 
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while a LocalCluster starts its worker processes, which inherit that
+    (an ignored signal stays ignored across exec, and Python then installs no handler of its
+    own): a Ctrl-C, which a terminal sends to every process of the command, then reaches this
+    process alone, which stops the sweep and the cluster; without it each worker prints its
+    own KeyboardInterrupt traceback and the cluster cannot be closed. A Ctrl-C in the few
+    seconds the cluster takes to start is lost (press it again)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def run_dask(cells: Iterable, on_result: OnResult, *, workers: int | None = None,
              scheduler: str | None = None) -> None:
     """Run ``cells`` on Dask: a ``LocalCluster`` of ``workers`` processes (default: the
@@ -203,10 +224,8 @@ def run_dask(cells: Iterable, on_result: OnResult, *, workers: int | None = None
                                     f"there ({exc}); start one (dask scheduler), or leave "
                                     "--scheduler out to start a cluster here") from None
         else:
-            from pwdsim.sim.interrupts import deferred
-
             n = _workers(workers, len(todo))
-            with deferred():
+            with _sigint_ignored():
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                        dashboard_address=None, silence_logs=logging.ERROR)
                 client = Client(cluster)
