@@ -3,8 +3,9 @@
     python benchmarks/bench_sweep.py [--repeat 2] [--seeds 100] [--dask]
 
 The sweep: the paper's settings (100 epochs x 150 episodes, ``--seeds`` replicas a cell),
-Q-learning on mci and moderate at every level, alpha over ten values: 60 cells of about a
-quarter of a second each on one core. Each timing is the wall time of ``run_sweep`` into a
+Q-learning on mci and moderate at every level, alpha over ten values: 60 cells of about half
+a second each on one core at the default 300 replicas (large enough that the pool's start-up,
+a second or two, does not hide the second core). Each timing is the wall time of ``run_sweep`` into a
 fresh folder, worker start-up included (spawning a worker and loading numba's cached kernel
 costs one to two seconds), best of ``--repeat``. With ``--dask``, the same sweep on a Dask
 LocalCluster of two worker processes (started before the timing, as a cluster already
@@ -45,7 +46,7 @@ def timed(sweep, folder: Path, **options) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=2)
-    parser.add_argument("--seeds", type=int, default=100)
+    parser.add_argument("--seeds", type=int, default=300)
     parser.add_argument("--dask", action="store_true")
     args = parser.parse_args()
 

@@ -28,6 +28,7 @@ import math
 import os
 import signal
 import threading
+import uuid
 from collections.abc import Callable, Iterable
 from typing import Any
 
@@ -231,8 +232,9 @@ def run_dask(cells: Iterable, on_result: OnResult, *, workers: int | None = None
                 client = Client(cluster)
         try:
             futures = {}
-            for cell in todo:
-                future = client.submit(compute_cell, cell, key=f"pwdsim-cell-{cell.key}",
+            run = uuid.uuid4().hex[:12]  # a cluster that outlives this sweep never hands back
+            for cell in todo:            # another run's result (another pwdsim's, say)
+                future = client.submit(compute_cell, cell, key=f"pwdsim-cell-{cell.key}-{run}",
                                        pure=False)
                 futures[future] = cell
             for future in as_completed(futures):
