@@ -330,3 +330,11 @@ def test_engagement_all_expands_into_each_level_in_place(tmp_path):
         ("mci", level, learner) for level in ("high", "medium", "low")
         for learner in ("q-learning", "ucb1")] + [
         ("unimpaired-sessions", "session", learner) for learner in ("q-learning", "ucb1")]
+
+
+def test_parquet_holds_the_same_table_when_pyarrow_is_installed(reference):
+    pq = pytest.importorskip("pyarrow.parquet")
+    folder, expected = reference
+    table = pq.read_table(folder / "cells.parquet")
+    assert table.num_rows == expected.count("\n") - 1
+    assert table.column_names == expected.splitlines()[0].split(",")
