@@ -201,6 +201,7 @@ def test_a_failing_cell_is_recorded_and_the_rest_goes_on(run, tmp_path):
     assert "thompson models the paper's one-step dialogue" in failed["error"]
     table = run("sweep", path, "--out", tmp_path / "out", "--resume")
     assert "1 ok, 1 failed" in table.stdout and "failed: cell 1" in table.stdout
+    assert "1 run now, 1 kept from before" in table.stdout  # a failed cell is tried again
 
 
 def test_a_resumed_folder_must_hold_the_same_sweep(run, tmp_path, reference):
