@@ -16,3 +16,9 @@ def test_paper_experiment_is_the_defaults():
         data = yaml.safe_load(f)
     assert Settings.model_validate(data) == Settings()
     assert set(data) == set(Settings.model_fields)  # every field written out
+
+
+def test_the_shipped_sweeps_are_not_offered_as_experiments():
+    from pwdsim.sim.settings_file import builtin_experiments
+
+    assert list(builtin_experiments()) == ["paper"]

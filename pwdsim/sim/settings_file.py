@@ -14,10 +14,12 @@ EMPTY_EXPERIMENT = "an experiment file holds settings such as 'epochs: 100' (see
 
 
 def builtin_experiments() -> dict[str, Path]:
-    """Built-in experiment names -> their files (``paper``: the paper's settings)."""
+    """Built-in experiment names -> their files (``paper``: the paper's settings). The
+    ``sweep-*.yaml`` files beside them are sweeps (``pwdsim sweep``), not experiments."""
     from pwdsim.profiles.builtin import data_dir
 
-    return {p.stem: p for p in sorted(data_dir("experiments").glob("*.yaml"))}
+    return {p.stem: p for p in sorted(data_dir("experiments").glob("*.yaml"))
+            if not p.stem.startswith("sweep-")}
 
 
 def resolve_experiment(spec: str | Path) -> Path:
