@@ -78,7 +78,7 @@ def main() -> None:
             from distributed import LocalCluster
 
             with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                              dashboard_address=None) as cluster:
+                              dashboard_address=":0") as cluster:
                 address = cluster.scheduler_address
                 timed(tiny, work / "dask-warm", executor="dask", scheduler=address)
                 dask = min(timed(sweep, work / "dask", executor="dask", scheduler=address)

@@ -92,7 +92,7 @@ def test_dask_on_a_local_cluster_gives_the_same_cells_csv(tmp_path, reference):
     sweep = load_sweep(write(tmp_path, SMALL))
     seen = []
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         run = run_sweep(sweep, tmp_path / "out", executor="dask",
                         scheduler=cluster.scheduler_address,
                         progress=lambda done, total, failed, s: seen.append((done, total)))
@@ -107,7 +107,7 @@ def test_a_dask_worker_killed_mid_sweep_does_not_change_the_results(tmp_path, re
     sweep = load_sweep(write(tmp_path, SMALL))
     killed = []
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
+                                  dashboard_address=":0") as cluster, \
             distributed.Client(cluster) as client:
         pids = list(client.run(os.getpid).values())
 

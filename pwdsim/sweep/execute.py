@@ -228,7 +228,7 @@ def run_dask(cells: Iterable, on_result: OnResult, *, workers: int | None = None
             n = _workers(workers, len(todo))
             with _sigint_ignored():
                 cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                       dashboard_address=None, silence_logs=logging.ERROR)
+                                       dashboard_address=":0", silence_logs=logging.ERROR)
                 client = Client(cluster)
         try:
             futures = {}
