@@ -142,6 +142,63 @@ def test_the_optimum_is_solves_and_follows_the_numbers(client):
     assert changed["none"]["responses.low.difficult"] == pytest.approx(0.52, abs=1e-12)
 
 
+# ---- the recommendation is recommend's ---------------------------------------------------------
+
+FITTED = MCI.parent.parent / "tests" / "data" / "fitted-moderate.yaml"
+#: mci with its low/difficult relevant 0.5 widened to 0.45..0.55 (and none then left out):
+#: [1.0, D] is best at low engagement in about 74% of the drawn profiles, not settled.
+RANGED = MCI.read_text().replace(ROW, "    difficult: {relevant: 0.45..0.55, irrelevant: 0.18}")
+
+
+def recommended(client, name, text, edits=None):
+    response = client.post("/api/recommend", json={"path": name, "text": text, "edits": edits})
+    assert response.status_code == 200, response.text
+    return response.json()
+
+
+@pytest.mark.parametrize("name, text", [("mci.yaml", MCI.read_text()), ("ranged.yaml", RANGED),
+                                        ("fitted.yaml", FITTED.read_text())])
+def test_the_recommendation_is_recommend_jsons_with_the_draws_and_seed_it_names(
+        client, folder, run, monkeypatch, name, text):
+    answer = recommended(client, name, text)
+    assert (answer["draws"], answer["seed"]) == (api.RECOMMEND_DRAWS, api.RECOMMEND_SEED)
+    assert answer["command"] == f"pwdsim recommend {name} --draws {api.RECOMMEND_DRAWS} " \
+        f"--seed {api.RECOMMEND_SEED}"
+    (folder / name).write_text(text)
+    monkeypatch.chdir(folder)
+    result = run(*answer["command"].split()[1:], "--json")
+    assert result.exit_code == 0, result.output
+    assert answer["recommendation"] == json.loads(result.stdout)  # exactly, every float
+    assert answer["refused"] is None
+
+
+def test_a_range_typed_into_a_cell_unsettles_the_recommendation(client):
+    view = opened(client)
+    exact = recommended(client, "mci.yaml", view["text"])["recommendation"]
+    assert exact["source"] == "point" and all(lv["settled"] for lv in exact["levels"])
+    edits = {CELL: "0.45..0.55"}
+    checked = client.post("/api/check", json={"path": "mci.yaml", "text": view["text"],
+                                              "edits": edits}).json()
+    assert "    difficult: {relevant: \"0.45..0.55\", irrelevant: 0.18}" in checked["text"]
+    assert [d for d in checked["validation"]["files"][0]["diagnostics"]
+            if d["severity"] == "error"] == []  # none left out: a range's row has none
+    ranged = recommended(client, "mci.yaml", view["text"], edits)["recommendation"]
+    low = ranged["levels"][2]
+    assert (low["engagement"], low["recommended"], low["settled"]) == ("low", "[1.0, D]", False)
+    share = next(a["share_optimal"] for a in low["actions"] if a["action"] == "[1.0, D]")
+    assert 0.6 < share < low["threshold"] == 0.9
+    assert low["advice"].startswith("Not settled:")
+
+
+@pytest.mark.parametrize("text, says", [
+    (MCI.read_text().replace("relevant: 0.9,", "relevant: 1.5,"), "fix them first"),
+    ((MCI.parent / "sessions" / "mci-sessions.yaml").read_text(), "dynamics (sessions)"),
+])
+def test_no_recommendation_for_errors_or_sessions_and_the_answer_says_why(client, text, says):
+    answer = recommended(client, "x.yaml", text)
+    assert answer["recommendation"] is None and says in answer["refused"]
+
+
 def test_the_list_gives_each_files_status_as_validate_does(client, folder):
     (folder / "broken.yaml").write_text("name: [\n")
     (folder / "notes.txt").write_text("not a profile")

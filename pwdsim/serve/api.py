@@ -148,6 +148,47 @@ def solutions(profile: Any) -> list[dict[str, Any]]:
     return out
 
 
+#: The page's recommendation: profiles drawn and their root seed. 1,000 draws (not
+#: ``recommend``'s 4,000) keep it quick as the user types (about 0.07 s for the moderate user
+#: with ranges on every cell, against 0.15 s); the share's standard error is then at most
+#: sqrt(0.25 / 1000) = 0.016. The seed is fixed, so ``pwdsim recommend FILE --draws 1000
+#: --seed 0`` gives exactly what the page shows (the answer carries both).
+RECOMMEND_DRAWS = 1000
+RECOMMEND_SEED = 0
+
+
+def recommendation(folder: Path, body: Any) -> dict[str, Any]:
+    """``{"path", "text", "edits"}`` -> ``{"draws", "seed", "command", "recommendation",
+    "refused"}``: ``recommendation`` is ``pwdsim recommend --json --draws RECOMMEND_DRAWS
+    --seed RECOMMEND_SEED``'s document for the text with the edits applied, ``None`` when the
+    profile has errors or when ``recommend`` refuses it (a profile with sessions), and
+    ``refused`` then says why. Its own request (not a field of ``check``'s answer): a fitted
+    profile's preposterior analysis takes seconds, and the checks must not wait for it."""
+    from pwdsim.data.recommend import recommend
+    from pwdsim.report.recommend import recommendation_json
+    from pwdsim.sim.settings_file import load_settings
+
+    name = _field(body, "path", str)
+    path = resolve(folder, name)
+    new, _ = edited_text(_field(body, "text", str), body.get("edits"))
+    _, report = validation(new, name, path.parent)
+    out: dict[str, Any] = {"draws": RECOMMEND_DRAWS, "seed": RECOMMEND_SEED,
+                           "command": f"pwdsim recommend {name} --draws {RECOMMEND_DRAWS} "
+                                      f"--seed {RECOMMEND_SEED}",
+                           "recommendation": None, "refused": None}
+    if report.profile is None or report.errors:
+        out["refused"] = "the profile has errors; fix them first"
+        return out
+    try:
+        rec = recommend(report.profile, load_settings(None), draws=RECOMMEND_DRAWS,
+                        seed=RECOMMEND_SEED)
+    except PwdsimError as exc:
+        out["refused"] = str(exc)
+        return out
+    out["recommendation"] = recommendation_json(rec)
+    return out
+
+
 # ---- the form ----------------------------------------------------------------------------------
 
 
@@ -215,7 +256,8 @@ def with_computed_none(edits: list[tuple[tuple[str, ...], str | None]],
     """``edits`` and, for each cell whose relevant or irrelevant is edited and whose file
     writes ``none``, ``none`` rewritten as 1 - relevant - irrelevant (exactly, in decimals) so
     that the row still sums to 1; left as written when the numbers do not give one in [0, 1]
-    (the checker then says what is wrong)."""
+    (the checker then says what is wrong); removed when either is a range (``0.6..0.8``),
+    since a range's row leaves none out (it is the rest)."""
     if form is None:
         return edits
     values = dict(form["values"])
@@ -226,6 +268,9 @@ def with_computed_none(edits: list[tuple[tuple[str, ...], str | None]],
     for cell in sorted(cells):
         none_path = (*cell, "none")
         if none_path in given or form["values"].get(".".join(none_path)) is None:
+            continue
+        if any(".." in str(values.get(".".join((*cell, o))) or "") for o in TYPED_OUTCOMES):
+            extra.append((none_path, None))  # a range: none is the rest, and left out
             continue
         try:
             rates = [Decimal(str(values[".".join((*cell, o))]).strip()) for o in TYPED_OUTCOMES]
