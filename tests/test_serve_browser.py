@@ -208,3 +208,36 @@ def test_train_shows_progress_then_curves_and_shares(page):
     value = page.eval_on_selector("#train-progress", "p => [p.value, p.max]")
     assert value[0] == value[1] == 3 * 100 * 25
     page.screenshot(path=DOCS / "serve-train.png", full_page=True)
+
+
+def test_a_range_typed_into_a_cell_unsettles_the_recommendation_and_says_so(page):
+    expect = sync_api.expect
+    low = page.locator("#rec-low")
+    expect(low).to_contain_text("Settled: the numbers are exact (no ranges), so the "
+                                "recommendation is the best follow-up, [1.0, D]. Ask a difficult "
+                                "question after every answer.")
+    expect(page.locator("#rec-status")).to_be_empty()  # opening a file announces no change
+    page.fill(CELL, "0.45..0.55")  # a text input: the range is typed as it is written
+    expect(page.locator(CELL)).to_have_value("0.45..0.55")
+    expect(low).to_contain_text("⚠ Not settled: [1.0, D] is best in")  # a word and a symbol
+    share = page.locator("#share-low").inner_text()
+    # Below the 0.9 settled share: 74% with 1,000 draws and seed 0 (tests/test_serve_api.py
+    # checks the page's numbers are pwdsim recommend's exactly).
+    assert share == "74%", share
+    expect(low).to_contain_text("Not settled: asking a difficult question after every answer "
+                                "is best in only 74%")
+    expect(page.locator("#rec-high")).to_contain_text("Settled")
+    expect(page.locator("#rec-high")).not_to_contain_text("Not settled")
+    expect(page.locator("#rec-note")).to_contain_text(
+        "pwdsim recommend mci.yaml --draws 1000 --seed 0 gives the same")
+    expect(page.locator("#none-responses-low-difficult")).to_have_text("the rest")
+    expect(page.locator("#summary")).to_contain_text("no errors")  # none left out of the row
+    expect(page.locator("#rec-status")).to_have_text(  # announced, and only the change
+        "Recommendation now Low engagement: not settled, [1.0, D] best in 74% of the drawn "
+        "profiles.")
+    page.screenshot(path=DOCS / "serve-recommend.png", full_page=True)
+
+    page.fill(CELL, "0.5")  # back to the exact number: settled again, announced
+    expect(low).to_contain_text("Settled: the numbers are exact")
+    expect(page.locator("#rec-status")).to_have_text(
+        "Recommendation now Low engagement: settled, [1.0, D].")

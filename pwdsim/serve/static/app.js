@@ -23,6 +23,9 @@ let current = null;   // {path, text, sha256, mtime_ns, form}: the file as opene
 let edits = {};       // field -> value typed, for the fields that differ from the file
 let checkTimer = null;
 let requestNumber = 0;
+let recommendNumber = 0;
+let lastRecommendation = null;  // the latest /api/recommend answer, kept while a new one comes
+let lastSaid = null;            // level -> "label settled" last shown, to announce changes only
 
 async function call(method, url, body) {
   const response = await fetch(url, {
@@ -91,6 +94,8 @@ function opened(data) {
   current = { path: data.path, text: data.text, sha256: data.sha256, mtime_ns: data.mtime_ns,
               form: data.form };
   edits = {};
+  lastRecommendation = null;
+  lastSaid = null;
   $("conflict").hidden = true;
   $("save-message").textContent = "";
   $("intro").hidden = true;
@@ -182,8 +187,8 @@ function updateNone() {
     const cell = output.id.slice(5).replace(/-/g, ".");
     const [r, i] = TYPED.map((o) => $(fieldId(`${cell}.${o}`)).value.trim());
     const rest = 1 - Number(r) - Number(i);
-    output.textContent = r !== "" && i !== "" && Number.isFinite(rest)
-      ? String(Number(rest.toFixed(10))) : "–";
+    output.textContent = r.includes("..") || i.includes("..") ? "the rest"
+      : r !== "" && i !== "" && Number.isFinite(rest) ? String(Number(rest.toFixed(10))) : "–";
   }
 }
 
@@ -291,6 +296,8 @@ function render(data) {
   const first = diagnostics.find((d) => d.severity === "error");
   announce(first ? `${summary}. ${first.where ? first.where + ": " : ""}${first.message}` : summary);
   renderSolutions(data.solutions);
+  if (data.solutions) recommendNow();
+  else { recommendNumber += 1; lastRecommendation = null; }  // drop one on its way
   $("save").disabled = !data.form;
   $("train").disabled = !data.solutions;
 }
@@ -312,8 +319,81 @@ function renderSolutions(solutions) {
               el("h3", { text: `${LEVEL_NAMES[level.engagement] || level.engagement} engagement` }),
               el("p", {}, "Best follow-up: ", el("span", { class: "best", id: "best-" + level.engagement, text: best }),
                  ` (Q* = ${level.v_star.toFixed(4)}${gap})`),
+              el("div", { class: "recommendation", id: "rec-" + level.engagement }),
               barChart(level));
-  }));
+  }), el("p", { class: "hint", id: "rec-note" }));
+  if (lastRecommendation) renderRecommendation(lastRecommendation, false);
+}
+
+// ---- the recommendation: pwdsim recommend's, beside each level's optimum --------------------
+
+async function recommendNow() {
+  // Asked after each check that gives an optimum: a fitted profile's analysis takes seconds,
+  // and the checks do not wait for it. A later answer replaces an earlier one.
+  const number = ++recommendNumber;
+  for (const box of document.querySelectorAll(".recommendation")) box.setAttribute("aria-busy", "true");
+  const { status, data } = await call("POST", "api/recommend",
+                                      { path: current.path, text: current.text, edits });
+  if (number !== recommendNumber) return;
+  if (status !== 200) { showGeneralError(data.error); return; }
+  lastRecommendation = data;
+  renderRecommendation(data, true);
+}
+
+function shareText(share) {
+  // As pwdsim recommend prints it: 87%, 99.8%, 100%.
+  if (share >= 1) return "100%";
+  return share >= 0.995 || share < 0.01 ? `${(share * 100).toFixed(1)}%` : `${Math.round(share * 100)}%`;
+}
+
+function renderRecommendation(data, fresh) {
+  const rec = data.recommendation;
+  const note = $("rec-note");
+  if (!note) return;
+  for (const box of document.querySelectorAll(".recommendation")) {
+    box.removeAttribute("aria-busy");
+    box.replaceChildren();
+  }
+  if (!rec) {
+    note.textContent = data.refused ? `No recommendation for this profile: ${data.refused}.` : "";
+    return;
+  }
+  const exact = rec.source === "point";
+  note.textContent = exact ? "" : `Recommendation and how settled it is: over ` +
+    `${rec.draws.toLocaleString("en")} profiles drawn from the ranges or counts (seed ${rec.seed}); ` +
+    `${data.command} gives the same.`;
+  const said = {};
+  const changed = [];
+  for (const level of rec.levels) {
+    const box = $("rec-" + level.engagement);
+    if (!box) continue;
+    const best = level.actions.find((a) => a.action === level.recommended);
+    const word = level.settled ? "✓ Settled" : "⚠ Not settled";
+    const name = LEVEL_NAMES[level.engagement] || level.engagement;
+    said[level.engagement] = `${level.recommended} ${word}`;
+    if (exact) {
+      // Every draw is the profile: the advice's first sentence, and why it is settled.
+      box.replaceChildren(
+        el("p", {}, el("strong", { class: "verdict settled", text: word }),
+           `: the numbers are exact (no ranges), so the recommendation is the best follow-up, ` +
+           `${level.recommended}. ${level.advice.split(". ")[0].replace(/\.$/, "")}.`));
+    } else {
+      box.replaceChildren(
+        el("p", {}, el("strong", { class: "verdict " + (level.settled ? "settled" : "unsettled"), text: word }),
+           `: ${level.recommended} is best in `,
+           el("span", { class: "share", id: "share-" + level.engagement, text: shareText(best.share_optimal) }),
+           ` of the drawn profiles (settled from ${shareText(level.threshold)}).`),
+        el("p", { class: "advice", text: level.advice }));
+    }
+    if (fresh && lastSaid && lastSaid[level.engagement] !== said[level.engagement]) {
+      changed.push(`${name} engagement: ${word.slice(2).toLowerCase()}, ${level.recommended}` +
+                   (exact ? "" : ` best in ${shareText(best.share_optimal)} of the drawn profiles`));
+    }
+  }
+  if (fresh) {
+    if (changed.length) $("rec-status").textContent = "Recommendation now " + changed.join("; ") + ".";
+    lastSaid = said;
+  }
 }
 
 function barChart(level) {
