@@ -241,3 +241,16 @@ def test_a_range_typed_into_a_cell_unsettles_the_recommendation_and_says_so(page
     expect(low).to_contain_text("Settled: the numbers are exact")
     expect(page.locator("#rec-status")).to_have_text(
         "Recommendation now Low engagement: settled, [1.0, D].")
+
+
+def test_a_profile_with_sessions_is_told_plainly_why_it_has_no_recommendation(page, folder):
+    expect = sync_api.expect
+    shutil.copy(MCI.parent / "sessions" / "mci-sessions.yaml", folder / "with-sessions.yaml")
+    page.evaluate("openProfile('with-sessions.yaml')")  # as a click in the list would
+    expect(page.locator("#form-heading")).to_have_text("Profile with-sessions.yaml")
+    expect(page.locator("#dynamics")).to_be_visible()
+    expect(page.locator("#best-low")).to_have_text("[1.0, D]")  # the one-step optimum stays
+    expect(page.locator("#rec-note")).to_have_text(
+        "No recommendation for this profile: pwdsim recommend works on the paper's one-step "
+        "model; this profile has dynamics (sessions), whose values are not solved per draw yet.")
+    expect(page.locator(".recommendation .verdict")).to_have_count(0)

@@ -24,6 +24,8 @@ let edits = {};       // field -> value typed, for the fields that differ from t
 let checkTimer = null;
 let requestNumber = 0;
 let recommendNumber = 0;
+let recommending = false;       // one recommendation at a time: a fitted profile's takes seconds
+let recommendAgain = false;     // the text changed while one was computed: ask again after it
 let lastRecommendation = null;  // the latest /api/recommend answer, kept while a new one comes
 let lastSaid = null;            // level -> "label settled" last shown, to announce changes only
 
@@ -297,7 +299,7 @@ function render(data) {
   announce(first ? `${summary}. ${first.where ? first.where + ": " : ""}${first.message}` : summary);
   renderSolutions(data.solutions);
   if (data.solutions) recommendNow();
-  else { recommendNumber += 1; lastRecommendation = null; }  // drop one on its way
+  else { recommendNumber += 1; recommendAgain = false; lastRecommendation = null; }  // drop one on its way
   $("save").disabled = !data.form;
   $("train").disabled = !data.solutions;
 }
@@ -329,11 +331,21 @@ function renderSolutions(solutions) {
 
 async function recommendNow() {
   // Asked after each check that gives an optimum: a fitted profile's analysis takes seconds,
-  // and the checks do not wait for it. A later answer replaces an earlier one.
-  const number = ++recommendNumber;
+  // and the checks do not wait for it. One is asked at a time: text changed meanwhile is
+  // asked for when it returns (and its answer, now stale, dropped), so keys typed while a
+  // fitted profile's analysis runs do not pile up analyses on the server.
   for (const box of document.querySelectorAll(".recommendation")) box.setAttribute("aria-busy", "true");
-  const { status, data } = await call("POST", "api/recommend",
-                                      { path: current.path, text: current.text, edits });
+  if (recommending) { recommendAgain = true; return; }
+  recommending = true;
+  const number = ++recommendNumber;
+  let answer;
+  try {
+    answer = await call("POST", "api/recommend", { path: current.path, text: current.text, edits });
+  } finally {
+    recommending = false;
+  }
+  if (recommendAgain) { recommendAgain = false; recommendNow(); return; }
+  const { status, data } = answer;
   if (number !== recommendNumber) return;
   if (status !== 200) { showGeneralError(data.error); return; }
   lastRecommendation = data;
