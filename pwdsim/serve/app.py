@@ -116,8 +116,10 @@ def create_app(folder: Path, token: str, *, initial: str | None = None,
             job, run = api.train_job(folder, body, settings())
             key = uuid.uuid4().hex
             jobs[key] = job
+            started = {"job": key, **job.as_dict()}  # before the thread: a small training
+            # can finish before this line would run, and the answer is "it started"
         threading.Thread(target=run, name=f"pwdsim-train-{key[:8]}", daemon=True).start()
-        return {"job": key, **job.as_dict()}
+        return started
 
     async def training(request: Request) -> Response:
         job = jobs.get(request.path_params["job"])
