@@ -286,7 +286,8 @@ def new(
     force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
     dynamics: Annotated[bool, typer.Option(
         "--dynamics", help="Add a commented dynamics section: sessions of several turns in "
-        "which engagement changes (docs/sessions.md).")] = False,
+        "which engagement changes (docs/sessions.md). A profile made --from one with sessions "
+        "has its section without this.")] = False,
 ) -> None:
     """Write a commented profile to start from; it validates as written."""
     import re
@@ -300,7 +301,8 @@ def new(
               "and '.', starting with a letter or digit")
         raise typer.Exit(1)
     target = out or Path(f"{name}.yaml")
-    write_atomic(target, profile_template(name, load_profile(base or DEFAULT_BASE), dynamics=dynamics),
+    write_atomic(target, profile_template(name, load_profile(base or DEFAULT_BASE),
+                                             dynamics=True if dynamics else None),
                  overwrite=force)
     _fail(f"wrote {target}; edit it, then run: pwdsim validate {target}")
 

@@ -538,6 +538,16 @@ def test_a_declining_profile_reruns_from_its_record_alone(run, tmp_path, monkeyp
     assert again.exit_code == 0 and "identical: all" in again.stdout, again.stderr + again.stdout
 
 
+def test_new_from_a_session_profile_keeps_its_sessions(run, tmp_path):
+    out = tmp_path / "someone.yaml"
+    assert run("new", "someone", "--from", "mci-sessions", "--out", out).exit_code == 0
+    made, base = pwdsim.load_profile(out).dynamics, pwdsim.load_profile("mci-sessions").dynamics
+    assert made.model_copy(update={"source": base.source}) == base  # the source asks for one
+    plain = tmp_path / "plain.yaml"
+    assert run("new", "plain", "--from", "mci", "--out", plain).exit_code == 0
+    assert pwdsim.load_profile(plain).dynamics is None
+
+
 def test_new_with_dynamics_writes_a_commented_section_that_validates(run, tmp_path):
     for base in ("moderate", "moderate-sessions", "unimpaired"):
         out = tmp_path / f"{base}-new.yaml"

@@ -14,10 +14,11 @@ from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES
 DEFAULT_BASE = "moderate"
 
 
-def profile_template(name: str, base: Any, *, dynamics: bool = False) -> str:
+def profile_template(name: str, base: Any, *, dynamics: bool | None = None) -> str:
     """YAML text of a new profile called ``name`` with the numbers of the profile ``base``;
     with ``dynamics``, a commented ``dynamics`` section too (``base``'s when it has one, else
-    the illustrative rows of the shipped session users)."""
+    the illustrative rows of the shipped session users). ``None``: the section when ``base``
+    has one, so that a profile made from a session profile has sessions too."""
     lines = [
         "# To have an editor check this file as you type, run",
         "#     pwdsim schema > profile.schema.json",
@@ -62,7 +63,7 @@ def profile_template(name: str, base: Any, *, dynamics: bool = False) -> str:
                 f"    {difficulty}:{pad} {{relevant: {rates.relevant_range.text()}, "
                 f"irrelevant: {rates.irrelevant_range.text()}}}"
             )
-    if dynamics:
+    if dynamics or (dynamics is None and base.dynamics is not None):
         lines += dynamics_template(base)
     return "\n".join(lines) + "\n"
 
