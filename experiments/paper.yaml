@@ -30,6 +30,7 @@ thompson_prior: 1.0          # thompson, thompson-structured, thompson-ordered: 
 thompson_exact_below: 50.0   # thompson, thompson-structured, thompson-ordered: exact below 50 pseudo-counts
 psrl_prior_strength: 10.0    # psrl-belief: 10 pseudo-answers per response row, on the built-in user
 psrl_resample: 2.0           # psrl-belief: a new model once the turns seen have doubled
+psrl_count_resample: 2.0     # psrl-belief: ... or the turns asking some difficulty have (TSDE)
 psrl_sweeps: 2               # psrl-belief: two sweeps over the sessions so far before each draw
 psrl_grid: 8                 # psrl-belief: its planner's belief grid, 1/8 apart
 # Section II.A: one-step episodic tasks; the paper gives no discount, and with one step

@@ -18,6 +18,7 @@ DEFAULTS = {
     "settled": 0.9,  # recommend: the share of draws in which advice must be best to be settled
     "psrl_prior_strength": 10.0,  # psrl-belief: pseudo-answers per response row (docs/hidden.md)
     "psrl_resample": 2.0,  # psrl-belief: a new model when the turns seen have doubled
+    "psrl_count_resample": 2.0,  # psrl-belief: ... or a difficulty's turns have (TSDE)
     "psrl_sweeps": 2,  # psrl-belief: sweeps over the sessions so far before each draw
     "psrl_grid": 8,  # psrl-belief: the planner's belief grid, 1/8 apart (45 points, 3 levels)
 }

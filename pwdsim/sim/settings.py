@@ -130,6 +130,12 @@ class Settings(_Strict):
         "a session's start once the turns seen have grown by this factor since its last draw "
         "(2: the doubling schedule; 1: every session)."
     )
+    psrl_count_resample: Annotated[Number, Field(ge=0)] = Field(
+        default=DEFAULTS["psrl_count_resample"], description="psrl-belief: it also draws a new "
+        "model at a session's start once the turns that asked some difficulty exceed this "
+        "factor times their number at its last draw (2: the count doubling of Ouyang et al. "
+        "2017's TSDE; 0: never)."
+    )
     psrl_sweeps: Annotated[StrictInt, Field(ge=0, le=100)] = Field(
         default=DEFAULTS["psrl_sweeps"], description="psrl-belief: before each draw, this many "
         "sweeps of variational Bayes over the sessions so far re-count each one under the "

@@ -35,14 +35,27 @@ only as far as the outcomes tell them apart, not as the profile's.
 
 Behaviour: at the first turn of a session, when the turns seen have grown by the factor
 ``psrl_resample`` since the last draw (at once at the start; then at 20, 40, 80, ... turns on
-a 20-turn profile: the doubling schedule of lazy PSRL, e.g. Ouyang et al. 2017's TSDE), it
-draws a model from the posterior (one normalised gamma variate per entry of every row) and
+a 20-turn profile: the doubling schedule of lazy PSRL), or when the turns that asked some
+difficulty exceed ``psrl_count_resample`` times their number at the last draw, it draws a
+model from the posterior (one normalised gamma variate per entry of every row) and
 plans on it: point-based value iteration (Pineau et al. 2003) over the ``psrl_grid``
 resolution grid of the simplex and the sampled start belief, the same backup as
 ``pwdsim.sim.belief.solve_pomdp`` without its reachable points and pruning, compiled. Each
 turn it plays the action of the vector best at its belief under the sampled model, and filters
 that belief after each outcome by Bayes' rule under the sampled model. The planner's loss
 against the exact solver on the true model is measured in docs/hidden.md.
+
+Why two criteria: they are the two of TSDE (Thompson sampling with dynamic episodes, Ouyang,
+Gagrani, Nayyar and Jain 2017, "Learning unknown Markov decision processes: a Thompson
+sampling approach"), which ends an episode when it is longer than the last one or when the
+visits of some state-action pair have doubled since it began (the count criterion of UCRL2,
+Jaksch, Ortner and Auer 2010); its regret bound needs both. Here the episodes grow by a
+factor instead (lazy PSRL) and may end only at a session's start, and since the level is
+hidden, the visible count of the rows the turns inform, (level, difficulty) and (level,
+outcome, difficulty), is that of the difficulty asked. The count criterion is what ends a
+draw that keeps asking a question it had seldom asked before (say [1.0, D] of a severe
+person) within a few sessions, not at the next doubling of all turns; at most 3 log2(turns)
+more draws, most of them early, when the sweeps are cheap.
 
 Memory: ``q[0, a]`` the sampled model's value of asking ``a`` first at its start belief (the
 reported action is its first question); the other rows 0. ``stats`` is one flat block (read
@@ -89,6 +102,7 @@ class Params(NamedTuple):
     n_points: int
     gamma: float
     resample: float
+    count_resample: float
     strength: float
     sweeps: int
     rate: int
@@ -114,6 +128,8 @@ class Params(NamedTuple):
     g: int
     vec: int
     best: int
+    asked: int
+    asked_at: int
     prior: int
     fresh: int
     extra: int
@@ -134,7 +150,8 @@ def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
     vectors ``alphas`` (T, P, E) and their ``actions`` (T, P), the first ``counts[t]`` of turn
     t distinct; this session's ``history`` (T, 2) of (action, outcome), and scratch for its
     pass, ``forward``, ``backward`` (T, E), ``xi`` (T, E, E); scratch ``g`` (A, O, P, E),
-    ``vec``, ``best`` (E,); the prior ``prior``, a sweep's new counts ``fresh`` and the
+    ``vec``, ``best`` (E,); the turns that asked each difficulty, ``asked`` (D,), and their
+    number at the last draw, ``asked_at`` (D,); the prior ``prior``, a sweep's new counts ``fresh`` and the
     counts of the sessions not kept ``extra``, each laid out as ``resp``, ``dyn``, ``start``
     are (``posterior`` numbers); the sessions kept, ``sessions`` (capacity, T, 2)."""
     e, a, d, t, p, o = n_levels, n_actions, n_difficulties, n_turns, n_points, N_OUTCOMES
@@ -145,7 +162,7 @@ def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
              ("alphas", t * p * e), ("actions", t * p), ("counts", t), ("history", 2 * t),
              ("forward", t * e),
              ("backward", t * e), ("xi", t * e * e), ("g", a * o * p * e), ("vec", e),
-             ("best", e)]
+             ("best", e), ("asked", d), ("asked_at", d)]
     posterior = e * d * N_RESPONSES + e * o * d * e + e
     sizes += [("prior", posterior), ("fresh", posterior), ("extra", posterior),
               ("sessions", capacity * 2 * t)]
@@ -161,7 +178,8 @@ def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
 
 def params(settings, model=None) -> Params:
     """The sizes of ``model`` (a ``SessionModel``) and the settings ``gamma``,
-    ``psrl_resample``, ``psrl_prior_strength`` and ``psrl_grid``."""
+    ``psrl_resample``, ``psrl_count_resample``, ``psrl_prior_strength``, ``psrl_sweeps`` and
+    ``psrl_grid``."""
     from pwdsim.sim.belief import simplex_grid
     from pwdsim.vocab import DIFFICULTIES
 
@@ -172,7 +190,8 @@ def params(settings, model=None) -> Params:
     offsets = layout(e, model.n_actions, len(DIFFICULTIES), model.turns, p,
                      capacity if settings.psrl_sweeps > 0 else 0)
     return Params(e, model.n_actions, len(DIFFICULTIES), model.turns, p, float(settings.gamma),
-                  float(settings.psrl_resample), float(settings.psrl_prior_strength),
+                  float(settings.psrl_resample), float(settings.psrl_count_resample),
+                  float(settings.psrl_prior_strength),
                   int(settings.psrl_sweeps), **offsets)
 
 
@@ -347,16 +366,32 @@ def plan(flat, p, q):
 
 
 @njit(cache=True, inline="always")
+def due(flat, p):
+    """Whether a new model is due at this session's start: at the first; once the turns seen
+    have grown by ``resample`` since the last draw; or (with ``count_resample`` > 0) once the
+    turns that asked some difficulty exceed ``count_resample`` times their number at the last
+    draw (TSDE's second criterion: see the module's docstring)."""
+    if flat[DRAWS] == 0.0 or flat[SEEN] >= p.resample * flat[DRAWN_AT]:
+        return True
+    if p.count_resample > 0.0:
+        for d in range(p.n_difficulties):
+            if flat[p.asked + d] > p.count_resample * flat[p.asked_at + d]:
+                return True
+    return False
+
+
+@njit(cache=True, inline="always")
 def _start_session(q, flat, p, rng):
     """A session begins: draw and plan when due; the belief to the sampled start."""
-    due = flat[DRAWS] == 0.0 or flat[SEEN] >= p.resample * flat[DRAWN_AT]
-    if due:
+    if due(flat, p):
         for _ in range(p.sweeps if flat[STORED] > 0 else 0):
             sweep(flat, p)
         draw_model(flat, p, rng)
         plan(flat, p, q)
         flat[DRAWN_AT] = flat[SEEN]
         flat[DRAWS] += 1.0
+        for d in range(p.n_difficulties):
+            flat[p.asked_at + d] = flat[p.asked + d]
     flat[TURN] = 0.0
     for e in range(p.n_levels):
         flat[p.acting + e] = flat[p.s_start + e]
@@ -563,6 +598,7 @@ def update(q, stats, s, a, r, s2, done, params):
             flat[p.acting + f] = flat[p.vec + f] / total
     flat[TURN] += 1.0
     flat[SEEN] += 1.0
+    flat[p.asked + int(flat[p.difficulty + a])] += 1.0
     if done:
         end_session(flat, p, t + 1)
         flat[TURN] = 0.0
