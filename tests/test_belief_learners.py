@@ -188,9 +188,10 @@ def test_draws_are_models_and_the_planner_nearly_the_solvers():
 
 
 def test_draws_follow_the_doubling_schedule():
-    """Draws at a session's start once the turns seen have doubled: 20-turn sessions, 40 of
-    them, draw at 0, 20, 40, 80, 160, 320 and 640 turns: 7 draws."""
-    job, _ = _job("psrl-belief", epochs=1, episodes_per_epoch=40)
+    """Without the count criterion, draws at a session's start once the turns seen have
+    doubled: 20-turn sessions, 40 of them, draw at 0, 20, 40, 80, 160, 320 and 640 turns: 7
+    draws."""
+    job, _ = _job("psrl-belief", epochs=1, episodes_per_epoch=40, psrl_count_resample=0)
     chunk = run_chunk(job, 0, 1)
     assert chunk.final_action.shape == (1,)
     from pwdsim.sim.replicas import run_replica
@@ -200,6 +201,57 @@ def test_draws_follow_the_doubling_schedule():
     flat = run.stats.reshape(-1)
     assert flat[psrl.DRAWS] == 7
     assert flat[psrl.SEEN] == 800 and flat[psrl.STORED] == 40
+
+
+def _due_memory(**overrides):
+    job, _ = _job("psrl-belief", **overrides)
+    p = job.params
+    flat = job.stats0.copy().reshape(-1)
+    flat[psrl.DRAWS], flat[psrl.DRAWN_AT], flat[psrl.SEEN] = 3, 100, 150  # turns not doubled
+    flat[p.asked:p.asked + 3] = [60, 30, 60]
+    flat[p.asked_at:p.asked_at + 3] = [40, 15, 45]
+    return flat, p
+
+
+def test_a_draw_is_due_when_the_turns_or_a_difficultys_turns_have_doubled():
+    """TSDE's two criteria (docs/hidden.md), each at its boundary: the turns seen at least
+    ``psrl_resample`` times those at the last draw; some difficulty's turns more than
+    ``psrl_count_resample`` times theirs (strictly, as in TSDE, so that a difficulty never
+    asked does not make every session a draw); and the first session always."""
+    flat, p = _due_memory()
+    assert not psrl.due(flat, p)  # 150 < 200; 60 < 80, 30 = 2 x 15 (not more), 60 < 90
+    flat[p.asked + 1] = 31
+    assert psrl.due(flat, p)
+    flat[p.asked + 1] = 30
+    flat[psrl.SEEN] = 200
+    assert psrl.due(flat, p)
+    flat[psrl.SEEN] = 199
+    flat[p.asked_at + 2], flat[p.asked + 2] = 0, 1  # first asked since the draw
+    assert psrl.due(flat, p)
+    flat[p.asked + 2] = 0
+    assert not psrl.due(flat, p)
+    flat[psrl.DRAWS] = 0
+    assert psrl.due(flat, p)
+    off, p_off = _due_memory(psrl_count_resample=0)
+    off[p_off.asked + 1] = 1000
+    assert not psrl.due(off, p_off)
+
+
+def test_draws_add_the_count_criterion_and_count_each_difficulty():
+    """With the count criterion, the same 40 sessions draw at least the 7 of the turns'
+    doubling and at most 3 more per doubling of each difficulty's turns (from 1 to at most
+    800: 10 each, and a first ask), the difficulties' turns add up to the turns seen, and
+    those recorded at the last draw to the turns seen then."""
+    job, _ = _job("psrl-belief", epochs=1, episodes_per_epoch=40)
+    from pwdsim.sim.replicas import run_replica
+    from pwdsim.sim.seeding import replica_generator
+
+    p = job.params
+    flat = run_replica(job, replica_generator(0, 0)).stats.reshape(-1)
+    asked, at = flat[p.asked:p.asked + 3], flat[p.asked_at:p.asked_at + 3]
+    assert asked.sum() == flat[psrl.SEEN] == 800
+    assert (at <= asked).all() and at.sum() == flat[psrl.DRAWN_AT]
+    assert 7 < flat[psrl.DRAWS] <= 7 + 3 * 11
 
 
 @pytest.mark.parametrize("agent", ["belief", "psrl-belief"])
