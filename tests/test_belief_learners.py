@@ -235,13 +235,18 @@ def test_a_draw_is_due_when_the_turns_or_a_difficultys_turns_have_doubled():
     off, p_off = _due_memory(psrl_count_resample=0)
     off[p_off.asked + 1] = 1000
     assert not psrl.due(off, p_off)
+    three, p3 = _due_memory(psrl_count_resample=3)  # its own factor, not psrl_resample's
+    three[p3.asked + 1] = 45
+    assert not psrl.due(three, p3)
+    three[p3.asked + 1] = 46
+    assert psrl.due(three, p3)
 
 
 def test_draws_add_the_count_criterion_and_count_each_difficulty():
     """With the count criterion, the same 40 sessions draw at least the 7 of the turns'
     doubling and at most 3 more per doubling of each difficulty's turns (from 1 to at most
-    800: 10 each, and a first ask), the difficulties' turns add up to the turns seen, and
-    those recorded at the last draw to the turns seen then."""
+    800: 10 each, and a first ask), each difficulty's turns are those of the sessions kept
+    that asked it, and those recorded at the last draw add up to the turns seen then."""
     job, _ = _job("psrl-belief", epochs=1, episodes_per_epoch=40)
     from pwdsim.sim.replicas import run_replica
     from pwdsim.sim.seeding import replica_generator
@@ -250,6 +255,10 @@ def test_draws_add_the_count_criterion_and_count_each_difficulty():
     flat = run_replica(job, replica_generator(0, 0)).stats.reshape(-1)
     asked, at = flat[p.asked:p.asked + 3], flat[p.asked_at:p.asked_at + 3]
     assert asked.sum() == flat[psrl.SEEN] == 800
+    played = flat[p.sessions:p.sessions + 40 * 2 * p.n_turns].reshape(40, p.n_turns, 2)[..., 0]
+    difficulty = flat[p.difficulty:p.difficulty + p.n_actions][played.astype(int)]
+    np.testing.assert_array_equal(asked, np.bincount(difficulty.astype(int).ravel(),
+                                                     minlength=3))
     assert (at <= asked).all() and at.sum() == flat[psrl.DRAWN_AT]
     assert 7 < flat[psrl.DRAWS] <= 7 + 3 * 11
 
