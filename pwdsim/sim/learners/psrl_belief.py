@@ -151,9 +151,10 @@ def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
     t distinct; this session's ``history`` (T, 2) of (action, outcome), and scratch for its
     pass, ``forward``, ``backward`` (T, E), ``xi`` (T, E, E); scratch ``g`` (A, O, P, E),
     ``vec``, ``best`` (E,); the turns that asked each difficulty, ``asked`` (D,), and their
-    number at the last draw, ``asked_at`` (D,); the prior ``prior``, a sweep's new counts ``fresh`` and the
-    counts of the sessions not kept ``extra``, each laid out as ``resp``, ``dyn``, ``start``
-    are (``posterior`` numbers); the sessions kept, ``sessions`` (capacity, T, 2)."""
+    number at the last draw, ``asked_at`` (D,); the prior ``prior``, a sweep's new counts
+    ``fresh`` and the counts of the sessions not kept ``extra``, each laid out as ``resp``,
+    ``dyn``, ``start`` are (``posterior`` numbers); the sessions kept, ``sessions``
+    (capacity, T, 2)."""
     e, a, d, t, p, o = n_levels, n_actions, n_difficulties, n_turns, n_points, N_OUTCOMES
     sizes = [("rate", a), ("difficulty", a), ("reward", a * o), ("resp", e * d * N_RESPONSES),
              ("dyn", e * o * d * e), ("start", e), ("acting", e),
