@@ -2,7 +2,8 @@
 
 Run: ``python benchmarks/bench_belief.py [--profile NAME] [--replicas N] [--repeat R]``.
 Trains ``psrl-belief`` with the default settings (100 epochs x 150 sessions of 20 turns, its
-posterior swept twice before each of its draws on the doubling schedule) for ``--replicas``
+posterior swept twice before each of its draws, made when the turns seen or the turns asking
+some difficulty have doubled) for ``--replicas``
 replicas (100: the issue's target is under 2 minutes on one core) in this process, one core,
 after a one-replica warm-up that loads or compiles the kernel; then ``belief``, the reference
 that knows the numbers, for the same replicas. Each figure is the best of ``--repeat``
