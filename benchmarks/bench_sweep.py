@@ -1,11 +1,12 @@
 """Sweep throughput: one local worker against two on a 60-cell sweep, and Dask's cost per cell.
 
-    python benchmarks/bench_sweep.py [--repeat 2] [--seeds 100] [--dask]
+    python benchmarks/bench_sweep.py [--repeat 2] [--seeds 3000] [--dask]
 
 The sweep: the paper's settings (100 epochs x 150 episodes, ``--seeds`` replicas a cell),
-Q-learning on mci and moderate at every level, alpha over ten values: 60 cells of about half
-a second each on one core at the default 300 replicas (large enough that the pool's start-up,
-a second or two, does not hide the second core). Each timing is the wall time of ``run_sweep`` into a
+Q-learning on mci and moderate at every level, alpha over ten values: 60 cells of about 0.6 s
+each on one core at the default 3,000 replicas (large enough that the pool's start-up, a
+second or two, does not hide the second core; at 300 replicas a cell takes 73 ms since issue
+18's kernel, and two workers gain only 1.6x). Each timing is the wall time of ``run_sweep`` into a
 fresh folder, worker start-up included (spawning a worker and loading numba's cached kernel
 costs one to two seconds), best of ``--repeat``. With ``--dask``, the same sweep on a Dask
 LocalCluster of two worker processes (started before the timing, as a cluster already
@@ -46,7 +47,7 @@ def timed(sweep, folder: Path, **options) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=2)
-    parser.add_argument("--seeds", type=int, default=300)
+    parser.add_argument("--seeds", type=int, default=3000)
     parser.add_argument("--dask", action="store_true")
     args = parser.parse_args()
 
