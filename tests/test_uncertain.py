@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from pwdsim.profiles.check import check_data, check_file, load_profile
 from pwdsim.profiles.diagnostics import Positions
 from pwdsim.profiles.model import Profile
 from pwdsim.profiles.ranges import polytope
+from pwdsim.report.recommend import advice
 from pwdsim.sim.mdp import compile_model
 from pwdsim.sim.settings import Settings
 from pwdsim.sim.solve import solve
@@ -276,6 +278,21 @@ def test_an_unsettled_fitted_profile_says_how_much_more_data_would_settle_it():
     assert verdict.settles_at == verdict.more_data[-1][1]
     assert shares[-1] >= 0.5 > max(shares[:-1], default=0)
     assert verdict.sensitivity[0][0].startswith("high.")
+
+
+def test_a_profile_that_records_its_sessions_is_told_how_many_more_sessions(tmp_path):
+    """With ``provenance.sessions`` (pwdsim fit writes it), the data that would settle the
+    advice is also said in sessions: the preposterior's factor times the log's sessions."""
+    text = FITTED.read_text(encoding="utf-8").replace("  prior: 0.5", "  prior: 0.5\n  sessions: 90")
+    path = tmp_path / "fitted.yaml"
+    path.write_text(text, encoding="utf-8")
+    rec = recommend(load_profile(path), Settings(), "high", draws=2000, seed=0)
+    verdict = rec.verdicts[0]
+    factor = verdict.more_data[-1][0]
+    assert verdict.settles_at_sessions == math.ceil(factor * 90)
+    assert f"about {verdict.settles_at_sessions:,} more sessions like the log's" in advice(verdict)
+    plain = recommend(load_profile(FITTED), Settings(), "high", draws=2000, seed=0).verdicts[0]
+    assert plain.settles_at_sessions is None and "sessions" not in advice(plain)
 
 
 def test_posterior_draws_are_the_dirichlet_posterior_given_the_rules():

@@ -62,7 +62,7 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
     text = profile_text(fit, name=name, cognition=cognition, log=Path(str(path)).name,
                         sha256=reader.sha256,
                         date=date or datetime.datetime.now(datetime.UTC).date(),
-                        version=__version__)
+                        version=__version__, sessions=counts.sessions or None)
     data, positions = parse_yaml(text, f"{name}.yaml")
     report = check_data(data, positions, f"{name}.yaml")
     if report.errors:  # a defect of the fit, never of the log: say so plainly
@@ -113,9 +113,10 @@ def _count(x: float) -> str:
 
 
 def profile_text(fit: Fit, *, name: str, cognition: str, log: str, sha256: str,
-                 date: datetime.date, version: str) -> str:
+                 date: datetime.date, version: str, sessions: int | None = None) -> str:
     """The commented YAML of the fitted profile (see ``pwdsim.profiles.template`` for the
-    style): each cell's counts and 95% intervals in a comment beside it, thin cells marked."""
+    style): each cell's counts and 95% intervals in a comment beside it, thin cells marked;
+    ``sessions``: how many the log holds, recorded for ``pwdsim recommend``."""
     rates = rounded_rates(fit.fitted)
     lines = [
         f"# Fitted by pwdsim {version} from {log} on {date.isoformat()} (docs/data.md).",
@@ -153,6 +154,7 @@ def profile_text(fit: Fit, *, name: str, cognition: str, log: str, sha256: str,
         f"  date: {date.isoformat()}",
         f"  pwdsim: {_quoted(version)}",
         f"  prior: {fit.prior!r}",
+        *([f"  sessions: {sessions}           # in the log"] if sessions else []),
         "  counts:",
     ]
     for e, level in enumerate(fit.levels):

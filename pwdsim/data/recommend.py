@@ -26,6 +26,7 @@ are solved at once with numpy; a test checks it equals ``pwdsim.sim.solve`` draw
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -87,7 +88,9 @@ class Verdict:
     ``sensitivity``: (number, EVPPI, share of the margin's variance), most telling first; ``evpi``: the value of knowing every
     number exactly; ``more_data``: the preposterior analysis (fitted profiles, unsettled only):
     (factor, new responses, share of futures settled, futures left out) rows; ``settles_at``: the first row's
-    new responses whose share reaches ``PREPOSTERIOR_SURE``, or None."""
+    new responses whose share reaches ``PREPOSTERIOR_SURE``, or None; ``settles_at_sessions``:
+    the same as sessions (that factor times the log's sessions), when the profile records how
+    many the log holds."""
 
     engagement: str
     labels: tuple[str, ...]
@@ -103,6 +106,7 @@ class Verdict:
     evpi: float
     more_data: list[tuple[float, int, float, int]] = field(default_factory=list)
     settles_at: int | None = None
+    settles_at_sessions: int | None = None
 
     @property
     def settled(self) -> bool:
@@ -217,7 +221,7 @@ def _with_more_data(verdict: Verdict, profile: Any, model: Any, counts: np.ndarr
     mine = counts[rows]
     truths = _truncated(rules, mine + prior, PREPOSTERIOR_OUTER, rng)  # (M, 3, 3)
     table = []
-    settles_at = None
+    settles_at = sessions_at = None
     for factor in PREPOSTERIOR_FACTORS:
         new_n = np.rint(counts.sum(axis=1) * factor).astype(int)  # (K,): every cell's share
         settled = skipped = 0
@@ -234,8 +238,11 @@ def _with_more_data(verdict: Verdict, profile: Any, model: Any, counts: np.ndarr
         table.append((float(factor), int(new_n.sum()), share, skipped))
         if settles_at is None and share >= PREPOSTERIOR_SURE:
             settles_at = int(new_n.sum())
+            if profile.provenance.sessions:
+                sessions_at = math.ceil(factor * profile.provenance.sessions)
             break
-    return Verdict(**{**verdict.__dict__, "more_data": table, "settles_at": settles_at})
+    return Verdict(**{**verdict.__dict__, "more_data": table, "settles_at": settles_at,
+                      "settles_at_sessions": sessions_at})
 
 
 def _truncated(rules: Polytope, alpha: np.ndarray, n: int, rng: np.random.Generator,

@@ -405,6 +405,9 @@ class Provenance(_Strict):
     pwdsim: Annotated[str, Field(min_length=1)] = Field(description="The pwdsim version.")
     prior: Annotated[StrictInt | StrictFloat, Field(ge=0, allow_inf_nan=False)] = Field(
         description="The Dirichlet pseudo-count added to each response of each cell.")
+    sessions: Annotated[StrictInt, Field(ge=1)] | None = Field(
+        default=None, description="Optional: how many sessions the log holds (exchanges, for a "
+        "one-step log), so that `pwdsim recommend` can say how many more would settle it.")
     counts: dict[Engagement, dict[Difficulty, dict[Outcome, Count]]] = Field(
         description="Observed responses per engagement level and difficulty (expected counts, "
         "possibly fractional, for a fit over hidden engagement).")

@@ -66,9 +66,11 @@ def _what_settles(verdict: Any) -> str:
                      + (f"; then {rest}." if rest else "."))
     if verdict.more_data:
         if verdict.settles_at is not None:
-            parts.append(f"About {verdict.settles_at:,} more observed responses, spread over the "
-                         "cells as the log's are, would settle it (in at least half of the "
-                         "futures the counts allow).")
+            sessions = ("" if verdict.settles_at_sessions is None else
+                        f" (about {verdict.settles_at_sessions:,} more sessions like the log's)")
+            parts.append(f"About {verdict.settles_at:,} more observed responses{sessions}, spread "
+                         "over the cells as the log's are, would settle it (in at least half of "
+                         "the futures the counts allow).")
         else:
             most = verdict.more_data[-1][1]
             parts.append(f"Even {most:,} more observed responses in the log's mix would not "
@@ -116,6 +118,7 @@ def recommendation_json(rec: Any) -> dict[str, Any]:
             "more_data": [{"factor": f, "responses": n, "share_settled": s, "left_out": k}
                           for f, n, s, k in v.more_data],
             "settles_at": v.settles_at,
+            "settles_at_sessions": v.settles_at_sessions,
         })
     return {"profile": rec.profile.name, "draws": len(rec.draws.tables),
             "source": rec.draws.source, "sampler": rec.draws.sampler,
