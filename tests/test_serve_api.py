@@ -12,6 +12,7 @@ import subprocess
 import sys
 import threading
 import warnings
+from pathlib import Path
 
 import pytest
 import yaml
@@ -144,7 +145,7 @@ def test_the_optimum_is_solves_and_follows_the_numbers(client):
 
 # ---- the recommendation is recommend's ---------------------------------------------------------
 
-FITTED = MCI.parent.parent / "tests" / "data" / "fitted-moderate.yaml"
+FITTED = Path(__file__).resolve().parent / "data" / "fitted-moderate.yaml"
 #: mci with its low/difficult relevant 0.5 widened to 0.45..0.55 (and none then left out):
 #: [1.0, D] is best at low engagement in about 74% of the drawn profiles, not settled.
 RANGED = MCI.read_text().replace(ROW, "    difficult: {relevant: 0.45..0.55, irrelevant: 0.18}")
