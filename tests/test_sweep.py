@@ -339,3 +339,17 @@ def test_parquet_holds_the_same_table_when_pyarrow_is_installed(reference):
     table = pq.read_table(folder / "cells.parquet")
     assert table.num_rows == expected.count("\n") - 1
     assert table.column_names == expected.splitlines()[0].split(",")
+
+
+def test_plot_sweep_of_a_folder_that_is_not_a_sweep_is_one_clear_line(run, tmp_path):
+    missing = run("plot", "--sweep", tmp_path / "nope", "--x", "alpha", "--metric",
+                  "correct_rate", "--out", tmp_path / "f.png")
+    assert missing.exit_code == 1 and "nope: no such folder; give a folder written by " \
+        "`pwdsim sweep`" in missing.stderr
+    empty = run("plot", "--sweep", tmp_path, "--x", "alpha", "--metric", "correct_rate",
+                "--out", tmp_path / "f.png")
+    assert empty.exit_code == 1 and "cells.csv: no such file" in empty.stderr
+    (tmp_path / "cells.csv").write_text("a,b\n1,2\n")
+    other = run("plot", "--sweep", tmp_path, "--x", "alpha", "--metric", "correct_rate",
+                "--out", tmp_path / "f.png")
+    assert other.exit_code == 1 and "not a sweep's cells.csv" in other.stderr

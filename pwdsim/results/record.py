@@ -187,17 +187,13 @@ def read_record(folder: Path) -> Replayable:
     a recorded profile's text) naming the file and the field of every problem."""
     from pwdsim.sim.settings_file import settings_from
 
+    from pwdsim.results.reading import folder_text
+
     path = Path(folder) / RECORD_FILE
-    if not Path(folder).is_dir():
-        raise ResultsError(f"{folder}: no such folder; give a folder written by "
-                           "`pwdsim train --out DIR` (or table, plot)")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ResultsError(f"{path}: no such file; {folder} is not a results folder written by "
-                           "`pwdsim train --out DIR`") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ResultsError(f"{path}: cannot be read: {getattr(exc, 'strerror', None) or exc}") from None
+    text = folder_text(folder, RECORD_FILE,
+                       give="a folder written by `pwdsim train --out DIR` (or table, plot)",
+                       not_one=f"{folder} is not a results folder written by "
+                       "`pwdsim train --out DIR`")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

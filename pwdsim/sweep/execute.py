@@ -142,7 +142,9 @@ def run_local(cells: Iterable, on_result: OnResult, *, workers: int | None = Non
                 if not pending:
                     break
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
+                # in cell order when several finished at once (a set has no order of its own):
+                # a sweep stopped there then keeps a prefix of the cells one worker ran
+                for future in sorted(done, key=lambda f: pending[f].index):
                     cell = pending.pop(future)
                     try:
                         row = future.result()

@@ -240,16 +240,12 @@ def read_rows(path: Path, sweep) -> dict[int, dict[str, str]]:
 def read_cells(folder: Path | str) -> tuple[list[str], list[dict[str, str]]]:
     """The columns and rows of a sweep's ``cells.csv`` (``pwdsim plot --sweep``), as text, in
     cell order; ``ResultsError`` if the folder holds none."""
+    from pwdsim.results.reading import folder_text
+
     path = Path(folder) / CELLS_FILE
-    if not Path(folder).is_dir():
-        raise ResultsError(f"{folder}: no such folder; give a folder written by `pwdsim sweep`")
-    try:
-        content = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ResultsError(f"{path}: no such file; {folder} is not a sweep's results folder "
-                           "(or no cell has finished yet)") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ResultsError(f"{path}: cannot be read: {exc}") from None
+    content = folder_text(folder, CELLS_FILE, give="a folder written by `pwdsim sweep`",
+                          not_one=f"{folder} is not a sweep's results folder (or no cell has "
+                          "finished yet)")
     reader = csv.DictReader(io.StringIO(content))
     if not reader.fieldnames or not {"cell", "key", "status"} <= set(reader.fieldnames):
         raise ResultsError(f"{path}:1: error: not a sweep's cells.csv (no cell, key and status "
