@@ -49,9 +49,10 @@ import numpy as np
 
 import pwdsim
 from pwdsim.sim.experiment import train
-from pwdsim.sim.mdp import QUESTION, compile_model
-from pwdsim.sim.replicas import make_job, run_replica
-from pwdsim.sim.seeding import replica_generator
+from pwdsim.sim.model.mdp import QUESTION, compile_model
+from pwdsim.sim.engine.replicas import run_replica
+from pwdsim.sim.jobs import make_job
+from pwdsim.sim.engine.seeding import replica_generator
 from pwdsim.sim.settings import Settings
 
 USER, LEVEL, SESSIONS = "moderate", "medium", "moderate-sessions"

@@ -29,7 +29,7 @@ _EXPORTS = {
     "Diagnostic": "pwdsim.profiles.diagnostics",
     "Settings": "pwdsim.sim.settings",
     "load_settings": "pwdsim.sim.settings_file",
-    "solve": "pwdsim.sim.solve",
+    "solve": "pwdsim.sim.exact.solve",
     "train": "pwdsim.sim.experiment",
     "compare": "pwdsim.sim.compare",
     "PwdsimError": "pwdsim.errors",

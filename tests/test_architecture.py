@@ -64,6 +64,42 @@ def test_imports_run_one_way():
     assert not wrong, "\n".join(wrong)
 
 
+#: The sub-stages of ``sim``, in the order its imports run; ``jit`` (how every compiled
+#: function is declared) is their common base, and the modules at ``sim``'s top are the
+#: orchestration, which may import every sub-stage.
+SIM_STAGES = ("jit", "model", "exact", "learners", "engine", "orchestration")
+
+
+def sim_stage(module: str) -> str | None:
+    """The sub-stage of a module of ``pwdsim.sim``, or None for another stage's module."""
+    parts = module.split(".")
+    if parts[:2] != ["pwdsim", "sim"]:
+        return None
+    if len(parts) == 2:
+        return "orchestration"
+    return parts[2] if parts[2] in SIM_STAGES else "orchestration"
+
+
+def test_sim_sub_stages_run_one_way():
+    """model → exact → learners → engine → orchestration: the engine is handed its exact
+    references in the job (``pwdsim.sim.jobs``) and never asks an exact solver itself."""
+    wrong = []
+    for name, imported in GRAPH.items():
+        mine = sim_stage(name)
+        if mine is None:
+            continue
+        for other in imported:
+            theirs = sim_stage(other)
+            if theirs is not None and SIM_STAGES.index(theirs) > SIM_STAGES.index(mine):
+                wrong.append(f"{name} ({mine}) imports {other} ({theirs})")
+    assert not wrong, "\n".join(wrong)
+
+
+def test_every_sim_sub_stage_is_a_folder():
+    for sub in SIM_STAGES[1:-1]:
+        assert (PACKAGE / "sim" / sub / "__init__.py").is_file(), sub
+
+
 def test_no_import_circles():
     """Depth-first search for a cycle over every import, lazy ones included."""
     state: dict[str, int] = {}
@@ -101,7 +137,7 @@ def test_the_checker_finds_a_circle(tmp_path, monkeypatch):
 def test_only_the_command_line_imports_typer():
     users = [name for name, path in MODULES.items()
              if any(a == "typer" or a.startswith("typer.") for a in _all_imports(path))]
-    assert users == ["pwdsim.cli"]
+    assert users and all(name == "pwdsim.cli" or name.startswith("pwdsim.cli.") for name in users), users
 
 
 def _all_imports(path: Path) -> set[str]:

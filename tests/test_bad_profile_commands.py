@@ -17,8 +17,8 @@ import pytest
 from conftest import ROOT
 
 import pwdsim.sim.experiment
-import pwdsim.sim.mdp
-import pwdsim.sim.solve
+import pwdsim.sim.model.mdp
+import pwdsim.sim.exact.solve
 
 #: The built-in moderate user with its high-engagement moderate row breaking the difficulty
 #: order (0.75 relevant after 0.7 for easy questions), on line 10, column 27.
@@ -47,7 +47,7 @@ def tripwire(monkeypatch):
             raise AssertionError(f"{name} ran on a profile that validate rejects")
         return tripped
 
-    for module in (pwdsim.sim.mdp, pwdsim.sim.experiment, pwdsim.sim.solve):
+    for module in (pwdsim.sim.model.mdp, pwdsim.sim.experiment, pwdsim.sim.exact.solve):
         monkeypatch.setattr(module, "compile_model", trip("compile_model"))
     monkeypatch.setattr(pwdsim.sim.experiment, "train", trip("train"))
     return calls

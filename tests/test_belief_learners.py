@@ -10,13 +10,15 @@ from scipy import stats as scipy_stats
 
 import pwdsim
 from pwdsim.errors import SettingsError
-from pwdsim.sim.belief import solve_pomdp, update
+from pwdsim.sim.model.pomdp import update
+from pwdsim.sim.exact.belief import solve_pomdp
 from pwdsim.sim.experiment import train
 from pwdsim.sim.learners import belief as belief_learner
 from pwdsim.sim.learners import psrl_belief as psrl
-from pwdsim.sim.oracle import hidden_solution
-from pwdsim.sim.replicas import KERNEL_METRICS, make_job, run_chunk
-from pwdsim.sim.session import compile_session
+from pwdsim.sim.exact.oracle import hidden_solution
+from pwdsim.sim.engine.replicas import KERNEL_METRICS, run_chunk
+from pwdsim.sim.jobs import make_job
+from pwdsim.sim.model.session import compile_session
 from pwdsim.sim.settings import Settings
 
 
@@ -36,7 +38,7 @@ def _job(agent, name="moderate-sessions", **overrides):
 
 def test_belief_filter_is_bayes_rule_and_its_choice_the_solutions():
     """Along random histories (any outcome, even an impossible one, which leaves the belief
-    alone in both), the compiled filter equals pwdsim.sim.belief.update to rounding, and each
+    alone in both), the compiled filter equals pwdsim.sim.model.pomdp.update to rounding, and each
     choice is BeliefSolution.action at that belief."""
     job, session = _job("belief")
     pomdp, solution = hidden_solution(session)
@@ -194,8 +196,8 @@ def test_draws_follow_the_doubling_schedule():
     job, _ = _job("psrl-belief", epochs=1, episodes_per_epoch=40, psrl_count_resample=0)
     chunk = run_chunk(job, 0, 1)
     assert chunk.final_action.shape == (1,)
-    from pwdsim.sim.replicas import run_replica
-    from pwdsim.sim.seeding import replica_generator
+    from pwdsim.sim.engine.replicas import run_replica
+    from pwdsim.sim.engine.seeding import replica_generator
 
     run = run_replica(job, replica_generator(0, 0))
     flat = run.stats.reshape(-1)
@@ -248,8 +250,8 @@ def test_draws_add_the_count_criterion_and_count_each_difficulty():
     800: 10 each, and a first ask), each difficulty's turns are those of the sessions kept
     that asked it, and those recorded at the last draw add up to the turns seen then."""
     job, _ = _job("psrl-belief", epochs=1, episodes_per_epoch=40)
-    from pwdsim.sim.replicas import run_replica
-    from pwdsim.sim.seeding import replica_generator
+    from pwdsim.sim.engine.replicas import run_replica
+    from pwdsim.sim.engine.seeding import replica_generator
 
     p = job.params
     flat = run_replica(job, replica_generator(0, 0)).stats.reshape(-1)
@@ -286,8 +288,8 @@ def test_psrl_learns_the_person():
     only that it predicts the most asked question's outcome as the person gives it:
     P(relevant | moderate question) at the start belief within 0.05."""
     job, session = _job("psrl-belief", epochs=20, seeds=1)
-    from pwdsim.sim.replicas import run_replica
-    from pwdsim.sim.seeding import replica_generator
+    from pwdsim.sim.engine.replicas import run_replica
+    from pwdsim.sim.engine.seeding import replica_generator
 
     run = run_replica(job, replica_generator(0, 0))
     assert run.curves["average_return"][-5:].mean() > 12.0

@@ -21,7 +21,7 @@ from typer.testing import CliRunner
 
 import pwdsim
 from pwdsim import errors
-from pwdsim.cli import _App, app
+from pwdsim.cli.app import _App, app
 from pwdsim.report.notation import PolicyText, policy_legend
 from pwdsim.sim.learners import LEARNER_NAMES
 
@@ -120,7 +120,7 @@ def test_an_option_without_a_metavar_gets_a_plain_one():
 
 def test_a_summary_is_never_cut_at_its_first_period():
     """What a command without short_help shows: its docstring's first paragraph, whole."""
-    from pwdsim.cli import _PlainHelp
+    from pwdsim.cli.app import _PlainHelp
 
     command = _PlainHelp("x", help="Draw the paper's Fig. 3: learning curves per engagement "
                          "level, mean and 95% band.\n\nMore detail.")

@@ -17,7 +17,7 @@ from pwdsim.report.compare import compare_json
 from pwdsim.sim.compare import compare, parse_agents
 from pwdsim.sim.experiment import train
 from pwdsim.sim.learners import LEARNER_NAMES
-from pwdsim.sim.metrics import (
+from pwdsim.sim.engine.metrics import (
     cumulative_regret,
     median_epoch,
     optimal_from_epoch,

@@ -41,6 +41,7 @@ def test_readme_gives_the_two_set_up_commands():
 
 
 def test_typer_is_imported_by_the_cli_only():
+    cli = ROOT / "pwdsim" / "cli"
     offenders = [p.name for p in (ROOT / "pwdsim").rglob("*.py")
-                 if p.name != "cli.py" and re.search(r"^\s*(import|from) typer", p.read_text(), re.M)]
+                 if cli not in p.parents and re.search(r"^\s*(import|from) typer", p.read_text(), re.M)]
     assert offenders == [] and typer

@@ -15,12 +15,13 @@ from scipy import stats
 
 import pwdsim
 from pwdsim.profiles.model import Profile
-from pwdsim.sim.kernel import count_outcomes
-from pwdsim.sim.mdp import QUESTION, DialogueModel, check_model, compile_model
-from pwdsim.sim.replicas import KERNEL_METRICS, make_job, run_chunk, run_replica
-from pwdsim.sim.seeding import replica_generator
+from pwdsim.sim.engine.kernel import count_outcomes
+from pwdsim.sim.model.mdp import QUESTION, DialogueModel, check_model, compile_model
+from pwdsim.sim.engine.replicas import KERNEL_METRICS, run_chunk, run_replica
+from pwdsim.sim.jobs import make_job
+from pwdsim.sim.engine.seeding import replica_generator
 from pwdsim.sim.settings import Settings
-from pwdsim.sim.solve import solution_of
+from pwdsim.sim.exact.solve import solution_of
 
 #: Two-sided false-alarm rate of each statistical test below: the tolerances are the normal
 #: or chi-square critical values at this rate, not tuned to the seeds used.

@@ -10,9 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pwdsim.sim.mdp import DialogueModel
-from pwdsim.sim.replicas import make_job, run_replica
-from pwdsim.sim.seeding import replica_generator
+from pwdsim.sim.model.mdp import DialogueModel
+from pwdsim.sim.engine.replicas import run_replica
+from pwdsim.sim.jobs import make_job
+from pwdsim.sim.engine.seeding import replica_generator
 from pwdsim.sim.settings import Settings
 
 

@@ -33,7 +33,7 @@ from pwdsim.data.simulate import simulate_log
 from pwdsim.profiles.check import check_data, load_profile
 from pwdsim.profiles.diagnostics import Positions
 from pwdsim.sim.settings import Settings
-from pwdsim.sim.solve import solve
+from pwdsim.sim.exact.solve import solve
 from pwdsim.vocab import DIFFICULTIES, ENGAGEMENT_LEVELS, OUTCOMES
 
 # ---- the rules, as the checker reads them ------------------------------------------------

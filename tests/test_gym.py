@@ -30,7 +30,7 @@ from pwdsim.gym import (
 )
 from pwdsim.gym.model import next_states
 from pwdsim.profiles.builtin import builtin_profiles
-from pwdsim.sim.mdp import QUESTION, compile_model, cumulative
+from pwdsim.sim.model.mdp import QUESTION, compile_model, cumulative
 from pwdsim.vocab import ENGAGEMENT_LEVELS
 
 #: Two-sided false-alarm rate of each statistical test: tolerances are critical values at this
@@ -145,7 +145,7 @@ _row = st.lists(st.floats(0, 1), min_size=1, max_size=6).filter(lambda p: sum(p)
 def test_the_sampler_is_the_engines(p, us):
     """``next_states`` picks the outcome the compiled kernel's ``sample_row`` picks, for every
     draw, including draws exactly on a cumulative boundary."""
-    from pwdsim.sim.kernel import sample_row
+    from pwdsim.sim.engine.kernel import sample_row
 
     cum = cumulative(p[None, None, :])
     u = np.array(us + [float(c) for c in cum[0, 0] if c < 1])
@@ -398,7 +398,7 @@ def test_without_gymnasium_the_import_says_what_to_install():
 
 
 def test_nothing_else_imports_gymnasium():
-    result = _python("import sys, pwdsim.cli, pwdsim.sim.experiment, pwdsim.sim.solve; "
+    result = _python("import sys, pwdsim.cli, pwdsim.sim.experiment, pwdsim.sim.exact.solve; "
                      "print('gymnasium' in sys.modules)")
     assert result.stdout.strip() == "False", result.stderr
 

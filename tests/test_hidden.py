@@ -11,16 +11,10 @@ import pytest
 from test_sessions import TWO_LEVELS, history_value
 
 import pwdsim
-from pwdsim.sim.belief import (
-    FreudenthalBound,
-    Pomdp,
-    from_session,
-    simplex_grid,
-    solve_pomdp,
-    update,
-)
-from pwdsim.sim.memoryless import best_memoryless, policy_value
-from pwdsim.sim.oracle import session_references
+from pwdsim.sim.model.pomdp import Pomdp, from_session, update
+from pwdsim.sim.exact.belief import FreudenthalBound, simplex_grid, solve_pomdp
+from pwdsim.sim.exact.memoryless import best_memoryless, policy_value
+from pwdsim.sim.exact.oracle import session_references
 
 
 def exhaustive_value(pomdp: Pomdp, belief: np.ndarray, turns: int) -> float:
@@ -222,7 +216,7 @@ def test_the_belief_robot_earns_the_solvers_value(name):
     """The robot that filters exactly and plays the solution's policy earns, on average over
     2,000 simulated sessions, the solver's value: within 3.29 standard errors (a false alarm
     once in 1,000), a check of the filter, the policy and the solver at once."""
-    from pwdsim.sim.belief import BeliefRobot
+    from pwdsim.sim.exact.belief import BeliefRobot
     from pwdsim.sim.play import simulate_robot
 
     session, _ = session_references(pwdsim.load_profile(name), pwdsim.Settings())

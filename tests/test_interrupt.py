@@ -149,7 +149,7 @@ def _threads(pid: int) -> int:
 
 
 def test_ctrl_c_while_threads_train_is_one_line_and_exit_130(tmp_path):
-    """The default runs replicas in threads (``pwdsim.sim.threads``): Ctrl-C once they train
+    """The default runs replicas in threads (``pwdsim.sim.engine.threads``): Ctrl-C once they train
     (numba loaded, two more threads than the main one) is the same one line and status 130,
     and the command ends (its threads stop before their next batch) with nothing written."""
     out = tmp_path / "results"

@@ -30,11 +30,12 @@ from pwdsim.sim.learners import (
     thompson_structured,
     ucb1,
 )
-from pwdsim.sim.mdp import QUESTION, DialogueModel, compile_model, episode_horizon
-from pwdsim.sim.replicas import KERNEL_METRICS, make_job, run_chunk, run_replica
-from pwdsim.sim.seeding import replica_generator
+from pwdsim.sim.model.mdp import QUESTION, DialogueModel, compile_model, episode_horizon
+from pwdsim.sim.engine.replicas import KERNEL_METRICS, run_chunk, run_replica
+from pwdsim.sim.jobs import make_job
+from pwdsim.sim.engine.seeding import replica_generator
 from pwdsim.sim.settings import Settings
-from pwdsim.sim.solve import solution_of
+from pwdsim.sim.exact.solve import solution_of
 
 #: Two-sided false-alarm rate of each statistical test below; tolerances are Z standard errors.
 FALSE_ALARM = 1e-4

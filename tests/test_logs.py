@@ -219,7 +219,7 @@ def test_a_constant_policy_asks_only_its_action():
 
 
 def test_the_optimal_policy_asks_the_solved_action_at_each_level():
-    from pwdsim.sim.solve import solve
+    from pwdsim.sim.exact.solve import solve
 
     profile, settings = load_profile("moderate"), Settings()
     best = {s.engagement: s.actions[s.optimal[0]] for s in solve(profile, settings)}

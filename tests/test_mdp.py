@@ -12,7 +12,7 @@ import pytest
 import pwdsim
 from pwdsim.errors import SettingsError
 from pwdsim.profiles.model import Profile
-from pwdsim.sim.mdp import (
+from pwdsim.sim.model.mdp import (
     IRRELEVANT,
     NO_FOLLOW_UP,
     NO_RESPONSE,
@@ -156,7 +156,7 @@ def test_missing_level_is_a_settings_error():
 
 def test_importing_pwdsim_does_not_import_numba():
     code = (
-        "import sys, pwdsim, pwdsim.sim.settings, pwdsim.profiles.model, pwdsim.sim.mdp, pwdsim.sim.solve, "
+        "import sys, pwdsim, pwdsim.sim.settings, pwdsim.profiles.model, pwdsim.sim.model.mdp, pwdsim.sim.exact.solve, "
         "pwdsim.sim.experiment, pwdsim.sim.stats, pwdsim.sim.learners, pwdsim.cli; "
         "print('numba' in sys.modules)"
     )

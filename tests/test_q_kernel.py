@@ -1,5 +1,5 @@
-"""Q-learning's own kernel (``pwdsim.sim.q_kernel``) and its inlined generator
-(``pwdsim.sim.pcg64``): the general kernel's numbers bit for bit, numpy's draws bit for bit.
+"""Q-learning's own kernel (``pwdsim.sim.engine.q_kernel``) and its inlined generator
+(``pwdsim.sim.engine.pcg64``): the general kernel's numbers bit for bit, numpy's draws bit for bit.
 
 The general kernel is itself held to a plain-Python scalar reference (``test_engine.py``), so
 equality with it carries that guarantee over; the generator and the seeding are compared with
@@ -17,11 +17,12 @@ from hypothesis import strategies as st
 import pwdsim
 from pwdsim.profiles.model import Profile
 from pwdsim.sim.experiment import session_model
-from pwdsim.sim.mdp import DialogueModel, check_model, compile_model, cumulative
-from pwdsim.sim.pcg64 import fill, replica_states
-from pwdsim.sim.q_kernel import outcome_tables
-from pwdsim.sim.replicas import KERNEL_METRICS, make_job, run_replica, run_replicas
-from pwdsim.sim.seeding import (
+from pwdsim.sim.model.mdp import DialogueModel, check_model, compile_model, cumulative
+from pwdsim.sim.engine.pcg64 import fill, replica_states
+from pwdsim.sim.engine.q_kernel import outcome_tables
+from pwdsim.sim.engine.replicas import KERNEL_METRICS, run_replica, run_replicas
+from pwdsim.sim.jobs import make_job
+from pwdsim.sim.engine.seeding import (
     entropy_words,
     pcg64_state,
     replica_generator,

@@ -8,7 +8,7 @@ import pytest
 import pwdsim
 from pwdsim.errors import SettingsError
 from pwdsim.sim.experiment import CHUNKS_IN_FLIGHT_PER_WORKER, METRICS, train
-from pwdsim.sim.seeding import replica_sequence
+from pwdsim.sim.engine.seeding import replica_sequence
 from pwdsim.sim.settings import Settings
 
 SMALL = dict(epochs=12, episodes_per_epoch=50)
@@ -101,9 +101,10 @@ def test_a_thread_pool_stops_before_the_next_batch_once_closed():
     import threading
     from concurrent.futures import CancelledError
 
-    from pwdsim.sim.mdp import compile_model
-    from pwdsim.sim.replicas import Cancelled, make_job
-    from pwdsim.sim.threads import ThreadPool
+    from pwdsim.sim.model.mdp import compile_model
+    from pwdsim.sim.engine.replicas import Cancelled
+    from pwdsim.sim.jobs import make_job
+    from pwdsim.sim.engine.threads import ThreadPool
 
     settings = Settings(seeds=4000, epochs=2, episodes_per_epoch=200)  # 1.6 M episodes
     job = make_job(compile_model(pwdsim.load_profile("moderate"), "high", settings), settings)

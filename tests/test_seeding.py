@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pwdsim.sim.seeding import check_seed, replica_generator
+from pwdsim.sim.engine.seeding import check_seed, replica_generator
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2024, 2**64 + 5])

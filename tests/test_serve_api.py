@@ -128,7 +128,7 @@ def test_an_edit_is_checked_as_the_file_it_would_save(client, folder, run, monke
 def test_the_optimum_is_solves_and_follows_the_numbers(client):
     from pwdsim.profiles.check import load_profile
     from pwdsim.sim.settings_file import load_settings
-    from pwdsim.sim.solve import solve
+    from pwdsim.sim.exact.solve import solve
 
     view = opened(client)
     solved = solve(load_profile(MCI), load_settings(None))

@@ -16,21 +16,22 @@ import pytest
 from conftest import ROOT
 
 import pwdsim
-from pwdsim.sim.mdp import (
+from pwdsim.sim.model.mdp import (
     NO_FOLLOW_UP,
     NO_RESPONSE,
     QUESTION,
     RELEVANT,
 )
-from pwdsim.sim.oracle import (
+from pwdsim.sim.exact.oracle import (
     greedy_value,
     policy_values,
     references,
     session_references,
 )
-from pwdsim.sim.replicas import make_job, run_chunk, run_replica
-from pwdsim.sim.seeding import replica_generator
-from pwdsim.sim.session import compile_session, state_index
+from pwdsim.sim.engine.replicas import run_chunk, run_replica
+from pwdsim.sim.jobs import make_job
+from pwdsim.sim.engine.seeding import replica_generator
+from pwdsim.sim.model.session import compile_session, state_index
 
 SESSIONS = ROOT / "users" / "sessions"
 MODERATE = (ROOT / "users" / "moderate.yaml").read_text(encoding="utf-8")
@@ -611,7 +612,7 @@ def test_plot_and_table_run_a_session_profile(run, tmp_path):
 def test_ties_go_to_the_lowest_action_index():
     """The myopic robot and the oracle take the lowest action index among exact ties (within
     the solver's tolerance), as the paper's one-step solve does."""
-    from pwdsim.sim.oracle import TIE_TOLERANCE, first_best
+    from pwdsim.sim.exact.oracle import TIE_TOLERANCE, first_best
 
     assert first_best(np.array([1.0, 3.0, 3.0, 2.0])) == 1
     assert first_best(np.array([3.0 - TIE_TOLERANCE / 2, 3.0])) == 0

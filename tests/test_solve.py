@@ -9,9 +9,9 @@ import pytest
 
 import pwdsim
 from pwdsim.errors import SettingsError
-from pwdsim.sim.mdp import DialogueModel
+from pwdsim.sim.model.mdp import DialogueModel
 from pwdsim.sim.settings import Settings
-from pwdsim.sim.solve import OPTIMAL_TOLERANCE, solution_of, solve, value_iteration
+from pwdsim.sim.exact.solve import OPTIMAL_TOLERANCE, solution_of, solve, value_iteration
 
 #: Table VI of the paper, "Optimal policy suggested by the Q-learning": user -> level -> the
 #: policies it lists (two for the cells it reports as "[1.0, D] or [1.0, M]").

@@ -9,7 +9,7 @@ from hypothesis import settings as hsettings
 from hypothesis import strategies as st
 from scipy import stats
 
-from pwdsim.sim.metrics import convergence_epoch, wilson_interval
+from pwdsim.sim.engine.metrics import convergence_epoch, wilson_interval
 from pwdsim.sim.stats import CONFIDENCE, Moments, mean_interval, t_cdf, t_quantile
 
 

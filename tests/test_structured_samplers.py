@@ -23,8 +23,9 @@ import pwdsim
 from pwdsim.errors import SettingsError
 from pwdsim.profiles.model import Profile
 from pwdsim.sim.learners import responses, thompson_ordered, thompson_structured
-from pwdsim.sim.mdp import QUESTION, compile_model
-from pwdsim.sim.replicas import make_job, run_chunk
+from pwdsim.sim.model.mdp import QUESTION, compile_model
+from pwdsim.sim.engine.replicas import run_chunk
+from pwdsim.sim.jobs import make_job
 from pwdsim.sim.settings import Settings
 
 FALSE_ALARM = 1e-4

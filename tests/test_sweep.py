@@ -125,7 +125,7 @@ def test_a_dask_worker_killed_mid_sweep_does_not_change_the_results(tmp_path, re
 def test_a_local_worker_killed_mid_sweep_has_its_cells_rerun(tmp_path, reference, monkeypatch):
     import psutil
 
-    from pwdsim.sim import pool as pool_module
+    from pwdsim.sim.engine import pool as pool_module
 
     _, expected = reference
     sweep = load_sweep(write(tmp_path, SMALL))

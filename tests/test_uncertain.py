@@ -19,9 +19,9 @@ from pwdsim.profiles.diagnostics import Positions
 from pwdsim.profiles.model import Profile
 from pwdsim.profiles.ranges import polytope
 from pwdsim.report.recommend import advice
-from pwdsim.sim.mdp import compile_model
+from pwdsim.sim.model.mdp import compile_model
 from pwdsim.sim.settings import Settings
-from pwdsim.sim.solve import solve
+from pwdsim.sim.exact.solve import solve
 from pwdsim.vocab import DIFFICULTIES
 
 FITTED = Path(__file__).parent / "data" / "fitted-moderate.yaml"

@@ -27,13 +27,13 @@ class Mutant:
 
 CHECK = "pwdsim/profiles/check.py"
 STATS = "pwdsim/sim/stats.py"
-METRICS = "pwdsim/sim/metrics.py"
-SOLVE = "pwdsim/sim/solve.py"
-MDP = "pwdsim/sim/mdp.py"
-SEEDING = "pwdsim/sim/seeding.py"
-REPLICAS = "pwdsim/sim/replicas.py"
+METRICS = "pwdsim/sim/engine/metrics.py"
+SOLVE = "pwdsim/sim/exact/solve.py"
+MDP = "pwdsim/sim/model/mdp.py"
+SEEDING = "pwdsim/sim/engine/seeding.py"
+REPLICAS = "pwdsim/sim/engine/replicas.py"
 ATOMIC = "pwdsim/results/atomic.py"
-KERNEL = "pwdsim/sim/kernel.py"
+KERNEL = "pwdsim/sim/engine/kernel.py"
 
 _PROPERTIES = "tests/test_profile_properties.py::"
 RULE_TESTS = tuple(_PROPERTIES + name for name in (
@@ -335,10 +335,10 @@ MUTANTS: list[Mutant] = [
            "the greedy action read in the episode's last state", KERNEL_TESTS, timeout=600),
 ]
 
-SESSION = "pwdsim/sim/session.py"
-ORACLE = "pwdsim/sim/oracle.py"
-BELIEF = "pwdsim/sim/belief.py"
-MEMORYLESS = "pwdsim/sim/memoryless.py"
+SESSION = "pwdsim/sim/model/session.py"
+ORACLE = "pwdsim/sim/exact/oracle.py"
+BELIEF = "pwdsim/sim/exact/belief.py"
+MEMORYLESS = "pwdsim/sim/exact/memoryless.py"
 DYNAMICS = "pwdsim/profiles/sessions.py"
 SESSION_TESTS = ("tests/test_sessions.py",)
 HIDDEN_TESTS = ("tests/test_hidden.py",)

@@ -48,8 +48,8 @@ from mutants import MUTANTS, Mutant
 
 #: Files numba compiles, or freezes constants from (``pwdsim.sim.jit.compiled_sources``): a
 #: mutant of one of them needs a fresh numba cache.
-COMPILED = ("pwdsim/sim/jit.py", "pwdsim/sim/kernel.py", "pwdsim/sim/learners/",
-            "pwdsim/sim/mdp.py", "pwdsim/vocab.py")
+COMPILED = ("pwdsim/sim/jit.py", "pwdsim/sim/engine/kernel.py", "pwdsim/sim/learners/",
+            "pwdsim/sim/model/mdp.py", "pwdsim/vocab.py")
 
 #: Left out of the copy: version control, caches, virtual environments, build output.
 SKIPPED = {".git", ".hypothesis", ".pytest_cache", ".ruff_cache", ".benchmarks", ".ci-venv",

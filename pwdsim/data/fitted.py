@@ -21,7 +21,7 @@ from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, OUTCOMES
 class FittedLog:
     """What fitting a log gives: the ``fit``, the written ``profile`` (validated) and its YAML
     ``text``, the log's ``counts``, its ``sha256``, the reader's ``notes``, and ``solutions``
-    (the fitted profile's exact optimum per level, ``pwdsim.sim.solve``)."""
+    (the fitted profile's exact optimum per level, ``pwdsim.sim.exact.solve``)."""
 
     log: str
     fit: Fit
@@ -45,7 +45,7 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
     from pwdsim import __version__
     from pwdsim.profiles.check import check_data
     from pwdsim.profiles.yamlio import parse_yaml
-    from pwdsim.sim.solve import solve
+    from pwdsim.sim.exact.solve import solve
 
     if cognition not in COGNITION_LEVELS:
         raise SettingsError(f"--cognition {cognition!r} is not one of "

@@ -21,7 +21,7 @@ is optimal in at least ``SETTLED_SHARE`` of the draws. When it is not, what woul
   for more and more data (``PREPOSTERIOR_FACTORS`` times the responses observed so far).
 
 Q* is linear in the probabilities on the paper's one-step model (``q_values``), so all draws
-are solved at once with numpy; a test checks it equals ``pwdsim.sim.solve`` draw by draw.
+are solved at once with numpy; a test checks it equals ``pwdsim.sim.exact.solve`` draw by draw.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from pwdsim.data.uncertain import Draws, counts_of, dirichlet, draw_profiles
 from pwdsim.errors import SettingsError
 from pwdsim.profiles.ranges import Polytope, polytope
 from pwdsim.sim.defaults import DEFAULTS
-from pwdsim.sim.mdp import (
+from pwdsim.sim.model.mdp import (
     IRRELEVANT,
     NO_FOLLOW_UP,
     NO_RESPONSE,
@@ -44,7 +44,7 @@ from pwdsim.sim.mdp import (
     RELEVANT,
     compile_model,
 )
-from pwdsim.sim.seeding import replica_generator
+from pwdsim.sim.engine.seeding import replica_generator
 from pwdsim.vocab import DIFFICULTIES, ENGAGEMENT_LEVELS
 
 #: Profiles drawn by default (``pwdsim.sim.defaults``).

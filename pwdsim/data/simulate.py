@@ -2,9 +2,9 @@
 
 A one-step profile (the paper's) gives sessions of one turn: the engagement drawn uniformly
 from the profile's levels, the action from the policy, the outcome from the compiled model
-(``pwdsim.sim.mdp``), all sessions drawn at once from one generator of the seed. A profile with
+(``pwdsim.sim.model.mdp``), all sessions drawn at once from one generator of the seed. A profile with
 dynamics gives sessions of its ``turns``, each played by ``pwdsim.sim.play.play`` on replica
-k's generator of the seed (``pwdsim.sim.seeding``): session k depends only on k and the seed.
+k's generator of the seed (``pwdsim.sim.engine.seeding``): session k depends only on k and the seed.
 
 Policies: ``random`` (every action equally likely at every turn: each cell is observed, the
 design for fitting), ``optimal`` (the exact best action at the true engagement: the oracle
@@ -21,9 +21,9 @@ import numpy as np
 
 from pwdsim.data.logs import LogRow
 from pwdsim.errors import SettingsError
-from pwdsim.sim.mdp import QUESTION, STATES, compile_model, cumulative
+from pwdsim.sim.model.mdp import QUESTION, STATES, compile_model, cumulative
 from pwdsim.sim.play import constant_policy, play, play_generator, reference_policy
-from pwdsim.sim.seeding import replica_generator
+from pwdsim.sim.engine.seeding import replica_generator
 
 #: The policy a log is simulated under when none is given.
 DEFAULT_POLICY = "random"
@@ -70,11 +70,11 @@ def _one_step(profile, settings, n: int, policy: str | None) -> Iterator[LogRow]
 
 def _one_step_action(model, settings, policy: str | None) -> int:
     """The action a non-random policy takes at one level of a one-step profile."""
-    from pwdsim.sim.solve import solution_of
+    from pwdsim.sim.exact.solve import solution_of
 
     if policy is None:
         from pwdsim.sim.play import trained_q
-        from pwdsim.sim.replicas import make_job
+        from pwdsim.sim.jobs import make_job
 
         q = trained_q(make_job(model, settings), int(settings.seed))
         return int(np.argmax(q[QUESTION]))
@@ -96,18 +96,19 @@ class _Labels:
 
 
 def _sessions(profile, settings, n: int, policy: str | None) -> Iterator[LogRow]:
-    from pwdsim.sim.oracle import session_references
+    from pwdsim.sim.exact.oracle import session_references
     from pwdsim.sim.play import greedy_policy, trained_q
 
     session, refs = session_references(profile, settings, settings.observe)
     robot = None
     act = None
     if policy is None:
-        from pwdsim.sim.replicas import make_job
+        from pwdsim.sim.jobs import make_job
 
         act = greedy_policy(session, trained_q(make_job(session, settings), int(settings.seed)))
     elif policy == "belief":
-        from pwdsim.sim.belief import BeliefRobot, from_session, solve_pomdp
+        from pwdsim.sim.model.pomdp import from_session
+        from pwdsim.sim.exact.belief import BeliefRobot, solve_pomdp
 
         pomdp = from_session(session)
         robot = BeliefRobot(pomdp, solve_pomdp(pomdp))

@@ -12,7 +12,7 @@ entry-point plugins, so the import is what registers it)::
 
 ``RepetitiveQuestionEnv`` (``pwdsim.gym.env``) documents the environment under Gymnasium's
 headings; ``RepetitiveQuestionVectorEnv`` (``pwdsim.gym.vector``) is its batched form.
-Both sample the engine's compiled model (``pwdsim.sim.mdp.compile_model``). Gymnasium is an
+Both sample the engine's compiled model (``pwdsim.sim.model.mdp.compile_model``). Gymnasium is an
 optional dependency: ``pip install '.[gym]'`` from a clone of pwdsim (the message of a
 missing Gymnasium gives the command that works where pwdsim is installed).
 """

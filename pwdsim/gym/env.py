@@ -28,7 +28,7 @@ class RepetitiveQuestionEnv(ModelAccess, gymnasium.Env[int, int]):
     follow-up *rate*, asks a follow-up question of the chosen *difficulty*. The person answers
     relevantly, irrelevantly or not at all, with the probabilities their profile gives at their
     engagement level; without a follow-up the dialogue ends with no follow-up. The dynamics
-    and rewards are the arrays of ``pwdsim.sim.mdp.compile_model(profile, engagement, settings)``,
+    and rewards are the arrays of ``pwdsim.sim.model.mdp.compile_model(profile, engagement, settings)``,
     the model ``pwdsim train`` and ``pwdsim solve`` use, so a learner trained here can be set
     beside the engine's results and the exact optimum (``solution()``).
 

@@ -1,7 +1,7 @@
 """What the Gymnasium environments step through: the engine's compiled model, and its sampler.
 
 Both environments (``pwdsim.gym.env`` and ``pwdsim.gym.vector``) are built here from the same
-arguments, over ``pwdsim.sim.mdp.compile_model``: the probabilities and rewards an agent meets
+arguments, over ``pwdsim.sim.model.mdp.compile_model``: the probabilities and rewards an agent meets
 through Gymnasium are the arrays the engine and the exact solver read, not a copy of them.
 Also the checks both apply to their arguments and actions, and the read-only view of the model
 both offer (``ModelAccess``).
@@ -18,7 +18,7 @@ import gymnasium
 import numpy as np
 
 from pwdsim.errors import SettingsError
-from pwdsim.sim.mdp import DialogueModel, compile_model, cumulative
+from pwdsim.sim.model.mdp import DialogueModel, compile_model, cumulative
 
 
 class InvalidActionError(gymnasium.error.InvalidAction, ValueError):
@@ -31,7 +31,7 @@ class Dynamics:
 
     ``model``: the engine's ``DialogueModel``; ``settings``: the ``Settings`` it was compiled
     with; ``cum`` (S, A, S): cumulative rows of ``model.transition``, each ending in exactly 1.0
-    (``pwdsim.sim.mdp.cumulative``, the engine's own rule); ``start_cum`` (S,): the same for
+    (``pwdsim.sim.model.mdp.cumulative``, the engine's own rule); ``start_cum`` (S,): the same for
     ``model.start``; ``fixed_start``: the start state when it is certain (then starting draws
     no random number, as in the engine), else -1.
     """
@@ -115,7 +115,7 @@ def load_dynamics(profile: Any, engagement: Any, settings: Any = None,
 
 def next_states(cum: np.ndarray, states, actions, u) -> np.ndarray:
     """The next states after ``actions`` in ``states``, for uniform draws ``u`` in [0, 1): for
-    each, the first ``j`` with ``u < cum[s, a, j]``, the engine's rule (``pwdsim.sim.kernel.
+    each, the first ``j`` with ``u < cum[s, a, j]``, the engine's rule (``pwdsim.sim.engine.kernel.
     sample_next``). ``cum``: (S, A, S); ``states``, ``actions``, ``u``: one shape (N,) or ();
     returns int64 of that shape.
 
@@ -146,7 +146,7 @@ class ModelAccess:
 
     @property
     def model(self) -> DialogueModel:
-        """The engine's compiled ``pwdsim.sim.mdp.DialogueModel`` this environment samples."""
+        """The engine's compiled ``pwdsim.sim.model.mdp.DialogueModel`` this environment samples."""
         return self.dynamics.model
 
     @property
@@ -169,9 +169,9 @@ class ModelAccess:
         return self.model.action_label(check_action(action, self.model.n_actions))
 
     def solution(self):
-        """The exact optimum of this model (``pwdsim.sim.solve.Solution``): ``q`` (A,) is
+        """The exact optimum of this model (``pwdsim.sim.exact.solve.Solution``): ``q`` (A,) is
         Q*(start, a), ``v_star`` the optimal V(Question), with the settings' ``gamma``."""
-        from pwdsim.sim.solve import solution_of
+        from pwdsim.sim.exact.solve import solution_of
 
         return solution_of(self.model, float(self.settings.gamma))
 

@@ -1,6 +1,6 @@
 """Renderables and JSON for sessions: the exact references, and one session turn by turn.
 
-Pure functions over ``pwdsim.sim.session`` and ``pwdsim.sim.oracle`` results.
+Pure functions over ``pwdsim.sim.model.session`` and ``pwdsim.sim.exact.oracle`` results.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from rich.table import Table
 from rich.text import Text
 
 from pwdsim.report.runs import label
-from pwdsim.sim.mdp import STATES
+from pwdsim.sim.model.mdp import STATES
 
 
 def turn_blocks(policy: Any) -> list[tuple[int, int]]:

@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 
 from pwdsim.errors import ResultsError
-from pwdsim.sim.interrupts import deferred
+from pwdsim.sim.engine.interrupts import deferred
 
 
 def write_atomic(path: Path, data: str | bytes, *, overwrite: bool = False) -> None:

@@ -33,7 +33,7 @@ RECORD_FORMAT = "pwdsim-run"
 RECORD_VERSION = 3
 
 #: How replica k's generator is seeded, as version 2 records it:
-#: ``SeedSequence(entropy, spawn_key=(k,))`` for k = 0 .. replicas - 1 (``pwdsim.sim.seeding``).
+#: ``SeedSequence(entropy, spawn_key=(k,))`` for k = 0 .. replicas - 1 (``pwdsim.sim.engine.seeding``).
 SPAWN_KEY_RULE = "replica k: [k]"
 
 
@@ -58,7 +58,7 @@ def utc_text(moment: datetime) -> str:
 
 def run_record(run: Run, file_hashes: dict[str, str]) -> dict[str, Any]:
     """The ``run.json`` document of ``run``; ``file_hashes``: sha256 of the files beside it."""
-    from pwdsim.sim.seeding import replica_sequence
+    from pwdsim.sim.engine.seeding import replica_sequence
 
     seed = run.settings.seed
     return {

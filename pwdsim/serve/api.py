@@ -3,7 +3,7 @@ response's JSON. No HTTP here (``pwdsim.serve.app`` routes to these).
 
 Every profile the page shows is checked by ``pwdsim.profiles.check`` and rendered by
 ``pwdsim.report.profiles.validation_json``, the functions behind ``pwdsim validate --json``,
-so the page and the command cannot disagree; the optimum is ``pwdsim.sim.solve``'s. The page
+so the page and the command cannot disagree; the optimum is ``pwdsim.sim.exact.solve``'s. The page
 edits a form; the text it checks is the file's text with those edits applied
 (``pwdsim.serve.save.apply_edits``), and that text is what a save writes.
 
@@ -131,7 +131,7 @@ def solutions(profile: Any) -> list[dict[str, Any]]:
     from pwdsim.report.notation import label
     from pwdsim.report.runs import solution_json
     from pwdsim.sim.settings_file import load_settings
-    from pwdsim.sim.solve import solve
+    from pwdsim.sim.exact.solve import solve
 
     solved = solve(profile, load_settings(None))
     document = solution_json(profile, solved)

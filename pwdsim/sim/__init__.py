@@ -1,12 +1,11 @@
-"""Stage 2, simulation: settings, the compiled model, the engine, the learners, the solver.
+"""Stage 2, simulation, in sub-stages whose imports run one way (docs/architecture.md):
 
-``settings``/``settings_file`` hold a run's settings and read them; ``mdp`` compiles a profile
-into dense arrays; ``kernel`` (numba, declared through ``jit``) runs a replica of any learner,
-``q_kernel`` Q-learning's, with numpy's PCG64 inlined (``pcg64``); ``replicas``, ``seeding``,
-``metrics`` and ``stats`` make many replicas into curves with intervals, in threads on every
-core (``threads``) or in worker processes of ``pool`` when asked (``interrupts`` holds Ctrl-C
-back where it must wait);
-``solve`` is the exact optimum; ``experiment.train``, ``compare`` and ``run`` are the
-experiments. ``learners/`` holds one module per learner and their registry. It imports the
-profiles stage, never results, reports or the command line.
+``model`` (the dialogue compiled into arrays) → ``exact`` (the exact solvers and references)
+→ ``learners`` (one module per learner, and the registry) → ``engine`` (the compiled kernels
+and replicas) → the orchestration here: a run's settings (``settings``, read by
+``settings_file``, defaults once in ``defaults``), jobs with their exact references
+(``jobs``), the experiments (``experiment.train``, ``compare``, ``run``), one session turn by
+turn (``play``) and the statistics of many replicas (``stats``). ``jit`` is the sub-stages'
+common base: how every compiled function is declared. It imports the profiles stage, never
+results, reports or the command line.
 """

@@ -105,8 +105,8 @@ def hidden_value(profile, settings) -> float | None:
     sessions."""
     if profile.dynamics is None:
         return None
-    from pwdsim.sim.oracle import hidden_solution, session_references
-    from pwdsim.sim.session import final_session
+    from pwdsim.sim.exact.oracle import hidden_solution, session_references
+    from pwdsim.sim.model.session import final_session
 
     session, _ = session_references(profile, settings, "outcome")
     return float(hidden_solution(session, final_session(session, settings))[1].lower)

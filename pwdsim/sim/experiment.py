@@ -5,13 +5,13 @@ learner on it in chunks of replica indices (in threads on every core by default,
 thread, or in a pool of worker processes when asked), and aggregates per-epoch statistics as
 chunks arrive, so that memory stays bounded; per-replica curves are kept only when asked for.
 
-Replica ``k`` always gets the generator ``pwdsim.sim.seeding.replica_generator(seed, k)``, at
+Replica ``k`` always gets the generator ``pwdsim.sim.engine.seeding.replica_generator(seed, k)``, at
 every level (common random numbers across levels), so its results do not depend on how many
 replicas run nor on how they are split. Chunks are fixed ranges of ``chunk_size`` indices,
 merged in index order, so the aggregates do not depend on the number of workers either (a
 different ``chunk_size`` can change them in the last bits only).
 
-Nothing here imports numba: ``pwdsim.sim.replicas`` imports the kernel when a chunk runs.
+Nothing here imports numba: ``pwdsim.sim.engine.replicas`` imports the kernel when a chunk runs.
 """
 
 from __future__ import annotations
@@ -25,20 +25,21 @@ from statistics import NormalDist
 import numpy as np
 
 from pwdsim.errors import SettingsError
-from pwdsim.sim.mdp import check_engagement, compile_model
-from pwdsim.sim.metrics import (
+from pwdsim.sim.model.mdp import check_engagement, compile_model
+from pwdsim.sim.engine.metrics import (
     cumulative_regret,
     median_epoch,
     policy_regret,
     return_regret,
     wilson_interval,
 )
-from pwdsim.sim.pool import Pool
-from pwdsim.sim.replicas import KERNEL_METRICS, ChunkResult, Job, make_job, run_chunk
-from pwdsim.sim.session import SESSION_LEVEL
-from pwdsim.sim.solve import Solution, solution_of
+from pwdsim.sim.engine.pool import Pool
+from pwdsim.sim.engine.replicas import KERNEL_METRICS, ChunkResult, Job, run_chunk
+from pwdsim.sim.jobs import make_job
+from pwdsim.sim.model.session import SESSION_LEVEL
+from pwdsim.sim.exact.solve import Solution, solution_of
 from pwdsim.sim.stats import CONFIDENCE, Curve, Moments
-from pwdsim.sim.threads import ThreadPool
+from pwdsim.sim.engine.threads import ThreadPool
 
 #: The per-epoch metrics a run reports: the kernel's; the regret V*(start) - return; the
 #: cumulative regret of the choices; the share of replicas whose greedy action is optimal.
@@ -103,7 +104,7 @@ class LevelResult:
 
     def median_optimal_epoch(self) -> float:
         """The median first epoch from which the greedy action stays optimal (``inf`` when
-        fewer than half the replicas end optimal; see ``pwdsim.sim.metrics.median_epoch``)."""
+        fewer than half the replicas end optimal; see ``pwdsim.sim.engine.metrics.median_epoch``)."""
         return median_epoch(self.optimal_epoch)
 
 
@@ -131,7 +132,7 @@ def train(
     ``engagement`` (every level the profile has when ``None``).
 
     ``workers``: processes to use (``None``: a thread per core, which needs no start-up,
-    ``pwdsim.sim.threads``; 1: this thread only);
+    ``pwdsim.sim.engine.threads``; 1: this thread only);
     ``keep_curves``: keep every replica's per-epoch curves; ``progress(done, total)`` is called
     in this process after each chunk, counting replica-epochs. Raises ``SettingsError`` for a
     level the profile lacks or a bad ``workers`` or ``chunk_size``.
@@ -187,9 +188,9 @@ def session_model(profile, settings):
     oracle's first-turn action values at the most likely start level and its expected session
     return, both of the person as they are at the end of training (the last session's, for a
     person who declines), and per epoch the mean oracle value of its sessions."""
-    from pwdsim.sim.oracle import session_references
-    from pwdsim.sim.session import final_session
-    from pwdsim.sim.solve import solution_from
+    from pwdsim.sim.exact.oracle import session_references
+    from pwdsim.sim.model.session import final_session
+    from pwdsim.sim.exact.solve import solution_from
 
     session, refs = session_references(profile, settings, settings.observe)
     last = final_session(session, settings)

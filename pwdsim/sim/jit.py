@@ -32,11 +32,12 @@ _checked: set[Path] = set()
 def compiled_sources() -> list[Path]:
     """The sources whose code numba compiles into pwdsim's cached functions, or whose
     constants it freezes in: the kernels, this module, the whole ``pwdsim.sim.learners``
-    package, ``pwdsim.sim.mdp`` and ``pwdsim.vocab``, in a stable order."""
+    package, ``pwdsim.sim.model.mdp`` and ``pwdsim.vocab``, in a stable order."""
     sim = Path(__file__).resolve().parent
-    return [sim / "jit.py", sim / "kernel.py", sim / "q_kernel.py", sim / "pcg64.py",
+    engine = sim / "engine"
+    return [sim / "jit.py", engine / "kernel.py", engine / "q_kernel.py", engine / "pcg64.py",
             *sorted((sim / "learners").glob("*.py")),
-            sim / "mdp.py", sim.parent / "vocab.py"]
+            sim / "model" / "mdp.py", sim.parent / "vocab.py"]
 
 
 def drop_stale_cache(cache_dirs: list[Path], sources: list[Path]) -> bool:

@@ -15,8 +15,8 @@ import numpy as np
 
 from pwdsim.errors import SettingsError
 from pwdsim.sim.learners import load as load_learner
-from pwdsim.sim.mdp import STATES, cumulative
-from pwdsim.sim.seeding import check_seed, replica_generator
+from pwdsim.sim.model.mdp import STATES, cumulative
+from pwdsim.sim.engine.seeding import check_seed, replica_generator
 
 #: The spawn key of the stream that plays a shown session (replicas use (k,), k >= 0).
 PLAY_KEY = (2**32 - 1,)
@@ -43,7 +43,7 @@ def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
          number: int = 0, robot=None) -> list[Turn]:
     """Session ``number`` (0-based: its responses under progression) of ``session`` played
     by ``act``, drawing the start and every outcome from ``rng``. With ``robot`` (a
-    ``pwdsim.sim.belief.BeliefRobot``) the robot chooses from its belief instead, is told each
+    ``pwdsim.sim.exact.belief.BeliefRobot``) the robot chooses from its belief instead, is told each
     outcome, and each turn records the belief it chose from."""
     if robot is not None:
         robot.reset()
@@ -107,7 +107,7 @@ def play_generator(seed: int) -> np.random.Generator:
 def trained_q(job, seed: int) -> np.ndarray:
     """Replica 0's ``q`` at the end of ``job`` (the learner as trained by ``pwdsim train`` with
     the same seed and settings)."""
-    from pwdsim.sim.replicas import run_replica
+    from pwdsim.sim.engine.replicas import run_replica
 
     return run_replica(job, replica_generator(seed, 0)).q
 
@@ -137,8 +137,8 @@ def play_session(profile, settings, policy: str | None = None) -> ShownSession:
     a learner that tracks the hidden engagement (``belief``, ``psrl-belief``) plays as its
     own robot, its belief shown.
     The session's draws come from ``play_generator(settings.seed)``."""
-    from pwdsim.sim.oracle import greedy_value, policy_values, session_references
-    from pwdsim.sim.replicas import make_job
+    from pwdsim.sim.exact.oracle import greedy_value, policy_values, session_references
+    from pwdsim.sim.jobs import make_job
 
     if profile.dynamics is None:
         raise SettingsError(f"profile {profile.name!r} has no dynamics: its episodes are the "
@@ -147,7 +147,8 @@ def play_session(profile, settings, policy: str | None = None) -> ShownSession:
     session, refs = session_references(profile, settings, settings.observe)
     robot = None
     if policy == "belief":
-        from pwdsim.sim.belief import BeliefRobot, from_session, solve_pomdp
+        from pwdsim.sim.model.pomdp import from_session
+        from pwdsim.sim.exact.belief import BeliefRobot, solve_pomdp
 
         pomdp = from_session(session)
         solution = solve_pomdp(pomdp)
@@ -183,7 +184,8 @@ def _learner_session(profile, session, settings) -> ShownSession:
     (``learner.robot``), the belief it chose from shown at each turn. Its expected return is
     the solver's value for ``belief``; for a learner whose model is its own, the mean of
     ``ESTIMATE_SESSIONS`` simulated sessions (on their own stream of the seed)."""
-    from pwdsim.sim.replicas import make_job, run_replica
+    from pwdsim.sim.engine.replicas import run_replica
+    from pwdsim.sim.jobs import make_job
 
     learner = load_learner(settings.agent)
     job = make_job(session, settings)
@@ -202,6 +204,6 @@ def _learner_session(profile, session, settings) -> ShownSession:
 
 def simulate_robot(session, robot, n: int, seed: int) -> np.ndarray:
     """The returns (n,) of ``n`` sessions played by ``robot`` (a ``BeliefRobot``), session k
-    on replica k's generator of ``seed`` (``pwdsim.sim.seeding``)."""
+    on replica k's generator of ``seed`` (``pwdsim.sim.engine.seeding``)."""
     return np.array([sum(t.reward for t in play(session, None, replica_generator(seed, k),
                                                 robot=robot)) for k in range(n)])

@@ -185,7 +185,7 @@ def run_experiment(
     the per-replica curves that ``metrics.csv`` needs. ``command`` and ``argv`` are recorded.
     """
     from pwdsim.sim.experiment import CHUNK_SIZE, train
-    from pwdsim.sim.mdp import check_engagement
+    from pwdsim.sim.model.mdp import check_engagement
 
     refuse_duplicate_names(sources)
     agents = tuple(agents or (settings.agent,))

@@ -193,7 +193,7 @@ def _exists(path: Path) -> bool:
 
 
 def _levels(profile) -> list[str]:
-    from pwdsim.sim.session import SESSION_LEVEL
+    from pwdsim.sim.model.session import SESSION_LEVEL
 
     return [SESSION_LEVEL] if profile.dynamics is not None else list(profile.levels)
 
@@ -223,7 +223,7 @@ def _materialise(group: list) -> list[Choice]:
 
 
 def _expand(spec: Spec, groups: dict[tuple, list]) -> Sweep:
-    from pwdsim.sim.session import SESSION_LEVEL
+    from pwdsim.sim.model.session import SESSION_LEVEL
     from pwdsim.sim.settings import Settings
 
     perturbed = any(c.copy is not None for g in groups.values() for c in g)

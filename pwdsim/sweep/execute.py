@@ -8,7 +8,7 @@ replicas are seeded from its root seed), never on where or in what order it runs
 
 Executors:
 
-- ``local``: ``pwdsim.sim.pool.Pool``, spawned processes on this machine (SIGINT ignored in
+- ``local``: ``pwdsim.sim.engine.pool.Pool``, spawned processes on this machine (SIGINT ignored in
   them; the command answers Ctrl-C). A worker that dies (killed, out of memory) breaks
   Python's pool: every cell then in flight is sent again to a new pool, up to
   ``MAX_ATTEMPTS`` times each; a cell in flight at that many deaths is recorded as failed.
@@ -102,9 +102,9 @@ def _optimal_text(solution) -> str:
 def _solution(profile, settings, engagement: str):
     """The exact solution a learner is measured against at ``engagement``, as ``train`` has it."""
     from pwdsim.sim.experiment import session_model
-    from pwdsim.sim.mdp import compile_model
-    from pwdsim.sim.session import SESSION_LEVEL
-    from pwdsim.sim.solve import solution_of
+    from pwdsim.sim.model.mdp import compile_model
+    from pwdsim.sim.model.session import SESSION_LEVEL
+    from pwdsim.sim.exact.solve import solution_of
 
     if engagement == SESSION_LEVEL:
         return session_model(profile, settings)[1]
@@ -121,7 +121,7 @@ def run_local(cells: Iterable, on_result: OnResult, *, workers: int | None = Non
     from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    from pwdsim.sim.pool import Pool
+    from pwdsim.sim.engine.pool import Pool
 
     todo = list(cells)
     n = _workers(workers, len(todo))

@@ -9,7 +9,7 @@ A learner module defines (see ``q_learning`` for the model to copy):
 - ``Params``: a ``NamedTuple`` class of its hyperparameters, its own class: the compiled kernel
   finds the learner's functions by the type of the parameters it is given;
 - ``params(settings, model=None) -> Params``: its hyperparameters, read from the settings,
-  and what it may know of the compiled model (``pwdsim.sim.mdp.DialogueModel``): the rewards, the
+  and what it may know of the compiled model (``pwdsim.sim.model.mdp.DialogueModel``): the rewards, the
   structure of the actions; never the response probabilities it is to learn. It raises
   ``SettingsError`` for a model it cannot learn;
 - ``N_STATS``: how many floats of private memory it keeps per (state, action) besides its
@@ -21,7 +21,7 @@ A learner module defines (see ``q_learning`` for the model to copy):
   they nearly doubled a Thompson sampler's decision time); put arrays into ``stats`` instead;
 - a learner of sessions with hidden engagement (``belief``, ``psrl-belief``) sets
   ``SESSIONS = True``: its ``params(settings, session)`` and ``memory(params, session)`` are
-  given the whole ``pwdsim.sim.session.SessionModel`` (and raise ``SettingsError`` for a
+  given the whole ``pwdsim.sim.model.session.SessionModel`` (and raise ``SettingsError`` for a
   one-step model); ``stats`` is then its memory in any shape (one flat block, read through
   ``stats.reshape(-1)``), since what it keeps (a belief, a turn, alpha-vectors, a posterior)
   is not per observed state; and ``robot(params, q, stats, session) -> (BeliefRobot,

@@ -6,7 +6,7 @@ nothing: it is the yardstick of what a blind robot can do, run by the same kerne
 learners, so that ``train`` and ``compare`` put it beside them.
 
 Behaviour: at a session's first turn (observation Q) its belief is the start distribution;
-after each outcome it applies Bayes' rule (``pwdsim.sim.belief.update``, compiled here), and at
+after each outcome it applies Bayes' rule (``pwdsim.sim.model.pomdp.update``, compiled here), and at
 turn ``t`` it plays the action of the lower bound's alpha-vector of turn ``t`` that is best at
 its belief (``BeliefSolution.action``: ``argmax_i alpha_i . b``, the lowest index of ties).
 Its expected session return is at least the solver's ``lower`` value (re-choosing the best
@@ -57,7 +57,7 @@ class Params(NamedTuple):
 
 def check_session(name: str, settings, model):
     """``SettingsError`` unless ``model`` is a session model whose learner sees the outcome."""
-    from pwdsim.sim.session import SessionModel
+    from pwdsim.sim.model.session import SessionModel
 
     if not isinstance(model, SessionModel):
         raise SettingsError(f"{name} tracks an engagement that changes within a session; this "
@@ -70,8 +70,8 @@ def check_session(name: str, settings, model):
 
 def solved(session):
     """The POMDP of ``session``'s first session and its certified solution (cached by
-    ``pwdsim.sim.oracle.hidden_solution``)."""
-    from pwdsim.sim.oracle import hidden_solution
+    ``pwdsim.sim.exact.oracle.hidden_solution``)."""
+    from pwdsim.sim.exact.oracle import hidden_solution
 
     return hidden_solution(session)
 
@@ -187,9 +187,9 @@ def update(q, stats, s, a, r, s2, done, params):
 
 
 def robot(params: Params, q, stats, session):
-    """The robot this learner is (``pwdsim.sim.belief.BeliefRobot``), for ``pwdsim session``,
+    """The robot this learner is (``pwdsim.sim.exact.belief.BeliefRobot``), for ``pwdsim session``,
     and its expected session return, the solver's value."""
-    from pwdsim.sim.belief import BeliefRobot
+    from pwdsim.sim.exact.belief import BeliefRobot
 
     pomdp, solution = solved(session)
     return BeliefRobot(pomdp, solution), solution.lower

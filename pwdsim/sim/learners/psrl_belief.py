@@ -40,7 +40,7 @@ difficulty exceed ``psrl_count_resample`` times their number at the last draw, i
 model from the posterior (one normalised gamma variate per entry of every row) and
 plans on it: point-based value iteration (Pineau et al. 2003) over the ``psrl_grid``
 resolution grid of the simplex and the sampled start belief, the same backup as
-``pwdsim.sim.belief.solve_pomdp`` without its reachable points and pruning, compiled. Each
+``pwdsim.sim.exact.belief.solve_pomdp`` without its reachable points and pruning, compiled. Each
 turn it plays the action of the vector best at its belief under the sampled model, and filters
 that belief after each outcome by Bayes' rule under the sampled model. The planner's loss
 against the exact solver on the true model is measured in docs/hidden.md.
@@ -85,7 +85,7 @@ TURN, DRAWN_AT, SEEN, DRAWS, STORED = range(5)
 #: once, as they end, and kept as counts.
 CAPACITY = 30_000
 
-#: Outcomes: no follow-up, relevant, irrelevant, none (``pwdsim.sim.belief.OUTCOMES``).
+#: Outcomes: no follow-up, relevant, irrelevant, none (``pwdsim.sim.model.pomdp.OUTCOMES``).
 N_OUTCOMES = 4
 
 #: Responses to a follow-up: relevant, irrelevant, none.
@@ -181,7 +181,7 @@ def params(settings, model=None) -> Params:
     """The sizes of ``model`` (a ``SessionModel``) and the settings ``gamma``,
     ``psrl_resample``, ``psrl_count_resample``, ``psrl_prior_strength``, ``psrl_sweeps`` and
     ``psrl_grid``."""
-    from pwdsim.sim.belief import simplex_grid
+    from pwdsim.sim.exact.belief import simplex_grid
     from pwdsim.vocab import DIFFICULTIES
 
     check_session("psrl-belief", settings, model)
@@ -241,7 +241,7 @@ def _grid_of(params: Params) -> np.ndarray:
     until a model is drawn)."""
     from math import comb
 
-    from pwdsim.sim.belief import simplex_grid
+    from pwdsim.sim.exact.belief import simplex_grid
 
     e = params.n_levels
     r = 0
@@ -607,9 +607,10 @@ def update(q, stats, s, a, r, s2, done, params):
 
 
 def sampled_pomdp(params: Params, stats, session):
-    """The model last drawn, as a ``pwdsim.sim.belief.Pomdp``, and its planned policy as a
+    """The model last drawn, as a ``pwdsim.sim.model.pomdp.Pomdp``, and its planned policy as a
     ``BeliefSolution`` (``lower``: its value at its own start belief; ``upper``: NaN)."""
-    from pwdsim.sim.belief import OUTCOMES, BeliefSolution, Pomdp
+    from pwdsim.sim.model.pomdp import OUTCOMES, Pomdp
+    from pwdsim.sim.exact.belief import BeliefSolution
 
     p = params
     flat = np.asarray(stats).reshape(-1)
@@ -631,8 +632,8 @@ def sampled_pomdp(params: Params, stats, session):
 
 def robot(params: Params, q, stats, session):
     """The robot this learner is after training: its last drawn model's belief and policy
-    (``pwdsim.sim.belief.BeliefRobot``), for ``pwdsim session``; its expected return on the
+    (``pwdsim.sim.exact.belief.BeliefRobot``), for ``pwdsim session``; its expected return on the
     person is not known exactly (None)."""
-    from pwdsim.sim.belief import BeliefRobot
+    from pwdsim.sim.exact.belief import BeliefRobot
 
     return BeliefRobot(*sampled_pomdp(params, stats, session)), None

@@ -52,7 +52,7 @@ import numpy as np
 from pwdsim.errors import SettingsError
 from pwdsim.sim.jit import njit
 from pwdsim.sim.learners.posterior import gamma_constants, gamma_prepared
-from pwdsim.sim.mdp import (
+from pwdsim.sim.model.mdp import (
     IRRELEVANT,
     NO_FOLLOW_UP,
     NO_RESPONSE,
@@ -87,7 +87,7 @@ def grid(model) -> tuple[int, int, list[str]]:
     difficulties = list(dict.fromkeys(d for _, d in model.actions))
     if list(model.actions) != [(r, d) for r in rates for d in difficulties]:
         raise SettingsError("the structured Thompson samplers need the actions as a rate-major "
-                            "grid of (rate, difficulty) pairs, as pwdsim.sim.mdp.compile_model "
+                            "grid of (rate, difficulty) pairs, as pwdsim.sim.model.mdp.compile_model "
                             "makes them")
     return len(rates), len(difficulties), difficulties
 

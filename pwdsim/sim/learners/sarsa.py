@@ -9,7 +9,7 @@ waits: ``update`` records it in the memory of the state it led to (``stats[s', 0
 A + a, r)``), and the next ``update``, made from s' with the action a' the policy chose
 there, completes it first (with ``Q[s', a']`` before its own change, as in Sutton and Barto's
 box) and then handles its own transition. An episode's last transition is terminal, so
-nothing waits across episodes (``pwdsim.sim.mdp.episode_horizon`` bounds every episode of an
+nothing waits across episodes (``pwdsim.sim.model.mdp.episode_horizon`` bounds every episode of an
 acyclic model, so none is cut short). ``update`` returns the sum of the changes it made.
 
 On the paper's one-step episodes every transition is terminal, and SARSA is Q-learning: the

@@ -1,6 +1,6 @@
 """Thompson sampling that uses the dialogue's structure: responses depend on the difficulty.
 
-Assumes (the paper's model, ``pwdsim.sim.mdp``): after a follow-up question of difficulty d the
+Assumes (the paper's model, ``pwdsim.sim.model.mdp``): after a follow-up question of difficulty d the
 person responds relevantly, irrelevantly or not at all with probabilities ``theta_d`` that
 depend on d only, not on how often the robot follows up; a follow-up happens with the chosen
 rate, which the robot knows (it decides it). So the value of action (rate, d) is ``(1 - rate)
@@ -27,7 +27,7 @@ one draw per response (``pwdsim.sim.learners.responses`` says why). ``Q[Question
 the posterior mean value of every action (the prior mean before any data); the engine
 reports the recommended action from it.
 
-Only the paper's one-step dialogue (``pwdsim.sim.mdp.compile_model``, actions rate-major) has
+Only the paper's one-step dialogue (``pwdsim.sim.model.mdp.compile_model``, actions rate-major) has
 this structure: ``params`` refuses any other model with a ``SettingsError``.
 """
 

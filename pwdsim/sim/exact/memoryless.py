@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pwdsim.sim.mdp import STATES
+from pwdsim.sim.model.mdp import STATES
 
 #: Policies valued per block of the enumeration.
 BLOCK = 8192
@@ -21,7 +21,7 @@ BLOCK = 8192
 
 @dataclass(frozen=True, eq=False)
 class MemorylessBest:
-    """``policy`` (O,) the action after each observation (``pwdsim.sim.mdp.STATES`` order),
+    """``policy`` (O,) the action after each observation (``pwdsim.sim.model.mdp.STATES`` order),
     ``value`` its expected session return from the start, ``count`` the policies valued."""
 
     policy: np.ndarray

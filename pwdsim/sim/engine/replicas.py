@@ -2,7 +2,7 @@
 
 A ``Job`` holds everything a replica needs (plain arrays and numbers, so it pickles to a
 worker process); ``run_chunk`` runs replicas ``start..stop-1`` of it, each on its own
-generator from ``pwdsim.sim.seeding``. The compiled kernel is imported here lazily, so that
+generator from ``pwdsim.sim.engine.seeding``. The compiled kernel is imported here lazily, so that
 importing pwdsim does not import numba.
 """
 
@@ -15,17 +15,13 @@ from functools import cached_property
 
 import numpy as np
 
-from pwdsim.errors import SettingsError
-from pwdsim.sim.learners import load as load_learner
-from pwdsim.sim.mdp import DialogueModel, cumulative
-from pwdsim.sim.metrics import convergence_epoch, optimal_from_epoch
-from pwdsim.sim.seeding import (
+from pwdsim.sim.engine.metrics import convergence_epoch, optimal_from_epoch
+from pwdsim.sim.engine.seeding import (
     entropy_words,
     pcg64_state,
     replica_generator,
     set_pcg64_state,
 )
-from pwdsim.sim.solve import OPTIMAL_TOLERANCE, value_iteration
 
 #: The per-epoch metrics the kernel records, in the order of its outputs.
 KERNEL_METRICS: tuple[str, ...] = (
@@ -74,101 +70,10 @@ class Job:
 
     @cached_property
     def outcome_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``pwdsim.sim.q_kernel.outcome_tables`` of this job, for Q-learning's kernel."""
-        from pwdsim.sim.q_kernel import outcome_tables
+        """``pwdsim.sim.engine.q_kernel.outcome_tables`` of this job, for Q-learning's kernel."""
+        from pwdsim.sim.engine.q_kernel import outcome_tables
 
         return outcome_tables(self.cum, self.reward)
-
-
-def make_job(model, settings) -> Job:
-    """The job of training ``settings.agent`` on ``model`` (a ``DialogueModel``, or a
-    ``pwdsim.sim.session.SessionModel``) with ``settings``.
-
-    A learner's ``params(settings, model)`` may read the model's structure (the known rewards,
-    each action's rate and difficulty); it may raise ``SettingsError`` for a model it cannot
-    learn. The exact solution is computed here once, for the regret and the correct policy.
-    """
-    from pwdsim.sim.session import SessionModel
-
-    learner = load_learner(settings.agent)
-    if isinstance(model, SessionModel):
-        return _session_job(model, settings, learner)
-    certain = np.flatnonzero(model.start == 1.0)
-    q_star = value_iteration(model, float(settings.gamma))
-    best = q_star.max(axis=1, keepdims=True)
-    start_row = q_star[model.start_state]
-    params = learner.params(settings, model)
-    q0, stats0 = initial_memory(learner, params, model)
-    return Job(
-        learner=settings.agent,
-        params=params,
-        cum=cumulative(model.transition)[None],
-        reward=np.array(model.reward, dtype=np.float64),
-        terminal=np.array(model.terminal, dtype=np.bool_),
-        start=np.array(model.start, dtype=np.float64),
-        start_cum=cumulative(model.start),
-        fixed_start=int(certain[0]) if certain.size else -1,
-        observe=np.arange(model.n_states, dtype=np.int64)[None, :],
-        report_state=int(model.start_state),
-        max_steps=int(model.max_steps),
-        gamma=float(settings.gamma),
-        epochs=int(settings.epochs),
-        episodes=int(settings.episodes_per_epoch),
-        seed=int(settings.seed),
-        gap=np.where(model.terminal[:, None], 0.0, best - q_star)[None, None],
-        optimal=start_row >= start_row.max() - OPTIMAL_TOLERANCE,
-        q0=q0,
-        stats0=stats0,
-    )
-
-
-def _session_job(session, settings, learner) -> Job:
-    """The job of a session model: the learner reads the first session's true-state model
-    and keeps its memory over the observations; the gaps are each session's oracle's. A
-    learner that models sessions (``SESSIONS = True``: it tracks the hidden engagement) is
-    given the whole ``SessionModel`` by ``params`` and ``memory`` instead."""
-    from pwdsim.sim.oracle import references
-
-    sessions = getattr(learner, "SESSIONS", False)  # it models sessions: given the whole model
-    if hasattr(learner, "memory") and not sessions:  # a prior over states it does not see here
-        raise SettingsError(f"{settings.agent} models the paper's one-step dialogue, or states "
-                            "it sees fully; in a session the person's engagement is hidden and "
-                            "episodes are many turns. Use q-learning, sarsa, expected-sarsa, "
-                            "epsilon-decay, ucb1, random, belief or psrl-belief "
-                            "(docs/sessions.md, docs/hidden.md)")
-    refs = references(session)
-    params = learner.params(settings, session if sessions else session.model)
-    from pwdsim.sim.session import final_session
-
-    shape = (session.n_observations, session.n_actions)
-    first = refs.oracle_level_q(final_session(session, settings), session.model.start_state)
-    certain = np.flatnonzero(session.start == 1.0)
-    if sessions:
-        q0, stats0 = (np.array(x, dtype=np.float64, order="C")
-                      for x in learner.memory(params, session))
-    else:
-        q0, stats0 = np.zeros(shape), np.zeros((*shape, learner.N_STATS))
-    return Job(
-        learner=settings.agent,
-        params=params,
-        cum=np.ascontiguousarray(cumulative(session.transition)),
-        reward=np.array(session.reward, dtype=np.float64),
-        terminal=np.zeros(session.n_states, dtype=np.bool_),
-        start=np.array(session.start, dtype=np.float64),
-        start_cum=cumulative(session.start),
-        fixed_start=int(certain[0]) if certain.size else -1,
-        observe=np.array(session.observe, dtype=np.int64),
-        report_state=int(session.model.start_state),
-        max_steps=int(session.turns),
-        gamma=float(settings.gamma),
-        epochs=int(settings.epochs),
-        episodes=int(settings.episodes_per_epoch),
-        seed=int(settings.seed),
-        gap=np.ascontiguousarray(refs.gap),
-        optimal=first >= first.max() - OPTIMAL_TOLERANCE,
-        q0=q0,
-        stats0=stats0,
-    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,8 +90,8 @@ class ReplicaRun:
 def run_replica(job: Job, rng: np.random.Generator, general: bool = False) -> ReplicaRun:
     """Train one replica of ``job`` on ``rng`` (its state advances).
 
-    Q-learning on a PCG64 generator runs in its own kernel (``pwdsim.sim.q_kernel``), every
-    other learner in the general one (``pwdsim.sim.kernel``); ``general=True`` runs
+    Q-learning on a PCG64 generator runs in its own kernel (``pwdsim.sim.engine.q_kernel``), every
+    other learner in the general one (``pwdsim.sim.engine.kernel``); ``general=True`` runs
     Q-learning in the general one too. Both give the same numbers bit for bit, and leave
     ``rng`` in the same state."""
     q, stats = job.q0.copy(), job.stats0.copy()
@@ -194,7 +99,7 @@ def run_replica(job: Job, rng: np.random.Generator, general: bool = False) -> Re
     greedy = np.empty(job.epochs, dtype=np.int64)
     state = None if general or job.learner != "q-learning" else pcg64_state(rng)
     if state is not None:
-        from pwdsim.sim.q_kernel import run_q_learning
+        from pwdsim.sim.engine.q_kernel import run_q_learning
 
         args = (
             job.params.epsilon, job.params.alpha, job.params.gamma, *job.outcome_tables,
@@ -206,7 +111,7 @@ def run_replica(job: Job, rng: np.random.Generator, general: bool = False) -> Re
         _compiled_for(run_q_learning, args)(*args)
         set_pcg64_state(rng, state)
         return ReplicaRun(out, greedy, q, stats)
-    from pwdsim.sim.kernel import run_epochs
+    from pwdsim.sim.engine.kernel import run_epochs
 
     args = (
         job.params, job.cum, job.reward, job.terminal, job.start, job.start_cum,
@@ -217,19 +122,6 @@ def run_replica(job: Job, rng: np.random.Generator, general: bool = False) -> Re
     )
     _compiled_for(run_epochs, args)(*args)
     return ReplicaRun(out, greedy, q, stats)
-
-
-def initial_memory(learner, params, model: DialogueModel) -> tuple[np.ndarray, np.ndarray]:
-    """A learner's memory before its first episode: ``q`` (S, A) and ``stats`` (S, A, k).
-
-    The learner's own ``memory(params, model)`` when it has one (a Bayesian learner starts
-    from its prior, with ``q`` its prior mean), else zeros with ``k = N_STATS``.
-    """
-    shape = (model.n_states, model.n_actions)
-    if hasattr(learner, "memory"):
-        q, stats = learner.memory(params, model)
-        return np.array(q, dtype=np.float64, order="C"), np.array(stats, dtype=np.float64, order="C")
-    return np.zeros(shape), np.zeros((*shape, learner.N_STATS))
 
 
 #: The kernel compiled for each learner's argument types, in this process.
@@ -244,7 +136,7 @@ def _compiled_for(dispatcher, args):
     ``Params`` has the same field types (it converts one named tuple into the other), and so
     run the wrong learner: SARSA's, Expected SARSA's and Q-learning's ``Params`` are all three
     floats (a test runs them in one process and checks each against its textbook self).
-    Cached per ``Params`` class and argument classes: ``make_job`` always builds the same
+    Cached per ``Params`` class and argument classes: ``pwdsim.sim.jobs.make_job`` always builds the same
     array kinds (C-contiguous, writeable).
     """
     from numba import typeof
@@ -297,8 +189,8 @@ def run_replicas(
 
     ``cancelled()``, when given, is asked before each replica (before each ``BATCH`` of
     them for Q-learning, which runs them in one call each), and raises ``Cancelled`` when
-    true: how a worker process or thread stops soon after Ctrl-C (``pwdsim.sim.pool``,
-    ``pwdsim.sim.threads``).
+    true: how a worker process or thread stops soon after Ctrl-C (``pwdsim.sim.engine.pool``,
+    ``pwdsim.sim.engine.threads``).
     """
     n = stop - start
     curves = {m: np.empty((n, job.epochs)) for m in KERNEL_METRICS}
@@ -334,9 +226,9 @@ def _q_learning_batch(job: Job, start: int, out: list[np.ndarray], greedy: np.nd
     """Replicas ``start..start+n-1`` of a Q-learning ``job`` in one call of
     ``run_q_learning_replicas``, into ``out`` (the (n, E) rows of ``KERNEL_METRICS``),
     ``greedy`` (n, E) and ``final_v`` (n,). The same numbers as ``run_replica``'s: the
-    kernel seeds each replica's PCG64 itself (``pwdsim.sim.pcg64.replica_states``), as
+    kernel seeds each replica's PCG64 itself (``pwdsim.sim.engine.pcg64.replica_states``), as
     ``replica_generator`` would, and Python is not entered between replicas."""
-    from pwdsim.sim.q_kernel import run_q_learning_replicas
+    from pwdsim.sim.engine.q_kernel import run_q_learning_replicas
 
     args = (
         job.params.epsilon, job.params.alpha, job.params.gamma, *job.outcome_tables,

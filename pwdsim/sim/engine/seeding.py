@@ -32,7 +32,7 @@ _LOW = (1 << 64) - 1
 
 def entropy_words(seed: int) -> np.ndarray:
     """The root seed's 32-bit words, least significant first, padded with zeros to at least
-    4 (SeedSequence's pool size), as uint64: what ``pwdsim.sim.pcg64.replica_states`` reads
+    4 (SeedSequence's pool size), as uint64: what ``pwdsim.sim.engine.pcg64.replica_states`` reads
     (SeedSequence pads the run entropy so when there is a spawn key)."""
     seed = check_seed(seed)
     words = []
@@ -44,7 +44,7 @@ def entropy_words(seed: int) -> np.ndarray:
 
 def pcg64_state(rng: np.random.Generator) -> np.ndarray | None:
     """``(state_hi, state_lo, inc_hi, inc_lo)`` (4,) uint64 of ``rng``'s PCG64, for
-    ``pwdsim.sim.pcg64``; None when its bit generator is not numpy's ``PCG64``."""
+    ``pwdsim.sim.engine.pcg64``; None when its bit generator is not numpy's ``PCG64``."""
     if type(rng.bit_generator) is not np.random.PCG64:
         return None
     s = rng.bit_generator.state["state"]

@@ -1,6 +1,6 @@
 """Q-learning's own kernel: the general kernel's numbers, bit for bit, about four times faster.
 
-``pwdsim.sim.kernel.run_epochs`` runs any learner through the learner contract (``select``
+``pwdsim.sim.engine.kernel.run_epochs`` runs any learner through the learner contract (``select``
 and ``update`` taking the generator). Q-learning, the paper's agent and the one most runs
 train, gets this dedicated version of the same loop. It draws the same uniforms in the same
 order, does the same arithmetic in the same order, and so gives the same numbers bit for bit
@@ -8,7 +8,7 @@ order, does the same arithmetic in the same order, and so gives the same numbers
 what differs is only how the work is laid out:
 
 - **the generator inlined**: the replica's PCG64 runs in the loop itself
-  (``pwdsim.sim.pcg64``), the same doubles numpy's ``rng.random()`` gives, one per draw as
+  (``pwdsim.sim.engine.pcg64``), the same doubles numpy's ``rng.random()`` gives, one per draw as
   before, without a call through a function pointer each; the ``Generator`` is left where
   the general kernel leaves it. (Drawing blocks of uniforms into a reused buffer with
   ``rng.random()`` was measured first: it still paid one call per double.)
@@ -38,7 +38,7 @@ cost as much; only what runs rarely (``_rescan``, ``_tied``) is a function. What
 paths share is therefore repeated, and a test holds both to the general kernel.
 
 Its functions are declared through ``pwdsim.sim.jit.njit``, ``nogil``: replicas run in
-threads (``pwdsim.sim.threads``).
+threads (``pwdsim.sim.engine.threads``).
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ from __future__ import annotations
 import numpy as np
 
 from pwdsim.sim.jit import njit
-from pwdsim.sim.pcg64 import advance, replica_states
+from pwdsim.sim.engine.pcg64 import advance, replica_states
 
 #: Threshold of a padding entry of the outcome tables: above every draw in [0, 1).
 PAD = 2.0
@@ -56,7 +56,7 @@ def outcome_tables(cum: np.ndarray, reward: np.ndarray):
     """The outcomes of positive probability of each (slice k, state s, action a), for
     sampling: ``thresholds`` (K, S, A, M) their cumulative probabilities, padded with ``PAD``;
     ``following`` (K, S, A, M) int64 their next states; ``rewards`` (K, S, A, M) their rewards
-    ``R[s, a, s']``. ``cum``: (K, S, A, S) as ``pwdsim.sim.mdp.cumulative`` makes it (each row
+    ``R[s, a, s']``. ``cum``: (K, S, A, S) as ``pwdsim.sim.model.mdp.cumulative`` makes it (each row
     1.0 from its last positive entry on); ``reward`` (S, A, S). M is the most outcomes of
     positive probability of any row (at least 1).
 
@@ -125,10 +125,10 @@ def run_q_learning(
     fixed_start, observe, report_state, max_steps, gamma, episodes, q, state, out_return, out_v,
     out_updates, out_abs, out_greedy, gap, out_choice_regret,
 ):
-    """``pwdsim.sim.kernel.run_epochs`` for Q-learning (``epsilon``, ``alpha``, ``gamma_q``
+    """``pwdsim.sim.engine.kernel.run_epochs`` for Q-learning (``epsilon``, ``alpha``, ``gamma_q``
     its ``Params``), with the model's transitions as ``outcome_tables`` (``thresholds``,
     ``following``, ``rewards``: (K, S, A, M)) and the generator as its PCG64 ``state`` (4,)
-    uint64 (``pwdsim.sim.seeding.pcg64_state``), advanced in place. Every other argument and every
+    uint64 (``pwdsim.sim.engine.seeding.pcg64_state``), advanced in place. Every other argument and every
     output as ``run_epochs``'s; the same draws, in the same order (one ``rng.random()`` each).
     """
     n_sessions = thresholds.shape[0]

@@ -1,6 +1,6 @@
 """Worker processes that run chunks of replicas, and stop cleanly on Ctrl-C.
 
-``Pool(n)`` runs ``pwdsim.sim.replicas.run_chunk`` in ``n`` spawned processes (not forked:
+``Pool(n)`` runs ``pwdsim.sim.engine.replicas.run_chunk`` in ``n`` spawned processes (not forked:
 safe whatever threads this process runs, and the same on every OS). As with any spawned
 pool, a script that trains with several workers must do so under
 ``if __name__ == "__main__":``.
@@ -8,7 +8,7 @@ pool, a script that trains with several workers must do so under
 Ctrl-C: a terminal sends SIGINT to every process of the command, and only this one answers
 it, with one line ("interrupted") and exit status 130 (``pwdsim.cli``). So workers never
 take it: a worker starts with SIGINT blocked (the mask of the thread that started it, in
-``pwdsim.sim.interrupts.deferred``) while it imports pwdsim and numba, and its initializer
+``pwdsim.sim.engine.interrupts.deferred``) while it imports pwdsim and numba, and its initializer
 then ignores it; without both, a worker interrupted while starting prints its own
 ``Process SpawnProcess-1: ... KeyboardInterrupt`` traceback. This process's
 ``KeyboardInterrupt`` reaches ``Pool.close``, which cancels what is queued, tells the workers
@@ -25,8 +25,8 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from multiprocessing import get_context
 from multiprocessing.connection import wait
 
-from pwdsim.sim.interrupts import deferred
-from pwdsim.sim.replicas import ChunkResult, Job, run_chunk
+from pwdsim.sim.engine.interrupts import deferred
+from pwdsim.sim.engine.replicas import ChunkResult, Job, run_chunk
 
 #: Seconds a closing pool gives its workers to stop by themselves before terminating them:
 #: each replica asks whether to stop (one takes milliseconds at the paper's settings), and a

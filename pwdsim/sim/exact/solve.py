@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pwdsim.errors import SettingsError
-from pwdsim.sim.mdp import DialogueModel, check_engagement, compile_model
+from pwdsim.sim.model.mdp import DialogueModel, check_engagement, compile_model
 
 #: Actions whose value is within this of the best are all reported optimal.
 OPTIMAL_TOLERANCE = 1e-12

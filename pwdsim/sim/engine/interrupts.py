@@ -1,7 +1,7 @@
 """Ctrl-C held back while a block must run whole: ``deferred``.
 
 Used where an interrupt halfway would leave a state nothing can clean up: the pool's
-bookkeeping of a worker process it starts (``pwdsim.sim.pool``), and the renames that swap a
+bookkeeping of a worker process it starts (``pwdsim.sim.engine.pool``), and the renames that swap a
 results folder's files (``pwdsim.results.atomic``). Imports nothing but the standard library.
 """
 
@@ -20,7 +20,7 @@ def deferred() -> Iterator[None]:
 
     SIGINT is also blocked in this thread meanwhile, so that a process or thread started in
     the block inherits it blocked: a spawned worker keeps it so across ``exec`` until it
-    decides what to do with it (``pwdsim.sim.pool``). Only in the main thread, where Python
+    decides what to do with it (``pwdsim.sim.engine.pool``). Only in the main thread, where Python
     handles signals; the mask only where POSIX has one (not on Windows). An exception of the
     block goes through unchanged.
     """

@@ -9,13 +9,13 @@ Description
     ``dynamics`` row of (engagement, outcome[, difficulty]). See docs/sessions.md.
 States
     True state ``e * 5 + o``: engagement level ``e`` (the profile's levels, most engaged first)
-    and the last outcome ``o`` (``pwdsim.sim.mdp.STATES``: Q at a session's first turn, then
+    and the last outcome ``o`` (``pwdsim.sim.model.mdp.STATES``: Q at a session's first turn, then
     NF, RR, IR, NR). No state is terminal: a session ends after ``turns`` steps.
 Observations
     What a learner sees, ``observe[t, s]``: the last outcome (the paper's five states), or, for
     the reference learner that sees engagement, ``t * E + e`` (the turn and the level).
 Actions
-    As in the one-step model (``pwdsim.sim.mdp``), rate-major.
+    As in the one-step model (``pwdsim.sim.model.mdp``), rate-major.
 Starting state
     ``(e, Q)`` with the profile's ``dynamics.start`` probability of level ``e``.
 Rewards
@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pwdsim.errors import SettingsError
-from pwdsim.sim.mdp import (
+from pwdsim.sim.model.mdp import (
     IRRELEVANT,
     NO_FOLLOW_UP,
     NO_RESPONSE,

@@ -10,8 +10,8 @@ inlinable PCG64 for numba; it is checked against numpy's own stream in the tests
 (``tests/test_engine.py``), value for value.
 
 A generator's state is taken out of a ``numpy.random.Generator``
-(``pwdsim.sim.seeding.pcg64_state``), advanced in compiled code, and put back
-(``pwdsim.sim.seeding.set_pcg64_state``), so that the ``Generator`` ends exactly where one
+(``pwdsim.sim.engine.seeding.pcg64_state``), advanced in compiled code, and put back
+(``pwdsim.sim.engine.seeding.set_pcg64_state``), so that the ``Generator`` ends exactly where one
 ``rng.random()`` per draw would have left it.
 """
 
@@ -104,10 +104,10 @@ def replica_states(run_words, start, out):
     """The PCG64 states of replicas ``start..start+n-1`` into ``out`` (n, 4) uint64, as
     ``(state_hi, state_lo, inc_hi, inc_lo)``: what
     ``numpy.random.PCG64(SeedSequence(entropy=seed, spawn_key=(k,)))`` holds, without making
-    either (``pwdsim.sim.seeding.replica_generator`` takes about 20 us a replica in Python,
+    either (``pwdsim.sim.engine.seeding.replica_generator`` takes about 20 us a replica in Python,
     this a fraction of a microsecond). ``run_words`` (W,) uint64: the root seed's 32-bit
     words, least significant first, padded with zeros to at least 4
-    (``pwdsim.sim.seeding.entropy_words``). SeedSequence's pool mixing and ``generate_state(4,
+    (``pwdsim.sim.engine.seeding.entropy_words``). SeedSequence's pool mixing and ``generate_state(4,
     uint64)``, then numpy's PCG64 seeding; a test checks both against numpy."""
     mask = np.uint64(_MASK32)
     n_run = run_words.shape[0]

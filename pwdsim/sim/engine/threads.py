@@ -2,11 +2,11 @@
 
 The kernels are compiled with numba's ``nogil=True``: while a replica trains, its thread
 does not hold Python's lock, so ``n`` threads train ``n`` replicas at once. Unlike worker
-processes (``pwdsim.sim.pool``), threads need no spawn, no second import of numba and no
+processes (``pwdsim.sim.engine.pool``), threads need no spawn, no second import of numba and no
 second load of the compiled kernel (one to two seconds each), so they pay from the first
 chunk: each chunk of replicas is split into ``n`` consecutive parts, one per thread, and its
 ``ChunkResult`` is made from the parts in index order, the same value for value as the chunk
-run whole (``pwdsim.sim.replicas.chunk_of``). Results therefore depend neither on the number
+run whole (``pwdsim.sim.engine.replicas.chunk_of``). Results therefore depend neither on the number
 of threads nor on whether threads run at all.
 
 What still holds Python's lock, about 40 us per replica (its generator's seeding, the
@@ -16,7 +16,7 @@ Ctrl-C: the main thread waits on a chunk's parts, takes the ``KeyboardInterrupt`
 ``ThreadPool.close`` (called on the way out) tells the threads to stop before their next
 replica (one takes about a millisecond at the paper's settings) and waits for them, so that
 none outlives the command. The kernel is compiled before its parts are handed out
-(``pwdsim.sim.replicas.prepare``), in the main thread, so that a thread is never left
+(``pwdsim.sim.engine.replicas.prepare``), in the main thread, so that a thread is never left
 compiling for a minute after Ctrl-C.
 """
 
@@ -25,14 +25,14 @@ from __future__ import annotations
 import threading
 from concurrent.futures import Future, ThreadPoolExecutor
 
-from pwdsim.sim.interrupts import deferred
-from pwdsim.sim.replicas import ChunkResult, Job, chunk_of, prepare, run_replicas
+from pwdsim.sim.engine.interrupts import deferred
+from pwdsim.sim.engine.replicas import ChunkResult, Job, chunk_of, prepare, run_replicas
 
 
 class ThreadPool:
     """``n_threads`` threads running chunks of replicas; ``close`` it when done (or
     interrupted): it stops and waits for every thread. The same ``submit`` as
-    ``pwdsim.sim.pool.Pool``'s."""
+    ``pwdsim.sim.engine.pool.Pool``'s."""
 
     def __init__(self, n_threads: int) -> None:
         self.n_workers = n_threads

@@ -22,7 +22,7 @@ from pwdsim.sim.learners import dispatch
 @njit(cache=True, inline="always")
 def sample_next(cum, s, a, u):
     """The next state after action ``a`` in state ``s``: the first ``j`` with ``u < cum[s, a,
-    j]``. ``cum``: (S, A, S), each row ending in exactly 1.0 (``pwdsim.sim.mdp.cumulative``);
+    j]``. ``cum``: (S, A, S), each row ending in exactly 1.0 (``pwdsim.sim.model.mdp.cumulative``);
     ``u`` in [0, 1)."""
     j = 0
     while u >= cum[s, a, j]:

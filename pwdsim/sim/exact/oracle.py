@@ -23,10 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pwdsim.sim.mdp import QUESTION, STATES
-from pwdsim.sim.session import SessionModel, state_index
+from pwdsim.sim.model.mdp import QUESTION, STATES
+from pwdsim.sim.model.session import SessionModel, state_index
 
-#: Values within this of the best count as ties (as in ``pwdsim.sim.solve``).
+#: Values within this of the best count as ties (as in ``pwdsim.sim.exact.solve``).
 TIE_TOLERANCE = 1e-12
 
 
@@ -151,7 +151,7 @@ def greedy_value(session: SessionModel, q: np.ndarray, number: int = 0) -> float
 
 def session_references(profile, settings, observation: str = "outcome"):
     """``(SessionModel, SessionReferences)`` of a profile with dynamics."""
-    from pwdsim.sim.session import compile_session, progression_target
+    from pwdsim.sim.model.session import compile_session, progression_target
 
     session = compile_session(profile, settings, observation=observation,
                               target=progression_target(profile))
@@ -173,7 +173,8 @@ def hidden_solution(session: SessionModel, number: int = 0):
     """``(Pomdp, BeliefSolution)`` of session ``number`` (its responses under progression) of
     a session model (kept for the last four, by identity: a run asks for it for its job and
     for its references)."""
-    from pwdsim.sim.belief import from_session, solve_pomdp
+    from pwdsim.sim.model.pomdp import from_session
+    from pwdsim.sim.exact.belief import solve_pomdp
 
     pomdp = from_session(session, number)
     return pomdp, solve_pomdp(pomdp)
@@ -181,6 +182,6 @@ def hidden_solution(session: SessionModel, number: int = 0):
 
 def hidden_references(session: SessionModel) -> HiddenReferences:
     """The belief-space optimum and the best memoryless policy of a session's first session."""
-    from pwdsim.sim.memoryless import best_memoryless
+    from pwdsim.sim.exact.memoryless import best_memoryless
 
     return HiddenReferences(hidden_solution(session)[1], best_memoryless(session))

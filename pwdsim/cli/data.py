@@ -1,0 +1,155 @@
+"""Commands on data: simulate a log, fit a profile to it, recommend over uncertain numbers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+#: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
+from pwdsim.cli.app import (
+    AgentOption,
+    EngagementOption,
+    ExperimentOption,
+    JsonOption,
+    ProfileArgument,
+    SeedOption,
+    _default,
+    _fail,
+    _levels,
+    _one_agent,
+    _print_json,
+    _reports_errors,
+    app,
+    stdout,
+)
+
+
+@app.command(short_help="The best follow-up, and how settled it is over uncertain numbers.")
+@_reports_errors
+def recommend(
+    profile: ProfileArgument,
+    engagement: EngagementOption = "all",
+    draws: Annotated[Optional[int], typer.Option(
+        "--draws", metavar="N", help="Profiles to draw from the ranges or the fitted counts. "
+        + _default("draws"), show_default=False)] = None,
+    seed: SeedOption = None,
+    settled: Annotated[Optional[float], typer.Option(
+        "--settled", metavar="X", help="The share of draws in which the advice must be best to "
+        "count as settled. " + _default("settled"), show_default=False)] = None,
+    experiment: ExperimentOption = None,
+    as_json: JsonOption = False,
+) -> None:
+    """The best follow-up per engagement level, and how settled it is: the share of the
+    profiles a profile's ranges (or a fitted profile's counts) allow in which it is best,
+    and what would settle it (docs/data.md)."""
+    from pwdsim.data.recommend import DRAWS, SETTLED_SHARE
+    from pwdsim.data.recommend import recommend as recommend_profile
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.report.recommend import recommendation_json, recommendation_view
+    from pwdsim.sim.defaults import DEFAULTS
+    from pwdsim.sim.settings_file import load_settings
+
+    settings = load_settings(experiment)
+    loaded = load_profile(profile)
+    rec = recommend_profile(loaded, settings, _levels(loaded, engagement),
+                            draws=DRAWS if draws is None else draws,
+                            seed=DEFAULTS["seed"] if seed is None else seed,
+                            threshold=SETTLED_SHARE if settled is None else settled)
+    if as_json:
+        _print_json(recommendation_json(rec))
+        return
+    stdout.print(recommendation_view(rec))
+
+
+@app.command(short_help="Write a session log simulated from a profile.")
+@_reports_errors
+def simulate(
+    profile: ProfileArgument,
+    sessions: Annotated[int, typer.Option("--sessions", metavar="N", help="Sessions to simulate "
+                                          "(one turn each for a one-step profile).",
+                                          show_default=False)] = ...,  # type: ignore[assignment]
+    out: Annotated[Path, typer.Option(
+        "--out", metavar="FILE", help="The log to write: .csv, or .jsonl for JSON Lines "
+        "(docs/logs.md).", show_default=False)] = ...,  # type: ignore[assignment]
+    policy: Annotated[Optional[str], typer.Option(
+        "--policy", metavar="POLICY", help="random (every action equally likely: every cell "
+        "observed), optimal (the exact best action at the true engagement), myopic or belief "
+        "(sessions only), or an action such as '[1.0, M]'. Default: random.",
+        show_default=False)] = None,
+    agent: AgentOption = None,
+    seed: SeedOption = None,
+    trained_for: Annotated[Optional[int], typer.Option(
+        "--trained-for", metavar="EPOCHS", help="Epochs the --agent trains first. "
+        + _default("epochs"), show_default=False)] = None,
+    experiment: ExperimentOption = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
+) -> None:
+    """Write a session log simulated from a profile, for testing a fit or planning a study."""
+    from pwdsim.data.logs import log_format
+    from pwdsim.data.simulate import DEFAULT_POLICY, simulated_log
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.report.fit import simulate_text
+    from pwdsim.results.atomic import write_atomic
+    from pwdsim.sim.settings_file import load_settings
+
+    if agent is not None and policy is not None:
+        raise typer.BadParameter("give --agent or --policy, not both", param_hint="--policy")
+    settings = load_settings(experiment, agent=_one_agent(agent, "simulate"), seed=seed,
+                             epochs=trained_for)
+    loaded = load_profile(profile)
+    if out.exists() and not force:  # before simulating, so that a long run is not wasted
+        raise typer.BadParameter(f"{out} already exists; choose another name, or pass --force",
+                                 param_hint="--out")
+    text, rows = simulated_log(loaded, settings, sessions, policy, agent is not None,
+                               log_format(out))
+    write_atomic(out, text, overwrite=force)
+    who = f"{settings.agent} (trained)" if agent is not None else (policy or DEFAULT_POLICY)
+    _fail(simulate_text(out, rows, sessions, loaded.name, who))
+
+
+@app.command(short_help="Fit a profile to a session log: numbers, intervals, what moved.")
+@_reports_errors
+def fit(
+    log: Annotated[Path, typer.Argument(metavar="LOG", help="A session log, .csv or .jsonl "
+                                        "(docs/logs.md).")],
+    name: Annotated[str, typer.Option("--name", metavar="NAME", help="The fitted profile's name.",
+                                      show_default=False)] = ...,  # type: ignore[assignment]
+    cognition: Annotated[str, typer.Option(
+        "--cognition", metavar="LEVEL", help="The person's cognition: unimpaired, mci, moderate "
+        "or severe.", show_default=False)] = ...,  # type: ignore[assignment]
+    out: Annotated[Path, typer.Option("--out", metavar="FILE", help="The profile to write "
+                                      "(commented YAML; it validates).",
+                                      show_default=False)] = ...,  # type: ignore[assignment]
+    prior: Annotated[Optional[float], typer.Option(
+        "--prior", metavar="X", help="Dirichlet pseudo-count per response. Default: 0.5 "
+        "(Jeffreys').", show_default=False)] = None,
+    experiment: ExperimentOption = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
+    as_json: JsonOption = False,
+) -> None:
+    """Fit a profile to a session log, keeping the paper's rules; report what moved."""
+    import re
+
+    from pwdsim.data.fit import DEFAULT_PRIOR
+    from pwdsim.data.fitted import fit_log
+    from pwdsim.report.fit import fit_json, fit_view
+    from pwdsim.results.atomic import write_atomic
+    from pwdsim.sim.settings_file import load_settings
+
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
+        raise typer.BadParameter(f"'{name[:40]}' is not a valid profile name; use letters, "
+                                 "digits, '-', '_' and '.'", param_hint="--name")
+    if out.exists() and not force:
+        raise typer.BadParameter(f"{out} already exists; choose another name, or pass --force",
+                                 param_hint="--out")
+    settings = load_settings(experiment)
+    result = fit_log(log, name=name, cognition=cognition, settings=settings,
+                     prior=DEFAULT_PRIOR if prior is None else prior, display=str(log))
+    write_atomic(out, result.text, overwrite=force)
+    if as_json:
+        _print_json(fit_json(result, str(out)))
+    else:
+        stdout.print(fit_view(result))
+    _fail(f"wrote {out}; check it with: pwdsim validate {out}")

@@ -1,0 +1,164 @@
+"""Commands on profiles: validate, show, import, schema, new."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+#: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
+from pwdsim.cli.app import (
+    JsonOption,
+    ProfileArgument,
+    _fail,
+    _print_json,
+    _reports_errors,
+    app,
+    stdout,
+)
+
+
+@app.command(short_help="Check profiles: every problem, with its file, line and column.")
+@_reports_errors
+def validate(
+    paths: Annotated[
+        Optional[list[str]],
+        typer.Argument(help="Profile files, folders of *.yaml/*.yml, or built-in names. "
+                       "Default: ./users if it exists, else the built-in profiles.",
+                       show_default=False),
+    ] = None,
+    strict: Annotated[bool, typer.Option("--strict", help="Treat warnings as errors.")] = False,
+    cohort: Annotated[bool, typer.Option(
+        "--cohort", help="The profiles given are one cohort, as the paper's four users are: a lower "
+        "cognition answering relevantly more often than a higher one is an error, not a warning "
+        "(docs/profiles.md, Cohorts).")] = False,
+    all_profiles: Annotated[bool, typer.Option(
+        "--all", help="Check every built-in profile too, beside the files given, and compare "
+        "them with each other.")] = False,
+    as_json: JsonOption = False,
+) -> None:
+    """Check user profiles: every problem, with its file, line and column."""
+    from pwdsim.profiles.builtin import builtin_profiles
+    from pwdsim.profiles.check import check_paths
+    from pwdsim.report.profiles import validation_json, validation_summary
+
+    if all_profiles:
+        paths = [*(paths or []), *builtin_profiles().values()]
+    elif not paths:
+        paths = ["users"] if Path("users").is_dir() else list(builtin_profiles().values())
+    reports = check_paths(paths, cohort=cohort)
+    if not reports:
+        _fail(f"error: no *.yaml or *.yml files in {', '.join(map(str, paths))}")
+        raise typer.Exit(1)
+    for report in reports:
+        for diagnostic in report.diagnostics:
+            if diagnostic.severity != "waived" or not as_json:
+                _fail(diagnostic.format())
+    if as_json:
+        _print_json(validation_json(reports, strict))
+    else:
+        stdout.print(validation_summary(reports, strict))
+    if any(r.status(strict) == "error" for r in reports):
+        raise typer.Exit(1)
+
+
+@app.command()
+@_reports_errors
+def show(
+    profile: ProfileArgument,
+    as_json: JsonOption = False,
+    as_csv: Annotated[bool, typer.Option(
+        "--csv", help="Print the response table as CSV, as pwdsim import reads it.")] = False,
+) -> None:
+    """Show a profile's response probabilities as the paper prints them."""
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.report.profiles import profile_json, profile_tables
+
+    loaded = load_profile(profile)
+    if as_csv:
+        from pwdsim.data.spreadsheet import table_csv
+
+        sys.stdout.write(table_csv(loaded))
+        return
+    if as_json:
+        _print_json(profile_json(loaded))
+        return
+    for table in profile_tables(loaded):
+        stdout.print(table)
+
+
+@app.command(name="import", short_help="Turn a spreadsheet's response table into a profile.")
+@_reports_errors
+def import_(
+    table: Annotated[Path, typer.Argument(metavar="TABLE", help="A CSV file: columns engagement, "
+                                          "difficulty, relevant, irrelevant and optionally none.",
+                                          show_default=False)],
+    name: Annotated[str, typer.Option("--name", metavar="NAME", help="The profile's name.",
+                                      show_default=False)],
+    cognition: Annotated[str, typer.Option(
+        "--cognition", metavar="LEVEL", help="The person's cognition: unimpaired, mci, moderate "
+        "or severe.", show_default=False)],
+    out: Annotated[Path, typer.Option("--out", metavar="FILE", help="Where to write the profile.",
+                                      show_default=False)],
+    force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
+) -> None:
+    """Turn a spreadsheet's response table into a commented profile that validates (docs/data.md)."""
+    from pwdsim.data.spreadsheet import import_table
+    from pwdsim.results.atomic import write_atomic
+
+    imported = import_table(table, name, cognition)
+    write_atomic(out, imported.text, overwrite=force)
+    for note in imported.notes:
+        _fail(f"note: {note}")
+    _fail(f"wrote {out}; check it with: pwdsim validate {out}")
+
+
+@app.command(short_help="Print the JSON Schema of the profile format, for editors.")
+@_reports_errors
+def schema() -> None:
+    """Print the JSON Schema (draft-07) of the profile format, for editors."""
+    from pwdsim.profiles.schema import profile_schema_text
+
+    sys.stdout.write(profile_schema_text())
+
+
+@app.command()
+@_reports_errors
+def new(
+    name: Annotated[str, typer.Argument(metavar="NAME", help="The new profile's name; it is written "
+                                        "to NAME.yaml.")],
+    base: Annotated[
+        Optional[str],
+        typer.Option("--from", metavar="PROFILE", help="Start from this profile's numbers (file or "
+                     "built-in name). "
+                     "Default: the built-in 'moderate'.", show_default=False),
+    ] = None,
+    out: Annotated[
+        Optional[Path],
+        typer.Option("--out", metavar="FILE", help="Where to write it. Default: NAME.yaml here.",
+                     show_default=False),
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
+    dynamics: Annotated[bool, typer.Option(
+        "--dynamics", help="Add a commented dynamics section: sessions of several turns in "
+        "which engagement changes (docs/sessions.md). A profile made --from one with sessions "
+        "has its section without this.")] = False,
+) -> None:
+    """Write a commented profile to start from; it validates as written."""
+    import re
+
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.profiles.template import DEFAULT_BASE, profile_template
+    from pwdsim.results.atomic import write_atomic
+
+    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
+        _fail(f"error: '{name[:40]}' is not a valid profile name; use letters, digits, '-', '_' "
+              "and '.', starting with a letter or digit")
+        raise typer.Exit(1)
+    target = out or Path(f"{name}.yaml")
+    write_atomic(target, profile_template(name, load_profile(base or DEFAULT_BASE),
+                                             dynamics=True if dynamics else None),
+                 overwrite=force)
+    _fail(f"wrote {target}; edit it, then run: pwdsim validate {target}")

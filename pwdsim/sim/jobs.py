@@ -1,0 +1,122 @@
+"""Jobs: the exact references of a training computed, then handed to the engine.
+
+``make_job`` is where orchestration meets the engine: it compiles nothing itself, but asks
+the exact solvers (``pwdsim.sim.exact``) for the regret gaps and the correct policy, the
+learner for its hyperparameters and its memory before the first episode, and packs them with
+the model's arrays into a ``pwdsim.sim.engine.replicas.Job``, which the engine runs without
+coming back to any other stage.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pwdsim.errors import SettingsError
+from pwdsim.sim.engine.replicas import Job
+from pwdsim.sim.exact.solve import OPTIMAL_TOLERANCE, value_iteration
+from pwdsim.sim.learners import load as load_learner
+from pwdsim.sim.model.mdp import DialogueModel, cumulative
+
+
+def make_job(model, settings) -> Job:
+    """The job of training ``settings.agent`` on ``model`` (a ``DialogueModel``, or a
+    ``pwdsim.sim.model.session.SessionModel``) with ``settings``.
+
+    A learner's ``params(settings, model)`` may read the model's structure (the known rewards,
+    each action's rate and difficulty); it may raise ``SettingsError`` for a model it cannot
+    learn. The exact solution is computed here once, for the regret and the correct policy.
+    """
+    from pwdsim.sim.model.session import SessionModel
+
+    learner = load_learner(settings.agent)
+    if isinstance(model, SessionModel):
+        return _session_job(model, settings, learner)
+    certain = np.flatnonzero(model.start == 1.0)
+    q_star = value_iteration(model, float(settings.gamma))
+    best = q_star.max(axis=1, keepdims=True)
+    start_row = q_star[model.start_state]
+    params = learner.params(settings, model)
+    q0, stats0 = initial_memory(learner, params, model)
+    return Job(
+        learner=settings.agent,
+        params=params,
+        cum=cumulative(model.transition)[None],
+        reward=np.array(model.reward, dtype=np.float64),
+        terminal=np.array(model.terminal, dtype=np.bool_),
+        start=np.array(model.start, dtype=np.float64),
+        start_cum=cumulative(model.start),
+        fixed_start=int(certain[0]) if certain.size else -1,
+        observe=np.arange(model.n_states, dtype=np.int64)[None, :],
+        report_state=int(model.start_state),
+        max_steps=int(model.max_steps),
+        gamma=float(settings.gamma),
+        epochs=int(settings.epochs),
+        episodes=int(settings.episodes_per_epoch),
+        seed=int(settings.seed),
+        gap=np.where(model.terminal[:, None], 0.0, best - q_star)[None, None],
+        optimal=start_row >= start_row.max() - OPTIMAL_TOLERANCE,
+        q0=q0,
+        stats0=stats0,
+    )
+
+
+def _session_job(session, settings, learner) -> Job:
+    """The job of a session model: the learner reads the first session's true-state model
+    and keeps its memory over the observations; the gaps are each session's oracle's. A
+    learner that models sessions (``SESSIONS = True``: it tracks the hidden engagement) is
+    given the whole ``SessionModel`` by ``params`` and ``memory`` instead."""
+    from pwdsim.sim.exact.oracle import references
+
+    sessions = getattr(learner, "SESSIONS", False)  # it models sessions: given the whole model
+    if hasattr(learner, "memory") and not sessions:  # a prior over states it does not see here
+        raise SettingsError(f"{settings.agent} models the paper's one-step dialogue, or states "
+                            "it sees fully; in a session the person's engagement is hidden and "
+                            "episodes are many turns. Use q-learning, sarsa, expected-sarsa, "
+                            "epsilon-decay, ucb1, random, belief or psrl-belief "
+                            "(docs/sessions.md, docs/hidden.md)")
+    refs = references(session)
+    params = learner.params(settings, session if sessions else session.model)
+    from pwdsim.sim.model.session import final_session
+
+    shape = (session.n_observations, session.n_actions)
+    first = refs.oracle_level_q(final_session(session, settings), session.model.start_state)
+    certain = np.flatnonzero(session.start == 1.0)
+    if sessions:
+        q0, stats0 = (np.array(x, dtype=np.float64, order="C")
+                      for x in learner.memory(params, session))
+    else:
+        q0, stats0 = np.zeros(shape), np.zeros((*shape, learner.N_STATS))
+    return Job(
+        learner=settings.agent,
+        params=params,
+        cum=np.ascontiguousarray(cumulative(session.transition)),
+        reward=np.array(session.reward, dtype=np.float64),
+        terminal=np.zeros(session.n_states, dtype=np.bool_),
+        start=np.array(session.start, dtype=np.float64),
+        start_cum=cumulative(session.start),
+        fixed_start=int(certain[0]) if certain.size else -1,
+        observe=np.array(session.observe, dtype=np.int64),
+        report_state=int(session.model.start_state),
+        max_steps=int(session.turns),
+        gamma=float(settings.gamma),
+        epochs=int(settings.epochs),
+        episodes=int(settings.episodes_per_epoch),
+        seed=int(settings.seed),
+        gap=np.ascontiguousarray(refs.gap),
+        optimal=first >= first.max() - OPTIMAL_TOLERANCE,
+        q0=q0,
+        stats0=stats0,
+    )
+
+
+def initial_memory(learner, params, model: DialogueModel) -> tuple[np.ndarray, np.ndarray]:
+    """A learner's memory before its first episode: ``q`` (S, A) and ``stats`` (S, A, k).
+
+    The learner's own ``memory(params, model)`` when it has one (a Bayesian learner starts
+    from its prior, with ``q`` its prior mean), else zeros with ``k = N_STATS``.
+    """
+    shape = (model.n_states, model.n_actions)
+    if hasattr(learner, "memory"):
+        q, stats = learner.memory(params, model)
+        return np.array(q, dtype=np.float64, order="C"), np.array(stats, dtype=np.float64, order="C")
+    return np.zeros(shape), np.zeros((*shape, learner.N_STATS))
