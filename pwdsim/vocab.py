@@ -18,3 +18,8 @@ COGNITION_LEVELS: tuple[Cognition, ...] = ("unimpaired", "mci", "moderate", "sev
 
 #: How the paper writes a difficulty in a policy such as ``[1.0, D]``.
 DIFFICULTY_LETTERS: dict[Difficulty, str] = {"easy": "E", "moderate": "M", "difficult": "D"}
+
+#: The caregiver call, a choice instead of a follow-up (docs/caregiver.md), as an action pair
+#: (no follow-up rate, no difficulty), and the outcome a visit gives (``CG`` in a state's name).
+CALL_ACTION: tuple[float, str] = (0.0, "call")
+CAREGIVER_OUTCOME = "CG"

@@ -63,13 +63,17 @@ def solve(
     settings = load_settings(experiment)
     loaded = load_profile(profile)
     solutions = solve_profile(loaded, settings, _levels(loaded, engagement))
-    references = hidden = None
+    references = hidden = safety = None
     if loaded.dynamics is not None:
         from pwdsim.report.sessions import session_json, session_view
         from pwdsim.sim.exact.oracle import hidden_references, session_references
 
         session, references = session_references(loaded, settings)
         hidden = hidden_references(session)
+        if loaded.safety is not None:
+            from pwdsim.sim.exact.safety import safety_references
+
+            safety = safety_references(loaded, settings, session, hidden.solution)
         if export_pomdp is not None:
             from pwdsim.results.atomic import write_atomic
             from pwdsim.sim.model.pomdp import cassandra_text
@@ -84,12 +88,20 @@ def solve(
         document = solution_json(loaded, solutions)
         if references is not None:
             document["session"] = session_json(session, references, hidden)
+        if safety is not None:
+            from pwdsim.report.caregiver import safety_json
+
+            document["safety"] = safety_json(session, safety)
         _print_json(document)
         return
     for solution in solutions:
         stdout.print(solution_table(loaded, solution, settings))
     if references is not None:
         stdout.print(session_view(loaded, session, references, hidden))
+    if safety is not None:
+        from pwdsim.report.caregiver import safety_view
+
+        stdout.print(safety_view(loaded, session, safety))
 
 
 @app.command(short_help="Train a learner on a simulated user: policy, curves, convergence.")

@@ -389,6 +389,38 @@ class Dynamics(_Strict):
     progression: Progression | None = None
 
 
+#: A non-negative number of reward points, or of expected turns or calls: strict, finite.
+NonNegative = Annotated[StrictInt | StrictFloat, Field(ge=0, allow_inf_nan=False)]
+
+
+class Caregiver(_Strict):
+    """A caregiver the robot can call instead of a follow-up (docs/caregiver.md): the robot
+    answers, calls and pays ``cost``; with probability ``comes`` the caregiver comes (the
+    turn's outcome is ``caregiver``, the next engagement drawn from ``after``), else the
+    outcome is ``no_follow_up`` and the next engagement is drawn from ``otherwise`` (the
+    level's ``no_follow_up`` row when it is left out)."""
+
+    source: str | None = Field(default=None, description="Where these numbers come from.")
+    cost: NonNegative = Field(description="Reward points a call costs (the caregiver's time).")
+    comes: Probability = Field(description="The chance the caregiver comes when called.")
+    after: LevelDistribution = Field(description="The person's engagement after a visit.")
+    otherwise: LevelDistribution | None = Field(
+        default=None, description="Optional: the engagement after a call nobody answered "
+        "(default: the no_follow_up row of the level the turn started at).")
+
+
+class Safety(_Strict):
+    """Limits on a session, in expectation (docs/caregiver.md): constraints on the robot's
+    policy, not penalties in its reward."""
+
+    low_turns: NonNegative = Field(
+        description="At most this many turns a session start at the lowest engagement level "
+        "(the level the profile lists last; every turn counts, undiscounted), in expectation.")
+    calls: NonNegative | None = Field(
+        default=None, description="Optional: at most this many caregiver calls a session, in "
+        "expectation.")
+
+
 #: An observed count: a whole number, or, for a fit over hidden engagement (EM), an expected
 #: count, which may be fractional. Never negative.
 Count = Annotated[StrictInt | StrictFloat, Field(ge=0, allow_inf_nan=False)]
@@ -434,6 +466,12 @@ class Profile(_Strict):
     dynamics: Dynamics | None = Field(
         default=None, description="Optional: sessions of several turns with changing engagement "
         "(docs/sessions.md). Without it, every episode is the paper's single exchange.")
+    caregiver: Caregiver | None = Field(
+        default=None, description="Optional, session profiles: a caregiver the robot can call "
+        "instead of a follow-up (docs/caregiver.md).")
+    safety: Safety | None = Field(
+        default=None, description="Optional, session profiles: limits a session must keep in "
+        "expectation (docs/caregiver.md).")
     provenance: Provenance | None = Field(
         default=None, description="Optional: for a profile fitted from logs (pwdsim fit), where "
         "its numbers come from and the counts they were fitted to (docs/data.md).")

@@ -15,14 +15,17 @@ from rich.containers import Lines
 from rich.measure import Measurement
 from rich.text import Text
 
-from pwdsim.vocab import DIFFICULTY_LETTERS
+from pwdsim.vocab import CALL_ACTION, DIFFICULTY_LETTERS
 
 #: A unit of wrapping: a run of characters and whole ``[...]`` groups, with the spaces after it.
 _WORD = re.compile(r"(?:\[[^\]\n]*\]|[^\s\[]|\[)+\s*")
 
 
 def label(action: tuple[float, str]) -> str:
-    """``(1.0, 'difficult')`` -> ``[1.0, D]``, as the paper writes a policy."""
+    """``(1.0, 'difficult')`` -> ``[1.0, D]``, as the paper writes a policy; the caregiver
+    call -> ``call``."""
+    if tuple(action) == CALL_ACTION:
+        return "call"
     rate, difficulty = action
     return f"[{rate:.1f}, {DIFFICULTY_LETTERS[difficulty]}]"
 

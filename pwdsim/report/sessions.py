@@ -54,17 +54,18 @@ def session_view(profile: Any, session: Any, refs: Any, hidden: Any = None) -> G
     ]
     if hidden is not None:
         sol, mem = hidden.solution, hidden.memoryless
-        after = ", ".join(f"{o} {label(actions[a])}" for o, a in zip(STATES, mem.policy))
         lines[2:2] = [
             f"  hidden: the best plan on the belief      {sol.lower:8.3f}  "
-            f"in [{sol.lower:.4f}, {sol.upper:.4f}]",
-            f"  last outcome alone, the best such robot  {mem.value:8.3f}",
-            f"          ({after})",
-        ]
+            f"in [{sol.lower:.4f}, {sol.upper:.4f}]"]
         lines += [
-            f"value of sensing engagement (oracle - hidden): {refs.oracle_value - sol.lower:.3f}",
-            f"cost of forgetting (hidden - last outcome alone): {sol.lower - mem.value:.3f}",
-        ]
+            f"value of sensing engagement (oracle - hidden): {refs.oracle_value - sol.lower:.3f}"]
+        if mem is not None:
+            after = ", ".join(f"{o} {label(actions[a])}" for o, a in zip(STATES, mem.policy))
+            lines[3:3] = [
+                f"  last outcome alone, the best such robot  {mem.value:8.3f}",
+                f"          ({after})"]
+            lines.append(
+                f"cost of forgetting (hidden - last outcome alone): {sol.lower - mem.value:.3f}")
     return Group(table, Text("\n".join(lines)))
 
 
@@ -89,14 +90,15 @@ def session_json(session: Any, refs: Any, hidden: Any = None) -> dict[str, Any]:
     extra: dict[str, Any] = {}
     if hidden is not None:
         sol, mem = hidden.solution, hidden.memoryless
-        extra = {
-            "hidden": {"value": sol.lower, "lower": sol.lower, "upper": sol.upper},
-            "last_outcome": {"value": mem.value, "policies_valued": mem.count, "policy": [
-                {"observation": o, "rate": actions[a][0], "difficulty": actions[a][1]}
-                for o, a in zip(STATES, map(int, mem.policy))]},
-            "value_of_sensing": refs.oracle_value - sol.lower,
-            "cost_of_forgetting": sol.lower - mem.value,
-        }
+        extra = {"hidden": {"value": sol.lower, "lower": sol.lower, "upper": sol.upper}}
+        if mem is not None:
+            extra["last_outcome"] = {
+                "value": mem.value, "policies_valued": mem.count, "policy": [
+                    {"observation": o, "rate": actions[a][0], "difficulty": actions[a][1]}
+                    for o, a in zip(STATES, map(int, mem.policy))]}
+        extra["value_of_sensing"] = refs.oracle_value - sol.lower
+        if mem is not None:
+            extra["cost_of_forgetting"] = sol.lower - mem.value
     return {
         "turns": session.turns,
         "sessions_distinct": session.n_sessions,

@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pwdsim.sim.model.mdp import STATES
 
 #: Policies valued per block of the enumeration.
 BLOCK = 8192
@@ -44,7 +43,7 @@ def best_memoryless(session, number: int = 0) -> MemorylessBest:
     NF, RR, IR and NR (12^4 continuations) fix the value from the second turn on, and for each
     the best first question is chosen exactly over the 12 actions. That values all 12^5
     policies with 12^4 backward passes."""
-    n_a, n_o = session.n_actions, len(STATES)
+    n_a, n_o = session.n_actions, session.n_outcomes
     k = min(number, session.n_sessions - 1)
     p = session.transition[k]
     er = (p * session.reward).sum(axis=2)  # (S, A)
@@ -72,7 +71,7 @@ def best_memoryless(session, number: int = 0) -> MemorylessBest:
 
 def _values_from(session, p, er, policy: np.ndarray, turns: int) -> np.ndarray:
     """``V`` (B, S) of memoryless policies (B, O) over ``turns`` turns."""
-    outcome = np.arange(session.n_states) % len(STATES)
+    outcome = np.arange(session.n_states) % session.n_outcomes
     actions = policy[:, outcome]
     rows = np.arange(session.n_states)[None, :]
     step, reward = p[rows, actions], er[rows, actions]

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pwdsim.sim.model.mdp import QUESTION, STATES
-from pwdsim.sim.model.session import SessionModel, state_index
+from pwdsim.sim.model.mdp import QUESTION
+from pwdsim.sim.model.session import SessionModel
 
 #: Values within this of the best count as ties (as in ``pwdsim.sim.exact.solve``).
 TIE_TOLERANCE = 1e-12
@@ -101,10 +101,10 @@ class SessionReferences:
 def references(session: SessionModel) -> SessionReferences:
     """Every exact reference of ``session`` (kept for the last two sessions models, by
     identity: a run asks for them for its solution and again for its job)."""
-    n_e, n_o = len(session.levels), len(STATES)
+    n_e, n_o = len(session.levels), session.n_outcomes
     t_, gamma = session.turns, session.gamma
     start = session.start
-    questions = np.array([state_index(e, QUESTION) for e in range(n_e)])
+    questions = np.arange(n_e) * n_o + QUESTION
     gaps = np.empty((session.n_sessions, t_, session.n_states, session.n_actions))
     session_values = np.empty(session.n_sessions)
     level_values = np.empty((session.n_sessions, session.n_states))
@@ -181,7 +181,10 @@ def hidden_solution(session: SessionModel, number: int = 0):
 
 
 def hidden_references(session: SessionModel) -> HiddenReferences:
-    """The belief-space optimum and the best memoryless policy of a session's first session."""
+    """The belief-space optimum and the best memoryless policy of a session's first session
+    (None with a caregiver: 13^6 policies, too many to value here)."""
     from pwdsim.sim.exact.memoryless import best_memoryless
+    from pwdsim.sim.model.caregiver import has_call
 
-    return HiddenReferences(hidden_solution(session)[1], best_memoryless(session))
+    memoryless = None if has_call(session) else best_memoryless(session)
+    return HiddenReferences(hidden_solution(session)[1], memoryless)

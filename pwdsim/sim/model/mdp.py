@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pwdsim.errors import SettingsError
-from pwdsim.vocab import DIFFICULTY_LETTERS, ENGAGEMENT_LEVELS
+from pwdsim.vocab import CALL_ACTION, DIFFICULTY_LETTERS, ENGAGEMENT_LEVELS
 
 #: State names, in index order.
 STATES: tuple[str, ...] = ("Q", "NF", "RR", "IR", "NR")
@@ -74,7 +74,9 @@ class DialogueModel:
         return len(self.actions)
 
     def action_label(self, a: int) -> str:
-        """Action ``a`` the way the paper writes it, e.g. ``[1.0, D]``."""
+        """Action ``a`` the way the paper writes it, e.g. ``[1.0, D]`` (``call``: the caregiver)."""
+        if self.actions[a] == CALL_ACTION:
+            return "call"
         rate, difficulty = self.actions[a]
         return f"[{rate:.1f}, {DIFFICULTY_LETTERS[difficulty]}]"
 

@@ -50,7 +50,7 @@ def from_session(session, number: int = 0) -> Pomdp:
     """The POMDP of session ``number`` of a ``SessionModel`` (its responses under
     progression): the level hidden, the outcome seen."""
     k = min(number, session.n_sessions - 1)
-    n_o = len(STATES)
+    n_o = session.n_outcomes
     p = session.transition[k]
     questions = np.arange(len(session.levels)) * n_o  # the rows (e, Q): every row of e is alike
     rows = p[questions]  # (E, A, S)
@@ -58,7 +58,7 @@ def from_session(session, number: int = 0) -> Pomdp:
     reward = (p * session.reward).sum(axis=2)[questions]  # (E, A)
     start = session.start[questions]
     return Pomdp(np.ascontiguousarray(kernel), reward, start, session.turns, session.gamma,
-                 session.levels, session.actions, OUTCOMES)
+                 session.levels, session.actions, session.outcomes[1:])
 
 
 def update(pomdp: Pomdp, belief: np.ndarray, action: int, outcome: int

@@ -83,6 +83,12 @@ class SessionModel:
     model: DialogueModel
     profile_name: str
     cognition: str = ""
+    outcomes: tuple[str, ...] = STATES
+
+    @property
+    def n_outcomes(self) -> int:
+        """The last outcomes a true state records (``outcomes``): 5, or 6 with a caregiver."""
+        return len(self.outcomes)
 
     @property
     def n_sessions(self) -> int:
@@ -102,10 +108,10 @@ class SessionModel:
         return len(self.observations)
 
     def level_of(self, s: int) -> str:
-        return self.levels[s // len(STATES)]
+        return self.levels[s // self.n_outcomes]
 
     def outcome_of(self, s: int) -> str:
-        return STATES[s % len(STATES)]
+        return self.outcomes[s % self.n_outcomes]
 
 
 def state_index(e: int, outcome: int) -> int:
@@ -206,9 +212,14 @@ def compile_session(profile, settings, *, observation: str = "outcome",
     check_model(model)
     for k in range(1, transition.shape[0]):
         check_model(DialogueModel(**{**model.__dict__, "transition": transition[k]}))
-    return SessionModel(levels, actions, transition, reward, start, turns,
-                        float(settings.gamma), observation, observe, names, model, profile.name,
-                        profile.cognition)
+    compiled = SessionModel(levels, actions, transition, reward, start, turns,
+                            float(settings.gamma), observation, observe, names, model,
+                            profile.name, profile.cognition)
+    if profile.caregiver is not None:
+        from pwdsim.sim.model.caregiver import with_caregiver
+
+        return with_caregiver(compiled, profile, settings)
+    return compiled
 
 
 def _observations(observation: str, levels: tuple[str, ...], turns: int):

@@ -1,0 +1,160 @@
+"""Renderables and JSON for the safety limits: the constrained optima, the price of the limit
+in plain words, and the care home's rule beside them.
+
+Pure functions over ``pwdsim.sim.exact.safety.SafetyReferences``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rich.console import Group
+from rich.table import Table
+from rich.text import Text
+
+from pwdsim.report.notation import label
+
+_WORDS = {"low_turns": "low turns", "calls": "calls"}
+
+
+def _times(calls: float) -> str:
+    """A number of calls a session in words: 'about once', 'about 2.7 times'."""
+    if calls < 0.05:
+        return "almost never"
+    if 0.75 <= calls < 1.25:
+        return "about once"
+    return f"about {calls:.1f} times"
+
+
+def price_words(profile: Any, refs: Any) -> str:
+    """The price of the limit in plain words, for the robot that cannot see engagement (and
+    for one that can)."""
+    limits = " and ".join(f"at most {v:g} {_WORDS[k]}" for k, v in refs.limits.items())
+    oracle = refs.oracle
+    seeing = (f"a robot that sees engagement pays {refs.free_visible.value - oracle.value:.2f} "
+              f"points ({refs.free_visible.value:.3f} to {oracle.value:.3f}) and calls "
+              f"{_times(oracle.expected['calls'])} a session")
+    hidden = refs.hidden
+    if not hidden.feasible:
+        lo, hi = hidden.least
+        certain = hidden.upper is None
+        return (f"keeping {profile.name} to {limits} a session: {seeing}; the robot that cannot "
+                f"see engagement {'cannot' if certain else 'was not found to'} keep it: its "
+                f"least expected low turns are {'' if certain else 'between '}{lo:.3f}"
+                f"{'' if certain else f' and {hi:.3f}'}, against {refs.least_visible:.3f} "
+                "with engagement visible")
+    price = refs.free_interval[0] - hidden.lower
+    return (f"keeping {profile.name} to {limits} a session costs the robot that cannot see "
+            f"engagement {price:.2f} points ({refs.free_interval[0]:.3f} to {hidden.lower:.3f}): "
+            f"it calls the caregiver {_times(hidden.counts['calls'])} a session; {seeing}")
+
+
+def _mixed(refs: Any, session: Any) -> list[str]:
+    """Where the visible plan randomises: 'turn 13, medium: [1.0, M] 62%, call 38%'."""
+    policy = refs.oracle.policy
+    out = []
+    for t, e in refs.oracle.randomised:
+        shares = ", ".join(f"{label(session.actions[a])} {p:.0%}"
+                           for a, p in enumerate(policy[t, e]) if p > 1e-9)
+        out.append(f"turn {t + 1}, {session.levels[e]}: {shares}")
+    return out
+
+
+def safety_view(profile: Any, session: Any, refs: Any) -> Group:
+    """The constrained optima and the rules, as text and a table."""
+    oracle, hidden = refs.oracle, refs.hidden
+    limits = ", ".join(f"{_WORDS[k]} <= {v:g}" for k, v in refs.limits.items())
+    lines = [
+        f"safety limits, in expectation per session: {limits}",
+        f"  oracle (sees engagement), constrained   {oracle.value:8.3f}  low turns "
+        f"{oracle.expected['low_turns']:.3f}, calls {oracle.expected['calls']:.3f}; "
+        + ", ".join(f"multiplier of {_WORDS[k]} {m:.3f}" for k, m in oracle.multipliers.items()),
+        f"          its least possible low turns {refs.least_visible:.3f}; it randomises at "
+        + ("; ".join(_mixed(refs, session)) or "no state"),
+    ]
+    if hidden.feasible:
+        lines += [
+            f"  hidden (sees outcomes), constrained     {hidden.lower:8.3f}  in "
+            f"[{hidden.lower:.4f}, {hidden.upper:.4f}] (gap {hidden.gap / abs(hidden.upper):.3%}); "
+            f"low turns {hidden.counts['low_turns']:.3f}, calls {hidden.counts['calls']:.3f}",
+            "          a mixture of " + str(int((hidden.mixture > 1e-9).sum())) + " plans drawn "
+            "once a session; the bound's multiplier: " + ", ".join(
+                f"{_WORDS[k]} {m:.3f}" for k, m in hidden.multipliers.items()),
+        ]
+    free = refs.free_hidden
+    lines += [
+        f"  without the limits: oracle {refs.free_visible.value:.3f} (low turns "
+        f"{refs.free_visible.expected['low_turns']:.3f}), hidden {refs.free_interval[0]:.3f} "
+        f"(low turns {free.counts['low_turns']:.3f}, calls {free.counts['calls']:.3f})",
+        price_words(profile, refs),
+    ]
+    parts: list[Any] = [Text("\n".join(lines))]
+    if refs.rules:
+        table = Table(title="the care home's rule: call the caregiver after k unanswered "
+                      "follow-ups in a row, against the optimum at the rule's low turns",
+                      title_justify="left")
+        for column in ("k", "value", "low", "calls", "blind", "calls", "seeing", "calls",
+                       "fewest"):
+            table.add_column(column, justify="right")
+        table.caption = ("value, low turns and calls of the rule; blind: the constrained optimum "
+                         "with engagement hidden at the rule's low turns, and its calls; seeing: "
+                         "with engagement visible; fewest: the fewest calls a robot that sees "
+                         "engagement needs to keep the rule's low turns")
+        table.caption_justify = "left"
+        for c in refs.rules:
+            table.add_row(str(c.rule.k), f"{c.rule.value:.3f}", f"{c.rule.low_turns:.3f}",
+                          f"{c.rule.calls:.3f}", f"{c.hidden.lower:.3f}",
+                          f"{c.hidden.counts['calls']:.3f}", f"{c.visible.value:.3f}",
+                          f"{c.visible.expected['calls']:.3f}", f"{c.fewest_calls:.3f}")
+        parts.append(table)
+    return Group(*parts)
+
+
+def safety_json(session: Any, refs: Any) -> dict[str, Any]:
+    """``{"limit", "oracle": {"value", "low_turns", "calls", "multiplier", "multipliers",
+    "least_low_turns", "randomised"}, "hidden": {"value", "lower", "upper", "gap",
+    "low_turns", "calls", "multiplier", "multipliers", "feasible", ...}, "unconstrained":
+    {"oracle", "hidden"}, "price", "rules"}``; values are a session's expected return, counts
+    a session's expected numbers."""
+    oracle, hidden = refs.oracle, refs.hidden
+    randomised = [
+        {"turn": t + 1, "engagement": session.levels[e], "actions": [
+            {"action": label(session.actions[a]), "probability": float(p)}
+            for a, p in enumerate(oracle.policy[t, e]) if p > 1e-9]}
+        for t, e in oracle.randomised]
+    hidden_doc: dict[str, Any] = {
+        "value": hidden.lower, "lower": hidden.lower, "upper": hidden.upper,
+        "gap": None if hidden.lower is None else hidden.gap,
+        "feasible": hidden.feasible,
+        "multiplier": hidden.multipliers.get("low_turns"), "multipliers": hidden.multipliers}
+    if hidden.feasible:
+        hidden_doc |= {"low_turns": hidden.counts["low_turns"], "calls": hidden.counts["calls"],
+                       "mixture": [{"weight": float(w), "value": p.value, **p.counts}
+                                   for w, p in zip(hidden.mixture, hidden.plans, strict=True)
+                                   if w > 1e-9]}
+    else:
+        hidden_doc["least_low_turns"] = list(hidden.least)
+    free = refs.free_hidden
+    return {
+        "limit": refs.limits,
+        "oracle": {"value": oracle.value, "low_turns": oracle.expected["low_turns"],
+                   "calls": oracle.expected["calls"],
+                   "multiplier": oracle.multipliers.get("low_turns"),
+                   "multipliers": oracle.multipliers, "least_low_turns": refs.least_visible,
+                   "randomised": randomised},
+        "hidden": hidden_doc,
+        "unconstrained": {
+            "oracle": {"value": refs.free_visible.value, **refs.free_visible.expected},
+            "hidden": {"value": refs.free_interval[0], "lower": refs.free_interval[0],
+                       "upper": refs.free_interval[1], **free.counts}},
+        "price": {"oracle": refs.free_visible.value - oracle.value,
+                  "hidden": (None if hidden.lower is None
+                             else refs.free_interval[0] - hidden.lower)},
+        "rules": [{"k": c.rule.k, "value": c.rule.value, "low_turns": c.rule.low_turns,
+                   "calls": c.rule.calls,
+                   "hidden_optimum": {"value": c.hidden.lower, "upper": c.hidden.upper,
+                                      "calls": c.hidden.counts.get("calls")},
+                   "oracle_optimum": {"value": c.visible.value,
+                                      "calls": c.visible.expected["calls"]},
+                   "fewest_calls_visible": c.fewest_calls} for c in refs.rules],
+    }
