@@ -14,11 +14,14 @@ from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES
 DEFAULT_BASE = "moderate"
 
 
-def profile_template(name: str, base: Any, *, dynamics: bool | None = None) -> str:
+def profile_template(name: str, base: Any, *, dynamics: bool | None = None,
+                     caregiver: bool = False) -> str:
     """YAML text of a new profile called ``name`` with the numbers of the profile ``base``;
     with ``dynamics``, a commented ``dynamics`` section too (``base``'s when it has one, else
     the illustrative rows of the shipped session users). ``None``: the section when ``base``
-    has one, so that a profile made from a session profile has sessions too."""
+    has one, so that a profile made from a session profile has sessions too. With
+    ``caregiver`` (which implies ``dynamics``), commented ``caregiver`` and ``safety``
+    sections (``base``'s when it has them)."""
     lines = [
         "# To have an editor check this file as you type, run",
         "#     pwdsim schema > profile.schema.json",
@@ -63,9 +66,54 @@ def profile_template(name: str, base: Any, *, dynamics: bool | None = None) -> s
                 f"    {difficulty}:{pad} {{relevant: {rates.relevant_range.text()}, "
                 f"irrelevant: {rates.irrelevant_range.text()}}}"
             )
-    if dynamics or (dynamics is None and base.dynamics is not None):
+    if caregiver or dynamics or (dynamics is None and base.dynamics is not None):
         lines += dynamics_template(base)
+    if caregiver or base.caregiver is not None or base.safety is not None:
+        lines += caregiver_template(base)
     return "\n".join(lines) + "\n"
+
+
+def caregiver_template(base: Any) -> list[str]:
+    """The lines of commented ``caregiver`` and ``safety`` sections for ``base``'s levels
+    (``base``'s own numbers when it has the sections)."""
+    levels = base.levels
+    caregiver, safety = base.caregiver, base.safety
+    if caregiver is not None:
+        cost, comes = caregiver.cost, caregiver.comes
+        after = caregiver.after.given()
+        otherwise = None if caregiver.otherwise is None else caregiver.otherwise.given()
+    else:
+        cost, comes = 1.5, 0.9
+        after = _restricted({"after": {"high": 0.6, "medium": 0.4}}, levels)["after"]
+        otherwise = None
+    if otherwise is None and any(
+            getattr(base.dynamics.engagement, lvl).no_follow_up.easy is not None
+            for lvl in levels if base.dynamics is not None
+            and getattr(base.dynamics.engagement, lvl) is not None):
+        otherwise = {levels[-1]: 1.0}
+    lines = [
+        "",
+        "# Optional: a caregiver the robot can call instead of a follow-up (docs/caregiver.md).",
+        "caregiver:",
+        "  source: " + (caregiver.source if caregiver is not None and caregiver.source else
+                        "Say where these numbers come from (illustrative, not measured, until "
+                        "then)"),
+        f"  cost: {float(cost)!r}            # reward points a call costs (the caregiver's time)",
+        f"  comes: {float(comes)!r}           # the chance the caregiver comes when called",
+        f"  after: {_flow(after)}   # the person's engagement after a visit",
+        "  # the engagement after a call nobody answered; without it, the no_follow_up row of",
+        "  # the level the turn started at (required when that row depends on the difficulty)",
+        (f"  otherwise: {_flow(otherwise)}" if otherwise is not None
+         else f"  # otherwise: {_flow({levels[-1]: 1.0})}"),
+        "",
+        "# Optional: limits every session must keep, in expectation (docs/caregiver.md).",
+        "safety:",
+        f"  low_turns: {safety.low_turns if safety is not None else 3}"
+        f"    # at most this many turns a session at {levels[-1]} engagement",
+        (f"  calls: {safety.calls}" if safety is not None and safety.calls is not None
+         else "  # calls: 1       # at most this many caregiver calls a session"),
+    ]
+    return lines
 
 
 #: The illustrative rows ``dynamics_template`` writes for a profile without dynamics: follow-ups

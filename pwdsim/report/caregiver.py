@@ -60,6 +60,39 @@ def _mixed(refs: Any, session: Any) -> list[str]:
     return out
 
 
+def caregiver_tables(profile: Any) -> list[Table]:
+    """The caregiver and the limits as a person reads them (``pwdsim show``): the call's cost
+    and chance, the next engagement after a visit and after a call nobody answered; the
+    limits."""
+    tables = []
+    caregiver, levels = profile.caregiver, profile.levels
+    if caregiver is not None:
+        table = Table(title=f"calling the caregiver: costs {caregiver.cost:g} points, the "
+                      f"caregiver comes {caregiver.comes:g} of the time; next engagement",
+                      title_justify="left")
+        table.add_column("after")
+        for level in levels:
+            table.add_column(level, justify="right")
+        table.add_row("a visit", *(f"{p:g}" for p in caregiver.after.vector(levels)))
+        if caregiver.otherwise is not None:
+            table.add_row("a call nobody answered",
+                          *(f"{p:g}" for p in caregiver.otherwise.vector(levels)))
+        else:
+            table.caption = "a call nobody answered: as after no follow-up at that level"
+            table.caption_justify = "left"
+        tables.append(table)
+    safety = profile.safety
+    if safety is not None:
+        table = Table(title="safety limits, in expectation per session", title_justify="left")
+        table.add_column("limit")
+        table.add_column("at most", justify="right")
+        table.add_row(f"turns at {levels[-1]} engagement", f"{safety.low_turns:g}")
+        if safety.calls is not None:
+            table.add_row("caregiver calls", f"{safety.calls:g}")
+        tables.append(table)
+    return tables
+
+
 def safety_view(profile: Any, session: Any, refs: Any) -> Group:
     """The constrained optima and the rules, as text and a table."""
     oracle, hidden = refs.oracle, refs.hidden

@@ -79,6 +79,10 @@ def profile_tables(profile: Any) -> list[Table]:
         tables.append(table)
     if profile.dynamics is not None:
         tables += dynamics_tables(profile)
+    if profile.caregiver is not None or profile.safety is not None:
+        from pwdsim.report.caregiver import caregiver_tables
+
+        tables += caregiver_tables(profile)
     return tables
 
 
@@ -115,7 +119,7 @@ def profile_json(profile: Any) -> dict[str, Any]:
     """``{"name", "cognition", "responses": {level: {difficulty: {outcome: p}}}}``, ``none``
     filled in (for a range, the midpoint other commands run, with ``"ranges"``: {level:
     {difficulty: {"relevant": [low, high], "irrelevant": [low, high]}}} beside it); with ``"dynamics"`` as written (levels left out of a row are 0) when the
-    profile has sessions."""
+    profile has sessions (and ``"caregiver"``, ``"safety"`` as written when it has them)."""
     document = {
         "name": profile.name,
         "cognition": profile.cognition,
@@ -136,4 +140,7 @@ def profile_json(profile: Any) -> dict[str, Any]:
         document["ranges"] = {level: cells for level, cells in ranged.items() if cells}
     if profile.dynamics is not None:
         document["dynamics"] = profile.dynamics.model_dump(mode="json", exclude_none=True)
+    for key in ("caregiver", "safety"):
+        if getattr(profile, key) is not None:
+            document[key] = getattr(profile, key).model_dump(mode="json", exclude_none=True)
     return document

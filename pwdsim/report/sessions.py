@@ -138,15 +138,16 @@ def play_table(shown: Any) -> Group:
 
 
 #: How a turn's outcome reads in a table.
-RESPONSE_WORDS = {"NF": "not asked", "RR": "relevant", "IR": "irrelevant", "NR": "none"}
+RESPONSE_WORDS = {"NF": "not asked", "RR": "relevant", "IR": "irrelevant", "NR": "none",
+                  "CG": "caregiver came"}
 
 
 def play_json(shown: Any) -> dict[str, Any]:
     """``{"profile", "policy", "seed", "return", "expected_return", "turns": [{"turn",
     "engagement", "rate", "difficulty", "followed_up", "response", "reward",
-    "engagement_after"}]}``; ``response`` is relevant, irrelevant, none, or null without a
-    follow-up."""
-    words = {"NF": None, "RR": "relevant", "IR": "irrelevant", "NR": "none"}
+    "engagement_after"}]}``; ``response`` is relevant, irrelevant, none, caregiver (a call the
+    caregiver answered), or null without a follow-up."""
+    words = {"NF": None, "RR": "relevant", "IR": "irrelevant", "NR": "none", "CG": "caregiver"}
     return {
         "profile": shown.profile, "policy": shown.policy, "seed": shown.seed,
         "return": shown.total, "expected_return": shown.expected,

@@ -15,7 +15,8 @@ import numpy as np
 
 from pwdsim.errors import SettingsError
 from pwdsim.sim.learners import load as load_learner
-from pwdsim.sim.model.mdp import STATES, cumulative
+from pwdsim.sim.model.mdp import cumulative
+from pwdsim.vocab import CAREGIVER_OUTCOME
 from pwdsim.sim.engine.seeding import check_seed, replica_generator
 
 #: The spawn key of the stream that plays a shown session (replicas use (k,), k >= 0).
@@ -58,12 +59,13 @@ def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
         a = int(act(t, s))
         u = rng.random()
         s2 = int(np.searchsorted(cum[s, a], u, side="right"))
-        outcome = STATES[s2 % len(STATES)]
+        outcome = session.outcome_of(s2)
         rate, difficulty = session.actions[a]
-        turns.append(Turn(t + 1, session.level_of(s), rate, difficulty, outcome != "NF", outcome,
+        turns.append(Turn(t + 1, session.level_of(s), rate, difficulty,
+                          outcome not in ("NF", CAREGIVER_OUTCOME), outcome,
                           float(session.reward[s, a, s2]), session.level_of(s2), belief))
         if robot is not None:
-            robot.observe(a, s2 % len(STATES) - 1)
+            robot.observe(a, s2 % session.n_outcomes - 1)
         s = s2
     return turns
 
@@ -83,7 +85,7 @@ def constant_policy(session, text: str) -> Callable[[int, int], int]:
 def reference_policy(session, refs, name: str) -> Callable[[int, int], int]:
     """``oracle`` (the best plan, seeing engagement) or ``myopic`` (the one-step optimum at
     the current engagement)."""
-    n_o = len(STATES)
+    n_o = session.n_outcomes
     if name == "oracle":
         return lambda t, s: int(refs.oracle_policy[t, s // n_o])
     if name == "myopic":

@@ -185,6 +185,13 @@ def params(settings, model=None) -> Params:
     from pwdsim.vocab import DIFFICULTIES
 
     check_session("psrl-belief", settings, model)
+    from pwdsim.errors import SettingsError
+    from pwdsim.sim.model.caregiver import has_call
+
+    if has_call(model):
+        raise SettingsError("psrl-belief's model of the person has no caregiver call yet: "
+                            "train belief, q-learning or another learner on a profile with a "
+                            "caregiver section (docs/caregiver.md)")
     e = len(model.levels)
     p = len(simplex_grid(e, int(settings.psrl_grid))) + 1
     capacity = min(int(settings.epochs) * int(settings.episodes_per_epoch), CAPACITY)
