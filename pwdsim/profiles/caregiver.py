@@ -21,8 +21,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from pwdsim.profiles.diagnostics import Diagnostic, Positions, dotted
 from pwdsim.vocab import DIFFICULTIES
 
@@ -102,10 +100,12 @@ def _dynamics_complete(profile: Any) -> bool:
     return all(p == 0 or lvl in have for lvl, p in dynamics.start.given().items())
 
 
-def level_chains(profile: Any) -> tuple[np.ndarray, np.ndarray]:
+def level_chains(profile: Any) -> tuple[Any, Any]:
     """The engagement chain of each extreme choice, with engagement seen: ``chains`` (C, E, E),
     ``P(next level | level)`` of resting before each difficulty (rate 0), asking each
     difficulty (rate 1), and, with a caregiver, calling; ``calls`` (C,) 1 for the call."""
+    import numpy as np  # here, not at the top: validating a profile without safety needs none
+
     levels = profile.levels
     rows = [getattr(profile.dynamics.engagement, lvl) for lvl in levels]
     chains, calls = [], []
@@ -135,6 +135,8 @@ def least_low_turns(profile: Any) -> float:
     """The least expected number of turns a session starts at the lowest level, over every
     robot that sees engagement (and, with ``safety.calls``, keeps that limit); see the
     module's docstring."""
+    import numpy as np
+
     chains, calls = level_chains(profile)
     start = np.array(profile.dynamics.start.vector(profile.levels))
     turns = int(profile.dynamics.turns)
@@ -156,10 +158,10 @@ def least_low_turns(profile: Any) -> float:
                _least(chains, calls, start, low, turns, 0.0))
 
 
-def _least(chains: np.ndarray, calls: np.ndarray, start: np.ndarray, low: np.ndarray,
-           turns: int, mu: float) -> float:
-    """``min`` over policies of E[low turns + mu * calls]: backward induction over turns."""
-    v = np.zeros(len(start))
+def _least(chains, calls, start, low, turns: int, mu: float) -> float:
+    """``min`` over policies of E[low turns + mu * calls]: backward induction over turns.
+    ``chains`` (C, E, E), ``calls`` (C,), ``start`` and ``low`` (E,)."""
+    v = 0 * start
     for _ in range(turns):
         v = low + (mu * calls[:, None] + chains @ v).min(axis=0)
     return float(start @ v)

@@ -24,8 +24,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from dataclasses import replace
+
 from pwdsim.sim.model.mdp import NO_FOLLOW_UP, STATES, DialogueModel, check_model
-from pwdsim.sim.model.session import SessionModel, _observations
 from pwdsim.vocab import CALL_ACTION, CAREGIVER_OUTCOME
 
 #: The last outcomes of a session with a caregiver, in state order.
@@ -33,8 +34,9 @@ CAREGIVER_OUTCOMES: tuple[str, ...] = (*STATES, CAREGIVER_OUTCOME)
 VISIT = len(STATES)
 
 
-def with_caregiver(session: SessionModel, profile, settings) -> SessionModel:
-    """``session`` (compiled without the caregiver) with the call and the ``CG`` outcome."""
+def with_caregiver(session, profile, settings):
+    """``session`` (a ``SessionModel`` compiled without the caregiver) with the call and the
+    ``CG`` outcome."""
     caregiver = profile.caregiver
     levels = session.levels
     n_e, n_old, n_new = len(levels), len(STATES), len(CAREGIVER_OUTCOMES)
@@ -61,11 +63,12 @@ def with_caregiver(session: SessionModel, profile, settings) -> SessionModel:
     start = np.zeros(s_new)
     start[new_index] = session.start[old_index]
     actions = (*session.actions, CALL_ACTION)
-    observe, names = _observations(session.observation, levels, session.turns)
     if session.observation == "outcome":
-        observe = np.ascontiguousarray(np.tile(np.arange(s_new) % n_new, (session.turns, 1)),
-                                       dtype=np.int64)
-        names = CAREGIVER_OUTCOMES
+        seen, names = np.arange(s_new) % n_new, CAREGIVER_OUTCOMES
+    else:  # the turn and the level, as without a caregiver
+        seen = np.arange(session.turns)[:, None] * n_e + np.arange(s_new)[None, :] // n_new
+        names = session.observations
+    observe = np.ascontiguousarray(np.broadcast_to(seen, (session.turns, s_new)), dtype=np.int64)
     for array in (transition, reward, start, observe):
         array.flags.writeable = False
     model = DialogueModel(**{
@@ -77,9 +80,9 @@ def with_caregiver(session: SessionModel, profile, settings) -> SessionModel:
     check_model(model)
     for k in range(1, n_k):
         check_model(DialogueModel(**{**model.__dict__, "transition": transition[k]}))
-    return SessionModel(levels, actions, transition, reward, start, session.turns,
-                        session.gamma, session.observation, observe, names, model,
-                        session.profile_name, session.cognition, CAREGIVER_OUTCOMES)
+    return replace(session, actions=actions, transition=transition, reward=reward, start=start,
+                   observe=observe, observations=names, model=model,
+                   outcomes=CAREGIVER_OUTCOMES)
 
 
 def has_call(session) -> bool:
