@@ -392,3 +392,22 @@ def test_show_and_new_cover_both_sections(run, tmp_path):
         assert run("validate", out, "--strict").exit_code == 0
         profile = pwdsim.load_profile(out)
         assert profile.caregiver is not None and profile.safety is not None
+
+
+def test_the_upper_bound_is_weak_duality_at_the_multiplier_it_reports():
+    """Every lambda >= 0 gives U(lambda) + lambda * L above the exact constrained value (weak
+    duality), and the reported upper bound is that sum at the reported lambda, no less than
+    the exact value and within 1% of the lower bound on this model."""
+    from pwdsim.sim.exact.constrained_hidden import LagrangianSolver
+
+    pomdp = from_session(compile_session(_profile(_turns(3)), SMALL))
+    limits = {"low_turns": 0.8}
+    exact = sequence_form_value(pomdp, limits)
+    solver = LagrangianSolver(pomdp, ["low_turns"])
+    for lam in (0.0, 0.5, 1.0, 2.0, 4.0, 8.0):
+        assert solver.upper(np.array([lam])) + lam * 0.8 >= exact - 1e-9
+    found = solve_constrained_hidden(pomdp, limits, solver=solver)
+    lam = found.multipliers["low_turns"]
+    assert lam > 0
+    assert found.upper == pytest.approx(solver.upper(np.array([lam])) + lam * 0.8, abs=1e-12)
+    assert found.upper - found.lower <= 0.01 * abs(exact)
