@@ -157,3 +157,15 @@ def test_dir_lists_the_api():
         assert name in names
         assert getattr(pwdsim, name) is not None
     assert "importlib" not in names and "Any" not in names
+
+
+def test_the_sub_stage_check_finds_a_wrong_way_import(monkeypatch):
+    """Not vacuous: the engine asking an exact solver (as ``make_job`` did before the
+    references moved into the job) is found."""
+    monkeypatch.setitem(GRAPH, "pwdsim.sim.engine.fake", {"pwdsim.sim.exact.solve"})
+    try:
+        test_sim_sub_stages_run_one_way()
+    except AssertionError as exc:
+        assert "pwdsim.sim.engine.fake (engine) imports pwdsim.sim.exact.solve (exact)" in str(exc)
+    else:
+        raise AssertionError("an engine module importing an exact solver was not found")
