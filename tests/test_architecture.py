@@ -64,10 +64,22 @@ def test_imports_run_one_way():
     assert not wrong, "\n".join(wrong)
 
 
-#: The sub-stages of ``sim``, in the order its imports run; ``jit`` (how every compiled
-#: function is declared) is their common base, and the modules at ``sim``'s top are the
-#: orchestration, which may import every sub-stage.
+#: The sub-stages of ``sim``; ``jit`` (how every compiled function is declared) is their
+#: common base, and the modules at ``sim``'s top are the orchestration.
 SIM_STAGES = ("jit", "model", "exact", "learners", "engine", "orchestration")
+
+#: What each sub-stage may import besides itself: a partial order, not a chain. The engine
+#: runs learners on a model's arrays and is handed its exact references in the job
+#: (``pwdsim.sim.jobs``), so it never imports an exact solver; a learner may (the belief
+#: robot plays the certified solution).
+SIM_MAY_IMPORT = {
+    "jit": set(),
+    "model": {"jit"},
+    "exact": {"jit", "model"},
+    "learners": {"jit", "model", "exact"},
+    "engine": {"jit", "model", "learners"},
+    "orchestration": {"jit", "model", "exact", "learners", "engine"},
+}
 
 
 def sim_stage(module: str) -> str | None:
@@ -81,8 +93,8 @@ def sim_stage(module: str) -> str | None:
 
 
 def test_sim_sub_stages_run_one_way():
-    """model → exact → learners → engine → orchestration: the engine is handed its exact
-    references in the job (``pwdsim.sim.jobs``) and never asks an exact solver itself."""
+    """model → exact → learners → engine → orchestration, and the engine never asks an
+    exact solver: a setting followed from ``experiment.train`` goes down and never returns."""
     wrong = []
     for name, imported in GRAPH.items():
         mine = sim_stage(name)
@@ -90,7 +102,7 @@ def test_sim_sub_stages_run_one_way():
             continue
         for other in imported:
             theirs = sim_stage(other)
-            if theirs is not None and SIM_STAGES.index(theirs) > SIM_STAGES.index(mine):
+            if theirs is not None and theirs != mine and theirs not in SIM_MAY_IMPORT[mine]:
                 wrong.append(f"{name} ({mine}) imports {other} ({theirs})")
     assert not wrong, "\n".join(wrong)
 

@@ -3,4 +3,4 @@ replica. The kernels (``kernel`` for any learner, ``q_kernel`` for Q-learning, w
 PCG64 inlined in ``pcg64``), the generators (``seeding``), one chunk of replicas and its
 summary (``replicas``, ``metrics``), replicas in threads (``threads``, the default) or worker
 processes (``pool``), and where Ctrl-C waits (``interrupts``). Imports ``model`` and
-``learners``; never an exact solver: the references come in the job."""
+``learners``; never an exact solver: the references come in the job (a test checks)."""
