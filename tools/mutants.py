@@ -32,6 +32,7 @@ SOLVE = "pwdsim/sim/exact/solve.py"
 MDP = "pwdsim/sim/model/mdp.py"
 SEEDING = "pwdsim/sim/engine/seeding.py"
 REPLICAS = "pwdsim/sim/engine/replicas.py"
+JOBS = "pwdsim/sim/jobs.py"
 ATOMIC = "pwdsim/results/atomic.py"
 KERNEL = "pwdsim/sim/engine/kernel.py"
 
@@ -256,7 +257,7 @@ MUTANTS: list[Mutant] = [
            "replica k runs on replica k + 1's stream", SEED_TESTS),
 
     # --- replicas -----------------------------------------------------------------------------
-    Mutant("replicas-start-state-zero", REPLICAS,
+    Mutant("replicas-start-state-zero", JOBS,
            "start_cum=cumulative(model.start),\n        fixed_start=int(certain[0]) if certain.size else -1,",
            "start_cum=cumulative(model.start),\n        fixed_start=int(certain[0]) if certain.size else 0,",
            "a random start distribution replaced by state 0", REPLICA_TESTS),
@@ -272,12 +273,12 @@ MUTANTS: list[Mutant] = [
            "final_v[i] = run.q[job.observe[0, job.report_state]].max()",
            "final_v[i] = run.q[job.observe[0, job.report_state]].mean()",
            "final V the mean of Q, not its maximum", REPLICA_TESTS),
-    Mutant("replicas-prior-ignored", REPLICAS,
+    Mutant("replicas-prior-ignored", JOBS,
            '    if hasattr(learner, "memory"):\n        q, stats = learner.memory',
            "    if False:\n        q, stats = learner.memory",
            "a Bayesian learner starts from zeros, not its prior",
            ("tests/test_learners.py",)),
-    Mutant("replicas-terminal-gap-unmasked", REPLICAS,
+    Mutant("replicas-terminal-gap-unmasked", JOBS,
            "gap=np.where(model.terminal[:, None], 0.0, best - q_star)[None, None],",
            "gap=(best - q_star)[None, None],",
            "the gap at terminal states not forced to 0", REPLICA_TESTS,
@@ -339,6 +340,7 @@ SESSION = "pwdsim/sim/model/session.py"
 ORACLE = "pwdsim/sim/exact/oracle.py"
 BELIEF = "pwdsim/sim/exact/belief.py"
 MEMORYLESS = "pwdsim/sim/exact/memoryless.py"
+POMDP = "pwdsim/sim/model/pomdp.py"
 DYNAMICS = "pwdsim/profiles/sessions.py"
 SESSION_TESTS = ("tests/test_sessions.py",)
 HIDDEN_TESTS = ("tests/test_hidden.py",)
@@ -366,7 +368,7 @@ MUTANTS += [
            "                    if False:",
            "a row may lead to a level without responses", SESSION_TESTS),
     # --- hidden engagement: the belief, the certified bounds, the memoryless enumeration -----
-    Mutant("belief-update-unnormalised", BELIEF,
+    Mutant("belief-update-unnormalised", POMDP,
            "    return (joint / p if p > 0 else belief), p",
            "    return joint, p",
            "the belief is not renormalised after an outcome", HIDDEN_TESTS),
@@ -379,7 +381,7 @@ MUTANTS += [
            "        best = np.zeros(np.einsum(\"aoie,pe->paoi\", g, points).shape[:3], dtype=np.int64)",
            "the lower bound's plans ignore what follows each outcome", HIDDEN_TESTS),
     Mutant("memoryless-skips-last-block", MEMORYLESS,
-           "    for start in range(0, total, BLOCK):",
-           "    for start in range(0, total - BLOCK, BLOCK):",
+           "    for begin in range(0, n_a**rest, BLOCK):",
+           "    for begin in range(0, n_a**rest - BLOCK, BLOCK):",
            "the enumeration misses its last block of policies", HIDDEN_TESTS),
 ]
