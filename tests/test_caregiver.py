@@ -411,3 +411,11 @@ def test_the_upper_bound_is_weak_duality_at_the_multiplier_it_reports():
     assert lam > 0
     assert found.upper == pytest.approx(solver.upper(np.array([lam])) + lam * 0.8, abs=1e-12)
     assert found.upper - found.lower <= 0.01 * abs(exact)
+
+
+def test_what_does_not_know_the_call_says_so(run, tmp_path):
+    trained = run("train", SHIPPED, "--agent", "psrl-belief", "--seeds", "1", "--epochs", "1")
+    assert trained.exit_code == 1 and "no caregiver call yet" in trained.stderr
+    simulated = run("simulate", SHIPPED, "--sessions", "1", "--out", tmp_path / "log.csv")
+    assert simulated.exit_code == 1 and "no column for a call" in simulated.stderr
+    assert not (tmp_path / "log.csv").exists()

@@ -100,6 +100,12 @@ def _sessions(profile, settings, n: int, policy: str | None) -> Iterator[LogRow]
     from pwdsim.sim.play import greedy_policy, trained_q
 
     session, refs = session_references(profile, settings, settings.observe)
+    if profile.caregiver is not None:
+        from pwdsim.errors import SettingsError
+
+        raise SettingsError(f"profile {profile.name!r} has a caregiver, and a session log has "
+                            "no column for a call yet: simulate the profile without its "
+                            "caregiver section (docs/caregiver.md)")
     robot = None
     act = None
     if policy is None:

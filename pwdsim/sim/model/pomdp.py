@@ -84,12 +84,13 @@ def cassandra_text(session, number: int = 0) -> str:
     actions = [f"r{rate:.1f}_{difficulty}".replace(".", "") for rate, difficulty in session.actions]
     lines = [
         f"# pwdsim session model of profile {session.profile_name}, session {k}",
-        f"# horizon: {session.turns} turns; the level is hidden, the outcome (NF, RR, IR, NR) seen",
+        f"# horizon: {session.turns} turns; the level is hidden, the outcome "
+        f"({', '.join(session.outcomes[1:])}) seen",
         f"discount: {session.gamma!r}",
         "values: reward",
         f"states: {' '.join(names)}",
         f"actions: {' '.join(actions)}",
-        f"observations: {' '.join(STATES)}",
+        f"observations: {' '.join(session.outcomes)}",
         "start: " + " ".join(repr(float(x)) for x in session.start),
         "",
     ]
@@ -97,7 +98,7 @@ def cassandra_text(session, number: int = 0) -> str:
         lines.append(f"T: {action}")
         lines += [" ".join(repr(float(x)) for x in row) for row in p[:, a, :]]
     for s2, name in enumerate(names):
-        lines.append(f"O: * : {name} : {STATES[s2 % len(STATES)]} 1.0")
+        lines.append(f"O: * : {name} : {session.outcome_of(s2)} 1.0")
     for a, action in enumerate(actions):
         for s, name in enumerate(names):
             for s2, name2 in enumerate(names):
