@@ -156,6 +156,8 @@ def test_the_call_is_a_13th_action_and_leaves_the_follow_ups_bit_for_bit():
     assert np.array_equal(care.reward[np.ix_(new, range(12), new)],
                           base.reward[np.ix_(old, range(12), old)])
     assert (care.transition[0][:, :12][..., np.arange(n_e) * 6 + VISIT] == 0).all()
+    # from every state, a visit's included, a follow-up is rewarded by its outcome alone
+    assert all(np.array_equal(care.reward[s], care.reward[0]) for s in range(care.n_states))
     # the call: a visit 9 times in 10 (then after: high 0.6, medium 0.4), else otherwise
     for s in range(care.n_states):
         row = care.transition[0][s, 12].reshape(n_e, 6)
@@ -419,3 +421,63 @@ def test_what_does_not_know_the_call_says_so(run, tmp_path):
     simulated = run("simulate", SHIPPED, "--sessions", "1", "--out", tmp_path / "log.csv")
     assert simulated.exit_code == 1 and "no column for a call" in simulated.stderr
     assert not (tmp_path / "log.csv").exists()
+
+
+# ---- properties -----------------------------------------------------------------------------
+
+from conftest import examples  # noqa: E402
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@st.composite
+def caregivers(draw):
+    """A caregiver section over the three levels, in text: cost, chance, and the two rows."""
+    def row():
+        w = [draw(st.integers(0, 4)) for _ in range(3)]
+        if sum(w) == 0:
+            w[0] = 1
+        cut = [round(x / sum(w), 6) for x in w]
+        cut[0] = round(1 - cut[1] - cut[2], 6)
+        return "{" + ", ".join(f"{lvl}: {p!r}" for lvl, p in
+                               zip(("high", "medium", "low"), cut, strict=True)) + "}"
+
+    cost = draw(st.sampled_from([0, 0.5, 1.5, 4]))
+    comes = draw(st.sampled_from([0, 0.3, 0.9, 1]))
+    otherwise = draw(st.booleans())
+    text = (f"caregiver:\n  cost: {cost}\n  comes: {comes}\n  after: {row()}\n"
+            + (f"  otherwise: {row()}\n" if otherwise else ""))
+    return text, draw(st.floats(0.5, 8.0))
+
+
+@settings(max_examples=examples(15), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(caregivers())
+def test_any_caregiver_compiles_to_distributions_and_its_limits_order_the_optima(drawn):
+    """Every row of the compiled model is a distribution; the LP under a limit it can keep is
+    at most the oracle, and the validator's least (any rate) is at most the LP's least (the
+    experiment's rates), which is at most the oracle's own low turns."""
+    section, limit = drawn
+    profile = _profile(_turns(6, PLAIN) + section)
+    session = compile_session(profile, Settings())
+    assert np.allclose(session.transition.sum(axis=3), 1.0, atol=1e-12)
+    model = level_model(session)
+    free = constrained_plan(model, {})
+    assert free.value == pytest.approx(references(session).oracle_value, abs=1e-9)
+    floor = least(model, "low_turns")
+    assert least_low_turns(profile) <= floor + 1e-9 <= free.expected["low_turns"] + 2e-9
+    bound = max(limit, floor + 1e-6)
+    plan = constrained_plan(model, {"low_turns": bound})
+    assert plan.value <= free.value + 1e-9
+    assert plan.expected["low_turns"] <= bound + 1e-9
+    assert len(plan.randomised) <= 1
+
+
+def test_solve_refuses_a_limit_the_experiments_rates_cannot_keep(run, write):
+    """0.4 passes the validator (any rate from 0 keeps 0.375) but not the paper's rates (0.470)."""
+    path = write(TEXT.replace("low_turns: 3 ", "low_turns: 0.4 "), "tight.yaml")
+    assert run("validate", path).exit_code == 0
+    result = run("solve", path)
+    assert result.exit_code == 1
+    assert "the least expected number of low turns a session under the rest is 0.470" in \
+        result.stderr.replace("\n", " ")

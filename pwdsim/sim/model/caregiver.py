@@ -56,9 +56,10 @@ def with_caregiver(session, profile, settings):
         rows[:, e, n_a, np.arange(n_e) * n_new + NO_FOLLOW_UP] = (
             (1 - comes) * np.array(otherwise.vector(levels)))
     transition[:] = np.repeat(rows, n_new, axis=1)
+    # a follow-up's reward depends on its outcome only: the same from every state, a visit's
+    # included (the session model's rows of any state hold it)
     reward = np.zeros((s_new, n_a + 1, s_new))
-    reward[np.ix_(new_index, np.arange(n_a), new_index)] = session.reward[
-        np.ix_(old_index, np.arange(n_a), old_index)]
+    reward[:, :n_a, new_index] = session.reward[0][:, old_index][None]
     reward[:, n_a, :] = float(settings.rewards.no_follow_up.base) - float(caregiver.cost)
     start = np.zeros(s_new)
     start[new_index] = session.start[old_index]
