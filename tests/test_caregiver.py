@@ -214,10 +214,12 @@ def _best_mixture(values, counts: dict, limits: dict) -> float:
     return -result.fun
 
 
-@pytest.mark.parametrize("limits", [{"low_turns": 0.6}, {"low_turns": 0.9},
-                                    {"low_turns": 0.7, "calls": 0.2}, {"calls": 0.1}])
-def test_the_visible_lp_equals_the_best_mixture_of_every_deterministic_policy(limits):
-    session = _small(3)
+@pytest.mark.parametrize("limits, gamma", [({"low_turns": 0.6}, 1.0), ({"low_turns": 0.9}, 1.0),
+                                           ({"low_turns": 0.7, "calls": 0.2}, 1.0),
+                                           ({"calls": 0.1}, 1.0), ({"low_turns": 0.7}, 0.8)])
+def test_the_visible_lp_equals_the_best_mixture_of_every_deterministic_policy(limits, gamma):
+    """With gamma below 1 the return is discounted and the counts are not."""
+    session = compile_session(_profile(_turns(3)), SMALL.model_copy(update={"gamma": gamma}))
     values, lows, calls = _every_markov_policy(session)
     assert len(values) == 3 ** 9
     counts = {"low_turns": lows, "calls": calls}
@@ -308,6 +310,7 @@ def sequence_form_value(pomdp, limits: dict) -> float:
     (2, Settings(), {"low_turns": 0.55, "calls": 0.3}),
     (3, SMALL, {"low_turns": 0.8}),
     (3, SMALL, {"low_turns": 0.7, "calls": 0.4}),
+    (3, SMALL.model_copy(update={"gamma": 0.8}), {"low_turns": 0.8}),
 ])
 def test_the_hidden_interval_holds_the_exhaustive_constrained_value(turns, settings, limits):
     pomdp = from_session(compile_session(_profile(_turns(turns)), settings))
