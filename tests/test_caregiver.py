@@ -484,3 +484,15 @@ def test_solve_refuses_a_limit_the_experiments_rates_cannot_keep(run, write):
     assert result.exit_code == 1
     assert "the least expected number of low turns a session under the rest is 0.470" in \
         result.stderr.replace("\n", " ")
+
+
+def test_a_safety_limit_without_a_caregiver_is_kept_by_resting(run, write):
+    path = write(PLAIN + "safety:\n  low_turns: 5\n", "safe.yaml")
+    result = run("solve", path, "--json")
+    assert result.exit_code == 0, result.stderr
+    doc = json.loads(result.stdout)["safety"]
+    assert doc["rules"] == [] and doc["oracle"]["calls"] == 0
+    assert doc["hidden"]["low_turns"] <= 5 + 1e-9 and doc["hidden"]["calls"] == 0
+    assert doc["hidden"]["lower"] <= doc["hidden"]["upper"] <= doc["unconstrained"]["hidden"][
+        "upper"] + 1e-9
+    assert "calls the caregiver" not in run("solve", path).stdout

@@ -32,8 +32,9 @@ def price_words(profile: Any, refs: Any) -> str:
     limits = " and ".join(f"at most {v:g} {_WORDS[k]}" for k, v in refs.limits.items())
     oracle = refs.oracle
     seeing = (f"a robot that sees engagement pays {refs.free_visible.value - oracle.value:.2f} "
-              f"points ({refs.free_visible.value:.3f} to {oracle.value:.3f}) and calls "
-              f"{_times(oracle.expected['calls'])} a session")
+              f"points ({refs.free_visible.value:.3f} to {oracle.value:.3f})")
+    if refs.caregiver:
+        seeing += f" and calls {_times(oracle.expected['calls'])} a session"
     hidden = refs.hidden
     if not hidden.feasible:
         lo, hi = hidden.least
@@ -44,9 +45,11 @@ def price_words(profile: Any, refs: Any) -> str:
                 f"{'' if certain else f' and {hi:.3f}'}, against {refs.least_visible:.3f} "
                 "with engagement visible")
     price = refs.free_interval[0] - hidden.lower
+    calls = (f": it calls the caregiver {_times(hidden.counts['calls'])} a session"
+             if refs.caregiver else "")
     return (f"keeping {profile.name} to {limits} a session costs the robot that cannot see "
-            f"engagement {price:.2f} points ({refs.free_interval[0]:.3f} to {hidden.lower:.3f}): "
-            f"it calls the caregiver {_times(hidden.counts['calls'])} a session; {seeing}")
+            f"engagement {price:.2f} points ({refs.free_interval[0]:.3f} to {hidden.lower:.3f})"
+            f"{calls}; {seeing}")
 
 
 def _mixed(refs: Any, session: Any) -> list[str]:

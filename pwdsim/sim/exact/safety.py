@@ -50,7 +50,8 @@ class RuleComparison:
 class SafetyReferences:
     """The limits (``limits``), ``oracle`` and ``hidden`` constrained optima, the
     unconstrained ones (``free_visible``; ``free_hidden``: the blind plan without limits, its
-    value ``free_interval`` certified), ``least_visible`` low turns, and the ``rules``."""
+    value ``free_interval`` certified), ``least_visible`` low turns, the ``rules``, and
+    whether there is a ``caregiver`` to call."""
 
     limits: dict[str, float]
     oracle: ConstrainedPlan
@@ -60,6 +61,7 @@ class SafetyReferences:
     free_interval: tuple[float, float]
     least_visible: float
     rules: list[RuleComparison]
+    caregiver: bool = True
 
 
 def safety_references(profile, settings, session, hidden_solution) -> SafetyReferences:
@@ -91,7 +93,8 @@ def safety_references(profile, settings, session, hidden_solution) -> SafetyRefe
     return SafetyReferences(limits, oracle, hidden, constrained_plan(model, {}), free_hidden,
                             (hidden_solution.lower, hidden_solution.upper),
                             least(model, "low_turns", {k: v for k, v in limits.items()
-                                                       if k != "low_turns"}), rules)
+                                                       if k != "low_turns"}), rules,
+                            has_call(session))
 
 
 def _base_policy(profile, settings):
