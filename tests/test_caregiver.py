@@ -15,7 +15,9 @@ import json
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, examples
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 import pwdsim
@@ -427,10 +429,6 @@ def test_what_does_not_know_the_call_says_so(run, tmp_path):
 
 
 # ---- properties -----------------------------------------------------------------------------
-
-from conftest import examples  # noqa: E402
-from hypothesis import HealthCheck, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
 
 
 @st.composite
