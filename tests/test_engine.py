@@ -40,13 +40,13 @@ def test_sampled_outcomes_match_the_profile():
     (cells with positive probability - 1) degrees of freedom under the null; it must stay
     below that distribution's 1 - FALSE_ALARM quantile. Cells of probability 0 must get 0."""
     model, _ = _model("mci", "low")
-    cum = make_job(model, Settings()).cum[0]  # (S, A, S): the one-step model has one slice
+    cum = make_job(model, Settings()).tables.cum  # (1, S, A, S): one slice, one-step
     rng = np.random.default_rng(20240611)
     n = 20_000
     chi2, df = 0.0, 0
     for a in range(model.n_actions):
         counts = np.zeros(model.n_states, dtype=np.int64)
-        count_outcomes(cum, QUESTION, a, n, rng, counts)
+        count_outcomes(cum, 0, QUESTION, a, n, rng, counts)
         p = model.transition[QUESTION, a]
         assert (counts[p == 0] == 0).all()
         expected = n * p[p > 0]
@@ -71,8 +71,8 @@ def reference_replica(model, settings, rng):
     The start state is drawn by one ``rng.random()`` per episode unless it is certain; the
     reported V(start) is sum_s start[s] max_a q[s, a] (V(Question) when the start is certain)."""
     n_a = model.n_actions
-    cum = make_job(model, settings).cum[0].tolist()
-    gap = make_job(model, settings).gap[0, 0].tolist()  # V*(s) - Q*(s, a), stationary
+    cum = make_job(model, settings).tables.cum[0].tolist()
+    gap = make_job(model, settings).tables.gap[0, 0].tolist()  # V*(s) - Q*(s, a), stationary
     reward = model.reward.tolist()
     terminal = model.terminal.tolist()
     start = model.start.tolist()
@@ -167,7 +167,7 @@ def test_a_random_start_state_is_drawn_with_the_start_probabilities():
     p = 0.3 (a start always in the first state gives 1, always in the second 0)."""
     p, settings = 0.3, Settings(agent="random", epochs=20, episodes_per_epoch=500)
     job = make_job(two_start_model(p), settings)
-    assert job.fixed_start == -1, "a random start is drawn, not fixed"
+    assert job.scalars.fixed_start == -1, "a random start is drawn, not fixed"
     run = run_replica(job, replica_generator(11, 0))
     n = settings.epochs * settings.episodes_per_epoch
     share = float(run.curves["average_return"].mean())

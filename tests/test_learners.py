@@ -401,7 +401,7 @@ def _two_step_model() -> DialogueModel:
 
 def _reference(agent, model, settings, rng, episodes):
     """Textbook SARSA / Expected SARSA / Q-learning, with the engine's draws."""
-    cum = make_job(model, settings).cum[0]
+    cum = make_job(model, settings).tables.cum[0]
     q = [[0.0, 0.0] for _ in range(model.n_states)]
     eps, alpha, gamma = settings.epsilon, settings.alpha, settings.gamma
 
@@ -561,7 +561,7 @@ def test_learner_invariants(case):
     total = run.curves["sum_updates"].sum()
     scale = 1 + run.curves["sum_abs_updates"].sum()
     assert total == pytest.approx((run.q - job.q0).sum(), abs=1e-9 * scale)
-    assert (run.curves["choice_regret"] <= job.gap.max() + 1e-12).all()
+    assert (run.curves["choice_regret"] <= job.tables.gap.max() + 1e-12).all()
     episodes = settings.epochs * settings.episodes_per_epoch
     chosen = None  # how often each action was chosen, where the learner counts
     if settings.agent == "thompson":

@@ -194,4 +194,4 @@ def test_batched_replicas_equal_each_replica_on_its_own_generator(which):
         for m in KERNEL_METRICS:
             assert batch.curves[m][i].tolist() == alone.curves[m].tolist(), (k, m)
         assert batch.greedy[i].tolist() == alone.greedy.tolist()
-        assert batch.final_v[i] == alone.q[job.observe[0, job.report_state]].max()
+        assert batch.final_v[i] == job.final_value(alone.q)

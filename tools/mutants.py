@@ -32,6 +32,7 @@ SOLVE = "pwdsim/sim/exact/solve.py"
 MDP = "pwdsim/sim/model/mdp.py"
 SEEDING = "pwdsim/sim/engine/seeding.py"
 REPLICAS = "pwdsim/sim/engine/replicas.py"
+JOBS = "pwdsim/sim/jobs.py"
 ATOMIC = "pwdsim/results/atomic.py"
 KERNEL = "pwdsim/sim/engine/kernel.py"
 
@@ -256,9 +257,9 @@ MUTANTS: list[Mutant] = [
            "replica k runs on replica k + 1's stream", SEED_TESTS),
 
     # --- replicas -----------------------------------------------------------------------------
-    Mutant("replicas-start-state-zero", REPLICAS,
-           "start_cum=cumulative(model.start),\n        fixed_start=int(certain[0]) if certain.size else -1,",
-           "start_cum=cumulative(model.start),\n        fixed_start=int(certain[0]) if certain.size else 0,",
+    Mutant("replicas-start-state-zero", JOBS,
+           "fixed_start=int(certain[0]) if certain.size else -1,",
+           "fixed_start=int(certain[0]) if certain.size else 0,",
            "a random start distribution replaced by state 0", REPLICA_TESTS),
     Mutant("replicas-chunk-offset", REPLICAS,
            "run_replica(job, replica_generator(job.seed, start + i))",
@@ -269,15 +270,15 @@ MUTANTS: list[Mutant] = [
            "greedy[:, 0].copy()",
            "the final action read from the first epoch", REPLICA_TESTS),
     Mutant("replicas-final-v-mean", REPLICAS,
-           "final_v[i] = run.q[job.observe[0, job.report_state]].max()",
-           "final_v[i] = run.q[job.observe[0, job.report_state]].mean()",
+           "final_v[i] = job.final_value(run.q)",
+           "final_v[i] = run.q[job.tables.observe[0, job.scalars.report_state]].mean()",
            "final V the mean of Q, not its maximum", REPLICA_TESTS),
-    Mutant("replicas-prior-ignored", REPLICAS,
+    Mutant("replicas-prior-ignored", JOBS,
            '    if hasattr(learner, "memory"):\n        q, stats = learner.memory',
            "    if False:\n        q, stats = learner.memory",
            "a Bayesian learner starts from zeros, not its prior",
            ("tests/test_learners.py",)),
-    Mutant("replicas-terminal-gap-unmasked", REPLICAS,
+    Mutant("replicas-terminal-gap-unmasked", JOBS,
            "gap=np.where(model.terminal[:, None], 0.0, best - q_star)[None, None],",
            "gap=(best - q_star)[None, None],",
            "the gap at terminal states not forced to 0", REPLICA_TESTS,

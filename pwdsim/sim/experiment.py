@@ -162,7 +162,7 @@ def train(
             job = make_job(model, settings)
             chunks = _run_chunks(job, n, chunk_size, pool)
             results.append(_aggregate(level, solution, chunks, n, job.epochs, keep_curves, report,
-                                      episodes=job.episodes))
+                                      episodes=job.scalars.episodes))
     finally:
         if pool is not None:
             pool.close()  # on Ctrl-C too: it stops the workers and waits for them

@@ -31,12 +31,13 @@ _checked: set[Path] = set()
 
 def compiled_sources() -> list[Path]:
     """The sources whose code numba compiles into pwdsim's cached functions, or whose
-    constants it freezes in: the kernels, this module, the whole ``pwdsim.sim.learners``
-    package, ``pwdsim.sim.model.mdp`` and ``pwdsim.vocab``, in a stable order."""
+    constants it freezes in: the kernels and their argument tuples, this module, the whole
+    ``pwdsim.sim.learners`` package, ``pwdsim.sim.model.mdp`` and ``pwdsim.vocab``, in a
+    stable order."""
     sim = Path(__file__).resolve().parent
     engine = sim / "engine"
     return [sim / "jit.py", engine / "kernel.py", engine / "q_kernel.py", engine / "pcg64.py",
-            *sorted((sim / "learners").glob("*.py")),
+            engine / "tables.py", *sorted((sim / "learners").glob("*.py")),
             sim / "model" / "mdp.py", sim.parent / "vocab.py"]
 
 

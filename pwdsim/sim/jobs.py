@@ -13,6 +13,7 @@ import numpy as np
 
 from pwdsim.errors import SettingsError
 from pwdsim.sim.engine.replicas import Job
+from pwdsim.sim.engine.tables import Scalars, Tables
 from pwdsim.sim.exact.solve import OPTIMAL_TOLERANCE, value_iteration
 from pwdsim.sim.learners import load as load_learner
 from pwdsim.sim.model.mdp import DialogueModel, cumulative
@@ -40,20 +41,18 @@ def make_job(model, settings) -> Job:
     return Job(
         learner=settings.agent,
         params=params,
-        cum=cumulative(model.transition)[None],
-        reward=np.array(model.reward, dtype=np.float64),
-        terminal=np.array(model.terminal, dtype=np.bool_),
-        start=np.array(model.start, dtype=np.float64),
-        start_cum=cumulative(model.start),
-        fixed_start=int(certain[0]) if certain.size else -1,
-        observe=np.arange(model.n_states, dtype=np.int64)[None, :],
-        report_state=int(model.start_state),
-        max_steps=int(model.max_steps),
-        gamma=float(settings.gamma),
+        tables=Tables(
+            cum=cumulative(model.transition)[None],
+            reward=np.array(model.reward, dtype=np.float64),
+            terminal=np.array(model.terminal, dtype=np.bool_),
+            start=np.array(model.start, dtype=np.float64),
+            start_cum=cumulative(model.start),
+            observe=np.arange(model.n_states, dtype=np.int64)[None, :],
+            gap=np.where(model.terminal[:, None], 0.0, best - q_star)[None, None],
+        ),
+        scalars=_scalars(certain, model.start_state, model.max_steps, settings),
         epochs=int(settings.epochs),
-        episodes=int(settings.episodes_per_epoch),
         seed=int(settings.seed),
-        gap=np.where(model.terminal[:, None], 0.0, best - q_star)[None, None],
         optimal=start_row >= start_row.max() - OPTIMAL_TOLERANCE,
         q0=q0,
         stats0=stats0,
@@ -89,23 +88,33 @@ def _session_job(session, settings, learner) -> Job:
     return Job(
         learner=settings.agent,
         params=params,
-        cum=np.ascontiguousarray(cumulative(session.transition)),
-        reward=np.array(session.reward, dtype=np.float64),
-        terminal=np.zeros(session.n_states, dtype=np.bool_),
-        start=np.array(session.start, dtype=np.float64),
-        start_cum=cumulative(session.start),
-        fixed_start=int(certain[0]) if certain.size else -1,
-        observe=np.array(session.observe, dtype=np.int64),
-        report_state=int(session.model.start_state),
-        max_steps=int(session.turns),
-        gamma=float(settings.gamma),
+        tables=Tables(
+            cum=np.ascontiguousarray(cumulative(session.transition)),
+            reward=np.array(session.reward, dtype=np.float64),
+            terminal=np.zeros(session.n_states, dtype=np.bool_),
+            start=np.array(session.start, dtype=np.float64),
+            start_cum=cumulative(session.start),
+            observe=np.array(session.observe, dtype=np.int64),
+            gap=np.ascontiguousarray(refs.gap),
+        ),
+        scalars=_scalars(certain, session.model.start_state, session.turns, settings),
         epochs=int(settings.epochs),
-        episodes=int(settings.episodes_per_epoch),
         seed=int(settings.seed),
-        gap=np.ascontiguousarray(refs.gap),
         optimal=first >= first.max() - OPTIMAL_TOLERANCE,
         q0=q0,
         stats0=stats0,
+    )
+
+
+def _scalars(certain: np.ndarray, report_state, max_steps, settings) -> Scalars:
+    """The run's numbers, each of the type the kernels are compiled for; ``certain`` the
+    start states of probability 1 (one, or none)."""
+    return Scalars(
+        fixed_start=int(certain[0]) if certain.size else -1,
+        report_state=int(report_state),
+        max_steps=int(max_steps),
+        gamma=float(settings.gamma),
+        episodes=int(settings.episodes_per_epoch),
     )
 
 

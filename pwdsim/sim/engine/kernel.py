@@ -20,12 +20,12 @@ from pwdsim.sim.learners import dispatch
 
 
 @njit(cache=True, inline="always")
-def sample_next(cum, s, a, u):
-    """The next state after action ``a`` in state ``s``: the first ``j`` with ``u < cum[s, a,
-    j]``. ``cum``: (S, A, S), each row ending in exactly 1.0 (``pwdsim.sim.model.mdp.cumulative``);
-    ``u`` in [0, 1)."""
+def sample_next(cum, k, s, a, u):
+    """The next state after action ``a`` in state ``s`` in slice ``k``: the first ``j`` with
+    ``u < cum[k, s, a, j]``. ``cum``: (K, S, A, S), each row ending in exactly 1.0
+    (``pwdsim.sim.model.mdp.cumulative``); ``u`` in [0, 1). The kernel's sampler."""
     j = 0
-    while u >= cum[s, a, j]:
+    while u >= cum[k, s, a, j]:
         j += 1
     return j
 
@@ -40,40 +40,42 @@ def sample_row(cum_row, u):
 
 
 @njit(cache=True, nogil=True)
-def run_epochs(
-    params, cum, reward, terminal, start, start_cum, fixed_start, observe, report_state,
-    max_steps, gamma, episodes, q, stats, rng, out_return, out_v, out_updates, out_abs,
-    out_greedy, gap, out_choice_regret,
-):
-    """Train a learner for ``E = out_return.shape[0]`` epochs of ``episodes`` episodes.
-    S true states, O observations, A actions, K distinct episodes (sessions), T turns.
+def run_epochs(params, tables, scalars, q, stats, rng, out):
+    """Train a learner for ``E = out.average_return.shape[0]`` epochs of ``scalars.episodes``
+    episodes each. S true states, O observations, A actions.
 
-    Inputs: ``params`` the learner's ``Params`` (its type chooses the learner); ``cum``
-    (K, S, A, S) cumulative transition rows, episode ``n`` of the replica (counted over all
-    epochs from 0) using slice ``min(n, K - 1)`` (a person who declines across sessions; K = 1
-    otherwise); ``reward`` (S, A, S); ``terminal`` (S,) bool; ``start`` (S,) and ``start_cum``
-    (S,) the start distribution and its cumulative sums; ``fixed_start`` the start state when
-    it is certain, else -1 (then one ``rng.random()`` draws it each episode); ``observe`` (T',
-    S) int64 what the learner sees of true state ``s`` at step ``t``, read at row ``min(t, T'
-    - 1)`` (T' = 1 and the identity on a model whose learner sees the state); ``report_state`` the start state whose greedy action is
-    reported; ``max_steps`` T, the longest episode (a session's turns); ``gamma`` the discount
-    of the reported return. ``q`` (O, A) and ``stats`` (O, A, N_STATS) are the learner's
-    memory, changed in place. ``gap`` (K', T', S, A): ``V*_t(s) - Q*_t(s, a)``, what each
-    choice forgoes against the exact optimum of its episode and step, indexed at ``min(n, K' -
-    1)`` and ``min(t, T' - 1)`` (K' = T' = 1 for a stationary model).
-
-    Outputs, per epoch, filled in place: ``out_return`` (E,) the mean return of its episodes;
-    ``out_v`` (E,) ``sum_s start[s] max q[observe[0, s]]`` at its start (V(Question) on the
-    paper's model); ``out_updates`` and ``out_abs`` (E,) the sum of the learner's changes to
-    ``q`` and of their absolute values; ``out_greedy`` (E,) ``argmax q[observe[0,
-    report_state]]`` at its end, ties to the lowest index; ``out_choice_regret`` (E,) the
-    mean over its episodes of ``sum_t gamma^t gap[s_t, a_t]``, whose expectation is ``V*(start)
-    - E[return]`` (the regret decomposition), without the outcomes' noise.
+    ``params`` the learner's ``Params`` (its type chooses the learner); ``tables`` the model
+    (``pwdsim.sim.engine.tables.Tables``: the transitions of episode ``n`` of the replica,
+    counted over all epochs from 0, are slice ``min(n, K - 1)``); ``scalars`` the run's
+    numbers (``Scalars``: when ``fixed_start`` is -1, one ``rng.random()`` draws the start
+    state each episode). ``q`` (O, A) and ``stats`` (O, A, N_STATS) are the learner's memory,
+    changed in place. ``out`` (``Outputs`` of (E,) arrays) is filled in place; its
+    ``choice_regret``, the mean over an epoch's episodes of ``sum_t gamma^t gap[s_t, a_t]``,
+    has expectation ``V*(start) - E[return]`` (the regret decomposition), without the
+    outcomes' noise.
 
     The learner is told an episode is done at a terminal state or at its last step (a session
     ends after T turns: nothing follows to bootstrap from). Draws per step: the learner's, then
-    one ``rng.random()`` for the next state.
+    one ``rng.random()`` for the next state (``sample_next``).
     """
+    cum = tables.cum
+    reward = tables.reward
+    terminal = tables.terminal
+    start = tables.start
+    start_cum = tables.start_cum
+    observe = tables.observe
+    gap = tables.gap
+    fixed_start = scalars.fixed_start
+    report_state = scalars.report_state
+    max_steps = scalars.max_steps
+    gamma = scalars.gamma
+    episodes = scalars.episodes
+    out_return = out.average_return
+    out_v = out.v_question
+    out_updates = out.sum_updates
+    out_abs = out.sum_abs_updates
+    out_choice_regret = out.choice_regret
+    out_greedy = out.greedy
     n_sessions = cum.shape[0]
     gap_sessions = gap.shape[0]
     gap_steps = gap.shape[1]
@@ -102,10 +104,7 @@ def run_epochs(
             while not terminal[s] and steps < max_steps:
                 o = observe[min(steps, obs_steps - 1), s]
                 a = dispatch.select(params, q, stats, o, rng)
-                u = rng.random()
-                s2 = 0
-                while u >= cum[k, s, a, s2]:
-                    s2 += 1
+                s2 = sample_next(cum, k, s, a, rng.random())
                 r = reward[s, a, s2]
                 last = steps + 1 >= max_steps
                 o2 = observe[min(steps if last else steps + 1, obs_steps - 1), s2]
@@ -127,8 +126,9 @@ def run_epochs(
 
 
 @njit(cache=True)
-def count_outcomes(cum, s, a, n, rng, counts):
-    """Draw ``n`` next states of action ``a`` in state ``s`` with the kernel's own sampler,
-    adding them to ``counts`` (S,) int64. ``cum``: (S, A, S). For testing the sampler."""
+def count_outcomes(cum, k, s, a, n, rng, counts):
+    """Draw ``n`` next states of action ``a`` in state ``s`` of slice ``k`` with the kernel's
+    own sampler (``sample_next``), adding them to ``counts`` (S,) int64. ``cum``: (K, S, A,
+    S). For testing the sampler."""
     for _ in range(n):
-        counts[sample_next(cum, s, a, rng.random())] += 1
+        counts[sample_next(cum, k, s, a, rng.random())] += 1

@@ -47,18 +47,20 @@ import numpy as np
 
 from pwdsim.sim.jit import njit
 from pwdsim.sim.engine.pcg64 import advance, replica_states
+from pwdsim.sim.engine.tables import Outcomes, Outputs
 
 #: Threshold of a padding entry of the outcome tables: above every draw in [0, 1).
 PAD = 2.0
 
 
-def outcome_tables(cum: np.ndarray, reward: np.ndarray):
+def outcome_tables(cum: np.ndarray, reward: np.ndarray) -> Outcomes:
     """The outcomes of positive probability of each (slice k, state s, action a), for
-    sampling: ``thresholds`` (K, S, A, M) their cumulative probabilities, padded with ``PAD``;
-    ``following`` (K, S, A, M) int64 their next states; ``rewards`` (K, S, A, M) their rewards
-    ``R[s, a, s']``. ``cum``: (K, S, A, S) as ``pwdsim.sim.model.mdp.cumulative`` makes it (each row
-    1.0 from its last positive entry on); ``reward`` (S, A, S). M is the most outcomes of
-    positive probability of any row (at least 1).
+    sampling, as ``Outcomes``: ``thresholds`` (K, S, A, M) their cumulative probabilities,
+    padded with ``PAD``; ``following`` (K, S, A, M) int64 their next states; ``rewards`` (K,
+    S, A, M) their rewards ``R[s, a, s']``. ``cum``: (K, S, A, S) as
+    ``pwdsim.sim.model.mdp.cumulative`` makes it (each row 1.0 from its last positive entry
+    on); ``reward`` (S, A, S). M is the most outcomes of positive probability of any row (at
+    least 1).
 
     A zero-probability entry repeats the threshold before it (or is 0 first, or 1.0 after the
     last positive one), so it is never the first threshold above a draw: dropping it leaves
@@ -75,7 +77,7 @@ def outcome_tables(cum: np.ndarray, reward: np.ndarray):
         thresholds[k, s, a, : nxt.size] = cum[k, s, a, nxt]
         following[k, s, a, : nxt.size] = nxt
         rewards[k, s, a, : nxt.size] = reward[s, a, nxt]
-    return thresholds, following, rewards
+    return Outcomes(thresholds, following, rewards)
 
 
 @njit(cache=True)
@@ -120,17 +122,36 @@ def _tied(q, o, b, u):
 
 
 @njit(cache=True, nogil=True)
-def run_q_learning(
-    epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, start, start_cum,
-    fixed_start, observe, report_state, max_steps, gamma, episodes, q, state, out_return, out_v,
-    out_updates, out_abs, out_greedy, gap, out_choice_regret,
-):
-    """``pwdsim.sim.engine.kernel.run_epochs`` for Q-learning (``epsilon``, ``alpha``, ``gamma_q``
-    its ``Params``), with the model's transitions as ``outcome_tables`` (``thresholds``,
-    ``following``, ``rewards``: (K, S, A, M)) and the generator as its PCG64 ``state`` (4,)
-    uint64 (``pwdsim.sim.engine.seeding.pcg64_state``), advanced in place. Every other argument and every
-    output as ``run_epochs``'s; the same draws, in the same order (one ``rng.random()`` each).
+def run_q_learning(params, tables, outcomes, scalars, q, state, out):
+    """``pwdsim.sim.engine.kernel.run_epochs`` for Q-learning (``params`` its ``Params``), with
+    the model's transitions read from its ``Outcomes`` (``outcome_tables``: (K, S, A, M))
+    instead of ``tables.cum`` and ``tables.reward``, and the generator as its PCG64 ``state``
+    (4,) uint64 (``pwdsim.sim.engine.seeding.pcg64_state``), advanced in place. Every other
+    argument and every output as ``run_epochs``'s; the same draws, in the same order (one
+    ``rng.random()`` each).
     """
+    epsilon = params.epsilon
+    alpha = params.alpha
+    gamma_q = params.gamma
+    thresholds = outcomes.thresholds
+    following = outcomes.following
+    rewards = outcomes.rewards
+    terminal = tables.terminal
+    start = tables.start
+    start_cum = tables.start_cum
+    observe = tables.observe
+    gap = tables.gap
+    fixed_start = scalars.fixed_start
+    report_state = scalars.report_state
+    max_steps = scalars.max_steps
+    gamma = scalars.gamma
+    episodes = scalars.episodes
+    out_return = out.average_return
+    out_v = out.v_question
+    out_updates = out.sum_updates
+    out_abs = out.sum_abs_updates
+    out_choice_regret = out.choice_regret
+    out_greedy = out.greedy
     n_sessions = thresholds.shape[0]
     width = thresholds.shape[3]
     gap_sessions = gap.shape[0]
@@ -267,26 +288,20 @@ def run_q_learning(
 
 
 @njit(cache=True, nogil=True)
-def run_q_learning_replicas(
-    epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, start, start_cum,
-    fixed_start, observe, report_state, max_steps, gamma, episodes, q0, run_words, first,
-    out_return, out_v, out_updates, out_abs, out_greedy, gap, out_choice_regret, out_final_v,
-):
+def run_q_learning_replicas(params, tables, outcomes, scalars, q0, run_words, first, out,
+                            out_final_v):
     """``run_q_learning`` for replicas ``first..first+n-1`` in one call: replica ``first + i``
     from ``q0`` (O, A) on its own PCG64 (``replica_states`` of the root seed's ``run_words``),
-    its outputs in row i of ``out_*`` (n, E), and ``out_final_v[i]`` the highest value of
-    ``q[observe[0, report_state]]`` at its end. Python is not entered between replicas, so
-    threads running other parts keep running."""
-    states = np.empty((out_return.shape[0], 4), dtype=np.uint64)
+    its outputs in row i of ``out`` (``Outputs`` of (n, E) arrays), and ``out_final_v[i]`` the
+    highest value of ``q[observe[0, report_state]]`` at its end. Python is not entered
+    between replicas, so threads running other parts keep running."""
+    states = np.empty((out_final_v.shape[0], 4), dtype=np.uint64)
     replica_states(run_words, first, states)
     q = np.empty_like(q0)
-    o = observe[0, report_state]
+    o = tables.observe[0, scalars.report_state]
     for i in range(states.shape[0]):
         q[:, :] = q0
-        run_q_learning(
-            epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, start,
-            start_cum, fixed_start, observe, report_state, max_steps, gamma, episodes, q,
-            states[i], out_return[i], out_v[i], out_updates[i], out_abs[i], out_greedy[i], gap,
-            out_choice_regret[i],
-        )
+        row = Outputs(out.average_return[i], out.v_question[i], out.sum_updates[i],
+                      out.sum_abs_updates[i], out.choice_regret[i], out.greedy[i])
+        run_q_learning(params, tables, outcomes, scalars, q, states[i], row)
         out_final_v[i] = q[o].max()

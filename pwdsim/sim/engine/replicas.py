@@ -16,6 +16,7 @@ from functools import cached_property
 import numpy as np
 
 from pwdsim.sim.engine.metrics import convergence_epoch, optimal_from_epoch
+from pwdsim.sim.engine.tables import Outcomes, Outputs, Scalars, Tables, empty_outputs
 from pwdsim.sim.engine.seeding import (
     entropy_words,
     pcg64_state,
@@ -24,56 +25,43 @@ from pwdsim.sim.engine.seeding import (
 )
 
 #: The per-epoch metrics the kernel records, in the order of its outputs.
-KERNEL_METRICS: tuple[str, ...] = (
-    "average_return", "v_question", "sum_updates", "sum_abs_updates", "choice_regret",
-)
+KERNEL_METRICS: tuple[str, ...] = Outputs._fields[:-1]
 
 
 @dataclass(frozen=True, eq=False)
 class Job:
-    """One level's training, as a worker needs it. S true states, O observations, A actions,
-    K distinct episodes (sessions of a declining person; 1 otherwise), T steps.
+    """One level's training, as a worker needs it. S true states, O observations, A actions.
 
-    ``cum`` (K, S, A, S) cumulative transitions; ``reward`` (S, A, S); ``terminal`` (S,)
-    bool; ``start`` (S,) and ``start_cum`` (S,); ``fixed_start`` the certain start state or
-    -1; ``observe`` (T', S) what the learner sees of each state at step t (row ``min(t, T' - 1)``;
-    T' = 1 and the identity for a model whose learner sees the state); ``params`` the
-    learner's hyperparameters; ``seed`` the root seed; ``gap`` (K, T, S, A) or (1, 1, S, A)
-    ``V*(s) - Q*(s, a)`` of the exact solution; ``optimal`` (A,) bool, the exactly optimal
-    actions in ``report_state``; ``q0`` (O, A) and ``stats0`` (O, A, k) the learner's memory
-    before its first episode.
+    ``tables`` the model's arrays and ``scalars`` the run's numbers, as the kernels take them
+    (``pwdsim.sim.engine.tables``); ``params`` the learner's hyperparameters; ``seed`` the
+    root seed; ``optimal`` (A,) bool, the exactly optimal actions in ``scalars.report_state``;
+    ``q0`` (O, A) and ``stats0`` (O, A, k) the learner's memory before its first episode.
     """
 
     learner: str
     params: tuple
-    cum: np.ndarray
-    reward: np.ndarray
-    terminal: np.ndarray
-    start: np.ndarray
-    start_cum: np.ndarray
-    fixed_start: int
-    observe: np.ndarray
-    report_state: int
-    max_steps: int
-    gamma: float
+    tables: Tables
+    scalars: Scalars
     epochs: int
-    episodes: int
     seed: int
-    gap: np.ndarray
     optimal: np.ndarray
     q0: np.ndarray
     stats0: np.ndarray
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.cum.shape[1], self.cum.shape[2]
+        return self.tables.cum.shape[1], self.tables.cum.shape[2]
 
     @cached_property
-    def outcome_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def outcome_tables(self) -> Outcomes:
         """``pwdsim.sim.engine.q_kernel.outcome_tables`` of this job, for Q-learning's kernel."""
         from pwdsim.sim.engine.q_kernel import outcome_tables
 
-        return outcome_tables(self.cum, self.reward)
+        return outcome_tables(self.tables.cum, self.tables.reward)
+
+    def final_value(self, q: np.ndarray) -> float:
+        """The highest value of ``q`` (O, A) in what the learner sees of the reported state."""
+        return q[self.tables.observe[0, self.scalars.report_state]].max()
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,33 +83,21 @@ def run_replica(job: Job, rng: np.random.Generator, general: bool = False) -> Re
     Q-learning in the general one too. Both give the same numbers bit for bit, and leave
     ``rng`` in the same state."""
     q, stats = job.q0.copy(), job.stats0.copy()
-    out = {m: np.empty(job.epochs) for m in KERNEL_METRICS}
-    greedy = np.empty(job.epochs, dtype=np.int64)
+    out = empty_outputs(job.epochs)
     state = None if general or job.learner != "q-learning" else pcg64_state(rng)
     if state is not None:
         from pwdsim.sim.engine.q_kernel import run_q_learning
 
-        args = (
-            job.params.epsilon, job.params.alpha, job.params.gamma, *job.outcome_tables,
-            job.terminal, job.start, job.start_cum, job.fixed_start, job.observe,
-            job.report_state, job.max_steps, job.gamma, job.episodes, q, state,
-            out["average_return"], out["v_question"], out["sum_updates"],
-            out["sum_abs_updates"], greedy, job.gap, out["choice_regret"],
-        )
+        args = (job.params, job.tables, job.outcome_tables, job.scalars, q, state, out)
         _compiled_for(run_q_learning, args)(*args)
         set_pcg64_state(rng, state)
-        return ReplicaRun(out, greedy, q, stats)
-    from pwdsim.sim.engine.kernel import run_epochs
+    else:
+        from pwdsim.sim.engine.kernel import run_epochs
 
-    args = (
-        job.params, job.cum, job.reward, job.terminal, job.start, job.start_cum,
-        job.fixed_start, job.observe, job.report_state, job.max_steps, job.gamma, job.episodes,
-        q, stats,
-        rng, out["average_return"], out["v_question"], out["sum_updates"],
-        out["sum_abs_updates"], greedy, job.gap, out["choice_regret"],
-    )
-    _compiled_for(run_epochs, args)(*args)
-    return ReplicaRun(out, greedy, q, stats)
+        args = (job.params, job.tables, job.scalars, q, stats, rng, out)
+        _compiled_for(run_epochs, args)(*args)
+    curves = {m: getattr(out, m) for m in KERNEL_METRICS}
+    return ReplicaRun(curves, out.greedy, q, stats)
 
 
 #: The kernel compiled for each learner's argument types, in this process.
@@ -136,12 +112,14 @@ def _compiled_for(dispatcher, args):
     ``Params`` has the same field types (it converts one named tuple into the other), and so
     run the wrong learner: SARSA's, Expected SARSA's and Q-learning's ``Params`` are all three
     floats (a test runs them in one process and checks each against its textbook self).
-    Cached per ``Params`` class and argument classes: ``pwdsim.sim.jobs.make_job`` always builds the same
-    array kinds (C-contiguous, writeable).
+    Cached per argument classes, a named tuple's with its fields' (the ``Params`` class is
+    one of them): ``pwdsim.sim.jobs.make_job`` always builds the same array kinds
+    (C-contiguous, writeable).
     """
     from numba import typeof
 
-    key = (type(args[0]), tuple(type(a) for a in args[1:]))
+    key = tuple((type(a), tuple(map(type, a))) if isinstance(a, tuple) else type(a)
+                for a in args)
     if key not in _EXACT:
         signature = tuple(typeof(a) for a in args)
         if signature not in dispatcher.overloads:
@@ -193,8 +171,7 @@ def run_replicas(
     ``pwdsim.sim.engine.threads``).
     """
     n = stop - start
-    curves = {m: np.empty((n, job.epochs)) for m in KERNEL_METRICS}
-    greedy = np.empty((n, job.epochs), dtype=np.int64)
+    out = empty_outputs(n, job.epochs)
     final_v = np.empty(n)
     if job.learner == "q-learning":
         for a in range(0, n, BATCH):
@@ -202,18 +179,18 @@ def run_replicas(
                 raise Cancelled(f"replicas {start + a}..{stop - 1} not run: the run was "
                                 "interrupted")
             b = min(a + BATCH, n)
-            _q_learning_batch(job, start + a, [curves[m][a:b] for m in KERNEL_METRICS],
-                              greedy[a:b], final_v[a:b])
-        return Replicas(start, curves, greedy, final_v)
-    for i in range(n):
-        if cancelled is not None and cancelled():
-            raise Cancelled(f"replicas {start + i}..{stop - 1} not run: the run was interrupted")
-        run = run_replica(job, replica_generator(job.seed, start + i))
-        for m in KERNEL_METRICS:
-            curves[m][i] = run.curves[m]
-        greedy[i] = run.greedy
-        final_v[i] = run.q[job.observe[0, job.report_state]].max()
-    return Replicas(start, curves, greedy, final_v)
+            _q_learning_batch(job, start + a, Outputs(*(x[a:b] for x in out)), final_v[a:b])
+    else:
+        for i in range(n):
+            if cancelled is not None and cancelled():
+                raise Cancelled(f"replicas {start + i}..{stop - 1} not run: the run was "
+                                "interrupted")
+            run = run_replica(job, replica_generator(job.seed, start + i))
+            for m in KERNEL_METRICS:
+                getattr(out, m)[i] = run.curves[m]
+            out.greedy[i] = run.greedy
+            final_v[i] = job.final_value(run.q)
+    return Replicas(start, {m: getattr(out, m) for m in KERNEL_METRICS}, out.greedy, final_v)
 
 
 #: Q-learning's replicas per call of its kernel in ``run_replicas``: few enough that a Ctrl-C
@@ -221,21 +198,16 @@ def run_replicas(
 BATCH = 16
 
 
-def _q_learning_batch(job: Job, start: int, out: list[np.ndarray], greedy: np.ndarray,
-                      final_v: np.ndarray) -> None:
+def _q_learning_batch(job: Job, start: int, out: Outputs, final_v: np.ndarray) -> None:
     """Replicas ``start..start+n-1`` of a Q-learning ``job`` in one call of
-    ``run_q_learning_replicas``, into ``out`` (the (n, E) rows of ``KERNEL_METRICS``),
-    ``greedy`` (n, E) and ``final_v`` (n,). The same numbers as ``run_replica``'s: the
-    kernel seeds each replica's PCG64 itself (``pwdsim.sim.engine.pcg64.replica_states``), as
-    ``replica_generator`` would, and Python is not entered between replicas."""
+    ``run_q_learning_replicas``, into ``out`` (``Outputs`` of (n, E) rows) and ``final_v``
+    (n,). The same numbers as ``run_replica``'s: the kernel seeds each replica's PCG64 itself
+    (``pwdsim.sim.engine.pcg64.replica_states``), as ``replica_generator`` would, and Python
+    is not entered between replicas."""
     from pwdsim.sim.engine.q_kernel import run_q_learning_replicas
 
-    args = (
-        job.params.epsilon, job.params.alpha, job.params.gamma, *job.outcome_tables,
-        job.terminal, job.start, job.start_cum, job.fixed_start, job.observe, job.report_state,
-        job.max_steps, job.gamma, job.episodes, job.q0, entropy_words(job.seed), start,
-        out[0], out[1], out[2], out[3], greedy, job.gap, out[4], final_v,
-    )
+    args = (job.params, job.tables, job.outcome_tables, job.scalars, job.q0,
+            entropy_words(job.seed), start, out, final_v)
     _compiled_for(run_q_learning_replicas, args)(*args)
 
 
@@ -265,4 +237,4 @@ def prepare(job: Job) -> None:
     """Compile (or load from numba's cache) the kernel ``job`` runs in, in this thread, so
     that threads running its replicas find it ready (and a Ctrl-C while compiling stops
     this thread, not a worker)."""
-    run_replicas(dataclass_replace(job, epochs=1, episodes=1), 0, 1)
+    run_replicas(dataclass_replace(job, epochs=1, scalars=job.scalars._replace(episodes=1)), 0, 1)
