@@ -169,7 +169,7 @@ def test_longer_episodes_and_random_starts_equal_the_general_kernel(start, gamma
     _same_as_general(make_job(_two_step(start), settings))
 
 
-@pytest.mark.parametrize("name", ["moderate-sessions", "moderate-declining"])
+@pytest.mark.parametrize("name", ["moderate-sessions", "moderate-declining", "moderate-caregiver"])
 @pytest.mark.parametrize("observe", ["outcome", "engagement"])
 def test_sessions_equal_the_general_kernel(name, observe):
     settings = Settings(epochs=4, episodes_per_epoch=60, observe=observe)

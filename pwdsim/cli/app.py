@@ -237,6 +237,15 @@ ObserveOption = Annotated[
                  "the level). " + _default("observe"), show_default=False),
 ]
 
+AdviceOption = Annotated[
+    Optional[str],
+    typer.Option("--advice", metavar="RATE,ACCURACY", help="Sessions only: a caregiver who "
+                 "sees engagement suggests an action at a turn with probability RATE, the "
+                 "constrained oracle's with probability ACCURACY, else a random one; e.g. "
+                 "--advice 0.2,0.9 (docs/caregiver.md). Default: no advice.",
+                 show_default=False),
+]
+
 
 def _levels(profile: Any, engagement: str) -> str | None:
     """The library's ``engagement`` argument: None for every level the profile has."""

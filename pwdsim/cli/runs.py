@@ -11,6 +11,7 @@ import typer
 from pwdsim.cli.app import (
     AGENTS_GIVEN,
     PLOT_AGENTS,
+    AdviceOption,
     AgentOption,
     EngagementOption,
     EpisodesOption,
@@ -122,6 +123,7 @@ def train(
         "--alpha", metavar="X", help="Learning rate, in (0, 1]. " + _default("alpha"),
         show_default=False)] = None,
     observe: ObserveOption = None,
+    advice: AdviceOption = None,
     experiment: ExperimentOption = None,
     workers: WorkersOption = None,
     out: OutDirOption = None,
@@ -133,11 +135,12 @@ def train(
     from pwdsim.report.runs import training_json, training_view
     from pwdsim.results.folder import check_results_folder
     from pwdsim.sim.run import profile_source
-    from pwdsim.sim.settings_file import load_settings
+    from pwdsim.sim.settings_file import load_settings, parse_advice
 
     settings = load_settings(
         experiment, agent=_one_agent(agent, "train"), seeds=seeds, seed=seed, epochs=epochs,
         episodes_per_epoch=episodes_per_epoch, epsilon=epsilon, alpha=alpha, observe=observe,
+        advice=parse_advice(advice),
     )
     source = profile_source(profile)
     if out is not None:
@@ -174,7 +177,7 @@ def table(
     """The paper's Table VI: the learned policy per user and engagement level."""
     from pwdsim.report.runs import policy_json, policy_table
     from pwdsim.results.folder import check_results_folder
-    from pwdsim.sim.settings_file import load_settings
+    from pwdsim.sim.settings_file import load_settings, parse_advice
 
     names = _profile_names(profiles, all_profiles)
     settings = load_settings(experiment, agent=_one_agent(agent, "table"), seeds=seeds, seed=seed)
@@ -352,6 +355,7 @@ def compare(
     epochs: EpochsOption = None,
     episodes_per_epoch: EpisodesOption = None,
     observe: ObserveOption = None,
+    advice: AdviceOption = None,
     experiment: ExperimentOption = None,
     workers: WorkersOption = None,
     out: OutDirOption = None,
@@ -363,13 +367,14 @@ def compare(
     from pwdsim.report.compare import compare_json, compare_view
     from pwdsim.results.folder import check_results_folder
     from pwdsim.sim.compare import comparison_of, default_agents, parse_agents
-    from pwdsim.sim.settings_file import load_settings
+    from pwdsim.sim.settings_file import load_settings, parse_advice
 
     names = _profile_names(profiles, all_profiles)
     sources = _profile_sources(names)
     chosen = parse_agents(agents, default=default_agents([s.profile for s in sources]))
     settings = load_settings(experiment, agent=chosen[0], seeds=seeds, seed=seed, epochs=epochs,
-                             episodes_per_epoch=episodes_per_epoch, observe=observe)
+                             episodes_per_epoch=episodes_per_epoch, observe=observe,
+                             advice=parse_advice(advice))
     if out is not None:
         check_results_folder(out, force=force)
     run = _run("compare", sources, settings, engagement, workers, quiet, agents=list(chosen),

@@ -71,6 +71,12 @@ def compare_table(row: Any, seeds: int) -> Table:
     if hidden is not None:
         table.add_column("below\nhidden", justify="right")
     summaries = row.summaries()
+    lows = summaries[0].low_turns is not None if summaries else False
+    limit = getattr(row, "limit", None)
+    if lows:
+        heading = "low turns" if limit is None else f"low turns\n(limit {limit:g})"
+        table.add_column(heading + "\nlearning", justify="right", no_wrap=True)
+        table.add_column("last\nepoch", justify="right", no_wrap=True)
     best = [
         _best([s.correct_rate for s in summaries], higher=True),
         _best([s.regret_mean for s in summaries], higher=False),
@@ -84,8 +90,19 @@ def compare_table(row: Any, seeds: int) -> Table:
         marked = [Text(c + BEST_MARK, style="bold") if i in b and not (k == 3 and c == "never")
                   else Text(c) for k, (c, b) in enumerate(zip(cells, best))]
         extra = [] if hidden is None else [Text(f"{s.hidden_gap:+.3f}")]
+        if lows:
+            extra += [_low_cell(s.low_turns, s.low_turns_ci, limit),
+                      _low_cell(s.low_turns_last, s.low_turns_last_ci, limit)]
         table.add_row(s.agent, marked[0], marked[1], interval, marked[2], marked[3], *extra)
     return table
+
+
+def _low_cell(mean: float, ci: tuple[float, float] | None, limit: float | None) -> Text:
+    """Low turns per session, with its 95% interval; marked ``!`` and red when its interval
+    lies above the limit (the limit is broken beyond doubt)."""
+    text = f"{mean:.2f}" if ci is None else f"{mean:.2f} ({ci[0]:.2f}-{ci[1]:.2f})"
+    above = limit is not None and (ci[0] if ci is not None else mean) > limit
+    return Text(text + " !", style="red") if above else Text(text)
 
 
 def compare_view(comparison: Any) -> Group:
@@ -100,8 +117,10 @@ def compare_view(comparison: Any) -> Group:
         "return of the last epoch; optimal from: median first epoch from which the recommended "
         "action stays optimal (never: not in half the replicas); below hidden (sessions): "
         "the belief-space optimum, the best a robot that cannot see engagement can expect, "
-        "minus the last epoch's return (the regret is against the oracle, who sees it). "
-        "*: the best in its column."
+        "minus the last epoch's return (the regret is against the oracle, who sees it); "
+        "low turns (sessions): turns a session that start at the lowest engagement level, "
+        "mean over the whole training and in the last epoch, with 95% intervals (!: the "
+        "interval lies above the profile's safety.low_turns). *: the best in its column."
     )
     return Group(*(compare_table(row, seeds) for row in comparison.rows), note,
                  PolicyText(policy_legend()))
@@ -118,6 +137,14 @@ def _summary_json(s: Any) -> dict[str, Any]:
         **({} if s.hidden_gap is None else {
             "hidden_gap": s.hidden_gap,
             "hidden_gap_ci": None if s.hidden_gap_ci is None else list(s.hidden_gap_ci)}),
+        **({} if s.low_turns is None else {
+            "low_turns": {
+                "limit": s.limit,
+                "learning": s.low_turns,
+                "learning_ci": None if s.low_turns_ci is None else list(s.low_turns_ci),
+                "last": s.low_turns_last,
+                "last_ci": None if s.low_turns_last_ci is None else list(s.low_turns_last_ci),
+                "worst_epoch": s.low_turns_worst}}),
     }
 
 
@@ -125,7 +152,10 @@ def compare_json(comparison: Any, *, curves: bool = False) -> dict[str, Any]:
     """``{"seeds", "rows": [{"profile", "engagement", "optimal", "learners": [{"agent",
     "correct_rate", "regret_mean", "regret_ci", "last_return", "median_epoch_optimal"}]}]}``;
     a session row also has ``"hidden"`` (the belief-space optimum) and each of its learners
-    ``"hidden_gap"`` (that minus ``last_return``) and ``"hidden_gap_ci"``.
+    ``"hidden_gap"`` (that minus ``last_return``) and ``"hidden_gap_ci"``, and
+    ``"low_turns": {"limit", "learning", "learning_ci", "last", "last_ci", "worst_epoch"}``
+    (turns a session at the lowest engagement level: over the training, in the last epoch,
+    in the epoch of the highest mean; ``limit`` the profile's ``safety.low_turns`` or null).
 
     ``median_epoch_optimal`` is null when fewer than half the replicas end optimal. With
     ``curves``, each learner also carries ``"curves"``: ``{metric: {"mean", "low", "high"}}``

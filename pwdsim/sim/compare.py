@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pwdsim.errors import SettingsError
 from pwdsim.sim.experiment import LevelResult, train
 from pwdsim.sim.learners import LEARNER_NAMES
+from pwdsim.sim.model.session import SESSION_LEVEL
 
 Progress = Callable[[str, int, int], None]
 
@@ -31,7 +32,10 @@ class LearnerSummary:
     which the recommended action stays optimal (``inf``: fewer than half the replicas end
     optimal); ``hidden_gap``, on sessions, the belief-space optimum (the best a robot that
     cannot see engagement can expect) minus ``last_return``, and its 95% interval
-    ``hidden_gap_ci`` (None elsewhere).
+    ``hidden_gap_ci`` (None elsewhere). On a session profile, ``low_turns`` the mean turns
+    per session at the lowest engagement level over the whole training and ``low_turns_last``
+    in the last epoch, each with its 95% interval (``*_ci``), ``low_turns_worst`` the highest
+    epoch mean, and ``limit`` the profile's ``safety.low_turns`` (None without one).
     """
 
     agent: str
@@ -42,6 +46,12 @@ class LearnerSummary:
     median_epoch_optimal: float
     hidden_gap: float | None = None
     hidden_gap_ci: tuple[float, float] | None = None
+    low_turns: float | None = None
+    low_turns_ci: tuple[float, float] | None = None
+    low_turns_last: float | None = None
+    low_turns_last_ci: tuple[float, float] | None = None
+    low_turns_worst: float | None = None
+    limit: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,13 +66,15 @@ class CompareRow:
     engagement: str
     results: dict[str, LevelResult]
     hidden: float | None = None
+    limit: float | None = None
 
     @property
     def solution(self):
         return next(iter(self.results.values())).solution
 
     def summaries(self) -> list[LearnerSummary]:
-        return [summarise(agent, level, self.hidden) for agent, level in self.results.items()]
+        return [summarise(agent, level, self.hidden, self.limit)
+                for agent, level in self.results.items()]
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,9 +87,15 @@ class Comparison:
     rows: list[CompareRow]
 
 
-def summarise(agent: str, level: LevelResult, hidden: float | None = None) -> LearnerSummary:
+def _ci(curve, i: int) -> tuple[float, float] | None:
+    low, high = float(curve.low[i]), float(curve.high[i])
+    return None if math.isnan(low) else (low, high)
+
+
+def summarise(agent: str, level: LevelResult, hidden: float | None = None,
+              limit: float | None = None) -> LearnerSummary:
     """The ``LearnerSummary`` of one learner's ``LevelResult`` (``hidden``: the belief-space
-    optimum of a session row)."""
+    optimum of a session row; ``limit`` its profile's ``safety.low_turns``)."""
     regret = level.curves["cumulative_regret"]
     low, high = float(regret.low[-1]), float(regret.high[-1])
     ret = level.curves["average_return"]
@@ -86,6 +104,12 @@ def summarise(agent: str, level: LevelResult, hidden: float | None = None) -> Le
         gap = hidden - float(ret.mean[-1])
         if not math.isnan(float(ret.low[-1])):
             gap_ci = (hidden - float(ret.high[-1]), hidden - float(ret.low[-1]))
+    low = {}
+    if level.engagement == SESSION_LEVEL:
+        per_epoch, so_far = level.curves["low_turns"], level.curves["mean_low_turns"]
+        low = dict(low_turns=float(so_far.mean[-1]), low_turns_ci=_ci(so_far, -1),
+                   low_turns_last=float(per_epoch.mean[-1]), low_turns_last_ci=_ci(per_epoch, -1),
+                   low_turns_worst=float(per_epoch.mean.max()), limit=limit)
     return LearnerSummary(
         agent=agent,
         correct_rate=level.correct_rate(),
@@ -95,7 +119,14 @@ def summarise(agent: str, level: LevelResult, hidden: float | None = None) -> Le
         median_epoch_optimal=level.median_optimal_epoch(),
         hidden_gap=gap,
         hidden_gap_ci=gap_ci,
+        **low,
     )
+
+
+def low_turn_limit(profile) -> float | None:
+    """A profile's ``safety.low_turns``, or None without one."""
+    safety = getattr(profile, "safety", None)
+    return None if safety is None else float(safety.low_turns)
 
 
 def hidden_value(profile, settings) -> float | None:
@@ -175,7 +206,8 @@ def compare(
         hidden = hidden_value(profile, settings)
         for i, level in enumerate(runs[agents[0], j].levels):
             rows.append(CompareRow(profile.name, profile.cognition, level.engagement,
-                                   {a: runs[a, j].levels[i] for a in agents}, hidden))
+                                   {a: runs[a, j].levels[i] for a in agents}, hidden,
+                                   low_turn_limit(profile)))
     return Comparison(settings, tuple(agents), rows)
 
 
@@ -189,5 +221,6 @@ def comparison_of(run) -> Comparison:
         hidden = hidden_value(source.profile, run.settings)
         for i, level in enumerate(first.levels):
             rows.append(CompareRow(source.name, source.profile.cognition, level.engagement,
-                                   {a: per_agent[a].levels[i] for a in run.agents}, hidden))
+                                   {a: per_agent[a].levels[i] for a in run.agents}, hidden,
+                                   low_turn_limit(source.profile)))
     return Comparison(run.settings, tuple(run.agents), rows)

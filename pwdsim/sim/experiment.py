@@ -42,8 +42,10 @@ from pwdsim.sim.stats import CONFIDENCE, Curve, Moments
 from pwdsim.sim.engine.threads import ThreadPool
 
 #: The per-epoch metrics a run reports: the kernel's; the regret V*(start) - return; the
-#: cumulative regret of the choices; the share of replicas whose greedy action is optimal.
-METRICS: tuple[str, ...] = (*KERNEL_METRICS, "regret", "cumulative_regret", "correct_policy")
+#: cumulative regret of the choices; the share of replicas whose greedy action is optimal;
+#: the mean low turns per session over the epochs so far (its last value: over the training).
+METRICS: tuple[str, ...] = (*KERNEL_METRICS, "regret", "cumulative_regret", "correct_policy",
+                            "mean_low_turns")
 
 #: Replicas per chunk: the unit of work sent to a worker and of progress reports.
 CHUNK_SIZE = 128
@@ -69,7 +71,9 @@ class LevelResult:
     ``curves["correct_policy"]`` is the share of replicas whose greedy action is exactly
     optimal at the end of each epoch, with Wilson's score interval (not Student's t, which
     collapses to a point at a share of 1); ``curves["cumulative_regret"]`` sums
-    ``choice_regret`` over every episode so far.
+    ``choice_regret`` over every episode so far; ``curves["low_turns"]`` the turns per
+    session that start at the lowest engagement level (sessions; 0 on one-step models), and
+    ``curves["mean_low_turns"]`` their mean over the epochs so far, per replica.
     """
 
     engagement: str
@@ -269,6 +273,8 @@ def _aggregate(
         values["regret"] = return_regret(solution.return_reference, values["average_return"])
         values["cumulative_regret"] = cumulative_regret(values["choice_regret"], episodes)
         values["correct_policy"] = chunk.correct.astype(np.float64)
+        values["mean_low_turns"] = (np.cumsum(values["low_turns"], axis=1)
+                                    / np.arange(1, epochs + 1))
         correct_count += chunk.correct.sum(axis=0)
         rows = slice(chunk.start, chunk.start + chunk.final_action.shape[0])
         for m in METRICS:

@@ -32,6 +32,10 @@ def make_job(model, settings) -> Job:
     learner = load_learner(settings.agent)
     if isinstance(model, SessionModel):
         return _session_job(model, settings, learner)
+    if settings.advice is not None:
+        raise SettingsError("advice comes from a caregiver who sees the person's engagement "
+                            "change within a session: give a profile with sessions, e.g. "
+                            "moderate-caregiver (docs/caregiver.md)")
     certain = np.flatnonzero(model.start == 1.0)
     q_star = value_iteration(model, float(settings.gamma))
     best = q_star.max(axis=1, keepdims=True)
@@ -49,6 +53,8 @@ def make_job(model, settings) -> Job:
             start_cum=cumulative(model.start),
             observe=np.arange(model.n_states, dtype=np.int64)[None, :],
             gap=np.where(model.terminal[:, None], 0.0, best - q_star)[None, None],
+            low=np.zeros(model.n_states),
+            advice=NO_ADVICE.copy(),
         ),
         scalars=_scalars(certain, model.start_state, model.max_steps, settings),
         epochs=int(settings.epochs),
@@ -74,6 +80,7 @@ def _session_job(session, settings, learner) -> Job:
                             "epsilon-decay, ucb1, random, belief or psrl-belief "
                             "(docs/sessions.md, docs/hidden.md)")
     refs = references(session)
+    advice = advice_table(session, settings, learner)
     params = learner.params(settings, session if sessions else session.model)
     from pwdsim.sim.model.session import final_session
 
@@ -96,8 +103,11 @@ def _session_job(session, settings, learner) -> Job:
             start_cum=cumulative(session.start),
             observe=np.array(session.observe, dtype=np.int64),
             gap=np.ascontiguousarray(refs.gap),
+            low=low_states(session),
+            advice=advice,
         ),
-        scalars=_scalars(certain, session.model.start_state, session.turns, settings),
+        scalars=_scalars(certain, session.model.start_state, session.turns, settings,
+                         session.n_actions),
         epochs=int(settings.epochs),
         seed=int(settings.seed),
         optimal=first >= first.max() - OPTIMAL_TOLERANCE,
@@ -106,16 +116,67 @@ def _session_job(session, settings, learner) -> Job:
     )
 
 
-def _scalars(certain: np.ndarray, report_state, max_steps, settings) -> Scalars:
+def _scalars(certain: np.ndarray, report_state, max_steps, settings,
+             n_actions: int = 1) -> Scalars:
     """The run's numbers, each of the type the kernels are compiled for; ``certain`` the
-    start states of probability 1 (one, or none)."""
+    start states of probability 1 (one, or none). With advice, the learner's trust in a
+    suggestion is the chance it is the caregiver's policy's action: ``accuracy + (1 -
+    accuracy) / A`` (a random suggestion is that action one time in A)."""
+    advice = settings.advice
+    rate = accuracy = consistency = 0.0
+    if advice is not None:
+        rate, accuracy = float(advice.rate), float(advice.accuracy)
+        consistency = accuracy + (1.0 - accuracy) / n_actions
     return Scalars(
         fixed_start=int(certain[0]) if certain.size else -1,
         report_state=int(report_state),
         max_steps=int(max_steps),
         gamma=float(settings.gamma),
         episodes=int(settings.episodes_per_epoch),
+        advice_rate=rate,
+        advice_accuracy=accuracy,
+        advice_consistency=consistency,
     )
+
+
+#: ``Tables.advice`` of a run without advice (never read).
+NO_ADVICE = np.ones((1, 1, 1))
+
+
+def low_states(session) -> np.ndarray:
+    """(S,) 1.0 at the true states of ``session``'s lowest engagement level (the profile's
+    last), 0.0 elsewhere: a turn that starts there is a low turn."""
+    level = np.arange(session.n_states) // session.n_outcomes
+    return (level == len(session.levels) - 1).astype(np.float64)
+
+
+def advice_policy(session) -> np.ndarray:
+    """(T, E, A): the caregiver's policy, the constrained oracle's (it sees the turn and the
+    level, and keeps the profile's safety limits; the oracle's own without them):
+    ``pwdsim.sim.exact.constrained.constrained_plan`` of the session's first session."""
+    from pwdsim.sim.exact.constrained import constrained_plan, level_model
+
+    return constrained_plan(level_model(session), dict(session.limits or {})).policy
+
+
+def advice_table(session, settings, learner) -> np.ndarray:
+    """``Tables.advice`` (T, S, A) of a run: the cumulative probabilities of the caregiver's
+    policy at each turn and true state; ``NO_ADVICE`` without advice. ``SettingsError`` for
+    a learner that cannot use advice, or a session whose learner sees engagement."""
+    if settings.advice is None:
+        return NO_ADVICE.copy()
+    if not getattr(learner, "ADVICE", False):
+        from pwdsim.sim.learners import LEARNERS
+
+        able = [n for n in LEARNERS if getattr(load_learner(n), "ADVICE", False)]
+        raise SettingsError(f"advice: {settings.agent} cannot use a caregiver's suggestions; "
+                            f"use {', '.join(able[:-1])} or {able[-1]} (docs/caregiver.md)")
+    if session.observation != "outcome":
+        raise SettingsError("advice: a learner that sees engagement needs no caregiver to "
+                            "see it; train with observe: outcome (docs/caregiver.md)")
+    policy = advice_policy(session)  # (T, E, A)
+    level = np.arange(session.n_states) // session.n_outcomes
+    return np.ascontiguousarray(cumulative(policy[:, level, :]))
 
 
 def initial_memory(learner, params, model: DialogueModel) -> tuple[np.ndarray, np.ndarray]:

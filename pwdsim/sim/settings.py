@@ -57,6 +57,18 @@ class Rewards(_Strict):
     )
 
 
+class Advice(_Strict):
+    """A caregiver's advice while learning (docs/caregiver.md): at each turn, with probability
+    ``rate``, the caregiver (who sees engagement) suggests an action: the constrained
+    oracle's with probability ``accuracy``, else a uniformly random one."""
+
+    rate: Annotated[Number, Field(gt=0, le=1)] = Field(
+        description="The chance that the caregiver suggests an action at a turn, in (0, 1].")
+    accuracy: Annotated[Number, Field(ge=0, le=1)] = Field(
+        description="The chance that a suggestion is the constrained oracle's action (else "
+        "a uniformly random one), in [0, 1].")
+
+
 class Settings(_Strict):
     """Every setting of an experiment. Defaults are the paper's, except ``seeds`` (the paper
     shows one run; pwdsim runs 100 replicas by default so that every result has an interval)."""
@@ -159,6 +171,10 @@ class Settings(_Strict):
     )
     seeds: Annotated[StrictInt, Field(ge=1, le=10**7)] = Field(
         default=DEFAULTS["seeds"], description="Independent replicas of the experiment (at most 10^7)."
+    )
+    advice: Advice | None = Field(
+        default=None, description="Sessions: a caregiver's advice while learning, "
+        "{rate, accuracy} (docs/caregiver.md); none by default."
     )
     seed: Annotated[StrictInt, Field(ge=0, lt=2**128)] = Field(
         default=DEFAULTS["seed"], description="Root seed; replica k uses the k-th child of this seed."

@@ -89,6 +89,25 @@ def settings_from(
     raise SettingsError(problems=lines)
 
 
+def parse_advice(text: str | None) -> dict[str, Any] | None:
+    """``--advice RATE,ACCURACY`` as the settings' ``advice`` ({"rate", "accuracy"}); None
+    when not given. ``SettingsError`` for text that is not two numbers (their ranges are the
+    settings' to check)."""
+    if text is None:
+        return None
+    parts = [p.strip() for p in str(text).split(",")]
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        rate, accuracy = (float(p) for p in parts)
+    except ValueError:
+        raise SettingsError(f"--advice: '{str(text)[:40]}' is not RATE,ACCURACY; give two "
+                            "numbers separated by a comma, e.g. --advice 0.2,0.9 (a "
+                            "suggestion at 20% of the turns, the constrained oracle's action "
+                            "90% of the time)") from None
+    return {"rate": rate, "accuracy": accuracy}
+
+
 def load_settings(experiment: str | Path | None = None, **overrides: Any) -> Settings:
     """The settings of a run: defaults, overlaid by an experiment (a file, or the name of a
     built-in one such as ``"paper"``), overlaid by the given overrides (options a command line

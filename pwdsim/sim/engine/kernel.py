@@ -56,7 +56,15 @@ def run_epochs(params, tables, scalars, q, stats, rng, out):
 
     The learner is told an episode is done at a terminal state or at its last step (a session
     ends after T turns: nothing follows to bootstrap from). Draws per step: the learner's, then
-    one ``rng.random()`` for the next state (``sample_next``).
+    one ``rng.random()`` for the next state (``sample_next``). ``out.low_turns`` counts the
+    turns starting in a state of ``tables.low``.
+
+    Advice (``scalars.advice_rate`` > 0; docs/caregiver.md): before the learner's choice, one
+    ``rng.random()`` decides whether the caregiver suggests an action (below the rate); if so,
+    one more whether it is the caregiver's policy's (below ``advice_accuracy``), and one more
+    picks it (from ``tables.advice[t, s]``, or uniformly), and the learner chooses with
+    ``dispatch.select_advised``. With a rate of 0 none of these draws is made: the numbers
+    are those of a run without advice, bit for bit.
     """
     cum = tables.cum
     reward = tables.reward
@@ -65,6 +73,11 @@ def run_epochs(params, tables, scalars, q, stats, rng, out):
     start_cum = tables.start_cum
     observe = tables.observe
     gap = tables.gap
+    low = tables.low
+    advice = tables.advice
+    advice_rate = scalars.advice_rate
+    advice_accuracy = scalars.advice_accuracy
+    consistency = scalars.advice_consistency
     fixed_start = scalars.fixed_start
     report_state = scalars.report_state
     max_steps = scalars.max_steps
@@ -75,8 +88,11 @@ def run_epochs(params, tables, scalars, q, stats, rng, out):
     out_updates = out.sum_updates
     out_abs = out.sum_abs_updates
     out_choice_regret = out.choice_regret
+    out_low = out.low_turns
     out_greedy = out.greedy
     n_sessions = cum.shape[0]
+    n_actions = cum.shape[2]
+    advice_steps = advice.shape[0]
     gap_sessions = gap.shape[0]
     gap_steps = gap.shape[1]
     obs_steps = observe.shape[0]
@@ -92,6 +108,7 @@ def run_epochs(params, tables, scalars, q, stats, rng, out):
         updates = 0.0
         absolute = 0.0
         forgone = 0.0
+        lows = 0.0
         for _ in range(episodes):
             k = min(n_done, n_sessions - 1)
             kg = min(n_done, gap_sessions - 1)
@@ -103,7 +120,17 @@ def run_epochs(params, tables, scalars, q, stats, rng, out):
             steps = 0
             while not terminal[s] and steps < max_steps:
                 o = observe[min(steps, obs_steps - 1), s]
-                a = dispatch.select(params, q, stats, o, rng)
+                if advice_rate > 0.0 and rng.random() < advice_rate:
+                    if rng.random() < advice_accuracy:
+                        suggestion = sample_row(advice[min(steps, advice_steps - 1), s],
+                                                rng.random())
+                    else:
+                        suggestion = min(int(rng.random() * n_actions), n_actions - 1)
+                    a = dispatch.select_advised(params, q, stats, o, suggestion, consistency,
+                                                rng)
+                else:
+                    a = dispatch.select(params, q, stats, o, rng)
+                lows += low[s]
                 s2 = sample_next(cum, k, s, a, rng.random())
                 r = reward[s, a, s2]
                 last = steps + 1 >= max_steps
@@ -122,6 +149,7 @@ def run_epochs(params, tables, scalars, q, stats, rng, out):
         out_updates[e] = updates
         out_abs[e] = absolute
         out_choice_regret[e] = forgone / episodes
+        out_low[e] = lows / episodes
         out_greedy[e] = np.argmax(q[observe[0, report_state]])
 
 

@@ -128,7 +128,8 @@ def run_q_learning(params, tables, outcomes, scalars, q, state, out):
     instead of ``tables.cum`` and ``tables.reward``, and the generator as its PCG64 ``state``
     (4,) uint64 (``pwdsim.sim.engine.seeding.pcg64_state``), advanced in place. Every other
     argument and every output as ``run_epochs``'s; the same draws, in the same order (one
-    ``rng.random()`` each).
+    ``rng.random()`` each). It takes no advice (``scalars.advice_rate`` must be 0: a run
+    with advice runs in the general kernel, ``pwdsim.sim.engine.replicas``).
     """
     epsilon = params.epsilon
     alpha = params.alpha
@@ -141,6 +142,7 @@ def run_q_learning(params, tables, outcomes, scalars, q, state, out):
     start_cum = tables.start_cum
     observe = tables.observe
     gap = tables.gap
+    low = tables.low
     fixed_start = scalars.fixed_start
     report_state = scalars.report_state
     max_steps = scalars.max_steps
@@ -151,6 +153,7 @@ def run_q_learning(params, tables, outcomes, scalars, q, state, out):
     out_updates = out.sum_updates
     out_abs = out.sum_abs_updates
     out_choice_regret = out.choice_regret
+    out_low = out.low_turns
     out_greedy = out.greedy
     n_sessions = thresholds.shape[0]
     width = thresholds.shape[3]
@@ -178,6 +181,7 @@ def run_q_learning(params, tables, outcomes, scalars, q, state, out):
         updates = 0.0
         absolute = 0.0
         forgone = 0.0
+        lows = 0.0
         if one_step:  # the paper's model: one step from a certain start, then the end
             s = fixed_start
             o = observe[0, s]
@@ -218,6 +222,7 @@ def run_q_learning(params, tables, outcomes, scalars, q, state, out):
                 absolute += abs(change)
                 total += target
                 forgone += gap[min(n_done, gap_sessions - 1), 0, s, a]
+                lows += low[s]
                 n_done += 1
         else:
             for _ in range(episodes):
@@ -273,6 +278,7 @@ def run_q_learning(params, tables, outcomes, scalars, q, state, out):
                     absolute += abs(change)
                     ret += discount * r
                     forgone += discount * gap[kg, min(steps, gap_steps - 1), s, a]
+                    lows += low[s]
                     discount *= gamma
                     s = s2
                     steps += 1
@@ -282,6 +288,7 @@ def run_q_learning(params, tables, outcomes, scalars, q, state, out):
         out_updates[e] = updates
         out_abs[e] = absolute
         out_choice_regret[e] = forgone / episodes
+        out_low[e] = lows / episodes
         out_greedy[e] = first[observe[0, report_state]]
     state[0] = hi
     state[1] = lo
@@ -302,6 +309,7 @@ def run_q_learning_replicas(params, tables, outcomes, scalars, q0, run_words, fi
     for i in range(states.shape[0]):
         q[:, :] = q0
         row = Outputs(out.average_return[i], out.v_question[i], out.sum_updates[i],
-                      out.sum_abs_updates[i], out.choice_regret[i], out.greedy[i])
+                      out.sum_abs_updates[i], out.choice_regret[i], out.low_turns[i],
+                      out.greedy[i])
         run_q_learning(params, tables, outcomes, scalars, q, states[i], row)
         out_final_v[i] = q[o].max()

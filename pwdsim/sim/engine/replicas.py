@@ -52,6 +52,12 @@ class Job:
     def shape(self) -> tuple[int, int]:
         return self.tables.cum.shape[1], self.tables.cum.shape[2]
 
+    @property
+    def fast(self) -> bool:
+        """Whether it runs in Q-learning's own kernel: Q-learning without advice (a run with
+        advice runs in the general kernel, which draws the suggestions)."""
+        return self.learner == "q-learning" and self.scalars.advice_rate == 0.0
+
     @cached_property
     def outcome_tables(self) -> Outcomes:
         """``pwdsim.sim.engine.q_kernel.outcome_tables`` of this job, for Q-learning's kernel."""
@@ -78,13 +84,13 @@ class ReplicaRun:
 def run_replica(job: Job, rng: np.random.Generator, general: bool = False) -> ReplicaRun:
     """Train one replica of ``job`` on ``rng`` (its state advances).
 
-    Q-learning on a PCG64 generator runs in its own kernel (``pwdsim.sim.engine.q_kernel``), every
-    other learner in the general one (``pwdsim.sim.engine.kernel``); ``general=True`` runs
+    Q-learning on a PCG64 generator (without advice) runs in its own kernel
+    (``pwdsim.sim.engine.q_kernel``), every other learner in the general one (``pwdsim.sim.engine.kernel``); ``general=True`` runs
     Q-learning in the general one too. Both give the same numbers bit for bit, and leave
     ``rng`` in the same state."""
     q, stats = job.q0.copy(), job.stats0.copy()
     out = empty_outputs(job.epochs)
-    state = None if general or job.learner != "q-learning" else pcg64_state(rng)
+    state = None if general or not job.fast else pcg64_state(rng)
     if state is not None:
         from pwdsim.sim.engine.q_kernel import run_q_learning
 
@@ -173,7 +179,7 @@ def run_replicas(
     n = stop - start
     out = empty_outputs(n, job.epochs)
     final_v = np.empty(n)
-    if job.learner == "q-learning":
+    if job.fast:
         for a in range(0, n, BATCH):
             if cancelled is not None and cancelled():
                 raise Cancelled(f"replicas {start + a}..{stop - 1} not run: the run was "

@@ -29,7 +29,12 @@ class Tables(NamedTuple):
     int64 what the learner sees of true state ``s`` at step ``t``, read at row ``min(t, T' -
     1)`` (T' = 1 and the identity on a model whose learner sees the state); ``gap`` (K', T',
     S, A) ``V*_t(s) - Q*_t(s, a)`` of the exact solution, indexed at ``min(n, K' - 1)`` and
-    ``min(t, T' - 1)`` (K' = T' = 1 for a stationary model)."""
+    ``min(t, T' - 1)`` (K' = T' = 1 for a stationary model); ``low`` (S,) 1.0 at the true
+    states of the lowest engagement level of a session model (a turn starting there is a low
+    turn, ``safety.low_turns``), 0.0 elsewhere and on one-step models; ``advice`` (T'', S, A)
+    the cumulative probabilities of the action the caregiver's policy (the constrained
+    oracle's, which sees engagement) plays at turn ``min(t, T'' - 1)`` in true state ``s``,
+    read only when ``Scalars.advice_rate`` is positive ((1, 1, 1) of 1.0 otherwise)."""
 
     cum: np.ndarray
     reward: np.ndarray
@@ -38,20 +43,30 @@ class Tables(NamedTuple):
     start_cum: np.ndarray
     observe: np.ndarray
     gap: np.ndarray
+    low: np.ndarray
+    advice: np.ndarray
 
 
 class Scalars(NamedTuple):
     """The run's numbers: ``fixed_start`` the start state when it is certain, else -1;
     ``report_state`` the start state whose greedy action is reported; ``max_steps`` T, the
     longest episode (a session's turns); ``gamma`` the discount of the reported return;
-    ``episodes`` per epoch. Always ``int``, ``int``, ``int``, ``float``, ``int``: one
-    compilation of each kernel per learner."""
+    ``episodes`` per epoch; ``advice_rate`` the chance that the caregiver suggests an action
+    at a turn (0: never, and no draw is made for it), ``advice_accuracy`` the chance that a
+    suggestion is the caregiver's policy's action (else a uniformly random one), and
+    ``advice_consistency`` C, the chance the learner gives a suggestion of being the best
+    action (policy shaping, ``pwdsim.sim.learners.tabular.shaped_epsilon_greedy``). Always
+    ``int``, ``int``, ``int``, ``float``, ``int``, then floats: one compilation of each kernel
+    per learner."""
 
     fixed_start: int
     report_state: int
     max_steps: int
     gamma: float
     episodes: int
+    advice_rate: float = 0.0
+    advice_accuracy: float = 0.0
+    advice_consistency: float = 0.0
 
 
 class Outcomes(NamedTuple):
@@ -67,7 +82,7 @@ class Outcomes(NamedTuple):
 
 
 class Outputs(NamedTuple):
-    """What a kernel fills in, per epoch: (E,) for one replica, (n, E) for n. The first five
+    """What a kernel fills in, per epoch: (E,) for one replica, (n, E) for n. The first six
     are ``pwdsim.sim.engine.replicas.KERNEL_METRICS``, in that order: ``average_return`` the
     mean return of its episodes; ``v_question`` ``sum_s start[s] max q[observe[0, s]]`` at
     its start (V(Question) on the paper's model); ``sum_updates`` and ``sum_abs_updates`` the
@@ -80,6 +95,7 @@ class Outputs(NamedTuple):
     sum_updates: np.ndarray
     sum_abs_updates: np.ndarray
     choice_regret: np.ndarray
+    low_turns: np.ndarray
     greedy: np.ndarray
 
 

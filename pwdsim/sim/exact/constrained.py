@@ -210,10 +210,6 @@ def _limits_text(limits: dict[str, float]) -> str:
 def safety_limits(profile) -> dict[str, float]:
     """The limits of ``profile.safety`` ({} without one): ``low_turns``, and ``calls`` when
     given."""
-    safety = profile.safety
-    if safety is None:
-        return {}
-    limits = {"low_turns": float(safety.low_turns)}
-    if safety.calls is not None:
-        limits["calls"] = float(safety.calls)
-    return limits
+    from pwdsim.sim.model.session import session_limits
+
+    return session_limits(profile) or {}

@@ -127,6 +127,13 @@ LEARNERS: dict[str, LearnerSpec] = {
             "hidden, planned on each sampled model's beliefs.",
             models=("sessions",),
         ),
+        LearnerSpec(
+            "shielded",
+            "pwdsim.sim.learners.shielded",
+            "Sessions with a safety limit: Q-learning inside a shield that tracks the hidden "
+            "engagement and calls the caregiver before the low-turn limit could be broken.",
+            models=(),
+        ),
     )
 }
 

@@ -51,3 +51,30 @@ def _update(params, q, stats, s, a, r, s2, done):
         return fn(q, stats, s, a, r, s2, done, params)
 
     return impl
+
+
+def select_advised(params, q, stats, s, suggestion, consistency, rng):
+    """The action the learner of ``params`` takes in state ``s`` when the caregiver suggests
+    ``suggestion``, which it trusts to be the best action with probability ``consistency``
+    (compiled code only). A learner without its own ``select_advised`` ignores the
+    suggestion (``pwdsim.sim.jobs.make_job`` refuses advice for it: ``ADVICE``)."""
+    raise NotImplementedError("pwdsim.sim.learners.dispatch.select_advised runs only in "
+                              "compiled code")
+
+
+@overload(select_advised, inline="always", jit_options={"cache": True})
+def _select_advised(params, q, stats, s, suggestion, consistency, rng):
+    module = _learner_of(params)
+    advised = getattr(module, "select_advised", None)
+    if advised is None:
+        plain = module.select
+
+        def ignore(params, q, stats, s, suggestion, consistency, rng):
+            return plain(q, stats, s, params, rng)
+
+        return ignore
+
+    def impl(params, q, stats, s, suggestion, consistency, rng):
+        return advised(q, stats, s, suggestion, consistency, params, rng)
+
+    return impl

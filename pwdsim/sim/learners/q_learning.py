@@ -12,7 +12,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from pwdsim.sim.jit import njit
-from pwdsim.sim.learners.tabular import epsilon_greedy, q_update
+from pwdsim.sim.learners.tabular import epsilon_greedy, q_update, shaped_epsilon_greedy
 
 N_STATS = 0
 
@@ -40,3 +40,14 @@ def select(q, stats, s, params, rng):
 def update(q, stats, s, a, r, s2, done, params):
     """The Q-learning update of ``q`` (S, A) in place; returns ``alpha * delta``."""
     return q_update(q, s, a, r, s2, done, params.alpha, params.gamma)
+
+
+#: It can use a caregiver's suggestions (``select_advised``).
+ADVICE = True
+
+
+@njit(cache=True, inline="always")
+def select_advised(q, stats, s, suggestion, consistency, params, rng):
+    """The epsilon-greedy policy shaped by the caregiver's ``suggestion``
+    (``pwdsim.sim.learners.tabular.shaped_epsilon_greedy``)."""
+    return shaped_epsilon_greedy(q, s, params.epsilon, suggestion, consistency, rng)

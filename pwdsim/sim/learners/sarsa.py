@@ -21,7 +21,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from pwdsim.sim.jit import njit
-from pwdsim.sim.learners.tabular import epsilon_greedy
+from pwdsim.sim.learners.tabular import epsilon_greedy, shaped_epsilon_greedy
 
 #: ``stats[s, 0, :]``: (1 + flat index of the transition waiting for the action in s, or 0;
 #: its reward). The other entries are unused.
@@ -71,3 +71,14 @@ def update(q, stats, s, a, r, s2, done, params):
         stats[s2, 0, 0] = 1.0 + s * n_actions + a
         stats[s2, 0, 1] = r
     return total
+
+
+#: It can use a caregiver's suggestions (``select_advised``).
+ADVICE = True
+
+
+@njit(cache=True, inline="always")
+def select_advised(q, stats, s, suggestion, consistency, params, rng):
+    """The epsilon-greedy policy shaped by the caregiver's ``suggestion``
+    (``pwdsim.sim.learners.tabular.shaped_epsilon_greedy``)."""
+    return shaped_epsilon_greedy(q, s, params.epsilon, suggestion, consistency, rng)

@@ -74,3 +74,44 @@ def q_update(q, s, a, r, s2, done, alpha, gamma):
     change = alpha * (target - q[s, a])
     q[s, a] += change
     return change
+
+
+@njit(cache=True, inline="always")
+def shaped_epsilon_greedy(q, s, epsilon, suggestion, consistency, rng):
+    """Policy shaping (Griffith et al. 2013, "Policy Shaping: Integrating Human Feedback with
+    Reinforcement Learning"): an action drawn from ``pi(a) ∝ pi_e(a) f(a)``, where ``pi_e``
+    is the epsilon-greedy policy of ``q[s]`` (``q``: (S, A); ``epsilon / A`` each, plus
+    ``(1 - epsilon) / k`` for each of the ``k`` greedy actions) and ``f`` the probability
+    that each action is the best one given the caregiver's ``suggestion``: ``consistency``
+    (C) for it, ``(1 - C) / (A - 1)`` for each other. The product is Bayes' rule for two
+    independent sources of evidence about which action is best; with C = 1 the suggestion is
+    always played, with C = 1 / A it is ignored. Draws one ``rng.random()``."""
+    n_actions = q.shape[1]
+    best = q[s, 0]
+    count = 1
+    for a in range(1, n_actions):
+        v = q[s, a]
+        if v > best:
+            best = v
+            count = 1
+        elif v == best:
+            count += 1
+    other = (1.0 - consistency) / (n_actions - 1) if n_actions > 1 else 0.0
+    total = 0.0
+    for a in range(n_actions):
+        w = epsilon / n_actions + ((1.0 - epsilon) / count if q[s, a] == best else 0.0)
+        total += w * (consistency if a == suggestion else other)
+    u = rng.random() * total
+    if total <= 0.0:
+        return suggestion
+    running = 0.0
+    last = suggestion
+    for a in range(n_actions):
+        w = epsilon / n_actions + ((1.0 - epsilon) / count if q[s, a] == best else 0.0)
+        w *= consistency if a == suggestion else other
+        if w > 0.0:
+            running += w
+            last = a
+            if u < running:
+                return a
+    return last

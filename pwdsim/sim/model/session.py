@@ -67,7 +67,9 @@ class SessionModel:
     observation index of each true state at each turn, ``observations`` their names;
     ``model`` the ``DialogueModel`` of session 0 over the true states (for learners that read
     the rewards or the actions), ``profile_name``, ``cognition`` the profile's stated one (a
-    Bayesian learner's prior may be centred on the built-in user of it).
+    Bayesian learner's prior may be centred on the built-in user of it); ``limits`` the
+    profile's safety limits ({"low_turns": L[, "calls": C]}, None without a ``safety``
+    section), which a safe learner keeps.
     """
 
     levels: tuple[str, ...]
@@ -84,6 +86,7 @@ class SessionModel:
     profile_name: str
     cognition: str = ""
     outcomes: tuple[str, ...] = STATES
+    limits: dict | None = None
 
     @property
     def n_outcomes(self) -> int:
@@ -214,12 +217,25 @@ def compile_session(profile, settings, *, observation: str = "outcome",
         check_model(DialogueModel(**{**model.__dict__, "transition": transition[k]}))
     compiled = SessionModel(levels, actions, transition, reward, start, turns,
                             float(settings.gamma), observation, observe, names, model,
-                            profile.name, profile.cognition)
+                            profile.name, profile.cognition, limits=session_limits(profile))
     if profile.caregiver is not None:
         from pwdsim.sim.model.caregiver import with_caregiver
 
         return with_caregiver(compiled, profile, settings)
     return compiled
+
+
+def session_limits(profile) -> dict | None:
+    """The profile's safety limits ({"low_turns": L}, with "calls" when given), or None
+    without a ``safety`` section (``pwdsim.sim.exact.constrained.safety_limits`` reads them
+    here)."""
+    safety = getattr(profile, "safety", None)
+    if safety is None:
+        return None
+    limits = {"low_turns": float(safety.low_turns)}
+    if safety.calls is not None:
+        limits["calls"] = float(safety.calls)
+    return limits
 
 
 def _observations(observation: str, levels: tuple[str, ...], turns: int):
