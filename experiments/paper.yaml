@@ -48,3 +48,6 @@ seed: 0
 # Not in the paper, which has no sessions: what a learner sees in a session (docs/sessions.md),
 # the last outcome (outcome) or the turn and the engagement level (engagement).
 observe: outcome
+# Not in the paper, which has no caregiver: advice while learning (docs/caregiver.md), e.g.
+# {rate: 0.2, accuracy: 0.9}; none (null) by default.
+advice: null

@@ -124,6 +124,7 @@ def reference_replica(model, settings, rng):
         out["sum_updates"].append(updates)
         out["sum_abs_updates"].append(absolute)
         out["choice_regret"].append(forgone / settings.episodes_per_epoch)
+        out["low_turns"].append(0.0)  # a one-step model has no low turns to count
         greedy.append(int(np.argmax(q[report])))
     return out, greedy, q
 

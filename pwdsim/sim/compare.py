@@ -104,12 +104,13 @@ def summarise(agent: str, level: LevelResult, hidden: float | None = None,
         gap = hidden - float(ret.mean[-1])
         if not math.isnan(float(ret.low[-1])):
             gap_ci = (hidden - float(ret.high[-1]), hidden - float(ret.low[-1]))
-    low = {}
+    lows = {}
     if level.engagement == SESSION_LEVEL:
         per_epoch, so_far = level.curves["low_turns"], level.curves["mean_low_turns"]
-        low = dict(low_turns=float(so_far.mean[-1]), low_turns_ci=_ci(so_far, -1),
-                   low_turns_last=float(per_epoch.mean[-1]), low_turns_last_ci=_ci(per_epoch, -1),
-                   low_turns_worst=float(per_epoch.mean.max()), limit=limit)
+        lows = dict(low_turns=float(so_far.mean[-1]), low_turns_ci=_ci(so_far, -1),
+                    low_turns_last=float(per_epoch.mean[-1]),
+                    low_turns_last_ci=_ci(per_epoch, -1),
+                    low_turns_worst=float(per_epoch.mean.max()), limit=limit)
     return LearnerSummary(
         agent=agent,
         correct_rate=level.correct_rate(),
@@ -119,7 +120,7 @@ def summarise(agent: str, level: LevelResult, hidden: float | None = None,
         median_epoch_optimal=level.median_optimal_epoch(),
         hidden_gap=gap,
         hidden_gap_ci=gap_ci,
-        **low,
+        **lows,
     )
 
 

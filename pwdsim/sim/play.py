@@ -159,6 +159,10 @@ def play_session(profile, settings, policy: str | None = None) -> ShownSession:
         name = "belief (the best plan on its belief; engagement hidden)"
         return ShownSession(profile.name, name, int(settings.seed), turns, solution.lower)
     if policy is None and getattr(load_learner(settings.agent), "SESSIONS", False):
+        if not hasattr(load_learner(settings.agent), "robot"):
+            raise SettingsError(f"{settings.agent} is trained and compared (pwdsim train, "
+                                "pwdsim compare), not yet played turn by turn by pwdsim "
+                                "session; play q-learning, belief or psrl-belief instead")
         return _learner_session(profile, session, settings)
     if policy is None:
         q = trained_q(make_job(session, settings), settings.seed)
