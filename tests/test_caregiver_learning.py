@@ -215,7 +215,7 @@ def test_advice_at_rate_and_accuracy_one_plays_the_constrained_oracle():
                                  alpha=alpha, advice=parse_advice("1,1"))
         job = make_job(_session(settings), settings)
         runs.append([run_replica(job, replica_generator(3, k)) for k in range(2)])
-    for a, b in zip(*runs):
+    for a, b in zip(*runs, strict=True):
         for m in ("average_return", "low_turns", "choice_regret"):
             assert a.curves[m].tolist() == b.curves[m].tolist()
     session = _session(settings)

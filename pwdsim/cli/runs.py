@@ -177,7 +177,7 @@ def table(
     """The paper's Table VI: the learned policy per user and engagement level."""
     from pwdsim.report.runs import policy_json, policy_table
     from pwdsim.results.folder import check_results_folder
-    from pwdsim.sim.settings_file import load_settings, parse_advice
+    from pwdsim.sim.settings_file import load_settings
 
     names = _profile_names(profiles, all_profiles)
     settings = load_settings(experiment, agent=_one_agent(agent, "table"), seeds=seeds, seed=seed)

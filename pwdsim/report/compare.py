@@ -105,6 +105,14 @@ def _low_cell(mean: float, ci: tuple[float, float] | None, limit: float | None) 
     return Text(text + " !", style="red") if above else Text(text)
 
 
+def _advice_text(settings: Any) -> str:
+    advice = getattr(settings, "advice", None)
+    if advice is None:
+        return ""
+    return (f" With a caregiver's advice: a suggestion at {advice.rate:.0%} of the turns, the "
+            f"constrained oracle's action {advice.accuracy:.0%} of the time.")
+
+
 def compare_view(comparison: Any) -> Group:
     """Every row of a comparison, one table each, what the columns mean and what a policy's
     notation means."""
@@ -121,6 +129,7 @@ def compare_view(comparison: Any) -> Group:
         "low turns (sessions): turns a session that start at the lowest engagement level, "
         "mean over the whole training and in the last epoch, with 95% intervals (!: the "
         "interval lies above the profile's safety.low_turns). *: the best in its column."
+        + _advice_text(s)
     )
     return Group(*(compare_table(row, seeds) for row in comparison.rows), note,
                  PolicyText(policy_legend()))

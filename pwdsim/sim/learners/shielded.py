@@ -14,14 +14,16 @@ for each action played at turns ``0..T-2``. By the tower rule ``E[C] = sum_t P(t
 low)``, the expected number of low turns, whatever the learner does. Let ``a_safe`` be the
 action whose worst next-low probability over the levels, ``p_safe``, is least (the call, when
 the profile has a caregiver), and ``beta = (L - b_0(low)) / (T - 1)`` the allowance a turn.
-At turn ``t <= T - 2`` an action ``a`` is *allowed* when ``C + p_t(a) <= b_0(low) + (t + 1)
-beta``; the learner's action is played when allowed, else the allowed action it values most
-(``q``; the lowest index of ties), ``a_safe`` being always allowed: ``C <= b_0(low) + t beta``
-holds at every turn by induction (``p_t(a_safe) <= p_safe <= beta``), so ``C <= L`` on every
-path at the end and **the expected low turns of every session are at most L**, for any
-learner inside, from the first episode on. Unspent allowance carries over to later turns;
-pacing it keeps the learner from spending the whole budget in a session's first turns and
-then having to call at every turn. It needs ``p_safe <= beta``, that is ``b_0(low) + (T - 1)
+At turn ``t <= T - 2`` an action ``a`` is *allowed* when ``C + p_t(a) <= B_t = min(b_0(low) +
+(t + 1) beta, L - (T - 2 - t) p_safe)``; the learner's action is played when allowed, else the
+allowed action it values most (``q``; the lowest index of ties), ``a_safe`` being always
+allowed: ``C <= B_{t-1}`` holds at every turn by induction (``p_t(a_safe) <= p_safe <= beta``
+and ``B_t >= B_{t-1} + p_safe``), so ``C <= B_{T-2} <= L`` on every path at the end and **the
+expected low turns of every session are at most L**, for any learner inside, from the first
+episode on. Unspent allowance carries over to later turns; pacing it keeps the learner from
+spending the whole budget in a session's first turns and then having to call at every turn
+(``Params.allowance`` may be raised, up to ``L``, to leave only the reserve ``(T - 2 - t)
+p_safe``: the guarantee holds for any allowance of at least ``p_safe``). It needs ``p_safe <= beta``, that is ``b_0(low) + (T - 1)
 p_safe <= L`` (else ``params`` raises ``SettingsError``). The guarantee is exact for the model
 the shield holds; a person who declines (``progression``) is shielded with the first
 session's model.
@@ -158,7 +160,8 @@ def shield(flat, p, q, o, a):
     t = int(flat[TURN])
     if t >= p.n_turns - 1:  # the last turn: nothing after it is counted
         return a
-    budget = flat[p.start + p.n_levels - 1] + (t + 1) * p.allowance - flat[CHARGE]
+    paced = flat[p.start + p.n_levels - 1] + (t + 1) * p.allowance
+    budget = min(paced, p.limit - (p.n_turns - 2 - t) * p.safe_low) - flat[CHARGE]
     wanted = _next_low(flat, p, a)
     if wanted <= budget:
         flat[CHARGE] += wanted
