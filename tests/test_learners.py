@@ -505,8 +505,8 @@ ONE_STEP = names_for("one-step")
 
 
 def test_session_learners_refuse_one_step():
-    assert set(LEARNER_NAMES) - set(ONE_STEP) == {"belief", "psrl-belief"}
-    for agent in ("belief", "psrl-belief"):
+    assert set(LEARNER_NAMES) - set(ONE_STEP) == {"belief", "psrl-belief", "shielded"}
+    for agent in ("belief", "psrl-belief", "shielded"):
         model, settings = _model("mci", "medium", agent=agent, epochs=1, episodes_per_epoch=1)
         with pytest.raises(SettingsError, match="has no dynamics.*moderate-sessions"):
             make_job(model, settings)

@@ -32,6 +32,12 @@ A learner module defines (see ``q_learning`` for the model to copy):
   ``update`` changes ``q`` and ``stats`` in place and returns the change it made to
   ``q[s, a]`` (the paper's "Q-value update"). Every random draw comes from ``rng``.
 
+- a learner that can use a caregiver's advice (docs/caregiver.md) sets ``ADVICE = True``
+  and defines ``select_advised(q, stats, s, suggestion, consistency, params, rng) -> int``,
+  compiled like ``select``: the action it takes when the caregiver suggests ``suggestion``,
+  which it trusts to be the best action with probability ``consistency`` (policy shaping:
+  ``pwdsim.sim.learners.tabular.shaped_epsilon_greedy``).
+
 Adding a learner: write its module and add a ``LearnerSpec`` below; ``pwdsim.sim.learners.
 dispatch`` finds it from here. (The kernel cannot take the functions as arguments: numba does
 not cache a function that takes functions, and recompiling in every worker costs seconds.)

@@ -1,7 +1,8 @@
 """Shielded Q-learning: the paper's Q-learning inside a shield that keeps the low-turn limit.
 
 Assumes: a session profile with ``safety.low_turns`` (docs/caregiver.md), learners seeing the
-last outcome (``observe: outcome``). The learner is Q-learning over the last outcome, exactly
+last outcome (``observe: outcome``). Behaviour: Q-learning's choice, replaced by the shield
+when it could break the limit; update: Q-learning's. The learner is Q-learning over the last outcome, exactly
 as ``q_learning`` (the same epsilon-greedy choice and update); the shield knows the person's
 model (the profile's numbers, as the care team states them: the response tables, the
 dynamics and the caregiver of the first session) and nothing else, and filters the hidden
