@@ -66,19 +66,21 @@ def _uniform_low_turn_moments(session) -> tuple[float, float]:
 @pytest.mark.parametrize("name_text", ["caregiver", "sessions"])
 def test_the_low_turns_of_the_uniform_policy_are_the_exact_expectation(name_text):
     """The random learner plays uniformly; its per-epoch low turns averaged over 4 replicas x
-    3 epochs x 500 sessions (n = 6,000) must be within 5 standard errors of the exact mean,
-    the standard error computed from the exact variance (sqrt(var / n)): a false alarm has
-    probability below 1e-6 (the mean of 6,000 independent sessions is normal to within
-    Berry-Esseen's bound, about 0.01 for a count in [0, 20])."""
+    4 epochs x 2,500 sessions (n = 40,000) must be within 5 standard errors of the exact
+    mean, the standard error computed from the exact variance (sqrt(var / n), about 0.018 on
+    the caregiver profile): a false alarm has probability below 1e-6 (the mean of 40,000
+    independent sessions is normal to within Berry-Esseen's bound, below 0.01 for a count in
+    [0, 20]). Leaving out the first turn (0.2 low on average) moves the mean by 11 standard
+    errors."""
     text = TEXT if name_text == "caregiver" else (
         ROOT / "users" / "sessions" / "moderate-sessions.yaml").read_text(encoding="utf-8")
-    settings = Settings(agent="random", epochs=3, episodes_per_epoch=500)
+    settings = Settings(agent="random", epochs=4, episodes_per_epoch=2500)
     session = _session(settings, text)
     mean, var = _uniform_low_turn_moments(session)
     job = make_job(session, settings)
     runs = [run_replica(job, replica_generator(0, k)) for k in range(4)]
     measured = np.mean([r.curves["low_turns"] for r in runs])
-    n = 4 * 3 * 500
+    n = 4 * 4 * 2500
     assert abs(measured - mean) < 5 * math.sqrt(var / n), (measured, mean)
     assert 1.0 < mean < session.turns  # a count, neither trivial nor everything
 
