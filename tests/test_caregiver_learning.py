@@ -289,3 +289,21 @@ def test_an_experiment_file_gives_advice_and_its_mistakes_have_a_line(tmp_path):
     with pytest.raises(SettingsError) as err:
         load_settings(bad)
     assert any("bad.yaml:4:" in p for p in err.value.problems), err.value.problems
+
+
+def test_the_commands_take_advice_and_report_the_low_turns(run):
+    import json
+
+    result = run("compare", "moderate-caregiver", "--agent", "q-learning,shielded", "--seeds",
+                 "2", "--epochs", "1", "--episodes-per-epoch", "10", "--advice", "0.2,0.9",
+                 "--workers", "1", "--quiet", "--json")
+    assert result.exit_code == 0, result.output
+    rows = json.loads(result.stdout)["rows"]
+    assert [e["low_turns"]["limit"] for e in rows[0]["learners"]] == [3.0, 3.0]
+    bad = run("train", "moderate-caregiver", "--advice", "0.2;0.9", "--quiet")
+    said = bad.stdout + bad.stderr
+    assert bad.exit_code == 1 and "--advice" in said and "Traceback" not in said
+    refused = run("train", "moderate-caregiver", "--agent", "ucb1", "--advice", "0.2,0.9",
+                  "--seeds", "1", "--epochs", "1", "--quiet")
+    assert refused.exit_code == 1
+    assert "cannot use a caregiver's suggestions" in refused.stdout + refused.stderr
