@@ -39,6 +39,10 @@ class ResultsError(PwdsimError):
     """A results folder or run record cannot be written or read."""
 
 
+class AlreadyExists(ResultsError):
+    """A file that must be new already exists (and was left untouched)."""
+
+
 class DependencyError(PwdsimError):
     """An optional dependency a command needs is not installed; the message says how to."""
 

@@ -52,6 +52,7 @@ def folder(tmp_path):
 
 def client_for(folder, *, token=TOKEN, host="127.0.0.1:8765", **app_kwargs):
     headers = {"x-pwdsim-token": token} if token is not None else {}
+    headers["content-type"] = "application/json"  # as the page sends every request
     return _test_client(create_app(folder, TOKEN, **app_kwargs), base_url=f"http://{host}",
                         headers=headers)
 

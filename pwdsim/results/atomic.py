@@ -3,12 +3,59 @@
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import tempfile
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 
-from pwdsim.errors import ResultsError
+from pwdsim.errors import AlreadyExists, ResultsError
 from pwdsim.sim.engine.interrupts import deferred
+
+
+#: One lock per file rewritten in place (its resolved path), for the threads of this process.
+_LOCKS: dict[str, threading.Lock] = {}
+_LOCKS_GUARD = threading.Lock()
+
+
+@contextlib.contextmanager
+def locked(path: Path) -> Iterator[None]:
+    """Hold the lock of ``path`` for a check-then-write (``with locked(path): ...``): a lock
+    per file for this process's threads, and an advisory lock (``flock``) on its folder for
+    other processes that take it too (two ``pwdsim serve`` of the same folder). The folder,
+    not the file: a file replaced by a rename is a new file, which a lock on the old one would
+    not cover, and a lock file beside it would be litter. Editors take no such lock; what they
+    write between a check and the rename is caught by reading the file back."""
+    path = Path(path).absolute()
+    with _LOCKS_GUARD:
+        lock = _LOCKS.setdefault(str(path), threading.Lock())
+    with lock:
+        handle = _lock_folder(path.parent)
+        try:
+            yield
+        finally:
+            if handle is not None:
+                os.close(handle)  # closing the descriptor releases its flock
+
+
+def _lock_folder(folder: Path) -> int | None:
+    """A descriptor of ``folder`` holding an exclusive ``flock``, or None where there is none
+    (not POSIX, or a file system that refuses it: the in-process lock still holds)."""
+    try:
+        import fcntl
+    except ImportError:
+        return None
+    try:
+        handle = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return None
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+    except OSError:
+        os.close(handle)
+        return None
+    return handle
 
 
 def write_atomic(path: Path, data: str | bytes, *, overwrite: bool = False) -> None:
@@ -17,7 +64,7 @@ def write_atomic(path: Path, data: str | bytes, *, overwrite: bool = False) -> N
     (``ResultsError``) and left untouched; so is the target if anything fails midway."""
     path = Path(path)
     if path.exists() and not overwrite:
-        raise ResultsError(f"{path} already exists; choose another name, or pass --force to replace it")
+        raise _exists(path)
     folder = path.parent if str(path.parent) else Path(".")
     mode = "wb" if isinstance(data, bytes) else "w"
     try:
@@ -30,12 +77,42 @@ def write_atomic(path: Path, data: str | bytes, *, overwrite: bool = False) -> N
             out.write(data)
             out.flush()
             os.fsync(out.fileno())
-        os.replace(temporary, path)
+        if overwrite:
+            os.replace(temporary, path)
+        else:
+            _link_new(Path(temporary), path)
     except BaseException as exc:
         Path(temporary).unlink(missing_ok=True)
+        if isinstance(exc, FileExistsError):
+            raise _exists(path) from None
         if isinstance(exc, OSError):
             raise ResultsError(f"cannot write {path}: {exc.strerror or exc}") from None
         raise
+
+
+def _exists(path: Path) -> AlreadyExists:
+    return AlreadyExists(f"{path} already exists; choose another name, or pass --force to "
+                         "replace it")
+
+
+def _link_new(temporary: Path, path: Path) -> None:
+    """Put ``temporary`` at ``path`` only if nothing is there: a hard link fails with
+    ``FileExistsError`` when ``path`` exists, in one step, so that two writers of the same new
+    file cannot both succeed (a check then a rename can). Where the file system has no hard
+    links, the check and the rename."""
+    try:
+        os.link(temporary, path)
+    except FileExistsError:
+        raise
+    except OSError as exc:
+        if exc.errno not in (errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EXDEV,
+                             errno.EMLINK):
+            raise
+        if path.exists():
+            raise FileExistsError(str(path)) from None
+        os.replace(temporary, path)
+        return
+    temporary.unlink(missing_ok=True)
 
 
 def check_folder(folder: Path, *, overwrite: bool = False) -> None:

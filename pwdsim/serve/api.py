@@ -77,6 +77,7 @@ def resolve(folder: Path, name: Any) -> Path:
     """
     if not isinstance(name, str) or not name or "\x00" in name or "\\" in name:
         raise BadRequest("'path' must be the name of a profile file in the served folder")
+    _check_name(name)
     relative = Path(name)
     if relative.is_absolute() or name.startswith("/") or ".." in relative.parts:
         raise BadRequest(f"'{name[:60]}' is outside the served folder; only the files listed "
@@ -84,11 +85,58 @@ def resolve(folder: Path, name: Any) -> Path:
     if relative.suffix not in SUFFIXES:
         raise BadRequest(f"'{name[:60]}' is not a profile file: give a .yaml or .yml name")
     root = folder.resolve()
-    target = (root / relative).resolve()
+    try:
+        target = (root / relative).resolve()
+    except (OSError, RuntimeError):  # a loop of links
+        raise BadRequest(f"'{name[:60]}' cannot be resolved (a loop of links?); only the files "
+                         "listed can be opened or saved") from None
     if not target.is_relative_to(root):
         raise BadRequest(f"'{name[:60]}' leads outside the served folder; only the files listed "
                          "can be opened or saved")
     return target
+
+
+#: The longest file name (bytes of UTF-8) and path the page may give: most file systems'
+#: NAME_MAX and a bound well under PATH_MAX. Longer names are refused before the file system
+#: is asked (which would fail with "File name too long").
+MAX_NAME_BYTES = 255
+MAX_PATH_BYTES = 1024
+
+
+def _check_name(name: str) -> None:
+    """``BadRequest`` for a name no file can have: not UTF-8 (a lone surrogate, which JSON's
+    ``\\ud800`` escape can send), or too long."""
+    try:
+        encoded = name.encode("utf-8")
+    except UnicodeEncodeError:
+        raise BadRequest("the file name holds a character that is not text (a lone surrogate); "
+                         "give the name of a profile file as the list shows it") from None
+    if len(encoded) > MAX_PATH_BYTES or any(len(part) > MAX_NAME_BYTES
+                                            for part in encoded.split(b"/")):
+        raise BadRequest(f"the file name is too long (at most {MAX_NAME_BYTES} bytes a name, "
+                         f"{MAX_PATH_BYTES} a path); choose a shorter one")
+
+
+def read_profile(path: Path, name: str) -> tuple[bytes, Any]:
+    """The bytes of the profile file ``path`` and their ``FileState``, read only when it is a
+    regular file of at most ``MAX_BYTES`` (a FIFO would block a server thread forever; a
+    1.5 GB file would be read whole). ``NotFound``; ``pwdsim.profiles.inputs.TooLarge``
+    (unread); ``BadRequest`` with the reason otherwise."""
+    from pwdsim.profiles.inputs import NotRegular, TooLarge, open_regular
+    from pwdsim.profiles.yamlio import MAX_BYTES
+    from pwdsim.serve.save import file_state_of
+
+    try:
+        with open_regular(path, MAX_BYTES) as handle:
+            return file_state_of(handle)
+    except FileNotFoundError:
+        raise NotFound(f"{name}: no such profile file in the served folder") from None
+    except NotRegular as exc:
+        raise BadRequest(f"{name[:60]}: {exc.reason}") from None
+    except TooLarge:
+        raise
+    except OSError as exc:
+        raise BadRequest(f"{name[:60]}: cannot be read: {exc.strerror or exc}") from None
 
 
 def profile_files(folder: Path) -> list[str]:
@@ -336,18 +384,20 @@ def _field(body: Any, name: str, kind: type, *, required: bool = True) -> Any:
 def open_profile(folder: Path, body: Any) -> dict[str, Any]:
     """``{"path"}`` -> the file's text, its state (sha256, mtime) and ``view``."""
     from pwdsim.profiles.yamlio import decode_text
-    from pwdsim.serve.save import file_state
+
+    from pwdsim.profiles.inputs import TooLarge
 
     name = _field(body, "path", str)
     path = resolve(folder, name)
     try:
-        raw = path.read_bytes()
-        state = file_state(path)
-    except (FileNotFoundError, IsADirectoryError):
-        raise NotFound(f"{name}: no such profile file in the served folder") from None
-    opened = {"path": name, "sha256": state.sha256, "mtime_ns": str(state.mtime_ns)}  # text:
-    # JavaScript's numbers hold 53 bits, and a time in nanoseconds needs 61
+        raw, state = read_profile(path, name)
+        opened = {"path": name, "sha256": state.sha256, "mtime_ns": str(state.mtime_ns)}
+    except TooLarge:  # not read; nothing to save over (its state matches no file's)
+        raw, opened = None, {"path": name, "sha256": "", "mtime_ns": "0"}
+    # mtime_ns as text: JavaScript's numbers hold 53 bits, and a time in nanoseconds needs 61
     try:
+        if raw is None:
+            raise PwdsimError("too large")
         text = decode_text(raw, name)
     except PwdsimError:  # too large, binary, not UTF-8: no form, validate's own messages
         from pwdsim.profiles.check import check_file, check_together
@@ -392,7 +442,7 @@ def save(folder: Path, body: Any) -> dict[str, Any]:
 def new_profile(folder: Path, body: Any) -> dict[str, Any]:
     """``{"name", "from"}``: write ``NAME.yaml`` as ``pwdsim new NAME --from FROM`` does
     (refused when it exists: ``Conflict``) -> ``open``'s answer for it."""
-    from pwdsim.errors import ResultsError
+    from pwdsim.errors import AlreadyExists
     from pwdsim.profiles.check import load_profile
     from pwdsim.profiles.template import profile_template
     from pwdsim.results.atomic import write_atomic
@@ -409,7 +459,7 @@ def new_profile(folder: Path, body: Any) -> dict[str, Any]:
     path = resolve(folder, f"{name}.yaml")
     try:
         write_atomic(path, profile_template(name, load_profile(base)))
-    except ResultsError:
+    except AlreadyExists:  # another write error (a full disk) is reported as what it is
         raise Conflict(f"{name}.yaml already exists in the served folder; choose another "
                        "name, or open it") from None
     return open_profile(folder, {"path": f"{name}.yaml"})

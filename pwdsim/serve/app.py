@@ -6,6 +6,14 @@ header on the API), compared in constant time; and its ``Host`` header must name
 address, so that a web page whose domain is made to resolve to 127.0.0.1 (DNS rebinding)
 cannot read it. Bodies over ``MAX_BODY`` bytes are refused (413) before they are parsed, and
 no path outside the served folder can be read or written (``pwdsim.serve.api.resolve``).
+
+A second line of defence, for a token that leaked: a request that changes or computes
+something (every ``POST``) must be JSON (``Content-Type: application/json``, which a form of
+another site cannot send without the browser asking this server first, and this server never
+answers that question) and, when it says where it comes from (``Origin``), come from the page
+itself. Every answer carries ``SECURITY_HEADERS``: the browser must not guess a type
+(``nosniff``), the page loads nothing from anywhere else and cannot be framed (the
+Content-Security-Policy), and nothing of the API is cached (``no-store``).
 """
 
 from __future__ import annotations
@@ -17,7 +25,7 @@ import uuid
 from pathlib import Path
 from typing import Any
 
-from pwdsim.errors import PwdsimError
+from pwdsim.errors import PwdsimError, ResultsError
 from pwdsim.profiles.yamlio import MAX_BYTES
 from pwdsim.serve import api
 
@@ -28,8 +36,21 @@ LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost"})
 #: Where the page's files are, shipped inside the package.
 STATIC = Path(__file__).resolve().parent / "static"
 TOKEN_HEADER = "x-pwdsim-token"
+#: How deep a request's JSON may nest: a form's edits are one level; 100,000 ``[`` would
+#: exhaust Python's stack in ``json.loads``.
+MAX_JSON_DEPTH = 32
+#: The Content-Security-Policy of every answer: the page's own files only, no frames of it.
+CSP = ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
+       "connect-src 'self'; object-src 'none'; base-uri 'none'; form-action 'self'; "
+       "frame-ancestors 'none'")
+SECURITY_HEADERS = ((b"x-content-type-options", b"nosniff"),
+                    (b"content-security-policy", CSP.encode()),
+                    (b"x-frame-options", b"DENY"),
+                    (b"referrer-policy", b"no-referrer"))
+#: Methods that only read: any other must be JSON from the page's own origin.
+SAFE_METHODS = frozenset({"GET", "HEAD"})
 
-_STATUS = {api.BadRequest: 400, api.NotFound: 404, api.Conflict: 409}
+_STATUS = {api.BadRequest: 400, api.NotFound: 404, api.Conflict: 409, ResultsError: 507}
 
 
 class _TooLarge(Exception):
@@ -88,9 +109,13 @@ def create_app(folder: Path, token: str, *, initial: str | None = None,
             if size > MAX_BODY:
                 raise _TooLarge
             chunks.append(chunk)
+        raw = b"".join(chunks)
+        if json_depth(raw) > MAX_JSON_DEPTH:
+            raise api.BadRequest(f"the request nests deeper than {MAX_JSON_DEPTH} levels; "
+                                 "the page never sends that")
         try:
-            return json.loads(b"".join(chunks).decode("utf-8"))
-        except (UnicodeDecodeError, ValueError):
+            return json.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, ValueError, RecursionError):
             raise api.BadRequest("the request body is not JSON") from None
 
     def answer(function: Any, *args: Any) -> Any:
@@ -142,9 +167,52 @@ def create_app(folder: Path, token: str, *, initial: str | None = None,
     return Starlette(routes=routes, middleware=[Middleware(_Guard, token=token)])
 
 
+def json_depth(raw: bytes) -> int:
+    """How deeply the JSON text ``raw`` nests its ``[`` and ``{`` (brackets inside strings not
+    counted), found by one pass over the bytes without parsing: the answer bounds what
+    ``json.loads`` would recurse into."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for byte in raw:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif byte == 0x5C:  # backslash
+                escaped = True
+            elif byte == 0x22:  # "
+                in_string = False
+        elif byte == 0x22:
+            in_string = True
+        elif byte in (0x5B, 0x7B):  # [ {
+            depth += 1
+            if depth > deepest:
+                deepest = depth
+                if deepest > MAX_JSON_DEPTH:
+                    return deepest
+        elif byte in (0x5D, 0x7D):
+            depth -= 1
+    return deepest
+
+
+def origin_refusal(method: str, headers: Any) -> str | None:
+    """Why a request that changes something is refused, or None: not JSON, or sent from a page
+    of another origin than the server's own (``http://`` and its ``Host``)."""
+    if method in SAFE_METHODS:
+        return None
+    kind = headers.get("content-type", "").split(";")[0].strip().lower()
+    if kind != "application/json":
+        return "refused: the request must be JSON (Content-Type: application/json), as the page sends"
+    origin = headers.get("origin")
+    if origin is not None and origin != f"http://{headers.get('host', '')}":
+        return "refused: the request came from another page than pwdsim serve's own"
+    return None
+
+
 class _Guard:
     """ASGI middleware: refuse (403) a request whose ``Host`` is not the loopback address, or
-    that lacks the token (in ``?token=`` or the ``X-Pwdsim-Token`` header)."""
+    that lacks the token (in ``?token=`` or the ``X-Pwdsim-Token`` header), or that changes
+    something without being JSON from the page's own origin (``origin_refusal``); and add
+    ``SECURITY_HEADERS`` to every answer, and ``Cache-Control: no-store`` to the API's."""
 
     def __init__(self, app: Any, token: str) -> None:
         self.app = app
@@ -156,6 +224,18 @@ class _Guard:
 
         if scope["type"] != "http":
             return await self.app(scope, receive, send)
+        no_store = scope.get("path", "").startswith("/api/")
+
+        async def send_with_headers(message: Any) -> None:
+            if message["type"] == "http.response.start":
+                extra = [*SECURITY_HEADERS, *([(b"cache-control", b"no-store")] if no_store
+                                              else [])]
+                names = {name for name, _ in extra}
+                message = {**message, "headers": [
+                    *[(k, v) for k, v in message.get("headers", []) if k.lower() not in names],
+                    *extra]}
+            await send(message)
+
         headers = Headers(scope=scope)
         if host_name(headers.get("host", "")) not in LOOPBACK_HOSTS:
             refusal = ("refused: this server answers only at http://127.0.0.1 (the Host header "
@@ -163,11 +243,14 @@ class _Guard:
         else:
             given = headers.get(TOKEN_HEADER) or QueryParams(scope.get("query_string", b"")).get(
                 "token") or ""
-            if hmac.compare_digest(given.encode(), self.token):
-                return await self.app(scope, receive, send)
-            refusal = ("refused: open the address pwdsim serve printed, with its token "
-                       "(?token=...)")
-        await PlainTextResponse(refusal, status_code=403)(scope, receive, send)
+            if not hmac.compare_digest(given.encode("utf-8", "replace"), self.token):
+                refusal = ("refused: open the address pwdsim serve printed, with its token "
+                           "(?token=...)")
+            else:
+                refusal = origin_refusal(scope.get("method", "GET"), headers)
+                if refusal is None:
+                    return await self.app(scope, receive, send_with_headers)
+        await PlainTextResponse(refusal, status_code=403)(scope, receive, send_with_headers)
 
 
 def host_name(host: str) -> str:

@@ -54,9 +54,26 @@ class FileState:
 
 
 def file_state(path: Path) -> FileState:
-    """The ``FileState`` of ``path`` now."""
-    raw = path.read_bytes()
-    return FileState(hashlib.sha256(raw).hexdigest(), path.stat().st_mtime_ns)
+    """The ``FileState`` of ``path`` now: ``ConflictError`` when it is no longer a regular file
+    of at most ``MAX_BYTES`` (it cannot be what was opened)."""
+    from pwdsim.profiles.inputs import NotRegular, TooLarge, open_regular
+    from pwdsim.profiles.yamlio import MAX_BYTES
+
+    try:
+        with open_regular(path, MAX_BYTES) as handle:
+            return file_state_of(handle)[1]
+    except (NotRegular, TooLarge):
+        raise ConflictError(f"{path.name} is no longer the profile file that was opened (it "
+                            "is now another kind of file, or too large); reload it") from None
+
+
+def file_state_of(handle: Any) -> tuple[bytes, FileState]:
+    """The bytes of the open file ``handle`` and their ``FileState`` (the mtime of the same
+    descriptor, so that both describe one file even if the name is renamed meanwhile)."""
+    import os
+
+    raw = handle.read()
+    return raw, FileState(hashlib.sha256(raw).hexdigest(), os.fstat(handle.fileno()).st_mtime_ns)
 
 
 def scalar_text(value: str, kind: str, *, flow: bool) -> str:
@@ -262,18 +279,32 @@ def save_text(path: Path, text: str, opened: FileState, *, base: str) -> FileSta
     unless the file changed since it was ``opened`` (its sha256 or mtime differ, or its text is
     not ``base``): then ``ConflictError``, and the file is left as it is. -> its new state.
 
-    Another program saving in the instant between the check and the rename is not detected;
-    no portable lock exists for that, and editors do not take one."""
-    from pwdsim.results.atomic import write_atomic
+    The check and the rename are one step under the file's lock
+    (``pwdsim.results.atomic.locked``: this process's threads and other pwdsim processes), so
+    that of many saves from the same opened state exactly one succeeds. A program that takes
+    no lock (an editor) saving in the instant between the check and the rename is caught
+    afterwards: the file is read back, and a save whose bytes are not the file's is a
+    ``ConflictError`` too (the other program's text is then on disk, and kept)."""
+    from pwdsim.results.atomic import locked, write_atomic
 
-    try:
-        now = file_state(path)
-        current = path.read_bytes().decode("utf-8-sig", "replace")
-    except FileNotFoundError:
-        raise ConflictError(f"{path.name} was removed or renamed since it was opened; "
-                            "reload the list, or make a new profile") from None
-    if now != opened or current != base:
-        raise ConflictError(f"{path.name} changed on disk since it was opened (another program "
-                            "saved it); reload it to see those changes, then edit again")
-    write_atomic(path, text.encode("utf-8"), overwrite=True)
-    return file_state(path)
+    data = text.encode("utf-8")
+    with locked(path):
+        try:
+            now = file_state(path)
+            current = path.read_bytes().decode("utf-8-sig", "replace") if now == opened else ""
+        except FileNotFoundError:
+            raise ConflictError(f"{path.name} was removed or renamed since it was opened; "
+                                "reload the list, or make a new profile") from None
+        if now != opened or current != base:
+            raise ConflictError(f"{path.name} changed on disk since it was opened (another "
+                                "program saved it); reload it to see those changes, then edit "
+                                "again")
+        write_atomic(path, data, overwrite=True)
+        try:
+            saved = file_state(path)
+        except FileNotFoundError:
+            saved = None
+    if saved is None or saved.sha256 != hashlib.sha256(data).hexdigest():
+        raise ConflictError(f"{path.name} was changed by another program as it was saved; "
+                            "reload it to see what is on disk, then edit again")
+    return saved
