@@ -21,7 +21,8 @@ pytest.importorskip("starlette")
 pytest.importorskip("ruamel.yaml")
 
 from pwdsim.serve import api  # noqa: E402
-from pwdsim.serve.app import CSP, create_app, json_depth  # noqa: E402
+from pwdsim.profiles.inputs import json_depth  # noqa: E402
+from pwdsim.serve.app import CSP, create_app  # noqa: E402
 
 TOKEN = "test-token"
 HOST = "127.0.0.1:8765"

@@ -6,6 +6,15 @@ Columns: ``person, session, turn, engagement, rate, difficulty, followed_up, res
 note. The reader is a generator: it holds one row whatever the file's length. A bad row is a
 ``LogError`` at ``FILE:LINE:COL``, where COL is the field's number in the row (a spreadsheet's
 column; for JSON Lines, 1).
+
+Bounds: a line is at most ``MAX_LINE_BYTES`` bytes and a JSON Lines object nests at most
+``MAX_DEPTH`` levels (``pwdsim.profiles.inputs``), so memory stays small whatever the file holds
+(a 200 MB file with no line break is refused at its first line, not read whole); a FIFO or a
+device (``/dev/zero``) is refused before a byte is read. Lines end as any spreadsheet ends
+them: ``\n``, ``\r\n`` or ``\r`` alone (Mac Excel's "CSV (Macintosh)"). A field cannot hold a
+line break: a quote left open is reported at its own line and column. Header names are read
+in any case (``Person``), and numbers as ``pwdsim.profiles.inputs.parse_number`` reads them,
+as in a profile (no ``0_1``, no ``١``).
 """
 
 from __future__ import annotations
@@ -21,6 +30,16 @@ from typing import NamedTuple
 
 from pwdsim.errors import PwdsimError
 from pwdsim.profiles.diagnostics import Diagnostic, clip, did_you_mean
+from pwdsim.profiles.inputs import (
+    MAX_JSON_DEPTH,
+    BadField,
+    NotRegular,
+    csv_fields,
+    json_depth,
+    open_regular,
+    parse_number,
+    parse_whole,
+)
 from pwdsim.vocab import DIFFICULTIES, ENGAGEMENT_LEVELS, OUTCOMES
 
 #: The columns of a log, in the order the writer writes them.
@@ -32,6 +51,11 @@ TRUE_WORDS = ("true", "yes", "1")
 FALSE_WORDS = ("false", "no", "0")
 #: How far a rate in a log may be from one of the action set's (written as 0.30000000000000004).
 RATE_TOLERANCE = 1e-9
+#: The longest line read, in bytes: a row of a log is under 200; a file without line breaks
+#: (a binary file, a broken export) is refused at this many instead of read whole.
+MAX_LINE_BYTES = 64 << 10
+#: How much is read at a time.
+_CHUNK = 8 << 10
 
 
 class LogError(PwdsimError):
@@ -82,12 +106,15 @@ class LogReader:
         """Every row, checked, in file order; ``LogError`` at the first bad one."""
         digest = hashlib.sha256()
         try:
-            handle = open(self.path, "rb")
+            handle = open_regular(self.path)
         except FileNotFoundError:
             raise self.error(0, 0, "", "no such file; give the path of a session log "
                              "(docs/logs.md)") from None
-        except IsADirectoryError:
-            raise self.error(0, 0, "", "is a folder, not a log file") from None
+        except NotRegular as exc:
+            raise self.error(0, 0, "", exc.reason) from None
+        except (OSError, ValueError) as exc:
+            raise self.error(0, 0, "", "cannot be read: "
+                             f"{getattr(exc, 'strerror', None) or exc}") from None
         with handle:
             lines = self._decoded(handle, digest)
             jsonl = self.path.suffix.lower() in (".jsonl", ".ndjson")
@@ -101,10 +128,13 @@ class LogReader:
         self.sha256 = digest.hexdigest()
 
     def _decoded(self, handle, digest) -> Iterator[str]:
-        """The file's lines as text, the BOM dropped; a non-UTF-8 byte is an error at its
-        line and column (the character's position)."""
-        for number, raw in enumerate(handle, start=1):
-            digest.update(raw)
+        """The file's lines as text, each without its line end (``\n``, ``\r\n`` or ``\r``),
+        the BOM dropped; a non-UTF-8 byte is an error at its line and column (the
+        character's position), a line over ``MAX_LINE_BYTES`` an error at its line."""
+        for number, raw in enumerate(_lines(handle, digest), start=1):
+            if raw is None:
+                raise self.error(number, 1, "", f"the line is longer than {MAX_LINE_BYTES:,} "
+                                 "bytes; a log has one short row per line (is this a log?)")
             try:
                 text = raw.decode("utf-8")
             except UnicodeDecodeError as exc:
@@ -115,6 +145,12 @@ class LogReader:
                 text = text[1:]
             yield text
 
+    def _fields(self, text: str, line: int, delimiter: str) -> list[str]:
+        try:
+            return csv_fields(text, delimiter)
+        except BadField as exc:
+            raise self.error(line, exc.col, "", exc.message) from None
+
     def _csv(self, lines: Iterator[str]) -> Iterator[tuple[dict, int, dict]]:
         first = next(lines, None)
         if first is None or not first.strip():
@@ -123,11 +159,10 @@ class LogReader:
         delimiter = ";" if first.count(";") > first.count(",") else ","
         if delimiter == ";":
             self.notes.append("columns separated by ';' (a spreadsheet's export)")
-        header = [h.strip() for h in next(csv.reader([first], delimiter=delimiter))]
+        header = [h.strip().lower() for h in self._fields(first, 1, delimiter)]
         cols = self._header(header, {name: i + 1 for i, name in enumerate(header)})
-        reader = csv.reader(lines, delimiter=delimiter)
-        for fields in reader:
-            line = reader.line_num + 1
+        for line, text in enumerate(lines, start=2):
+            fields = self._fields(text, line, delimiter)
             if not any(f.strip() for f in fields):
                 continue
             if len(fields) < len(header):
@@ -142,6 +177,9 @@ class LogReader:
         for line, text in enumerate(lines, start=1):
             if not text.strip():
                 continue
+            if json_depth(text.encode("utf-8", "surrogatepass")) > MAX_JSON_DEPTH:
+                raise self.error(line, 1, "", f"nested more than {MAX_JSON_DEPTH} levels deep; "
+                                 "a row is one flat object of the keys " + ", ".join(COLUMNS))
             try:
                 raw = json.loads(text)
             except ValueError as exc:
@@ -151,6 +189,7 @@ class LogReader:
             if not isinstance(raw, dict):
                 raise self.error(line, 1, "", "not a JSON object; write one object per line, "
                                  "with the keys " + ", ".join(COLUMNS))
+            raw = {k.strip().lower(): v for k, v in raw.items()}  # keys as a header's names
             if cols is None:
                 cols = self._header(list(raw), {name: 1 for name in COLUMNS}, line)
             for name in REQUIRED:
@@ -181,11 +220,10 @@ class LogReader:
             return self.error(line, cols.get(name, 1), name, message)
 
         turn_text = cell("turn")
-        try:
-            turn = int(turn_text)
-        except ValueError:
+        turn = parse_whole(turn_text)
+        if turn is None:
             raise bad("turn", f"'{clip(turn_text)}' is not a turn number; number a session's "
-                      "turns 1, 2, 3, ...") from None
+                      "turns 1, 2, 3, ...")
         if turn < 1:
             raise bad("turn", f"turn {turn}: number a session's turns from 1")
         engagement = cell("engagement").lower() or None
@@ -194,11 +232,10 @@ class LogReader:
                       f"{did_you_mean(engagement, list(ENGAGEMENT_LEVELS))}; use "
                       f"{', '.join(ENGAGEMENT_LEVELS)}, or leave it blank when not annotated")
         rate_text = cell("rate")
-        try:
-            rate = float(rate_text.replace(",", "."))
-        except ValueError:
+        rate = parse_number(rate_text.replace(",", "."))
+        if rate is None:
             raise bad("rate", f"'{clip(rate_text)}' is not a follow-up rate; write a number "
-                      "such as 0.5") from None
+                      "such as 0.5")
         known = [r for r in self.rates if abs(r - rate) <= RATE_TOLERANCE]
         if not known:
             raise bad("rate", f"rate {clip(rate_text)} is not in the action set ("
@@ -227,6 +264,48 @@ class LogReader:
                       "or set followed_up to true")
         return LogRow(cell("person"), cell("session"), turn, engagement, known[0], difficulty,
                       followed, response, line)
+
+
+def _lines(handle, digest) -> Iterator[bytes | None]:
+    """The lines of a binary file without their ends (``\n``, ``\r\n``, ``\r``), read
+    ``_CHUNK`` bytes at a time; ``None`` for a line over ``MAX_LINE_BYTES`` (then stops), so
+    that memory is bounded by the longest line allowed. ``digest`` sees every byte read."""
+    pending = b""
+    while True:
+        chunk = handle.read(_CHUNK)
+        digest.update(chunk)
+        data = pending + chunk
+        start = 0
+        while True:
+            cut = _next_end(data, start)
+            if cut is None:
+                break
+            end, after = cut
+            if after > len(data) - 1 and data[end:end + 1] == b"\r" and chunk:
+                break  # a \r at the end of what is read: a \n may follow in the next chunk
+            if end - start > MAX_LINE_BYTES:
+                yield None
+                return
+            yield data[start:end]
+            start = after
+        pending = data[start:]
+        if len(pending) > MAX_LINE_BYTES + 1:
+            yield None
+            return
+        if not chunk:
+            if pending:
+                yield pending
+            return
+
+
+def _next_end(data: bytes, start: int) -> tuple[int, int] | None:
+    """(where the line starting at ``start`` ends, where the next starts), or None."""
+    n, r = data.find(b"\n", start), data.find(b"\r", start)
+    if n < 0 and r < 0:
+        return None
+    if r < 0 or (0 <= n < r):
+        return n, n + 1
+    return (r, r + 2) if data[r + 1:r + 2] == b"\n" else (r, r + 1)
 
 
 class _TurnOrder:

@@ -23,6 +23,15 @@ from typing import Any
 
 from pwdsim.errors import ProfileError, SettingsError
 from pwdsim.profiles.diagnostics import Diagnostic, Positions, did_you_mean, short
+from pwdsim.profiles.inputs import (
+    BadField,
+    NotRegular,
+    TooLarge,
+    csv_fields,
+    open_regular,
+    parse_number,
+    split_lines,
+)
 from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
 
 COLUMNS = ("engagement", "difficulty", "relevant", "irrelevant", "none")
@@ -31,7 +40,6 @@ PROBABILITIES = ("relevant", "irrelevant", "none")
 #: Tables are a few rows; anything this large is refused before it is parsed.
 MAX_BYTES = 1 << 20
 
-_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 
 
 @dataclass
@@ -55,13 +63,18 @@ def _cell(col: int, row: int) -> str:
 
 def _read(path: Path, name: str) -> str:
     try:
-        with open(path, "rb") as file:
+        with open_regular(path, MAX_BYTES) as file:  # a FIFO or a device: refused unopened
             raw = file.read(MAX_BYTES + 1)
     except FileNotFoundError:
-        raise ProfileError([Diagnostic(name, 0, 0, "error", "", "no such file; check the path")])
-    except IsADirectoryError:
-        raise ProfileError([Diagnostic(name, 0, 0, "error", "", "is a folder; give a .csv file")])
-    if len(raw) > MAX_BYTES:
+        raise ProfileError([Diagnostic(name, 0, 0, "error", "", "no such file; check the path")]) from None
+    except NotRegular as exc:
+        raise ProfileError([Diagnostic(name, 0, 0, "error", "", exc.reason)]) from None
+    except TooLarge:
+        raw = None  # refused below, unread
+    except OSError as exc:
+        raise ProfileError([Diagnostic(name, 0, 0, "error", "",
+                                       f"cannot be read: {exc.strerror or exc}")]) from None
+    if raw is None or len(raw) > MAX_BYTES:
         raise ProfileError([Diagnostic(name, 0, 0, "error", "",
                                        "is over 1 MB; a response table is a few rows")])
     try:
@@ -73,22 +86,34 @@ def _read(path: Path, name: str) -> str:
             "spreadsheet")]) from None
 
 
+def _rows(lines: list[str], separator: str, name: str) -> list[list[str]]:
+    """The cells of each line (row k is line k + 1); ``ProfileError`` at the first line that
+    is not CSV (an open quote, at its column; a cell over the csv module's limit)."""
+    rows = []
+    for number, line in enumerate(lines, 1):
+        try:
+            rows.append(csv_fields(line, separator))
+        except BadField as exc:
+            raise ProfileError([Diagnostic(name, number, exc.col, "error", "", exc.message)]) from None
+    return rows
+
+
 def read_table(path: Path | str, *, display: str | None = None) -> tuple[dict, Positions, list[str]]:
     """The responses a table gives, as a profile's ``responses`` mapping (numbers, or range
     text), the positions of its cells (for the checker's messages), and notes. Raises
     ``ProfileError`` with one diagnostic per bad cell."""
     name = display or str(path)
     text = _read(Path(path), name)
-    lines = text.splitlines()
+    lines = split_lines(text)  # as csv splits them: \r alone too, never at \v or \f
     if not any(line.strip() for line in lines):
         raise ProfileError([Diagnostic(name, 1, 1, "error", "", "the table is empty; give a "
                                        "header row (engagement, difficulty, relevant, "
                                        "irrelevant) and a row per cell")])
     header_line = next(i for i, line in enumerate(lines) if line.strip())
     separator = ";" if ";" in lines[header_line] else ","
-    rows = list(csv.reader(io.StringIO(text), delimiter=separator))
     problems: list[Diagnostic] = []
     notes: list[str] = []
+    rows = _rows(lines, separator, name)
 
     def fail(row: int, col: int, where: str, message: str) -> None:
         cell = f" (cell {_cell(col, row)})" if col else ""
@@ -159,10 +184,11 @@ def read_table(path: Path | str, *, display: str | None = None) -> tuple[dict, P
             part = part.strip().rstrip("%").strip()
             if separator == ";" and re.fullmatch(r"[+-]?[0-9]*,[0-9]+", part):
                 part, comma = part.replace(",", "."), True
-            if not _NUMBER.fullmatch(part):
+            number_read = parse_number(part)
+            if number_read is None:
                 ends = None
                 break
-            ends.append(float(part))
+            ends.append(number_read)
         if ends is None or len(ends) > 2:
             hint = ("; with ',' between cells write a decimal point" if separator == "," and ","
                     in text else "")

@@ -14,6 +14,7 @@ is read, and refuses a file over a reader's limit by its size, without reading i
 
 from __future__ import annotations
 
+import csv
 import os
 import re
 import stat
@@ -25,6 +26,10 @@ from typing import BinaryIO
 NUMBER = re.compile(r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?")
 #: A whole number: digits with an optional sign.
 WHOLE = re.compile(r"[-+]?[0-9]+")
+
+#: How deep a JSON document may nest (a log's row, a request of the ``serve`` page): both are
+#: one or two levels; 100,000 ``[`` would exhaust Python's stack in ``json.loads``.
+MAX_JSON_DEPTH = 32
 
 #: Messages a command prints about one input before it stops, saying how many more there are
 #: (a compiler's habit: clang stops at 20). The first ones are the ones to fix first.
@@ -50,6 +55,94 @@ def capped(lines: list[str], limit: int = MAX_MESSAGES) -> list[str]:
     rest = len(lines) - limit
     return [*lines[:limit], f"... and {rest:,} more problem{'s' if rest > 1 else ''} "
                             f"(fix these first; only the first {limit} are shown)"]
+
+
+def json_depth(raw: bytes) -> int:
+    """How deeply the JSON text ``raw`` nests its ``[`` and ``{`` (brackets inside strings not
+    counted), found in one pass over the bytes without parsing, stopping once past
+    ``MAX_JSON_DEPTH``: the answer bounds what ``json.loads`` would recurse into."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for byte in raw:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif byte == 0x5C:  # backslash
+                escaped = True
+            elif byte == 0x22:  # "
+                in_string = False
+        elif byte == 0x22:
+            in_string = True
+        elif byte in (0x5B, 0x7B):  # [ {
+            depth += 1
+            if depth > deepest:
+                deepest = depth
+                if deepest > MAX_JSON_DEPTH:
+                    return deepest
+        elif byte in (0x5D, 0x7D):
+            depth -= 1
+    return deepest
+
+
+#: Where a line ends, as spreadsheets end them: ``\r\n`` (Windows), ``\n``, or ``\r`` alone
+#: (Mac Excel's "CSV (Macintosh)"). Not ``str.splitlines``, which also splits at ``\v``,
+#: ``\f`` and other characters that the ``csv`` module and every spreadsheet keep in a line.
+LINE_END = re.compile(r"\r\n|\r|\n")
+
+
+def split_lines(text: str) -> list[str]:
+    """The lines of ``text``, without their ends (``LINE_END``); none after a final end."""
+    lines = LINE_END.split(text)
+    return lines[:-1] if lines and lines[-1] == "" else lines
+
+
+class BadField(Exception):
+    """A line that is not CSV; ``col`` (1-based) and ``message`` say where and why."""
+
+    def __init__(self, col: int, message: str) -> None:
+        super().__init__(message)
+        self.col = col
+        self.message = message
+
+
+def csv_fields(line: str, delimiter: str) -> list[str]:
+    """The fields of one line of CSV (no line break inside a field: a quote left open is an
+    error at its own line, not at the end of the file that a quoted field would run to).
+    ``BadField`` for an open quote, or a field over the ``csv`` module's limit (131,072
+    characters)."""
+    try:
+        return next(csv.reader([line], delimiter=delimiter, strict=True), [])
+    except csv.Error as exc:
+        if "field larger than field limit" in str(exc):
+            raise BadField(1, f"a field is longer than {csv.field_size_limit():,} "
+                           "characters; a cell holds a word or a number") from None
+        quote = _open_quote(line, delimiter)
+        raise BadField(quote + 1, "a quote (\") opened here is not closed on its line; "
+                       "close it, or remove it (a field cannot hold a line break)") from None
+
+
+def _open_quote(text: str, delimiter: str) -> int:
+    """The index in ``text`` of the quote that opens a field left unclosed (0 if none is
+    found): a quote at a field's start (``""`` inside a quoted field is a quote)."""
+    k, inside, opened, field_start = 0, False, 0, True
+    while k < len(text):
+        c = text[k]
+        if inside:
+            if c == '"':
+                if text[k + 1:k + 2] == '"':
+                    k += 1
+                else:
+                    inside = False
+        elif c == '"' and field_start:
+            inside, opened = True, k
+        elif c == delimiter:
+            field_start = True
+            k += 1
+            continue
+        if not c.isspace():
+            field_start = False
+        k += 1
+    return opened
 
 
 class NotRegular(Exception):

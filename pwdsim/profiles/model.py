@@ -109,12 +109,11 @@ def _range_of(value: Any) -> Any:
     if isinstance(value, Range):
         return value
     if isinstance(value, str) and ".." in value:
+        from pwdsim.profiles.inputs import parse_number
+
         found = _RANGE.fullmatch(value)
-        try:
-            ends = [float(part) for part in found.groups()] if found else None
-        except ValueError:
-            ends = None
-        if ends is None or not all(math.isfinite(e) for e in ends):
+        ends = [parse_number(part) for part in found.groups()] if found else None
+        if ends is None or None in ends or not all(math.isfinite(e) for e in ends):
             raise ValueError("write a range as two numbers with two dots between them, low "
                              "first: 0.6..0.8" + _hint_of(value))
         if any(e < 0 for e in ends) or any(e > 1 for e in ends):

@@ -29,6 +29,7 @@ from yaml.scanner import Scanner
 from pwdsim.errors import ProfileError
 from pwdsim.profiles.diagnostics import Diagnostic, Positions, clip, dotted
 from pwdsim.profiles.diagnostics import Path as KeyPath
+from pwdsim.profiles.inputs import parse_number, parse_whole
 
 #: Profiles are a few kilobytes; anything this large is refused before it is parsed.
 MAX_BYTES = 1 << 20
@@ -379,20 +380,20 @@ def _scalar(node: ScalarNode, path: KeyPath, out: list[Diagnostic], name: str) -
     if tag == _CORE + "bool":
         return text.lower() == "true"
     if tag == _CORE + "int":
-        try:
-            return int(text, 0) if text.lower().startswith(("0x", "0o")) else int(text)
-        except ValueError:
+        if text.lower().startswith(("0x", "0o")):
+            return int(text, 0)  # the resolver's pattern admits only valid digits
+        whole = parse_whole(text)
+        if whole is None:
             out.append(_at(name, node, path, "is not a valid whole number"))
-            return None
+        return whole
     if tag == _CORE + "float":
         lowered = text.lower().lstrip("+")
         if lowered in (".inf", "-.inf", ".nan"):
             return float(lowered.replace(".", ""))
-        try:
-            return float(text)
-        except ValueError:
+        number = parse_number(text)
+        if number is None:
             out.append(_at(name, node, path, "is not a valid number"))
-            return None
+        return number
     return text
 
 

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from pwdsim.errors import PwdsimError, ResultsError
+from pwdsim.profiles.inputs import MAX_JSON_DEPTH, json_depth
 from pwdsim.profiles.yamlio import MAX_BYTES
 from pwdsim.serve import api
 
@@ -36,9 +37,6 @@ LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost"})
 #: Where the page's files are, shipped inside the package.
 STATIC = Path(__file__).resolve().parent / "static"
 TOKEN_HEADER = "x-pwdsim-token"
-#: How deep a request's JSON may nest: a form's edits are one level; 100,000 ``[`` would
-#: exhaust Python's stack in ``json.loads``.
-MAX_JSON_DEPTH = 32
 #: The Content-Security-Policy of every answer: the page's own files only, no frames of it.
 CSP = ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
        "connect-src 'self'; object-src 'none'; base-uri 'none'; form-action 'self'; "
@@ -165,33 +163,6 @@ def create_app(folder: Path, token: str, *, initial: str | None = None,
         Mount("/static", StaticFiles(directory=STATIC)),
     ]
     return Starlette(routes=routes, middleware=[Middleware(_Guard, token=token)])
-
-
-def json_depth(raw: bytes) -> int:
-    """How deeply the JSON text ``raw`` nests its ``[`` and ``{`` (brackets inside strings not
-    counted), found by one pass over the bytes without parsing: the answer bounds what
-    ``json.loads`` would recurse into."""
-    depth = deepest = 0
-    in_string = escaped = False
-    for byte in raw:
-        if in_string:
-            if escaped:
-                escaped = False
-            elif byte == 0x5C:  # backslash
-                escaped = True
-            elif byte == 0x22:  # "
-                in_string = False
-        elif byte == 0x22:
-            in_string = True
-        elif byte in (0x5B, 0x7B):  # [ {
-            depth += 1
-            if depth > deepest:
-                deepest = depth
-                if deepest > MAX_JSON_DEPTH:
-                    return deepest
-        elif byte in (0x5D, 0x7D):
-            depth -= 1
-    return deepest
 
 
 def origin_refusal(method: str, headers: Any) -> str | None:
