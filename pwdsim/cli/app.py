@@ -112,7 +112,9 @@ def _reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:
         try:
             return command(*args, **kwargs)
         except PwdsimError as exc:
-            for line in exc.lines():
+            from pwdsim.profiles.inputs import capped
+
+            for line in capped(exc.lines()):  # the first 20, and how many more
                 _fail(line)
             raise typer.Exit(1) from None
         except BrokenPipeError:
@@ -122,7 +124,8 @@ def _reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:
             _fail(f"error: {where}{exc.strerror or exc}")
             raise typer.Exit(1) from None
         except MemoryError:
-            _fail("error: not enough memory for this run; lower --seeds or --epochs")
+            _fail("error: not enough memory for this command (for a training run: lower "
+                  "--seeds or --epochs)")
             raise typer.Exit(1) from None
         except KeyboardInterrupt:
             _fail("interrupted")

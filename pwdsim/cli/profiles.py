@@ -42,6 +42,7 @@ def validate(
     """Check user profiles: every problem, with its file, line and column."""
     from pwdsim.profiles.builtin import builtin_profiles
     from pwdsim.profiles.check import check_paths
+    from pwdsim.profiles.inputs import capped
     from pwdsim.report.profiles import validation_json, validation_summary
 
     if all_profiles:
@@ -52,10 +53,10 @@ def validate(
     if not reports:
         _fail(f"error: no *.yaml or *.yml files in {', '.join(map(str, paths))}")
         raise typer.Exit(1)
-    for report in reports:
-        for diagnostic in report.diagnostics:
-            if diagnostic.severity != "waived" or not as_json:
-                _fail(diagnostic.format())
+    for report in reports:  # at most MAX_MESSAGES lines a file, then a count of the rest
+        for line in capped([d.format() for d in report.diagnostics
+                            if d.severity != "waived" or not as_json]):
+            _fail(line)
     if as_json:
         _print_json(validation_json(reports, strict))
     else:

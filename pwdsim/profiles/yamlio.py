@@ -35,6 +35,14 @@ from pwdsim.profiles.inputs import parse_number, parse_whole
 MAX_BYTES = 1 << 20
 #: Profiles nest four levels deep; this leaves room for any honest file.
 MAX_DEPTH = 32
+#: The most nodes (keys, values, list items) a profile or experiment file may hold: the
+#: largest shipped one holds under 200. The byte limit alone does not bound the work: 1 MB
+#: can write a list of 500,000 items, which PyYAML (pure Python) takes half a minute and
+#: half a gigabyte to build; counted as it is read, such a file is refused after this many,
+#: in a fraction of a second. A sweep file, whose cells may be listed one by one, is allowed
+#: ``MAX_SWEEP_NODES``.
+MAX_NODES = 2_000
+MAX_SWEEP_NODES = 20_000
 
 #: What an empty file is told it lacks (the experiment-file reader passes its own).
 EMPTY_PROFILE = (
@@ -80,13 +88,15 @@ _CoreResolver.add_implicit_resolver(
 class _Loader(Reader, Scanner, Parser, Composer, _CoreResolver):
     """Composes nodes only; refuses aliases and anchors at the event where they appear."""
 
-    def __init__(self, text: str) -> None:
+    def __init__(self, text: str, max_nodes: int = MAX_NODES) -> None:
         Reader.__init__(self, text)
         Scanner.__init__(self)
         Parser.__init__(self)
         Composer.__init__(self)
         _CoreResolver.__init__(self)
         self._depth = 0
+        self._nodes = 0
+        self._max_nodes = max_nodes
 
     def compose_node(self, parent: Node | None, index: Any) -> Node:  # noqa: D102
         event = self.peek_event()
@@ -97,9 +107,43 @@ class _Loader(Reader, Scanner, Parser, Composer, _CoreResolver):
                 "write each value out in full",
             )
         self._depth += 1
+        self._nodes += 1
         if self._depth > MAX_DEPTH:
             raise _Refused(event.start_mark, f"nested more than {MAX_DEPTH} levels deep; "
                            "check for an unclosed [ or {")
+        if self._nodes > self._max_nodes:
+            raise _Refused(event.start_mark, too_many_nodes(self._max_nodes))
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+
+def too_many_nodes(limit: int) -> str:
+    return (f"holds more than {limit:,} keys, values and list items (a profile holds about "
+            "100); pwdsim stops reading here: is this the file you meant?")
+
+
+class StructureError(yaml.YAMLError):
+    """A YAML text nested deeper than ``MAX_DEPTH`` or holding more than ``MAX_NODES``
+    nodes, found by ``BoundedSafeLoader`` as it composes."""
+
+
+class BoundedSafeLoader(yaml.SafeLoader):
+    """PyYAML's ``SafeLoader`` that stops (``StructureError``) past ``MAX_DEPTH`` levels or
+    ``MAX_NODES`` nodes: for the faces that compose a profile's text themselves (the
+    ``pwdsim serve`` page's form), so that they are bounded as ``parse_yaml`` is."""
+
+    def __init__(self, stream: Any) -> None:
+        super().__init__(stream)
+        self._depth = 0
+        self._nodes = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:  # noqa: D102
+        self._depth += 1
+        self._nodes += 1
+        if self._depth > MAX_DEPTH or self._nodes > MAX_NODES:
+            raise StructureError(too_many_nodes(MAX_NODES))
         try:
             return super().compose_node(parent, index)
         finally:
@@ -132,16 +176,18 @@ def read_yaml(
 
 
 def parse_yaml(
-    text: str, name: str, *, empty: str = EMPTY_PROFILE, spreadsheet: str | None = SPREADSHEET
+    text: str, name: str, *, empty: str = EMPTY_PROFILE, spreadsheet: str | None = SPREADSHEET,
+    max_nodes: int = MAX_NODES,
 ) -> tuple[Any, Positions]:
     """Parse YAML text (see ``read_yaml``); ``name`` is the file name used in diagnostics.
 
     A spreadsheet export (rows of cells separated by ``;``, ``,`` or tabs) that is not YAML, or
     whose YAML is one long text, is told ``spreadsheet`` (``None``: the plain YAML message).
+    More than ``max_nodes`` keys, values and items is refused where the next one starts.
     """
     loader = None
     try:
-        loader = _Loader(text)
+        loader = _Loader(text, max_nodes)
         node = loader.get_single_node()
     except _Refused as exc:
         raise _error(name, exc.mark, exc.message) from None

@@ -246,8 +246,10 @@ def form_of(text: str) -> dict[str, Any] | None:
     it first). A value that is a mapping or list where a value belongs is shown empty."""
     import yaml
 
+    from pwdsim.profiles.yamlio import BoundedSafeLoader
+
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = yaml.compose(text, Loader=BoundedSafeLoader)
     except (yaml.YAMLError, RecursionError):
         return None
     if not isinstance(root, yaml.MappingNode):

@@ -205,8 +205,10 @@ def _line_end(text: str, mark: Any) -> int:
 def _compose(text: str) -> Any:
     import yaml
 
+    from pwdsim.profiles.yamlio import BoundedSafeLoader
+
     try:
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        root = yaml.compose(text, Loader=BoundedSafeLoader)
     except (yaml.YAMLError, RecursionError):
         raise EditError("the file is not valid YAML; fix it in an editor (the messages say "
                         "where), then reload it here") from None

@@ -171,12 +171,13 @@ def parse_sweep(path: Path | str) -> Spec:
     value no cell could run with, an axis named twice."""
     # the text is kept (sweep.yaml in the results folder), so it is read here and parsed
     # apart, with the reader's own checks (size, binary content, UTF-8)
-    from pwdsim.profiles.yamlio import _read_text, parse_yaml
+    from pwdsim.profiles.yamlio import MAX_SWEEP_NODES, _read_text, parse_yaml
 
     path = Path(path)
     try:
         text = _read_text(path, str(path))
-        data, positions = parse_yaml(text, str(path), empty=EMPTY_SWEEP, spreadsheet=None)
+        data, positions = parse_yaml(text, str(path), empty=EMPTY_SWEEP, spreadsheet=None,
+                                      max_nodes=MAX_SWEEP_NODES)
     except ProfileError as exc:
         raise SettingsError(problems=exc.lines()) from None
     if not isinstance(data, dict):
