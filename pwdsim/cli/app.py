@@ -16,6 +16,7 @@ from rich.console import Console
 
 from pwdsim import __version__
 from pwdsim.errors import PwdsimError
+from pwdsim.sim.defaults import WORK_LIMIT
 from pwdsim.sim.learners import NAMES_TEXT
 
 #: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
@@ -281,15 +282,30 @@ def _argv() -> list[str]:
 
 
 def _run(command: str, sources: list[Any], settings: Any, engagement: str, workers: int | None,
-         quiet: bool, *, agents: list[str] | None = None, keep_curves: bool = False) -> Any:
-    """Train every profile source with every agent under one progress bar: a ``Run``."""
+         quiet: bool, *, agents: list[str] | None = None, keep_curves: bool = False,
+         confirm: bool = False) -> Any:
+    """Train every profile source with every agent under one progress bar: a ``Run``.
+    ``confirm`` (``--yes``): run it even above ``WORK_LIMIT`` turns."""
     from pwdsim.sim.run import run_experiment
 
     names = ", ".join(s.name for s in sources)
     with _progress(quiet, f"{command} {names[:40]}") as progress:
         return run_experiment(sources, settings, agents=agents, engagement=_levels(None, engagement),
                               command=command, argv=_argv(), workers=workers,
-                              keep_curves=keep_curves, progress=progress)
+                              keep_curves=keep_curves, progress=progress, confirm=confirm)
+
+
+def _confirmed(yes: bool, experiment: Any) -> bool:
+    """``--yes``, or ``large_run: true`` in the experiment file."""
+    from pwdsim.sim.work import consented
+
+    return yes or consented(experiment)
+
+
+YesOption = Annotated[bool, typer.Option(
+    "--yes", help=f"Run even when the estimate is over {WORK_LIMIT:,} turns (replicas x epochs "
+    "x episodes x turns x levels x learners); without it such a run is refused, with the "
+    "estimate.")]
 
 
 def _write_results(out: Path, run: Any, summary: Any, force: bool,

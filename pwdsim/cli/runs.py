@@ -25,6 +25,8 @@ from pwdsim.cli.app import (
     SeedOption,
     SeedsOption,
     WorkersOption,
+    YesOption,
+    _confirmed,
     _default,
     _fail,
     _levels,
@@ -115,6 +117,7 @@ def train(
     out: OutDirOption = None,
     force: ForceOption = False,
     quiet: QuietOption = False,
+    yes: YesOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """Train a learner against a simulated user: learned policy, curves, convergence."""
@@ -130,7 +133,8 @@ def train(
     source = profile_source(profile)
     if out is not None:
         check_results_folder(out, force=force)
-    run = _run("train", [source], settings, engagement, workers, quiet, keep_curves=out is not None)
+    run = _run("train", [source], settings, engagement, workers, quiet, keep_curves=out is not None,
+               confirm=_confirmed(yes, experiment))
     (result,) = run.results
     if as_json:
         _print_json(training_json(result))
@@ -157,6 +161,7 @@ def table(
     out: OutDirOption = None,
     force: ForceOption = False,
     quiet: QuietOption = False,
+    yes: YesOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """The paper's Table VI: the learned policy per user and engagement level."""
@@ -170,7 +175,8 @@ def table(
     loaded = [s.profile for s in sources]
     if out is not None:
         check_results_folder(out, force=force)
-    run = _run("table", sources, settings, "all", workers, quiet, keep_curves=out is not None)
+    run = _run("table", sources, settings, "all", workers, quiet, keep_curves=out is not None,
+               confirm=_confirmed(yes, experiment))
     results = list(run.results)
     if as_json:
         _print_json(policy_json(results, loaded))
@@ -211,6 +217,7 @@ def plot(
     workers: WorkersOption = None,
     force: ForceOption = False,
     quiet: QuietOption = False,
+    yes: YesOption = False,
     compare: Annotated[bool, typer.Option(
         "--compare", help="Draw learners side by side instead: cumulative regret and correct-policy "
         "rate over epochs, one line per learner (default: every learner).")] = False,
@@ -257,7 +264,7 @@ def plot(
     if to_folder:
         check_results_folder(out, force=force)
     run = _run("plot", sources, settings, engagement, workers, quiet, agents=chosen,
-               keep_curves=to_folder)
+               keep_curves=to_folder, confirm=_confirmed(yes, experiment))
     if compare:
         from pwdsim.report.figures_compare import compare_figure
         from pwdsim.sim.compare import comparison_of
@@ -345,6 +352,7 @@ def compare(
     out: OutDirOption = None,
     force: ForceOption = False,
     quiet: QuietOption = False,
+    yes: YesOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """Compare learners on the same people: correct policy, regret, return, epoch optimal."""
@@ -361,7 +369,7 @@ def compare(
     if out is not None:
         check_results_folder(out, force=force)
     run = _run("compare", sources, settings, engagement, workers, quiet, agents=list(chosen),
-               keep_curves=out is not None)
+               keep_curves=out is not None, confirm=_confirmed(yes, experiment))
     comparison = comparison_of(run)
     document = compare_json(comparison)
     if as_json:

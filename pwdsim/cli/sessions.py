@@ -13,6 +13,8 @@ from pwdsim.cli.app import (
     JsonOption,
     ObserveOption,
     SeedOption,
+    YesOption,
+    _confirmed,
     _default,
     _one_agent,
     _print_json,
@@ -40,6 +42,7 @@ def session(
         show_default=False)] = None,
     observe: ObserveOption = None,
     experiment: ExperimentOption = None,
+    yes: YesOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """Print one simulated session turn by turn: engagement, question, response, reward."""
@@ -53,7 +56,7 @@ def session(
     settings = load_settings(experiment, agent=_one_agent(agent, "session"), seed=seed,
                              epochs=trained_for, observe=observe)
     loaded = load_profile(profile)
-    shown = play_session(loaded, settings, policy)
+    shown = play_session(loaded, settings, policy, confirm=_confirmed(yes, experiment))
     if as_json:
         _print_json(play_json(shown))
     else:

@@ -22,3 +22,13 @@ DEFAULTS = {
     "psrl_sweeps": 2,  # psrl-belief: sweeps over the sessions so far before each draw
     "psrl_grid": 8,  # psrl-belief: the planner's belief grid, 1/8 apart (45 points, 3 levels)
 }
+
+#: The most turns (learner decisions: replicas x epochs x episodes x turns a session x levels x
+#: learners) a command runs without ``--yes``, or ``large_run: true`` in its experiment file:
+#: the paper's experiment is 4.5 million; at the one-step engine's 35-84 million episodes a
+#: second on one core (docs/performance.md) this is two to five minutes, and hours for the
+#: slowest learners, so that a typo (``--seeds 10000000``, ``turns: 10000``) is caught before
+#: it asks for a day of computing. ``pwdsim sweep`` asks likewise above 1,000 cells.
+WORK_LIMIT = 10**10
+#: The key of an experiment file that consents to a run above ``WORK_LIMIT``, as ``--yes``.
+CONSENT_KEY = "large_run"

@@ -130,13 +130,15 @@ class ShownSession:
         return sum(t.reward for t in self.turns)
 
 
-def play_session(profile, settings, policy: str | None = None) -> ShownSession:
+def play_session(profile, settings, policy: str | None = None, *,
+                 confirm: bool = True) -> ShownSession:
     """Session 0 of ``profile`` (which must have dynamics) played by ``policy`` (``oracle``,
     ``myopic``, ``belief``, an action such as ``[1.0, M]``) or, when None, by
     ``settings.agent`` acting greedily after ``settings.epochs`` epochs of training (replica 0 of ``pwdsim train``);
     a learner that tracks the hidden engagement (``belief``, ``psrl-belief``) plays as its
     own robot, its belief shown.
-    The session's draws come from ``play_generator(settings.seed)``."""
+    The session's draws come from ``play_generator(settings.seed)``. Without ``confirm``, a
+    training over ``WORK_LIMIT`` turns is refused first (``pwdsim.sim.work.check_work``)."""
     from pwdsim.sim.exact.oracle import greedy_value, policy_values, session_references
     from pwdsim.sim.jobs import make_job
 
@@ -144,6 +146,10 @@ def play_session(profile, settings, policy: str | None = None) -> ShownSession:
         raise SettingsError(f"profile {profile.name!r} has no dynamics: its episodes are the "
                             "paper's single exchange; `pwdsim session` needs a profile with "
                             "sessions (docs/sessions.md)")
+    if policy is None:  # the learner trains first: one replica, settings.epochs epochs
+        from pwdsim.sim.work import check_work, training_work
+
+        check_work(training_work([profile], settings, replicas=1), confirm)
     session, refs = session_references(profile, settings, settings.observe)
     robot = None
     if policy == "belief":

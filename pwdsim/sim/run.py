@@ -177,12 +177,15 @@ def run_experiment(
     keep_curves: bool = False,
     progress: Callable[[int, int], None] | None = None,
     chunk_size: int | None = None,
+    confirm: bool = True,
 ) -> Run:
     """Train every profile of ``sources`` with every learner of ``agents`` (default: the
     settings' one) at ``engagement`` (``None``: every level each has).
 
     ``progress(done, total)`` counts replica-epochs over the whole run. ``keep_curves`` keeps
     the per-replica curves that ``metrics.csv`` needs. ``command`` and ``argv`` are recorded.
+    Without ``confirm``, a run over ``WORK_LIMIT`` turns is refused before it starts
+    (``pwdsim.sim.work.check_work``: ``SettingsError`` with the estimate).
     """
     from pwdsim.sim.experiment import CHUNK_SIZE, train
     from pwdsim.sim.model.mdp import check_engagement
@@ -196,6 +199,10 @@ def run_experiment(
         if engagement is not None:
             check_engagement(source.profile, engagement)
         levels.append(len(source.profile.levels) if engagement is None else 1)
+    from pwdsim.sim.work import check_work, training_work
+
+    check_work(training_work([s.profile for s in sources], settings, engagement=engagement,
+                             learners=len(agents)), confirm)
     total = sum(levels) * len(agents) * settings.seeds * settings.epochs
     done_before = 0
 

@@ -96,10 +96,17 @@ def load_settings(experiment: str | Path | None = None, **overrides: Any) -> Set
 
     Raises ``SettingsError`` naming the file, line and field of each mistake.
     """
+    from pwdsim.sim.defaults import CONSENT_KEY
+
     data: dict[str, Any] = {}
     positions = None
     if experiment is not None:
         experiment = resolve_experiment(experiment)
         data, positions = read_experiment_file(experiment)
+        consent = data.pop(CONSENT_KEY, False)  # read by pwdsim.sim.work.consented
+        if not isinstance(consent, bool):
+            line, col = positions.of_value((CONSENT_KEY,))
+            raise SettingsError(problems=[f"{experiment}:{line}:{col}: error: {CONSENT_KEY}: "
+                                          "write true or false"])
     given = {k: v for k, v in overrides.items() if v is not None}
     return settings_from({**data, **given}, source=experiment, positions=positions, cli=set(given))
