@@ -106,12 +106,16 @@ def _fail(message: str) -> None:
 
 
 def _reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:
-    """Map the project's own errors to exit status 1, Ctrl-C to 130, in one place."""
+    """Map the project's own errors to exit status 1, Ctrl-C to 130, SIGTERM to 143 (after the
+    same cleanup as a Ctrl-C's), in one place."""
 
     @functools.wraps(command)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from pwdsim.sim.engine.interrupts import Terminated, terminate_as_interrupt
+
         try:
-            return command(*args, **kwargs)
+            with terminate_as_interrupt():  # SIGTERM cleans up as Ctrl-C does
+                return command(*args, **kwargs)
         except PwdsimError as exc:
             from pwdsim.profiles.inputs import capped
 
@@ -128,6 +132,9 @@ def _reports_errors(command: Callable[..., Any]) -> Callable[..., Any]:
             _fail("error: not enough memory for this command (for a training run: lower "
                   "--seeds or --epochs)")
             raise typer.Exit(1) from None
+        except Terminated:
+            _fail("terminated")
+            raise typer.Exit(143) from None
         except KeyboardInterrupt:
             _fail("interrupted")
             raise typer.Exit(130) from None
