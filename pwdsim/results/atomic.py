@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import re
 import tempfile
 import threading
 from collections.abc import Iterator
@@ -156,6 +157,9 @@ def write_folder(folder: Path, files: dict[str, str | bytes], *, overwrite: bool
     check_folder(folder, overwrite=overwrite)
     order = sorted(files, key=lambda name: name == last)
     parent = folder.parent if str(folder.parent) else Path(".")
+    _remove_staging(parent, folder.name)  # a killed run's, of this folder
+    if last is not None and folder.is_dir():
+        recover(folder, last, temporaries=True)
     if not folder.exists():
         try:
             parent.mkdir(parents=True, exist_ok=True)
@@ -178,7 +182,8 @@ def write_folder(folder: Path, files: dict[str, str | bytes], *, overwrite: bool
     try:
         for name in order:
             staged.append((_stage(folder / name, files[name]), folder / name))
-        with deferred():  # a Ctrl-C waits for the swap (a few renames), or its undoing
+        with deferred(), locked(folder / (last or ".swap")):  # a Ctrl-C waits for the swap
+            # (a few renames) or its undoing; a reader's recover() waits for it too
             _swap(staged, folder / last if last is not None else None,
                   [folder / name for name in replaces if name not in files])
     except BaseException as exc:
@@ -188,6 +193,58 @@ def write_folder(folder: Path, files: dict[str, str | bytes], *, overwrite: bool
             raise ResultsError(f"cannot write in {folder}: {exc.strerror or exc}") from None
         raise
     _sync_folder(folder)
+
+
+#: The name of a temporary file of ``write_atomic`` or ``_stage`` (``.NAME.XXXXXXXX.tmp``) or
+#: of an old file moved aside by ``_swap`` (``.NAME.XXXXXXXX.old``): mkstemp's 8 characters.
+_LEFTOVER = re.compile(r"\.(?P<name>.+)\.[a-z0-9_]{8}\.(?P<kind>tmp|old)")
+
+
+def recover(folder: Path, record: str, *, temporaries: bool = False) -> None:
+    """Put ``folder`` back in a state its record describes after a writer was killed, as
+    SQLite rolls back a hot journal when a database is next opened. A swap (``_swap``) moves
+    the old record aside first and puts the new one in place last; so a folder without its
+    ``record`` but with files moved aside (``.NAME.XXXXXXXX.old``) was killed mid-swap: each
+    is renamed back over what replaced it, the old record last, and the folder is the old run
+    again. With its record, the swap had finished: the files moved aside are deleted.
+    ``temporaries``: also delete the killed writers' temporary files (``.NAME.XXXXXXXX.tmp``)
+    (only a writer asks: a reader must not take a live writer's file away). Under the
+    folder's lock (``locked``), so never in the middle of a live swap. Nothing is raised: what
+    cannot be done is left for the next open."""
+    folder = Path(folder)
+    try:
+        with locked(folder / record):
+            entries = [(e, _LEFTOVER.fullmatch(e.name)) for e in folder.iterdir()]
+            leftovers = [(e, m) for e, m in entries if m is not None and e.is_file()]
+            asides = [(e, m["name"]) for e, m in leftovers if m["kind"] == "old"]
+            if asides and not (folder / record).exists():
+                for path, name in sorted(asides, key=lambda a: a[1] == record):
+                    with contextlib.suppress(OSError):
+                        os.replace(path, folder / name)
+            else:
+                for path, _ in asides:
+                    with contextlib.suppress(OSError):
+                        path.unlink()
+            if temporaries:
+                for path, match in leftovers:
+                    if match["kind"] == "tmp":
+                        with contextlib.suppress(OSError):
+                            path.unlink()
+    except OSError:
+        return
+
+
+def _remove_staging(parent: Path, name: str) -> None:
+    """Delete the staging folders (``.NAME.XXXXXXXX.tmp``) a killed ``write_folder`` of
+    ``parent/name`` left: the run that made one is gone, and the next run of the folder
+    replaces it."""
+    try:
+        found = [e for e in parent.iterdir() if e.is_dir() and (m := _LEFTOVER.fullmatch(e.name))
+                 and m["kind"] == "tmp" and m["name"] == name]
+    except OSError:
+        return
+    for staging in found:
+        _remove_tree(staging)
 
 
 def _swap(staged: list[tuple[Path, Path]], record: Path | None, removed: list[Path]) -> None:
@@ -227,15 +284,18 @@ def _swap(staged: list[tuple[Path, Path]], record: Path | None, removed: list[Pa
 
 
 def _aside(path: Path) -> Path:
-    """Move ``path`` to a new temporary name beside it, and return that name."""
-    handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".old")
-    os.close(handle)
-    try:
-        os.replace(path, name)
-    except BaseException:
-        Path(name).unlink(missing_ok=True)
-        raise
-    return Path(name)
+    """Move ``path`` to a new name beside it (``.NAME.XXXXXXXX.old``), in one rename, and
+    return that name. No placeholder is made first (as ``mkstemp`` would): a writer killed
+    here leaves the file moved or not, never an empty file that ``recover`` could take for
+    the old one."""
+    import secrets
+
+    while True:
+        name = path.parent / f".{path.name}.{secrets.token_hex(4)}.old"
+        if not os.path.lexists(name):
+            break
+    os.replace(path, name)
+    return name
 
 
 def _stage(path: Path, data: str | bytes) -> Path:

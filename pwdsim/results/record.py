@@ -23,10 +23,8 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, StrictInt, StrictStr, ValidationError
 
 from pwdsim.errors import ResultsError, SettingsError
+from pwdsim.results.reading import RECORD_FILE  # the record's file in a results folder
 from pwdsim.sim.run import ProfileSource, Run, profile_from_content, text_hash
-
-#: The record's file in a results folder.
-RECORD_FILE = "run.json"
 
 #: What ``run.json`` says it is, and the version of its layout written.
 RECORD_FORMAT = "pwdsim-run"

@@ -89,9 +89,11 @@ class Store:
     def open(self, *, resume: bool) -> int:
         """Create the folder (sweep file and record first), or with ``resume`` check that it
         holds this sweep and read its finished rows. Returns how many cells are done."""
-        from pwdsim.results.atomic import check_folder, write_folder
+        from pwdsim.results.atomic import check_folder, recover, write_folder
 
         folder = self.folder
+        if folder.is_dir():
+            recover(folder, RECORD_FILE, temporaries=True)  # a killed run's leftovers
         held = folder.is_dir() and any(folder.iterdir())
         if held and not resume:
             raise ResultsError(f"{folder} already holds files; to finish the sweep in it, add "
