@@ -41,7 +41,7 @@ MAX_DEPTH = 32
 #: half a gigabyte to build; counted as it is read, such a file is refused after this many,
 #: in a fraction of a second. A sweep file, whose cells may be listed one by one, is allowed
 #: ``MAX_SWEEP_NODES``.
-MAX_NODES = 2_000
+MAX_NODES = 1_000
 MAX_SWEEP_NODES = 20_000
 
 #: What an empty file is told it lacks (the experiment-file reader passes its own).
