@@ -89,3 +89,7 @@ def _source_tree():
         except (OSError, tomllib.TOMLDecodeError):
             continue
     return None
+
+
+class PolicyError(PwdsimError):
+    """A policy file cannot be read or is invalid, or a robot session was driven wrongly."""

@@ -14,9 +14,9 @@ import pwdsim
 PACKAGE = Path(pwdsim.__file__).parent
 
 #: The stages, in the order the data goes through them; the faces come last.
-STAGES = ("base", "profiles", "sim", "data", "results", "report", "faces")
+STAGES = ("base", "profiles", "sim", "policy", "data", "results", "report", "faces")
 STAGE_OF_TOP = {"errors": "base", "vocab": "base", "cli": "faces", "gym": "faces",
-                "serve": "faces", "sweep": "faces", "console": "faces",
+                "serve": "faces", "sweep": "faces", "robot": "faces", "console": "faces",
                 "__main__": "faces"}
 
 
