@@ -26,6 +26,9 @@ from pwdsim.vocab import DIFFICULTIES, ENGAGEMENT_LEVELS, OUTCOMES
 #: The columns of a log, in the order the writer writes them.
 COLUMNS = ("person", "session", "turn", "engagement", "rate", "difficulty", "followed_up",
            "response")
+#: The columns of a turn played under a policy file (``pwdsim.policy.format``): its ``ref``
+#: and the probability it gave the action taken. Optional; read when present.
+POLICY_COLUMNS = ("policy", "propensity")
 #: The columns a log must have (``engagement`` may be absent: nothing annotated).
 REQUIRED = tuple(c for c in COLUMNS if c != "engagement")
 TRUE_WORDS = ("true", "yes", "1")
@@ -55,6 +58,8 @@ class LogRow(NamedTuple):
     followed_up: bool
     response: str | None
     line: int = 0
+    policy: str | None = None
+    propensity: float | None = None
 
 
 @dataclass
@@ -168,7 +173,7 @@ class LogReader:
                 raise self.error(line, 1, "", f"missing column '{name}'{hint}; a log has the "
                                  "columns " + ", ".join(COLUMNS) + " (engagement optional)")
         self.turn_col = cols.get("turn", 1)
-        extra = [clip(n) for n in names if n not in COLUMNS]
+        extra = [clip(n) for n in names if n not in COLUMNS + POLICY_COLUMNS]
         if extra:
             self.notes.append("ignored the columns " + ", ".join(extra))
         return cols
@@ -225,8 +230,18 @@ class LogReader:
         if not followed and response is not None:
             raise bad("response", f"response '{response}' after no follow-up; leave it blank, "
                       "or set followed_up to true")
+        propensity_text = cell("propensity")
+        propensity = None
+        if propensity_text:
+            try:
+                propensity = float(propensity_text)
+            except ValueError:
+                propensity = -1.0
+            if not 0 < propensity <= 1:
+                raise bad("propensity", f"'{clip(propensity_text)}' is not a probability above "
+                          "0; it is the probability the policy gave the action taken")
         return LogRow(cell("person"), cell("session"), turn, engagement, known[0], difficulty,
-                      followed, response, line)
+                      followed, response, line, cell("policy") or None, propensity)
 
 
 class _TurnOrder:
@@ -268,20 +283,31 @@ def log_format(path: Path | str) -> str:
 def log_text(rows: Iterable[LogRow], fmt: str = "csv") -> str:
     """The text of a log of ``rows`` in ``fmt`` (``csv`` or ``jsonl``)."""
     out = io.StringIO()
+    rows = list(rows)
+    columns = COLUMNS + (POLICY_COLUMNS if any(r.policy for r in rows) else ())
     if fmt == "jsonl":
         for row in rows:
-            out.write(json.dumps(_as_record(row)) + "\n")
+            out.write(json.dumps(_as_record(row, columns)) + "\n")
         return out.getvalue()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(COLUMNS)
+    writer.writerow(columns)
     for row in rows:
-        record = _as_record(row)
-        writer.writerow(["" if record[c] is None else str(record[c]).lower()
-                         if isinstance(record[c], bool) else record[c] for c in COLUMNS])
+        writer.writerow(csv_fields(_as_record(row, columns), columns))
     return out.getvalue()
 
 
-def _as_record(row: LogRow) -> dict:
-    return {"person": row.person, "session": row.session, "turn": row.turn,
-            "engagement": row.engagement, "rate": float(row.rate), "difficulty": row.difficulty,
-            "followed_up": bool(row.followed_up), "response": row.response}
+def csv_fields(record: dict, columns: tuple[str, ...]) -> list:
+    """A record's CSV fields: None blank, booleans ``true``/``false``, numbers as Python
+    writes them."""
+    return ["" if record.get(c) is None else str(record[c]).lower()
+            if isinstance(record[c], bool) else record[c] for c in columns]
+
+
+def _as_record(row: LogRow, columns: tuple[str, ...] = COLUMNS) -> dict:
+    record = {"person": row.person, "session": row.session, "turn": row.turn,
+              "engagement": row.engagement, "rate": float(row.rate),
+              "difficulty": row.difficulty, "followed_up": bool(row.followed_up),
+              "response": row.response}
+    if "policy" in columns:
+        record["policy"], record["propensity"] = row.policy, row.propensity
+    return record

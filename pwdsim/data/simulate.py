@@ -40,9 +40,46 @@ def simulate_log(profile, settings, sessions: int, policy: str | None = None,
     if sessions < 1:
         raise SettingsError(f"--sessions must be at least 1, not {sessions}")
     policy = None if agent else (policy or DEFAULT_POLICY)
+    if policy is not None and is_policy_file(policy):
+        from pwdsim.policy.format import load_policy
+
+        return simulate_policy(load_policy(policy), profile, settings, sessions)
     if profile.dynamics is None:
         return _one_step(profile, settings, sessions, policy)
     return _sessions(profile, settings, sessions, policy)
+
+
+def is_policy_file(policy: str) -> bool:
+    """Whether ``--policy`` names a policy file (``*.json``, or a file that exists) rather
+    than a reference such as ``oracle`` or an action such as ``[1.0, M]``."""
+    from pathlib import Path
+
+    return policy.lower().endswith(".json") or Path(policy).is_file()
+
+
+def simulate_policy(policy, profile, settings, sessions: int) -> Iterator[LogRow]:
+    """The rows (with ``policy`` and ``propensity``) of ``sessions`` sessions of ``profile``
+    played by the policy file ``policy`` (``pwdsim.policy.play``): session k on replica k's
+    generator of ``settings.seed``, the robot's exploration on its own stream."""
+    from pwdsim.policy.exact import policy_settings
+    from pwdsim.policy.play import play_policy
+    from pwdsim.sim.model.session import compile_session, progression_target
+
+    if profile.dynamics is None:
+        raise SettingsError(f"profile {profile.name!r} has no dynamics: a policy file plays "
+                            "sessions; simulate it on a session profile")
+    seed = int(settings.seed)
+    settings = policy_settings(policy, settings)
+    session = compile_session(profile, settings, target=progression_target(profile))
+    if tuple(session.levels) != policy.levels:
+        raise SettingsError(f"policy {policy.id!r} has the levels {', '.join(policy.levels)}; "
+                            f"profile {profile.name!r} has {', '.join(session.levels)}")
+    for k in range(sessions):
+        for pt in play_policy(policy, session, replica_generator(seed, k), k, seed, number=k):
+            t = pt.turn
+            followed, response = RESPONSES[t.outcome]
+            yield LogRow(profile.name, str(k + 1), t.turn, t.engagement, t.rate, t.difficulty,
+                         followed, response, 0, policy.ref, pt.propensity)
 
 
 def _one_step(profile, settings, n: int, policy: str | None) -> Iterator[LogRow]:

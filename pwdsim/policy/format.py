@@ -609,3 +609,50 @@ def policy_text(document: dict[str, Any]) -> str:
         return json.dumps(value, ensure_ascii=False)
 
     return dump(document, "") + "\n"
+
+
+def draw_action(probabilities: tuple[float, ...], rng) -> int:
+    """An action index drawn from ``probabilities`` (A,) with ``rng`` (a
+    ``numpy.random.Generator``): no draw when one action has probability 1 (a deterministic
+    rule takes no randomness, so it plays as the simulator's policy does); else one uniform,
+    the first action whose cumulative probability exceeds it (the last forced to 1.0)."""
+    if 1.0 in probabilities:
+        return probabilities.index(1.0)
+    u, total = rng.random(), 0.0
+    last = max(a for a, p in enumerate(probabilities) if p > 0)
+    for a, p in enumerate(probabilities):
+        total += p
+        if u < total or a == last:
+            return a
+    return last  # pragma: no cover - the loop returns at ``last``
+
+
+#: The spawn key's first word of a robot's sessions (replicas use (k,), shown sessions 2^32-1).
+ROBOT_KEY = 2**32 - 2
+#: The streams of a robot's session: its choices (exploration), whether it follows up (the
+#: rate's draw), and which question of the bank it asks.
+CHOICE_STREAM, ASK_STREAM, QUESTION_STREAM = 0, 1, 2
+
+
+def robot_generator(seed: int, k: int, stream: int):
+    """The generator of ``stream`` of a robot's session ``k`` (0-based, in the order started)
+    of root seed ``seed``: ``SeedSequence(entropy=seed, spawn_key=(ROBOT_KEY, k, stream))``, so
+    each depends only on the seed, k and the stream, apart from every replica's."""
+    import numpy as np
+
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise PolicyError(f"a seed is a non-negative whole number, not {seed!r}")
+    return np.random.Generator(np.random.PCG64(
+        np.random.SeedSequence(entropy=seed, spawn_key=(ROBOT_KEY, int(k), int(stream)))))
+
+
+def turn_reward(settings: dict | None, difficulty: str, outcome: str) -> float | None:
+    """The paper's reward of a turn from a settings document (a policy's
+    ``provenance["settings"]``: ``rewards`` and ``difficulty_values``), or None without one."""
+    try:
+        key = {"NF": "no_follow_up", "RR": "relevant", "IR": "irrelevant", "NR": "none"}[outcome]
+        rule = settings["rewards"][key]
+        return float(rule["base"]) + float(rule["per_difficulty"]) * float(
+            settings["difficulty_values"][difficulty])
+    except (KeyError, TypeError, ValueError):
+        return None

@@ -1,0 +1,53 @@
+"""A policy file played against the simulated person: what ``pwdsim simulate --policy FILE``
+logs, with the policy and each action's probability.
+
+Session ``k`` is ``pwdsim.sim.play.play`` on replica k's generator of the seed (the person:
+the start level, each outcome and next level, as every simulated session draws them), with
+the robot acting through the policy file's ``Tracker`` (the same code as the runtime,
+``pwdsim.robot``): it is told the last outcome, the true level as the reading
+``engagement`` when its kind conditions on it (a perfect sensor), and its exploration draws
+come from the robot's own stream (``robot_generator(seed, k, CHOICE_STREAM)``), so a robot
+runtime loaded with the same seed makes the same choices. Whether the robot follows up is
+the person's draw here (part of the simulated turn), as in every simulation of pwdsim.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pwdsim.policy.format import CHOICE_STREAM, Policy, draw_action, robot_generator
+
+
+@dataclass(frozen=True)
+class PolicyTurn:
+    """One simulated turn: the ``Turn`` of ``pwdsim.sim.play`` and the ``propensity`` the
+    policy gave its action."""
+
+    turn: object
+    propensity: float
+
+
+def play_policy(policy: Policy, session, rng, k: int, seed: int, number: int = 0):
+    """The turns (``PolicyTurn``) of one session of ``session`` (a ``SessionModel``) played by
+    ``policy``; ``rng`` is the person's generator, ``k`` the robot's session index."""
+    from pwdsim.sim.model.mdp import STATES
+    from pwdsim.sim.play import play
+
+    tracker = policy.tracker()
+    choices = robot_generator(seed, k, CHOICE_STREAM)
+    taken: list[tuple[int, float]] = []
+    n_o = len(STATES)
+    engagement_kind = bool(policy.requires)
+
+    def act(t: int, s: int) -> int:
+        if t > 0:
+            tracker.advance(taken[-1][0], STATES[s % n_o])
+        readings = {policy.engagement_from: session.levels[s // n_o]} if engagement_kind else None
+        tracker.see(readings)
+        probs = tracker.probabilities()
+        a = draw_action(probs, choices)
+        taken.append((a, probs[a]))
+        return a
+
+    turns = play(session, act, rng, number=number)
+    return [PolicyTurn(turn, p) for turn, (_, p) in zip(turns, taken, strict=True)]
