@@ -349,7 +349,7 @@ def parse_policy(raw: bytes, name: str = "<policy>") -> Policy:
     except json.JSONDecodeError as exc:
         raise PolicyError(problems=[f"{name}:{exc.lineno}:{exc.colno}: error: not valid JSON: "
                                     f"{exc.msg}"]) from None
-    checker = _Checker(name, doc, json_positions(text))
+    checker = _Checker(name, doc, lambda: json_positions(text))
     policy = checker.policy(hashlib.sha256(raw).hexdigest())
     if checker.problems:
         raise PolicyError(problems=checker.problems)
@@ -360,11 +360,16 @@ class _Checker:
     """Checks a parsed document field by field, collecting ``FILE:LINE:COL`` lines."""
 
     def __init__(self, name: str, doc: Any, positions) -> None:
-        self.name, self.doc, self.positions = name, doc, positions
+        """``positions()`` gives the document's positions (scanned only when a problem is
+        found: a valid file is read at ``json``'s speed)."""
+        self.name, self.doc, self._positions = name, doc, positions
+        self.positions: dict | None = None
         self.problems: list[str] = []
         self.choices: list[tuple[float, ...]] = []
 
     def fail(self, path: tuple, message: str) -> None:
+        if self.positions is None:
+            self.positions = self._positions()
         for end in range(len(path), -1, -1):
             if path[:end] in self.positions:
                 line, col = self.positions[path[:end]]

@@ -1,0 +1,85 @@
+"""The runtime's session log: pwdsim's log format (docs/logs.md), one row appended per turn.
+
+Columns: ``person, session, turn, engagement, rate, difficulty, followed_up, response`` (as
+``pwdsim.data.logs.COLUMNS``), then one column per declared sensor (its reading's level,
+blank when not read), then ``policy`` and ``propensity``. CSV with a header, or JSON Lines
+for a ``.jsonl`` name.
+
+Atomic per turn: a turn's row is one ``write`` of one complete line to a file opened for
+appending, flushed and ``fsync``-ed before ``record`` returns. A process killed at any moment
+leaves every turn recorded before it; the turn in flight (chosen, not yet recorded) is lost.
+A line cut short (a power cut mid-write) is dropped when the log is next opened, with a note.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from pathlib import Path
+
+from pwdsim.data.logs import COLUMNS, POLICY_COLUMNS, csv_fields
+from pwdsim.errors import PolicyError
+
+
+class TurnLog:
+    """An append-only log at ``path`` with ``sensors`` columns; ``notes`` says what opening
+    it repaired."""
+
+    def __init__(self, path: str | Path, sensors: tuple[str, ...] = ()) -> None:
+        self.path = Path(path)
+        self.jsonl = self.path.suffix.lower() in (".jsonl", ".ndjson")
+        self.columns = (*COLUMNS, *[s for s in sensors if s not in COLUMNS], *POLICY_COLUMNS)
+        self.notes: list[str] = []
+        self._prepare()
+        self.handle = open(self.path, "ab")
+
+    def _prepare(self) -> None:
+        try:
+            raw = self.path.read_bytes()
+        except FileNotFoundError:
+            raw = b""
+        except OSError as exc:
+            raise PolicyError(f"{self.path}: cannot open the log: {exc.strerror or exc}") from None
+        if raw and not raw.endswith(b"\n"):
+            cut = raw.rfind(b"\n") + 1
+            with open(self.path, "r+b") as f:
+                f.truncate(cut)
+            self.notes.append(f"{self.path}: dropped an incomplete last line ({len(raw) - cut} "
+                              "bytes: a turn cut short)")
+            raw = raw[:cut]
+        if self.jsonl:
+            return
+        if not raw:
+            self._append(self._line(self.columns))
+            return
+        header = tuple(next(csv.reader([raw.split(b"\n", 1)[0].decode("utf-8-sig")])))
+        if header != self.columns:
+            raise PolicyError(f"{self.path}: this log has the columns {', '.join(header)}, not "
+                              f"{', '.join(self.columns)}; give a new log file, or the same "
+                              "sensors as the robot that wrote it")
+
+    def _line(self, fields) -> bytes:
+        out = io.StringIO()
+        csv.writer(out, lineterminator="\n").writerow(fields)
+        return out.getvalue().encode("utf-8")
+
+    def _append(self, line: bytes) -> None:
+        with open(self.path, "ab") as f:
+            f.write(line)
+            f.flush()
+            os.fsync(f.fileno())
+
+    def write(self, record: dict) -> None:
+        """Append one turn (a dict of the columns) as one line, on disk when this returns."""
+        if self.jsonl:
+            line = (json.dumps({c: record.get(c) for c in self.columns}) + "\n").encode("utf-8")
+        else:
+            line = self._line(csv_fields(record, self.columns))
+        self.handle.write(line)
+        self.handle.flush()
+        os.fsync(self.handle.fileno())
+
+    def close(self) -> None:
+        self.handle.close()
