@@ -11,7 +11,6 @@ import typer
 #: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
 from pwdsim.cli.app import (
     JsonOption,
-    ProfileArgument,
     _fail,
     _print_json,
     _reports_errors,
@@ -44,6 +43,13 @@ def validate(
     from pwdsim.profiles.check import check_paths
     from pwdsim.report.profiles import validation_json, validation_summary
 
+    if any(_is_policy(p) for p in paths or []):  # policy files: checked as policies
+        from pwdsim.cli.robot import validate_policies
+
+        failed = validate_policies([p for p in paths if _is_policy(p)], as_json)
+        paths = [p for p in paths if not _is_policy(p)]
+        if not paths:
+            raise typer.Exit(1 if failed else 0)
     if all_profiles:
         paths = [*(paths or []), *builtin_profiles().values()]
     elif not paths:
@@ -67,12 +73,20 @@ def validate(
 @app.command()
 @_reports_errors
 def show(
-    profile: ProfileArgument,
+    profile: Annotated[str, typer.Argument(metavar="PROFILE", help="A profile file or a built-in "
+                                           "name; or a policy file (NAME.policy.json).")],
     as_json: JsonOption = False,
+    on: Annotated[Optional[str], typer.Option(
+        "--profile", metavar="PROFILE", help="With a policy file: its exact expected session "
+        "return on this profile.", show_default=False)] = None,
     as_csv: Annotated[bool, typer.Option(
         "--csv", help="Print the response table as CSV, as pwdsim import reads it.")] = False,
 ) -> None:
-    """Show a profile's response probabilities as the paper prints them."""
+    """Show a profile's response probabilities as the paper prints them, or a policy file."""
+    if _is_policy(profile):
+        from pwdsim.cli.robot import show_policy
+
+        return show_policy(profile, on, as_json)
     from pwdsim.profiles.check import load_profile
     from pwdsim.report.profiles import profile_json, profile_tables
 
@@ -117,11 +131,24 @@ def import_(
 
 @app.command(short_help="Print the JSON Schema of the profile format, for editors.")
 @_reports_errors
-def schema() -> None:
+def schema(
+    policy: Annotated[bool, typer.Option("--policy", help="The policy file's schema instead "
+                                         "(docs/robot.md).")] = False,
+) -> None:
     """Print the JSON Schema (draft-07) of the profile format, for editors."""
+    if policy:
+        from pwdsim.policy.schema import policy_schema_text
+
+        sys.stdout.write(policy_schema_text())
+        return
     from pwdsim.profiles.schema import profile_schema_text
 
     sys.stdout.write(profile_schema_text())
+
+
+def _is_policy(path) -> bool:
+    """A policy file (``*.json``) given where a profile is expected."""
+    return str(path).lower().endswith(".json")
 
 
 @app.command()

@@ -164,3 +164,24 @@ def _learner(session, settings) -> tuple[dict[str, Any], str]:
     table = np.array([[int(np.argmax(q[t * n_e + e])) for e in range(n_e)]
                       for t in range(session.turns)])
     return _by_turn(session, table), f"{trained}, greedy on the turn and the engagement"
+
+
+def exported(source, settings, policy: str | None = None, *, agent: str | None = None,
+             explore: float = 0.0, policy_id: str | None = None):
+    """``(text, Policy, value, profile name)``: the policy file's text (to write), the policy
+    as the runtime will load it, and its exact expected session return on ``source`` (a
+    ``PolicyValue``; or, where it cannot be computed, the reason)."""
+    from pwdsim.policy.exact import exact_value
+    from pwdsim.policy.format import parse_policy, policy_text
+    from pwdsim.profiles.check import load_profile
+
+    document = export_policy(source, settings, policy, agent=agent, explore=explore,
+                             policy_id=policy_id)
+    text = policy_text(document)
+    loaded = parse_policy(text.encode("utf-8"), document["id"])
+    profile = source if hasattr(source, "dynamics") else load_profile(source)
+    try:
+        value = exact_value(loaded, profile, settings)
+    except SettingsError as exc:  # a belief policy of its own model, over a long session
+        value = str(exc)
+    return text, loaded, value, profile.name

@@ -51,3 +51,32 @@ def play_policy(policy: Policy, session, rng, k: int, seed: int, number: int = 0
 
     turns = play(session, act, rng, number=number)
     return [PolicyTurn(turn, p) for turn, (_, p) in zip(turns, taken, strict=True)]
+
+
+class SimulatedPerson:
+    """What the profile's person would do at a rehearsal's turn, given what happened: the
+    belief over their level (Bayes' rule on the profile's own numbers, from its start) and the
+    probabilities of each response to the action asked. ``Pomdp`` of ``pwdsim.sim.model.pomdp``."""
+
+    def __init__(self, profile, settings) -> None:
+        from pwdsim.sim.model.pomdp import from_session
+        from pwdsim.sim.model.session import compile_session, progression_target
+
+        session = compile_session(profile, settings, target=progression_target(profile))
+        self.pomdp = from_session(session)
+        self.belief = self.pomdp.start.copy()
+
+    def responses(self, action: int) -> dict[str, float]:
+        """P(relevant), P(irrelevant), P(none) of a follow-up asked with ``action``'s
+        difficulty, at the current belief."""
+        p = self.belief @ self.pomdp.kernel[:, action, :, :].sum(axis=2)  # (4,) NF RR IR NR
+        asked = float(p[1:].sum())
+        return {name: float(x) / asked if asked > 0 else 0.0
+                for name, x in zip(("relevant", "irrelevant", "none"), p[1:], strict=True)}
+
+    def observe(self, action: int, outcome: str) -> None:
+        """Bayes' rule after ``action`` ended in ``outcome`` (NF, RR, IR, NR)."""
+        from pwdsim.sim.model.pomdp import update
+
+        self.belief, _ = update(self.pomdp, self.belief, action,
+                                ("NF", "RR", "IR", "NR").index(outcome))
