@@ -15,9 +15,9 @@ DOCS = "\n".join(p.read_text(encoding="utf-8") for p in (ROOT / "docs").glob("*.
 
 
 def test_the_commands_are_the_ones_documented_here():
-    assert COMMANDS == ["compare", "fit", "import", "new", "plot", "recommend", "rerun", "schema",
-                        "serve", "session", "show", "simulate", "solve", "sweep", "table", "train",
-                        "validate"]
+    assert COMMANDS == ["compare", "export", "fit", "import", "new", "plot", "recommend", "rerun",
+                        "robot", "schema", "serve", "session", "show", "simulate", "solve", "sweep",
+                        "table", "talk", "train", "validate"]
 
 
 @pytest.mark.parametrize("command", COMMANDS)

@@ -96,13 +96,17 @@ def robot(
         "several); the bridge then waits for each turn's readings.", show_default=False)] = None,
     blind: Annotated[bool, typer.Option(
         "--blind", help="The robot has no sensor: a policy that needs one is refused.")] = False,
+    fsync: Annotated[bool, typer.Option(
+        "--fsync", help="Force each turn to the disk before answering, so that a power cut "
+        "loses no recorded turn (about 5 ms a turn).")] = False,
 ) -> None:
     """Run the bridge: one JSON object a line on stdin, the robot's actions on stdout."""
     from pwdsim.robot.bridge import run_bridge
     from pwdsim.robot.runtime import Robot
 
     sensors = () if blind else (tuple(sensor) if sensor else None)
-    loaded = Robot.load(policy, seed=seed, log=log, questions=questions, sensors=sensors)
+    loaded = Robot.load(policy, seed=seed, log=log, questions=questions, sensors=sensors,
+                        fsync=fsync)
     for note in loaded.notes:
         _fail(f"note: {note}")
     run_bridge(loaded, sys.stdin, sys.stdout)

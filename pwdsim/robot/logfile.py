@@ -6,9 +6,12 @@ blank when not read), then ``policy`` and ``propensity``. CSV with a header, or 
 for a ``.jsonl`` name.
 
 Atomic per turn: a turn's row is one ``write`` of one complete line to a file opened for
-appending, flushed and ``fsync``-ed before ``record`` returns. A process killed at any moment
-leaves every turn recorded before it; the turn in flight (chosen, not yet recorded) is lost.
-A line cut short (a power cut mid-write) is dropped when the log is next opened, with a note.
+appending, handed to the operating system before ``record`` returns. A process killed at any
+moment leaves every turn recorded before it; the turn in flight (chosen, not yet recorded) is
+lost. With ``fsync`` each line is also forced to the disk before ``record`` returns, so that a
+power cut loses no recorded turn either (it costs the disk's time: about 5 ms a turn measured
+on the test machine, against a few microseconds). A line cut short (a power cut mid-write) is
+dropped when the log is next opened, with a note.
 """
 
 from __future__ import annotations
@@ -27,13 +30,14 @@ class TurnLog:
     """An append-only log at ``path`` with ``sensors`` columns; ``notes`` says what opening
     it repaired."""
 
-    def __init__(self, path: str | Path, sensors: tuple[str, ...] = ()) -> None:
-        self.path = Path(path)
+    def __init__(self, path: str | Path, sensors: tuple[str, ...] = (), fsync: bool = False
+                 ) -> None:
+        self.path, self.fsync = Path(path), fsync
         self.jsonl = self.path.suffix.lower() in (".jsonl", ".ndjson")
         self.columns = (*COLUMNS, *[s for s in sensors if s not in COLUMNS], *POLICY_COLUMNS)
         self.notes: list[str] = []
         self._prepare()
-        self.handle = open(self.path, "ab")
+        self.handle = open(self.path, "ab", buffering=0)
 
     def _prepare(self) -> None:
         try:
@@ -72,14 +76,16 @@ class TurnLog:
             os.fsync(f.fileno())
 
     def write(self, record: dict) -> None:
-        """Append one turn (a dict of the columns) as one line, on disk when this returns."""
+        """Append one turn (a dict of the columns) as one line, with the operating system (and
+        on the disk, with ``fsync``) when this returns."""
         if self.jsonl:
             line = (json.dumps({c: record.get(c) for c in self.columns}) + "\n").encode("utf-8")
         else:
             line = self._line(csv_fields(record, self.columns))
         self.handle.write(line)
         self.handle.flush()
-        os.fsync(self.handle.fileno())
+        if self.fsync:
+            os.fsync(self.handle.fileno())
 
     def close(self) -> None:
         self.handle.close()

@@ -27,7 +27,8 @@ seed (``pwdsim.policy.format.robot_generator``): the same seed gives the same ch
 choices are those ``pwdsim simulate --policy`` makes on the same seed.
 
 Each recorded turn is one line appended to the log (``pwdsim.robot.logfile``): pwdsim's log
-columns plus ``policy`` and ``propensity``, on disk before ``record`` returns. What
+columns plus ``policy`` and ``propensity``, written before ``record`` returns (and forced to
+the disk with ``fsync=True``). What
 ``followed_up`` and ``response`` say is what ``record`` was told: a dialogue manager that did not
 ask the follow-up ``step.ask`` suggested records None.
 
@@ -99,7 +100,7 @@ class Robot:
     """A loaded policy, the log it writes and the question banks it asks from."""
 
     def __init__(self, policy: Policy, *, seed: int = 0, log=None, questions=(),
-                 sensors: tuple[str, ...] | None = None) -> None:
+                 sensors: tuple[str, ...] | None = None, fsync: bool = False) -> None:
         from pwdsim.robot.logfile import TurnLog
 
         self.policy, self.seed = policy, seed
@@ -116,23 +117,26 @@ class Robot:
         self.questions = tuple(questions or ())
         columns = tuple(dict.fromkeys([*(self.sensors or ()),
                                        *(policy.filter.sensors if policy.filter else ())]))
-        self.log = None if log is None else TurnLog(log, columns)
+        self.log = None if log is None else TurnLog(log, columns, fsync)
         self.started = 0
         self.current: Session | None = None
 
     @classmethod
     def load(cls, path: str | Path, *, seed: int = 0, log: str | Path | None = None,
-             questions=None, sensors: tuple[str, ...] | None = None) -> Robot:
+             questions=None, sensors: tuple[str, ...] | None = None,
+             fsync: bool = False) -> Robot:
         """The robot of the policy file at ``path``; ``log`` the session log to append to;
         ``questions`` question banks (paths, or ``"general"``); ``sensors`` the readings the
-        robot has (None: not declared; ``()``: none). ``PolicyError`` (or ``QuestionsError``)
+        robot has (None: not declared; ``()``: none); ``fsync`` each turn forced to the disk
+        (a power cut loses no recorded turn; about 5 ms a turn). ``PolicyError`` (or ``QuestionsError``)
         with ``FILE:LINE:COL`` for a bad file, and for a policy this robot cannot play."""
         bank = ()
         if questions:
             from pwdsim.robot.questions import load_questions
 
             bank = load_questions(questions)
-        return cls(load_policy(path), seed=seed, log=log, questions=bank, sensors=sensors)
+        return cls(load_policy(path), seed=seed, log=log, questions=bank, sensors=sensors,
+                   fsync=fsync)
 
     @property
     def notes(self) -> list[str]:
