@@ -76,7 +76,8 @@ def simulate(
     policy: Annotated[Optional[str], typer.Option(
         "--policy", metavar="POLICY", help="random (every action equally likely: every cell "
         "observed), optimal (the exact best action at the true engagement), myopic or belief "
-        "(sessions only), or an action such as '[1.0, M]'. Default: random.",
+        "(sessions only), an action such as '[1.0, M]', or a policy file (NAME.policy.json: "
+        "the log gets its policy and propensity columns). Default: random.",
         show_default=False)] = None,
     agent: AgentOption = None,
     seed: SeedOption = None,
