@@ -128,3 +128,44 @@ def test_a_belief_policy_on_another_person_over_long_sessions_is_refused():
         exact_value(policy, "moderate-sessions")
     short_policy = loaded(short("mci-sessions", 4), "belief")
     assert exact_value(short_policy, short("moderate-sessions", 4)).exact
+
+
+@pytest.mark.parametrize("agent", ["q-learning", "sarsa"])
+def test_train_reports_each_replicas_greedy_policys_exact_value(agent):
+    """Each replica's ``greedy_value`` is the exact value of the greedy policy of its own final
+    ``q`` (replayed alone with ``run_replica``), and replica 0's is the exported learner's."""
+    from pwdsim.sim.engine.replicas import run_replica
+    from pwdsim.sim.engine.seeding import replica_generator
+    from pwdsim.sim.exact.oracle import greedy_value
+    from pwdsim.sim.experiment import train
+    from pwdsim.sim.jobs import make_job
+
+    settings = pwdsim.Settings(agent=agent, seeds=3, epochs=4, seed=9)
+    profile = pwdsim.load_profile("moderate-sessions")
+    level = train(profile, settings, workers=1).levels[0]
+    session, _ = session_references(profile, settings)
+    job = make_job(session, settings)
+    for k in range(3):
+        q = run_replica(job, replica_generator(9, k)).q
+        assert level.greedy_values[k] == greedy_value(session, q)
+    exported = loaded_agent(settings, agent)
+    assert exact_value(exported, profile).value == pytest.approx(level.greedy_values[0],
+                                                                 abs=1e-9)
+
+
+def loaded_agent(settings, agent):
+    return parse_policy(policy_text(export_policy("moderate-sessions", settings,
+                                                  agent=agent)).encode())
+
+
+def test_compare_json_carries_the_greedy_values(run):
+    import json
+
+    result = run("compare", "moderate-sessions", "--agent", "q-learning", "--agent", "belief",
+                 "--seeds", "2", "--epochs", "2", "--quiet", "--json")
+    assert result.exit_code == 0, result.stderr
+    learners = json.loads(result.stdout)["rows"][0]["learners"]
+    q, belief = learners
+    assert len(q["greedy_value"]["per_replica"]) == 2
+    assert q["greedy_value"]["min"] <= q["greedy_value"]["mean"] <= q["greedy_value"]["max"]
+    assert "greedy_value" not in belief  # it acts on its belief, not on a q

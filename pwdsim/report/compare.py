@@ -14,7 +14,7 @@ from rich.table import Table
 from rich.text import Text
 
 from pwdsim.report.notation import PolicyText, policy_legend
-from pwdsim.report.runs import optimum_text, where
+from pwdsim.report.runs import greedy_value_json, optimum_text, where
 
 #: How a column's best value is marked (besides bold), so that it shows without colour too.
 BEST_MARK = "*"
@@ -125,7 +125,9 @@ def compare_json(comparison: Any, *, curves: bool = False) -> dict[str, Any]:
     """``{"seeds", "rows": [{"profile", "engagement", "optimal", "learners": [{"agent",
     "correct_rate", "regret_mean", "regret_ci", "last_return", "median_epoch_optimal"}]}]}``;
     a session row also has ``"hidden"`` (the belief-space optimum) and each of its learners
-    ``"hidden_gap"`` (that minus ``last_return``) and ``"hidden_gap_ci"``.
+    ``"hidden_gap"`` (that minus ``last_return``) and ``"hidden_gap_ci"``, and, for a learner
+    acting greedily on its ``q``, ``"greedy_value"``: the exact expected session return of each
+    replica's final greedy policy (``per_replica``) with their ``mean``, ``min`` and ``max``.
 
     ``median_epoch_optimal`` is null when fewer than half the replicas end optimal. With
     ``curves``, each learner also carries ``"curves"``: ``{metric: {"mean", "low", "high"}}``
@@ -138,6 +140,9 @@ def compare_json(comparison: Any, *, curves: bool = False) -> dict[str, Any]:
         learners = []
         for s, level in zip(row.summaries(), row.results.values()):
             entry = _summary_json(s)
+            if getattr(level, "greedy_values", None) is not None:
+                entry["greedy_value"] = {**greedy_value_json(level),
+                                         "per_replica": [float(v) for v in level.greedy_values]}
             if curves:
                 entry["curves"] = {
                     m: {part: [_finite(x) for x in getattr(level.curves[m], part)]

@@ -230,10 +230,21 @@ def _level_json(level: Any) -> dict[str, Any]:
                 "action": _action(actions[int(a)]),
                 "final_v": float(v),
                 "converged_epoch": int(c),
+                **({} if level.greedy_values is None
+                   else {"greedy_value": float(level.greedy_values[k])}),
             }
             for k, (a, v, c) in enumerate(zip(level.final_action, level.final_v, level.converged_epoch))
         ],
+        **({} if level.greedy_values is None else {"greedy_value": greedy_value_json(level)}),
     }
+
+
+def greedy_value_json(level: Any) -> dict[str, Any]:
+    """A session level's exact values of the replicas' final greedy policies: their mean,
+    smallest and largest (each replica's is in ``replicas``)."""
+    values = level.greedy_values
+    return {"mean": float(values.mean()), "min": float(values.min()),
+            "max": float(values.max())}
 
 
 # ---- table (the paper's Table VI) -------------------------------------------------------------

@@ -64,7 +64,11 @@ class LevelResult:
     (1-based) from which the greedy action never changes; ``final_regret`` (N,) ``V* -
     Q*(final_action)``; ``per_replica[metric]`` (N, E) when the run kept curves, else None;
     ``optimal_epoch`` (N,) float, the first epoch (1-based) from which the greedy action is
-    exactly optimal and stays so (``inf`` when it is not optimal at the end).
+    exactly optimal and stays so (``inf`` when it is not optimal at the end);
+    ``greedy_values`` (N,) on a session profile, the exact expected session return of each
+    replica's final greedy policy (``pwdsim.sim.exact.oracle.greedy_value``, on the person as
+    they are at the end of training), None elsewhere and for the learners that act on a
+    belief rather than on their ``q``.
 
     ``curves["correct_policy"]`` is the share of replicas whose greedy action is exactly
     optimal at the end of each epoch, with Wilson's score interval (not Student's t, which
@@ -81,6 +85,7 @@ class LevelResult:
     final_regret: np.ndarray
     per_replica: dict[str, np.ndarray] | None
     optimal_epoch: np.ndarray | None = None
+    greedy_values: np.ndarray | None = None
 
     @property
     def n_replicas(self) -> int:
@@ -162,7 +167,8 @@ def train(
             job = make_job(model, settings)
             chunks = _run_chunks(job, n, chunk_size, pool)
             results.append(_aggregate(level, solution, chunks, n, job.epochs, keep_curves, report,
-                                      episodes=job.episodes))
+                                      episodes=job.episodes,
+                                      greedy_value=_greedy_valuer(model, settings, level)))
     finally:
         if pool is not None:
             pool.close()  # on Ctrl-C too: it stops the workers and waits for them
@@ -202,6 +208,20 @@ def session_model(profile, settings):
         epoch_values = refs.session_oracle_values[k].reshape(settings.epochs, -1).mean(axis=1)
     return session, solution_from(session.model, q, float(refs.session_oracle_values[last]),
                                   epoch_values)
+
+
+def _greedy_valuer(model, settings, level: str):
+    """For a session model and a learner that acts greedily on its ``q`` (O, A): the function
+    giving the exact value of that greedy policy; else None."""
+    from pwdsim.sim.learners import load as load_learner
+
+    if level != SESSION_LEVEL or getattr(load_learner(settings.agent), "SESSIONS", False):
+        return None
+    from pwdsim.sim.exact.oracle import greedy_value
+    from pwdsim.sim.model.session import final_session
+
+    last = final_session(model, settings)
+    return lambda q: greedy_value(model, q, last)
 
 
 def _positive(value, name: str) -> int:
@@ -255,13 +275,16 @@ def _aggregate(
     report: Callable[[ChunkResult], None],
     *,
     episodes: int,
+    greedy_value: Callable[[np.ndarray], float] | None = None,
 ) -> LevelResult:
-    """Merge the chunks of one level into its ``LevelResult``."""
+    """Merge the chunks of one level into its ``LevelResult``; ``greedy_value(q)`` values
+    each replica's final greedy policy exactly (sessions)."""
     moments = {m: Moments.empty(epochs) for m in METRICS}
     final_action = np.empty(n, dtype=np.int64)
     final_v = np.empty(n)
     converged = np.empty(n, dtype=np.int64)
     optimal_epoch = np.empty(n)
+    greedy_values = np.empty(n) if greedy_value is not None else None
     correct_count = np.zeros(epochs, dtype=np.int64)
     per_replica = {m: np.empty((n, epochs)) for m in METRICS} if keep_curves else None
     for chunk in chunks:
@@ -279,6 +302,8 @@ def _aggregate(
         final_v[rows] = chunk.final_v
         converged[rows] = chunk.converged_epoch
         optimal_epoch[rows] = chunk.optimal_epoch
+        if greedy_values is not None:
+            greedy_values[rows] = [greedy_value(q) for q in chunk.final_q]
         report(chunk)
     curves = {m: moments[m].curve() for m in METRICS}
     z = NormalDist().inv_cdf(1 - (1 - CONFIDENCE) / 2)  # 1.96
@@ -294,4 +319,5 @@ def _aggregate(
         final_regret=policy_regret(solution.q, final_action),
         per_replica=per_replica,
         optimal_epoch=optimal_epoch,
+        greedy_values=greedy_values,
     )

@@ -271,11 +271,12 @@ def run_q_learning_replicas(
     epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, start, start_cum,
     fixed_start, observe, report_state, max_steps, gamma, episodes, q0, run_words, first,
     out_return, out_v, out_updates, out_abs, out_greedy, gap, out_choice_regret, out_final_v,
+    out_final_q,
 ):
     """``run_q_learning`` for replicas ``first..first+n-1`` in one call: replica ``first + i``
     from ``q0`` (O, A) on its own PCG64 (``replica_states`` of the root seed's ``run_words``),
-    its outputs in row i of ``out_*`` (n, E), and ``out_final_v[i]`` the highest value of
-    ``q[observe[0, report_state]]`` at its end. Python is not entered between replicas, so
+    its outputs in row i of ``out_*`` (n, E), ``out_final_v[i]`` the highest value of
+    ``q[observe[0, report_state]]`` at its end and ``out_final_q[i]`` (O, A) its ``q``. Python is not entered between replicas, so
     threads running other parts keep running."""
     states = np.empty((out_return.shape[0], 4), dtype=np.uint64)
     replica_states(run_words, first, states)
@@ -290,3 +291,4 @@ def run_q_learning_replicas(
             out_choice_regret[i],
         )
         out_final_v[i] = q[o].max()
+        out_final_q[i] = q

@@ -156,7 +156,8 @@ class ChunkResult:
     greedy action at the end (ties to the lowest index); ``final_v`` (n,) ``max Q(start, .)``
     at the end; ``converged_epoch`` (n,) 1-based; ``correct`` (n, E) bool, whether the greedy
     action at the end of each epoch is exactly optimal; ``optimal_epoch`` (n,) float, the
-    first epoch (1-based) from which it stays optimal, ``inf`` if it is not optimal at the end."""
+    first epoch (1-based) from which it stays optimal, ``inf`` if it is not optimal at the end;
+    ``final_q`` (n, O, A) each replica's ``q`` at the end (what its greedy policy is read from)."""
 
     start: int
     curves: dict[str, np.ndarray]
@@ -165,6 +166,7 @@ class ChunkResult:
     converged_epoch: np.ndarray
     correct: np.ndarray
     optimal_epoch: np.ndarray
+    final_q: np.ndarray | None = None
 
 
 class Cancelled(Exception):
@@ -174,12 +176,13 @@ class Cancelled(Exception):
 @dataclass(frozen=True, eq=False)
 class Replicas:
     """The raw records of replicas ``start..start+n-1``, before their summaries: ``curves``
-    (n, E) per metric, ``greedy`` (n, E) int64, ``final_v`` (n,)."""
+    (n, E) per metric, ``greedy`` (n, E) int64, ``final_v`` (n,), ``final_q`` (n, O, A)."""
 
     start: int
     curves: dict[str, np.ndarray]
     greedy: np.ndarray
     final_v: np.ndarray
+    final_q: np.ndarray
 
 
 def run_replicas(
@@ -196,6 +199,7 @@ def run_replicas(
     curves = {m: np.empty((n, job.epochs)) for m in KERNEL_METRICS}
     greedy = np.empty((n, job.epochs), dtype=np.int64)
     final_v = np.empty(n)
+    final_q = np.empty((n, *job.q0.shape))
     if job.learner == "q-learning":
         for a in range(0, n, BATCH):
             if cancelled is not None and cancelled():
@@ -203,8 +207,8 @@ def run_replicas(
                                 "interrupted")
             b = min(a + BATCH, n)
             _q_learning_batch(job, start + a, [curves[m][a:b] for m in KERNEL_METRICS],
-                              greedy[a:b], final_v[a:b])
-        return Replicas(start, curves, greedy, final_v)
+                              greedy[a:b], final_v[a:b], final_q[a:b])
+        return Replicas(start, curves, greedy, final_v, final_q)
     for i in range(n):
         if cancelled is not None and cancelled():
             raise Cancelled(f"replicas {start + i}..{stop - 1} not run: the run was interrupted")
@@ -213,7 +217,8 @@ def run_replicas(
             curves[m][i] = run.curves[m]
         greedy[i] = run.greedy
         final_v[i] = run.q[job.observe[0, job.report_state]].max()
-    return Replicas(start, curves, greedy, final_v)
+        final_q[i] = run.q
+    return Replicas(start, curves, greedy, final_v, final_q)
 
 
 #: Q-learning's replicas per call of its kernel in ``run_replicas``: few enough that a Ctrl-C
@@ -222,10 +227,10 @@ BATCH = 16
 
 
 def _q_learning_batch(job: Job, start: int, out: list[np.ndarray], greedy: np.ndarray,
-                      final_v: np.ndarray) -> None:
+                      final_v: np.ndarray, final_q: np.ndarray) -> None:
     """Replicas ``start..start+n-1`` of a Q-learning ``job`` in one call of
     ``run_q_learning_replicas``, into ``out`` (the (n, E) rows of ``KERNEL_METRICS``),
-    ``greedy`` (n, E) and ``final_v`` (n,). The same numbers as ``run_replica``'s: the
+    ``greedy`` (n, E), ``final_v`` (n,) and ``final_q`` (n, O, A). The same numbers as ``run_replica``'s: the
     kernel seeds each replica's PCG64 itself (``pwdsim.sim.engine.pcg64.replica_states``), as
     ``replica_generator`` would, and Python is not entered between replicas."""
     from pwdsim.sim.engine.q_kernel import run_q_learning_replicas
@@ -234,7 +239,7 @@ def _q_learning_batch(job: Job, start: int, out: list[np.ndarray], greedy: np.nd
         job.params.epsilon, job.params.alpha, job.params.gamma, *job.outcome_tables,
         job.terminal, job.start, job.start_cum, job.fixed_start, job.observe, job.report_state,
         job.max_steps, job.gamma, job.episodes, job.q0, entropy_words(job.seed), start,
-        out[0], out[1], out[2], out[3], greedy, job.gap, out[4], final_v,
+        out[0], out[1], out[2], out[3], greedy, job.gap, out[4], final_v, final_q,
     )
     _compiled_for(run_q_learning_replicas, args)(*args)
 
@@ -244,13 +249,15 @@ def chunk_of(job: Job, parts: list[Replicas]) -> ChunkResult:
     the chunk's): the same, value for value, whichever way the chunk was split."""
     if len(parts) == 1:
         curves, greedy, final_v = parts[0].curves, parts[0].greedy, parts[0].final_v
+        final_q = parts[0].final_q
     else:
         curves = {m: np.concatenate([p.curves[m] for p in parts]) for m in KERNEL_METRICS}
         greedy = np.concatenate([p.greedy for p in parts])
         final_v = np.concatenate([p.final_v for p in parts])
+        final_q = np.concatenate([p.final_q for p in parts])
     correct = job.optimal[greedy]
     return ChunkResult(parts[0].start, curves, greedy[:, -1].copy(), final_v,
-                       convergence_epoch(greedy), correct, optimal_from_epoch(correct))
+                       convergence_epoch(greedy), correct, optimal_from_epoch(correct), final_q)
 
 
 def run_chunk(
