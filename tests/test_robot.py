@@ -226,3 +226,20 @@ def test_the_runtime_imports_neither_numba_nor_scipy(tmp_path):
         "print(bad)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_the_log_reader_checks_the_propensity(tmp_path):
+    from pwdsim.data.logs import LogError
+
+    log = tmp_path / "log.csv"
+    log.write_text("person,session,turn,rate,difficulty,followed_up,response,policy,propensity\n"
+                   "a,1,1,1.0,easy,true,relevant,p@sha256:00,0.5\n"
+                   "a,1,2,1.0,easy,true,relevant,p@sha256:00,0\n", encoding="utf-8")
+    reader = read_log(log, (0.1, 0.4, 0.7, 1.0))
+    rows = reader.rows()
+    first = next(rows)
+    assert (first.policy, first.propensity) == ("p@sha256:00", 0.5)
+    with pytest.raises(LogError, match=r"log.csv:3:9: error: propensity: '0' is not a "
+                                       "probability above 0"):
+        next(rows)
+    assert not reader.notes  # the policy columns are known, not "ignored"

@@ -70,7 +70,7 @@ def validate(
         raise typer.Exit(1)
 
 
-@app.command()
+@app.command(short_help="Show a profile's response probabilities, or a policy file.")
 @_reports_errors
 def show(
     profile: Annotated[str, typer.Argument(metavar="PROFILE", help="A profile file or a built-in "
@@ -82,7 +82,7 @@ def show(
     as_csv: Annotated[bool, typer.Option(
         "--csv", help="Print the response table as CSV, as pwdsim import reads it.")] = False,
 ) -> None:
-    """Show a profile's response probabilities as the paper prints them, or a policy file."""
+    """Show a profile's response probabilities as the paper prints them (or a policy file)."""
     if _is_policy(profile):
         from pwdsim.cli.robot import show_policy
 
