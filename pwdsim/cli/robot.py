@@ -171,7 +171,7 @@ def validate_policies(paths: list[str], as_json: bool) -> bool:
             continue
         results.append({"path": str(path), "status": "ok", "ref": policy.ref})
         if not as_json:
-            stdout.print(validated_text(policy), markup=False)
+            sys.stdout.write(validated_text(policy) + "\n")
     if as_json:
         _print_json({"policies": results})
     return failed
