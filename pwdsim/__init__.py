@@ -39,7 +39,7 @@ _EXPORTS = {
 }
 
 #: Subpackages reachable as attributes (``pwdsim.gym`` needs ``pip install '.[gym]'``).
-_SUBPACKAGES = ("profiles", "sim", "results", "report", "gym")
+_SUBPACKAGES = ("profiles", "sim", "policy", "results", "report", "gym")
 
 __all__ = ["__version__", *_EXPORTS]
 

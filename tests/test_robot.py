@@ -243,3 +243,28 @@ def test_the_log_reader_checks_the_propensity(tmp_path):
                                        "probability above 0"):
         next(rows)
     assert not reader.notes  # the policy columns are known, not "ignored"
+
+
+def test_question_bank_mistakes_name_their_place(tmp_path):
+    from pwdsim.robot.questions import QuestionsError, load_questions
+
+    bank = tmp_path / "q.yaml"
+    bank.write_text("person: mrs-k\n"
+                    "questions:\n"
+                    "  - {difficulty: easy, topic: garden, text: \"Roses?\"}\n"
+                    "  - {difficulty: hard, topic: garden, text: \"Why?\"}\n"
+                    "  - {difficulty: easy, topic: garden, text: \"Roses?\"}\n"
+                    "  - {difficulty: easy, topic: garden, txt: \"Tulips?\"}\n"
+                    "colour: green\n", encoding="utf-8")
+    with pytest.raises(QuestionsError) as caught:
+        load_questions([bank])
+    lines = caught.value.lines()
+    assert f"{bank}:4:18: error: questions.1.difficulty: unknown difficulty 'hard'; use easy, " \
+           "moderate, difficult" in lines
+    assert f"{bank}:5:45: error: questions.2.text: this question is already in the bank; ask " \
+           "it once" in lines
+    assert any(line.startswith(f"{bank}:6:") and "unknown key 'txt'" in line for line in lines)
+    assert any(line.startswith(f"{bank}:7:1:") and "unknown key 'colour'" in line
+               for line in lines)
+    with pytest.raises(QuestionsError, match="no such file"):
+        load_questions([tmp_path / "none.yaml"])
