@@ -15,7 +15,7 @@ def test_export_show_validate(run, tmp_path):
     result = run("export", "moderate-sessions", "--policy", "myopic", "--out", out)
     assert result.exit_code == 0, result.stderr
     assert "engagement policy moderate-sessions-myopic" in result.stderr
-    assert "12.718 (exact" in " ".join(result.stderr.split())
+    assert "moderate-sessions: 12.718 (backward induction" in " ".join(result.stderr.split())
     again = run("export", "moderate-sessions", "--policy", "myopic", "--out", out)
     assert again.exit_code != 0 and "already exists" in again.stderr
     shown = run("show", out, "--profile", "moderate-sessions", "--json")

@@ -42,8 +42,9 @@ def policy_view(policy: Any, value: Any = None, profile_name: str = "") -> Group
         f"{policy.turns if policy.turns else 'any number of'} turns"
         + (f"; explores {policy.explore:g} (every action at least "
            f"{policy.explore / len(policy.actions):.4f})" if policy.explore else ""),
-        f"  from: profile {prov.get('profile', '?')} (sha256 {str(prov.get('profile_sha256', '?'))[:12]}), "
-        f"seed {prov.get('seed', '?')}, pwdsim {prov.get('pwdsim', '?')}, {prov.get('created', '?')}",
+        f"  from: profile {prov.get('profile', '?')} (sha256 "
+        f"{str(prov.get('profile_sha256', '?'))[:12]}), seed {prov.get('seed', '?')}",
+        f"  made by pwdsim {prov.get('pwdsim', '?')} on {prov.get('created', '?')}",
         f"  file sha256 {policy.sha256}",
     ]
     parts: list[Any] = [Text("\n".join(lines))]
@@ -61,13 +62,13 @@ def rule_table(policy: Any) -> Table:
         table.add_column("action")
         table.add_row(choice_text(policy, policy.table))
     elif kind == "last-outcome":
-        table = Table(title="the action after each outcome", title_justify="left")
+        table = Table(title="after each outcome", title_justify="left")
         table.add_column("last outcome")
         table.add_column("action")
         for o in OUTCOMES:
             table.add_row(_OUTCOME_WORDS[o], choice_text(policy, policy.table[o]))
     elif kind == "engagement":
-        table = Table(title="the action at each engagement level", title_justify="left")
+        table = Table(title="by engagement", title_justify="left")
         table.add_column("engagement")
         table.add_column("action")
         for lvl in policy.levels:
@@ -79,7 +80,7 @@ def rule_table(policy: Any) -> Table:
                 blocks[-1] = (blocks[-1][0], t + 1)
             else:
                 blocks.append((t + 1, t + 1))
-        table = Table(title="the action at each engagement level and turn", title_justify="left")
+        table = Table(title="by engagement and turn", title_justify="left")
         table.add_column("engagement")
         for first, last in blocks:
             table.add_column(f"turn {first}" if first == last else f"turns {first}-{last}",
@@ -89,8 +90,8 @@ def rule_table(policy: Any) -> Table:
                                  for first, _ in blocks))
     else:
         f = policy.filter
-        table = Table(title="the alpha-vectors of each turn: the action of the one highest at "
-                      "the belief", title_justify="left")
+        table = Table(title="alpha-vectors by turn (the highest at the belief chooses)",
+                      title_justify="left")
         table.add_column("turn", justify="right")
         table.add_column("alpha-vectors", justify="right")
         table.add_column("actions they take")
@@ -110,10 +111,9 @@ def value_text(value: Any, profile_name: str) -> str:
     if isinstance(value, str):
         return f"its value on {profile_name} is not computed exactly: {value}"
     if value.exact:
-        return (f"expected return of a session on {profile_name}: {value.value:.3f} "
-                f"(exact: {value.method})")
-    return (f"expected return of a session on {profile_name}: at least {value.lower:.4f}, at "
-            f"most {value.upper:.4f} ({value.method})")
+        return f"exact expected session return on {profile_name}: {value.value:.3f} ({value.method})"
+    return (f"expected session return on {profile_name}: at least {value.lower:.4f}, at most "
+            f"{value.upper:.4f} ({value.method})")
 
 
 def policy_json(policy: Any, value: Any = None, profile_name: str = "") -> dict[str, Any]:
