@@ -32,7 +32,8 @@ def test_outcomes_are_the_simulators_states():
 
 def test_schema_file_is_in_sync():
     committed = (ROOT / "docs" / "policy.schema.json").read_text(encoding="utf-8")
-    assert committed == policy_schema_text(), "run: python -c 'from pwdsim.policy.schema import policy_schema_text as t; print(t(), end=\"\")' > docs/policy.schema.json"
+    assert committed == policy_schema_text(), "docs/policy.schema.json is stale: pwdsim schema " \
+        "--policy > docs/policy.schema.json"
 
 
 @pytest.mark.parametrize("kind", KINDS)

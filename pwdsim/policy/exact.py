@@ -62,11 +62,14 @@ def policy_settings(policy: Policy, settings=None):
     from pwdsim.sim.settings import Settings
 
     if settings is None:
-        recorded = policy.provenance.get("settings") if isinstance(policy.provenance, dict) else None
+        prov = policy.provenance if isinstance(policy.provenance, dict) else {}
+        recorded = prov.get("settings")
         settings = Settings(**recorded) if isinstance(recorded, dict) else Settings()
     actions = tuple((float(r), d) for r, d in action_pairs(settings))
-    if len(actions) != len(policy.actions) or any(
-            abs(r - r2) > 1e-9 or d != d2 for (r, d), (r2, d2) in zip(actions, policy.actions, strict=False)):
+    same = len(actions) == len(policy.actions) and all(
+        abs(r - r2) <= 1e-9 and d == d2
+        for (r, d), (r2, d2) in zip(actions, policy.actions, strict=True))
+    if not same:
         raise SettingsError(f"policy {policy.id!r} has {len(policy.actions)} actions that are not "
                             "the settings' action set; give the settings it was made with")
     return settings

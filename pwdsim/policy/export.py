@@ -70,8 +70,8 @@ def export_policy(source, settings, policy: str | None = None, *, agent: str | N
     elif policy == "belief":
         pomdp, solution = hidden_solution(session)
         body = _belief(pomdp, solution)
-        source_text = (f"belief: the certified POMDP solution's policy (value {solution.lower:.6g}, "
-                       f"upper bound {solution.upper:.6g})")
+        source_text = (f"belief: the certified POMDP solution's policy (value "
+                       f"{solution.lower:.6g}, upper bound {solution.upper:.6g})")
     elif policy == "last-outcome":
         from pwdsim.sim.exact.oracle import hidden_references
 

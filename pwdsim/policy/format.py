@@ -175,8 +175,9 @@ class Policy:
         for a, (r, d) in enumerate(self.actions):
             if d == difficulty and math.isclose(r, float(rate), rel_tol=0, abs_tol=1e-9):
                 return a
+        labels = ", ".join(map(self.action_label, range(self.n_actions)))
         raise PolicyError(f"[{rate}, {difficulty}] is not in the action set of policy "
-                          f"{self.id!r} ({', '.join(map(self.action_label, range(self.n_actions)))})")
+                          f"{self.id!r} ({labels})")
 
     # -- what the robot conditions on -> each action's probability
 

@@ -111,7 +111,8 @@ def value_text(value: Any, profile_name: str) -> str:
     if isinstance(value, str):
         return f"its value on {profile_name} is not computed exactly: {value}"
     if value.exact:
-        return f"exact expected session return on {profile_name}: {value.value:.3f} ({value.method})"
+        return (f"exact expected session return on {profile_name}: {value.value:.3f} "
+                f"({value.method})")
     return (f"expected session return on {profile_name}: at least {value.lower:.4f}, at most "
             f"{value.upper:.4f} ({value.method})")
 
@@ -165,4 +166,5 @@ def recorded_text(recorded: Any) -> str:
     """The running score after a recorded turn."""
     if recorded.reward is None:
         return f"  recorded {recorded.outcome}"
-    return f"  recorded {recorded.outcome}: reward {recorded.reward:+.1f}, score {recorded.score:+.1f}"
+    return (f"  recorded {recorded.outcome}: reward {recorded.reward:+.1f}, "
+            f"score {recorded.score:+.1f}")

@@ -128,8 +128,9 @@ class Robot:
         """The robot of the policy file at ``path``; ``log`` the session log to append to;
         ``questions`` question banks (paths, or ``"general"``); ``sensors`` the readings the
         robot has (None: not declared; ``()``: none); ``fsync`` each turn forced to the disk
-        (a power cut loses no recorded turn; about 5 ms a turn). ``PolicyError`` (or ``QuestionsError``)
-        with ``FILE:LINE:COL`` for a bad file, and for a policy this robot cannot play."""
+        (a power cut loses no recorded turn; about 5 ms a turn). ``PolicyError`` (or
+        ``QuestionsError``) with ``FILE:LINE:COL`` for a bad file, and for a policy this robot
+        cannot play."""
         bank = ()
         if questions:
             from pwdsim.robot.questions import load_questions
@@ -148,7 +149,8 @@ class Robot:
         time it started). Refused while another session is open."""
         if self.current is not None and not self.current.closed:
             raise PolicyError(f"session {self.current.id!r} is still open; close it "
-                              "(session.close(), or {\"session\": \"end\"}) before starting another")
+                              "(session.close(), or {\"session\": \"end\"}) before starting "
+                              "another")
         sid = session or datetime.datetime.now(datetime.timezone.utc).strftime(
             "%Y-%m-%dT%H:%M:%SZ") + f"-{self.started + 1}"
         self.current = Session(self, str(person), str(sid), self.started)
