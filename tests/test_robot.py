@@ -268,3 +268,20 @@ def test_question_bank_mistakes_name_their_place(tmp_path):
                for line in lines)
     with pytest.raises(QuestionsError, match="no such file"):
         load_questions([tmp_path / "none.yaml"])
+
+
+def test_a_trained_psrl_belief_robot_plays_as_the_simulator_plays_it(tmp_path):
+    """psrl-belief's exported file (its last drawn model's alpha-vectors and that model as the
+    filter) plays as ``pwdsim session --agent psrl-belief``'s robot does."""
+    from pwdsim.sim.engine.replicas import run_replica
+    from pwdsim.sim.jobs import make_job
+    from pwdsim.sim.learners import load as load_learner
+
+    settings = pwdsim.Settings(agent="psrl-belief", epochs=2, seeds=1, seed=3)
+    profile = pwdsim.load_profile("moderate-sessions")
+    session, _ = session_references(profile, settings)
+    job = make_job(session, settings)
+    run = run_replica(job, replica_generator(3, 0))
+    robot, _ = load_learner("psrl-belief").robot(job.params, run.q, run.stats, session)
+    path = write_policy(tmp_path, export_policy(profile, settings, agent="psrl-belief"))
+    check_plays_alike(session, None, robot, path, tmp_path, n=10)
