@@ -7,6 +7,10 @@ import json
 
 import jsonschema
 import pytest
+from conftest import ROOT, examples
+from hypothesis import given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
 
 import pwdsim
 from pwdsim.errors import PolicyError
@@ -15,7 +19,6 @@ from pwdsim.policy.format import OUTCOMES, load_policy, parse_policy, policy_tex
 from pwdsim.policy.schema import policy_schema, policy_schema_text
 from pwdsim.sim.model.mdp import STATES
 
-from conftest import ROOT
 
 KINDS = ["oracle", "myopic", "belief", "last-outcome", "[0.7, M]"]
 
@@ -114,3 +117,63 @@ def test_not_utf8_and_missing_file(tmp_path):
     assert _error('{"a": "\xff"}'.encode("latin-1").decode("latin-1")) .startswith("p.json:")
     with pytest.raises(PolicyError, match="cannot read"):
         load_policy(tmp_path / "nothing.json")
+
+
+# ---- properties over random policies (hypothesis) ---------------------------------------------
+
+LEVELS = ["high", "medium", "low"]
+ACTIONS = [{"rate": r, "difficulty": d} for r in (0.1, 0.4, 0.7, 1.0)
+           for d in ("easy", "moderate", "difficult")]
+
+
+@st.composite
+def choices(draw):
+    if draw(st.booleans()):
+        return draw(st.integers(0, 11))
+    weights = draw(st.lists(st.integers(0, 5), min_size=12, max_size=12).filter(any))
+    return [w / sum(weights) for w in weights]
+
+
+@st.composite
+def random_documents(draw):
+    kind = draw(st.sampled_from(["constant", "last-outcome", "engagement", "turn-engagement"]))
+    turns = draw(st.integers(1, 4))
+    rule = {"constant": lambda: draw(choices()),
+            "last-outcome": lambda: {o: draw(choices()) for o in OUTCOMES},
+            "engagement": lambda: {lvl: draw(choices()) for lvl in LEVELS},
+            "turn-engagement": lambda: [{lvl: draw(choices()) for lvl in LEVELS}
+                                        for _ in range(turns)]}[kind]()
+    return {"format": "pwdsim-policy", "version": 1, "id": "p", "kind": kind, "levels": LEVELS,
+            "actions": ACTIONS, "turns": turns, "explore": draw(st.sampled_from([0, 0.05, 0.5])),
+            "rule": rule}
+
+
+@hsettings(max_examples=examples(60))
+@given(random_documents())
+def test_any_valid_policy_round_trips_and_gives_distributions(document):
+    jsonschema.validate(document, policy_schema())
+    policy = parse_policy(policy_text(document).encode())
+    assert json.loads(policy_text(document)) == document
+    for turn in range(1, (document["turns"] or 1) + 2):
+        for last in OUTCOMES:
+            for level in LEVELS:
+                p = policy.probabilities(turn, last, level)
+                assert abs(sum(p) - 1) < 1e-12 and min(p) >= policy.explore / 12 - 1e-15
+
+
+@hsettings(max_examples=examples(40))
+@given(random_documents(), st.integers(12, 99))
+def test_an_action_outside_the_set_is_named_where_it_is(document, bad):
+    rule = document["rule"]
+    if document["kind"] == "constant":
+        document["rule"], where = bad, "rule"
+    elif document["kind"] == "turn-engagement":
+        rule[-1]["low"], where = bad, f"rule.{len(rule) - 1}.low"
+    else:
+        key = "NR" if document["kind"] == "last-outcome" else "low"
+        rule[key], where = bad, f"rule.{key}"
+    message = _error(policy_text(document))
+    assert f"error: {where}: action {bad} is not in the action set" in message
+    line, col = (int(x) for x in message.split(":")[1:3])
+    text_line = policy_text(document).splitlines()[line - 1]
+    assert text_line[col - 1:].startswith(str(bad))
