@@ -8,7 +8,9 @@ Run: ``python benchmarks/bench_robot.py [--repeat R] [--turns N]``.
   from outside (wall time of the whole process), for the belief policy of moderate-sessions
   (the largest shipped: 20 turns of about 140 alpha-vectors) and a last-outcome one; beside
   it the reference ``python -c "import numpy"`` (the floor: the runtime needs numpy) and
-  ``python -c pass``. Best of ``--repeat`` runs each, as a burst of other load must not set it.
+  ``python -c pass``. Best of ``--repeat`` runs each, as a burst of other load must not set it;
+  beside the wall time, the process's CPU time, which waiting for a core on a loaded machine
+  does not count.
 - **step**: ``session.next()`` (choose: the belief's alpha-vectors, the draws, a question),
   and ``session.record()`` without a log, with one (a line appended), and with ``fsync`` (the
   line forced to the disk: the disk's time), median over ``--turns`` turns (a tenth of them
@@ -23,6 +25,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -33,15 +36,21 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def wall(code: str, repeat: int) -> float:
-    """The best wall time of ``python -c code`` over ``repeat`` runs."""
+def wall(code: str, repeat: int) -> tuple[float, float]:
+    """The best wall time of ``python -c code`` over ``repeat`` runs, and the best CPU time
+    (user + system) of the process: on a loaded machine the wall time includes waiting for a
+    core, the CPU time much less so."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    best = float("inf")
+    best, best_cpu = float("inf"), float("inf")
     for _ in range(repeat):
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         subprocess.run([sys.executable, "-c", code], check=True, env=env)
         best = min(best, time.perf_counter() - start)
-    return best
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        best_cpu = min(best_cpu, after.ru_utime - before.ru_utime + after.ru_stime
+                       - before.ru_stime)
+    return best, best_cpu
 
 
 def steps(path: Path, log: Path | None, turns: int, fsync: bool) -> tuple[float, float]:
@@ -84,19 +93,22 @@ def main() -> None:
             files[kind] = tmp / f"{kind}.policy.json"
             files[kind].write_text(policy_text(export_policy(
                 "moderate-sessions", pwdsim.Settings(), kind, explore=0.05)), encoding="utf-8")
-        bare = wall("pass", args.repeat)
-        numpy = wall("import numpy", args.repeat)
-        print(f"start-up, best of {args.repeat} processes (wall time of the whole process):")
-        print(f"  python -c pass                 {bare * 1000:7.1f} ms")
-        print(f"  python -c 'import numpy'       {numpy * 1000:7.1f} ms  (the floor)")
+        bare, bare_cpu = wall("pass", args.repeat)
+        numpy, numpy_cpu = wall("import numpy", args.repeat)
+        print(f"start-up, best of {args.repeat} processes (wall time of the whole process; its "
+              "CPU time):")
+        print(f"  python -c pass                 {bare * 1000:7.1f} ms  "
+              f"cpu {bare_cpu * 1000:6.1f} ms")
+        print(f"  python -c 'import numpy'       {numpy * 1000:7.1f} ms  "
+              f"cpu {numpy_cpu * 1000:6.1f} ms  (the floor)")
         for kind, path in files.items():
             code = ("from pwdsim.robot import Robot\n"
                     f"r = Robot.load({str(path)!r}, log={str(tmp / 'start.csv')!r}, "
                     "questions=['general'])\n"
                     "s = r.start_session('x'); st = s.next(); s.record(None)\n")
-            t = wall(code, args.repeat)
-            print(f"  runtime, {kind:<12} policy    {t * 1000:7.1f} ms  ({t - numpy:+.3f} s "
-                  f"over numpy's import; {os.path.getsize(path) / 1000:.0f} kB file)")
+            t, cpu = wall(code, args.repeat)
+            print(f"  runtime, {kind:<12} policy    {t * 1000:7.1f} ms  cpu {cpu * 1000:6.1f} ms"
+                  f"  ({os.path.getsize(path) / 1000:.0f} kB file)")
         print(f"step, median of {args.turns} turns:")
         for kind, path in files.items():
             for log, fsync in ((None, False), (tmp / f"{kind}.csv", False),
