@@ -35,6 +35,10 @@ REPLICAS = "pwdsim/sim/engine/replicas.py"
 JOBS = "pwdsim/sim/jobs.py"
 ATOMIC = "pwdsim/results/atomic.py"
 KERNEL = "pwdsim/sim/engine/kernel.py"
+POLICY_FORMAT = "pwdsim/policy/format.py"
+POLICY_EXACT = "pwdsim/policy/exact.py"
+ROBOT_LOG = "pwdsim/robot/logfile.py"
+ROBOT_RUNTIME = "pwdsim/robot/runtime.py"
 
 _PROPERTIES = "tests/test_profile_properties.py::"
 RULE_TESTS = tuple(_PROPERTIES + name for name in (
@@ -384,4 +388,30 @@ MUTANTS += [
            "    for begin in range(0, n_a**rest, BLOCK):",
            "    for begin in range(0, n_a**rest - BLOCK, BLOCK):",
            "the enumeration misses its last block of policies", HIDDEN_TESTS),
+    # --- the policy file and the robot runtime ------------------------------------------------
+    Mutant("policy-explore-share-off", POLICY_FORMAT,
+           "        even = eps / len(base)",
+           "        even = eps / (len(base) + 1)",
+           "exploration's share of each action is off by one action",
+           ("tests/test_policy_format.py",)),
+    Mutant("policy-belief-update-swaps-outcomes", POLICY_FORMAT,
+           "kernel[:, action, TURN_OUTCOMES.index(outcome), :]",
+           "kernel[:, action, (TURN_OUTCOMES.index(outcome) + 1) % 4, :]",
+           "the robot's filter reads the wrong outcome",
+           ("tests/test_robot.py::test_the_runtime_plays_the_simulators_policy",)),
+    Mutant("policy-exact-best-not-mean", POLICY_EXACT,
+           "        v = (pi * (er + session.gamma * p @ v)).sum(axis=1)",
+           "        v = (pi * (er + session.gamma * p @ v)).max(axis=1)",
+           "a stochastic policy valued by its best action's term",
+           ("tests/test_policy_exact.py",)),
+    Mutant("robot-log-unflushed", ROBOT_LOG,
+           "        self.handle.write(line)\n        self.handle.flush()",
+           "        self.handle.write(line.rstrip(b\"\\n\"))\n        self.handle.flush()",
+           "a turn's line is written without its end",
+           ("tests/test_robot_bridge.py::test_a_killed_bridge_leaves_every_recorded_turn",)),
+    Mutant("robot-record-forgets-the-outcome", ROBOT_RUNTIME,
+           "        self.tracker.advance(step.action, outcome)",
+           "        self.tracker.advance(step.action, \"NF\")",
+           "the runtime tells its policy every turn ended without a follow-up",
+           ("tests/test_robot.py::test_the_runtime_plays_the_simulators_policy",)),
 ]
