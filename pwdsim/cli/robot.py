@@ -11,6 +11,7 @@ import typer
 
 from pwdsim.cli.app import (
     AgentOption,
+    EpisodesOption,
     ExperimentOption,
     ObserveOption,
     SeedOption,
@@ -60,6 +61,7 @@ def export(
         "--trained-for", metavar="EPOCHS", help="Epochs the --agent trains (replica 0 of "
         "`pwdsim train` with the same seed; its greedy policy is exported). "
         + _default("epochs"), show_default=False)] = None,
+    episodes_per_epoch: EpisodesOption = None,
     observe: ObserveOption = None,
     experiment: ExperimentOption = None,
     force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
@@ -77,7 +79,7 @@ def export(
                                  param_hint="--out")
     agent_name = _one_agent(agent, "export")
     settings = load_settings(experiment, agent=agent_name, seed=seed, epochs=trained_for,
-                             observe=observe)
+                             episodes_per_epoch=episodes_per_epoch, observe=observe)
     text, loaded, value, name = exported(profile, settings, policy, agent=agent_name,
                                          explore=explore, policy_id=policy_id)
     write_atomic(out, text, overwrite=force)
