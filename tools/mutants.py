@@ -393,17 +393,19 @@ MUTANTS += [
            "        even = eps / len(base)",
            "        even = eps / (len(base) + 1)",
            "exploration's share of each action is off by one action",
-           ("tests/test_policy_format.py",)),
+           ("tests/test_policy_format.py::test_exploration_gives_every_action_its_share",)),
     Mutant("policy-belief-update-swaps-outcomes", POLICY_FORMAT,
            "kernel[:, action, TURN_OUTCOMES.index(outcome), :]",
            "kernel[:, action, (TURN_OUTCOMES.index(outcome) + 1) % 4, :]",
            "the robot's filter reads the wrong outcome",
-           ("tests/test_robot.py::test_the_runtime_plays_the_simulators_policy",)),
+           ("tests/test_robot.py::test_the_runtime_plays_the_simulators_policy"
+            "[belief-moderate-sessions]",)),
     Mutant("policy-exact-best-not-mean", POLICY_EXACT,
            "        v = (pi * (er + session.gamma * p @ v)).sum(axis=1)",
            "        v = (pi * (er + session.gamma * p @ v)).max(axis=1)",
            "a stochastic policy valued by its best action's term",
-           ("tests/test_policy_exact.py",)),
+           ("tests/test_policy_exact.py::test_every_kind_with_exploration_is_the_sum_over_every"
+            "_history",)),
     Mutant("robot-log-unflushed", ROBOT_LOG,
            "        self.handle.write(line)\n        self.handle.flush()",
            "        self.handle.write(line.rstrip(b\"\\n\"))\n        self.handle.flush()",
@@ -413,5 +415,6 @@ MUTANTS += [
            "        self.tracker.advance(step.action, outcome)",
            "        self.tracker.advance(step.action, \"NF\")",
            "the runtime tells its policy every turn ended without a follow-up",
-           ("tests/test_robot.py::test_the_runtime_plays_the_simulators_policy",)),
+           ("tests/test_robot.py::test_the_runtime_plays_the_simulators_policy"
+            "[last-outcome-moderate-sessions]",)),
 ]
