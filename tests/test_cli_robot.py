@@ -74,3 +74,14 @@ def test_the_schema_validates_what_it_should():
            "rule": {"alphas": [[[0.0]]], "choices": [[0]]}}
     errors = list(jsonschema.Draft7Validator(schema).iter_errors(bad))
     assert any("filter" in e.message for e in errors)  # a belief policy needs its filter
+
+
+def test_a_caregiver_profile_is_refused_with_the_reason(run, tmp_path):
+    result = run("export", "moderate-caregiver", "--policy", "belief", "--out",
+                 tmp_path / "x.json")
+    assert result.exit_code == 1 and "has a caregiver" in result.stderr
+    policy = tmp_path / "m.policy.json"
+    assert run("export", "moderate-sessions", "--policy", "oracle", "--out",
+               policy).exit_code == 0
+    shown = run("show", policy, "--profile", "moderate-caregiver")
+    assert shown.exit_code == 1 and "without its caregiver section" in shown.stderr

@@ -65,9 +65,9 @@ def simulate_policy(policy, profile, settings, sessions: int) -> Iterator[LogRow
     from pwdsim.policy.play import play_policy
     from pwdsim.sim.model.session import compile_session, progression_target
 
-    if profile.dynamics is None:
-        raise SettingsError(f"profile {profile.name!r} has no dynamics: a policy file plays "
-                            "sessions; simulate it on a session profile")
+    from pwdsim.policy.export import check_playable
+
+    check_playable(profile, "simulate it")
     seed = int(settings.seed)
     settings = policy_settings(policy, settings)
     session = compile_session(profile, settings, target=progression_target(profile))

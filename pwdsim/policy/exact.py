@@ -82,10 +82,10 @@ def exact_value(policy: Policy, profile, settings=None, number: int = 0) -> Poli
     from pwdsim.profiles.check import load_profile
     from pwdsim.sim.model.session import compile_session, progression_target
 
+    from pwdsim.policy.export import check_playable
+
     profile = profile if hasattr(profile, "dynamics") else load_profile(profile)
-    if profile.dynamics is None:
-        raise SettingsError(f"profile {profile.name!r} has no dynamics: a policy file plays "
-                            "sessions; value it on a session profile")
+    check_playable(profile, "value it")
     settings = policy_settings(policy, settings)
     session = compile_session(profile, settings, target=progression_target(profile))
     if tuple(session.levels) != policy.levels:

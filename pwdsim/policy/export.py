@@ -19,7 +19,8 @@ the file acts as ``pwdsim session`` / ``pwdsim.sim.play`` does:
   is the ``belief`` reference; ``psrl-belief`` exports the alpha-vectors of its last drawn
   model, with that model as the filter.
 
-Session profiles only (a profile with ``dynamics``); a one-step profile is refused with why.
+Session profiles only (a profile with ``dynamics``, without a caregiver); others are refused
+with why.
 """
 
 from __future__ import annotations
@@ -33,6 +34,20 @@ from pwdsim.errors import SettingsError
 from pwdsim.policy.format import FORMAT, OUTCOMES, VERSION
 
 REFERENCES = ("oracle", "myopic", "belief", "last-outcome")
+
+
+def check_playable(profile, what: str = "export a policy") -> None:
+    """``SettingsError`` unless a policy file can play ``profile``: it needs sessions
+    (``dynamics``), and no caregiver (a policy file and a log have no call action yet)."""
+    if profile.dynamics is None:
+        raise SettingsError(f"profile {profile.name!r} has no dynamics: a policy file is a "
+                            "strategy for sessions of several turns (docs/sessions.md); "
+                            f"{what} on a session profile such as moderate-sessions")
+    if getattr(profile, "caregiver", None) is not None:
+        raise SettingsError(f"profile {profile.name!r} has a caregiver, and a policy file has "
+                            "no call action yet (nor a log a column for one): "
+                            f"{what} on the profile without its caregiver section "
+                            "(docs/caregiver.md)")
 
 
 def export_policy(source, settings, policy: str | None = None, *, agent: str | None = None,
@@ -50,10 +65,7 @@ def export_policy(source, settings, policy: str | None = None, *, agent: str | N
         raise SettingsError(f"--explore {explore}: a probability from 0 up to (not including) 1")
     src = profile_source(source)
     profile = src.profile
-    if profile.dynamics is None:
-        raise SettingsError(f"profile {profile.name!r} has no dynamics: a policy file is a "
-                            "strategy for sessions of several turns (docs/sessions.md); export "
-                            "from a session profile such as moderate-sessions")
+    check_playable(profile)
     observe = settings.observe if agent is not None else "outcome"
     session, refs = session_references(profile, settings, observe)
     body: dict[str, Any]
