@@ -65,7 +65,7 @@ def simulate_policy(policy, profile, settings, sessions: int) -> Iterator[LogRow
     from pwdsim.policy.play import play_policy
     from pwdsim.sim.model.session import compile_session, progression_target
 
-    from pwdsim.policy.export import check_playable
+    from pwdsim.policy.playable import check_playable
 
     check_playable(profile, "simulate it")
     seed = int(settings.seed)

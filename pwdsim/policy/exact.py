@@ -82,7 +82,7 @@ def exact_value(policy: Policy, profile, settings=None, number: int = 0) -> Poli
     from pwdsim.profiles.check import load_profile
     from pwdsim.sim.model.session import compile_session, progression_target
 
-    from pwdsim.policy.export import check_playable
+    from pwdsim.policy.playable import check_playable
 
     profile = profile if hasattr(profile, "dynamics") else load_profile(profile)
     check_playable(profile, "value it")
