@@ -49,7 +49,8 @@ def brute_force(policy, profile) -> float:
     true state (level, last outcome) moves by the compiled session model's transition; the
     robot is a fresh tracker replaying the history each time."""
     session = compile_session(profile, pwdsim.Settings())
-    p, r = session.transition[0], session.reward
+    p, r = session.transition[0].tolist(), session.reward.tolist()
+    after = [[[s2 for s2, x in enumerate(row) if x > 0] for row in rows] for rows in p]
 
     def tracker_after(history):
         t = policy.tracker()
@@ -58,22 +59,32 @@ def brute_force(policy, profile) -> float:
             t.advance(a, o)
         return t
 
-    def value(s: int, history: list, turn: int) -> float:
+    seen: dict = {}
+
+    def probabilities(history: tuple, level: int):
+        """The robot's probabilities after ``history`` at ``level`` (each history replayed
+        once: the same replay a robot would make)."""
+        key = (history, level)
+        if key not in seen:
+            tracker = tracker_after(history)
+            tracker.see({"engagement": session.levels[level]})
+            seen[key] = tracker.probabilities()
+        return seen[key]
+
+    def value(s: int, history: tuple, turn: int) -> float:
         if turn == session.turns:
             return 0.0
-        tracker = tracker_after(history)
-        tracker.see({"engagement": session.levels[s // 5]})
         total = 0.0
-        for a, pa in enumerate(tracker.probabilities()):
+        for a, pa in enumerate(probabilities(history, s // 5)):
             if pa == 0:
                 continue
-            for s2 in np.flatnonzero(p[s, a] > 0):
+            for s2 in after[s][a]:
                 outcome = TURN_OUTCOMES[s2 % 5 - 1]
-                total += pa * p[s, a, s2] * (r[s, a, s2] + value(
-                    int(s2), [*history, (s // 5, a, outcome)], turn + 1))
+                total += pa * p[s][a][s2] * (r[s][a][s2] + value(
+                    s2, (*history, (s // 5, a, outcome)), turn + 1))
         return total
 
-    return sum(session.start[s] * value(s, [], 0) for s in np.flatnonzero(session.start))
+    return sum(session.start[s] * value(s, (), 0) for s in np.flatnonzero(session.start))
 
 
 @pytest.mark.parametrize("kind", ["oracle", "myopic", "belief", "last-outcome", "[0.4, M]"])
