@@ -1,0 +1,286 @@
+"""A candidate policy's value from logged sessions: every estimator, its interval and bound,
+the logging policy's own value beside it, and a verdict in plain words.
+
+``evaluate_arrays`` works on arrays (``pwdsim.offline.logged.Logged`` and the policies'
+distributions at the logged turns), so it depends on no file format; ``pwdsim.offline.
+from_log`` reads logs and policy files into those arrays.
+
+The headline bound, chosen before the data: the lower bound of the pooled per-decision
+importance sampling estimate when the logging policy's distributions are known (its
+propensities alone allow only the plain one). The other estimators' bounds are reported
+beside it, each valid on its own at 1 - delta, but only the headline's is the verdict's.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pwdsim.errors import PwdsimError
+from pwdsim.offline import estimators as est
+from pwdsim.offline.bounds import (
+    bernstein_lower,
+    grid_size,
+    normal_interval,
+    truncated_lower,
+)
+
+#: The default 1 - confidence of the lower bounds.
+DEFAULT_DELTA = 0.05
+#: Mass of a candidate's choice below which it does not count as taken (rounding).
+SUPPORT_TOLERANCE = 1e-12
+#: The intervals' level.
+LEVEL = 0.95
+
+
+class EvaluationError(PwdsimError):
+    """A log cannot answer the question asked of it; the message says why and what to do."""
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """One estimator's ``value``, its two-sided 95% interval (``low``, ``high``: the normal
+    approximation), and ``lower``, a (1 - delta) lower bound that assumes no normality (NaN
+    where the estimator has none); ``method`` names the bound."""
+
+    name: str
+    value: float
+    low: float
+    high: float
+    lower: float
+    method: str
+
+
+@dataclass
+class Evaluation:
+    """What ``evaluate_arrays`` found. ``estimates`` by name; ``headline`` the name whose
+    bound is the verdict's; ``gain`` the candidate's gain over the logging policy (its value,
+    95% interval and (1 - delta) lower bound, from the headline's ratios); ``logged`` the
+    logging policy's on-policy value and interval; ``ess`` the effective sample size;
+    ``sessions``, ``turns``, ``delta``; ``notes`` warnings for the reader."""
+
+    estimates: dict[str, Estimate]
+    headline: str
+    gain: Estimate
+    logged: Estimate
+    ess: float
+    sessions: int
+    turns: int
+    delta: float
+    pooled: bool
+    notes: list[str] = field(default_factory=list)
+    candidate: str = "the candidate"
+
+    @property
+    def certified(self) -> bool:
+        """Whether the (1 - delta) lower bound of the gain is above 0."""
+        return self.gain.lower > 0
+
+    def verdict(self) -> str:
+        """The result in plain words."""
+        h = self.estimates[self.headline]
+        conf = f"{100 * (1 - self.delta):g}%"
+        said = (f"With these {self.sessions:,} sessions, {self.candidate} earns at least "
+                f"{h.lower:.3g} a session with {conf} confidence (estimate {h.value:.3g}), "
+                f"against {self.logged.value:.3g} (95% interval {self.logged.low:.3g} to "
+                f"{self.logged.high:.3g}) for the policy in use. ")
+        if self.certified:
+            said += (f"Its gain over the policy in use is at least {self.gain.lower:.3g} a "
+                     f"session with {conf} confidence: certified.")
+        else:
+            said += (f"A gain over the policy in use is not certified (its {conf} lower bound "
+                     f"is {self.gain.lower:.3g}; estimate {self.gain.value:.3g}).")
+        if self.ess < 0.1 * self.sessions:
+            said += (f" The log is worth only {self.ess:.1f} sessions to this candidate "
+                     "(effective sample size): its actions differ from the logged ones too "
+                     "often for a tight answer.")
+        return said
+
+
+def minimum_sessions(delta: float, thresholds: int = 1) -> int:
+    """The fewest sessions for which a lower bound can say anything: the empirical Bernstein
+    bound's range term ``7 ln(2K/delta) / (3 (N - 1))`` alone must be below the whole range
+    (1), else the bound is below the least possible value whatever the data."""
+    return int(math.floor(1 + 7 * math.log(2 * thresholds / delta) / 3)) + 1
+
+
+def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
+                    reward_range: tuple[float, float], gamma: float = 1.0,
+                    delta: float = DEFAULT_DELTA, model_values=None,
+                    folds: np.ndarray | None = None, pool_no_follow_up: bool = True,
+                    candidate: str = "the candidate", observation_names=None,
+                    action_names=None) -> Evaluation:
+    """Evaluate the candidate whose distributions at the logged turns are ``pi`` (N, T, A).
+
+    ``mu`` (N, T, A): the logging policy's distributions, for the pooled ratios and the
+    support check (else only the logged propensities are used); ``reward_range`` the least
+    and largest reward of one turn; ``model_values`` (q_taken, v_expected), each (N, T), a
+    model's values for the doubly robust estimator (``pwdsim.offline.values.
+    logged_model_values``), with ``folds`` (N,) the cross-fitting fold of each session (its
+    values from a model fitted on the other folds) or None for a model given beforehand.
+
+    ``EvaluationError``: no propensities and no ``mu``; a candidate that chooses, at a logged
+    turn, what the logging policy never does there (the first such turn named); fewer
+    sessions than any bound needs.
+    """
+    n, t_ = logged.action.shape
+    if not 0 < delta < 1:
+        raise EvaluationError(f"--delta must be between 0 and 1, not {delta}")
+    if mu is None and not np.all(np.isfinite(logged.propensity[logged.mask])):
+        raise EvaluationError(
+            "the log has no propensities (the probability each logged action had under the "
+            "policy that chose it), so no estimator can reweight it; log with the robot "
+            "runtime or `pwdsim simulate --policy POLICY`, which record them, or give the "
+            "logging policy's file")
+    if mu is not None:
+        _check_support(logged, pi, mu, pool_no_follow_up, observation_names, action_names)
+    rho_plain = None
+    if np.all(np.isfinite(logged.propensity[logged.mask])):
+        rho_plain = est.ratios(logged, pi)
+        if mu is None:
+            bad = logged.mask & (logged.propensity <= 0)
+            if bad.any():
+                i, t = np.argwhere(bad)[0]
+                raise EvaluationError(f"session {logged.session_name(i)} turn {t + 1}: the "
+                                      "logged propensity is 0; a logged action had a positive "
+                                      "probability")
+    rho = est.ratios(logged, pi, mu, pool_no_follow_up) if mu is not None else rho_plain
+    r_lo, r_hi = reward_range
+    g = est.discounts(t_, gamma)
+    horizon = float((g * logged.mask.mean(axis=0)).sum())  # expected discounted turns
+    span = float(g.sum()) * (r_hi - r_lo)
+    max_ratio = _max_ratio(logged, pi, mu, rho, pool_no_follow_up)
+    weight_cap = float(np.prod(np.maximum(max_ratio, 1.0)))
+    k = grid_size(weight_cap)
+    need = minimum_sessions(delta, k)
+    if n < need:
+        raise EvaluationError(
+            f"{n} sessions are too few for any bound at delta {delta:g}: at least {need} are "
+            "needed before the bound can rise above the least possible value (more, in "
+            "practice; see docs/evaluate.md, 'How many sessions')")
+    notes = []
+    shift = r_lo * horizon
+    reward = np.where(logged.mask, logged.reward, 0.0)
+    estimates = {}
+
+    def add(name, x, low_high, lower, method):
+        estimates[name] = Estimate(name, float(np.mean(x)) if not isinstance(x, float) else x,
+                                   low_high[0], low_high[1], lower, method)
+
+    def is_bound(rho_):
+        xs = est.pdis(reward - r_lo * logged.mask, rho_, logged.mask, gamma)  # >= 0
+        lower, _ = truncated_lower(xs, 0.0, span, delta, k)
+        return xs + shift, lower + shift
+
+    names = []
+    if rho_plain is not None:
+        names.append(("is", rho_plain))
+    if mu is not None:
+        names.append(("is-pooled", rho))
+    for key, r_ in names:
+        suffix = "" if key == "is" else " (pooled)"
+        x, lower = is_bound(r_)
+        add(f"PDIS{suffix}", x, normal_interval(x), lower, "empirical Bernstein, truncated")
+        value, influence = est.wis(reward, r_, logged.mask, gamma)
+        lh = normal_interval(influence, centre=value)
+        add(f"WIS{suffix}", value, lh, math.nan, "none (biased)")
+    headline = "PDIS (pooled)" if mu is not None else "PDIS"
+    if model_values is not None:
+        q_taken, v_expected = model_values
+        x = est.doubly_robust(reward, rho, logged.mask, gamma, q_taken, v_expected)
+        suffix = " (pooled)" if mu is not None else ""
+        lower = _dr_lower(x, folds, rho, max_ratio, g, r_lo, r_hi, delta)
+        add(f"DR{suffix}", x, normal_interval(x), lower, "empirical Bernstein per fold")
+    # the gain over the logging policy, from the headline's ratios
+    own = est.on_policy(reward, logged.mask, gamma)
+    xs = est.pdis(reward - r_lo * logged.mask, rho, logged.mask, gamma)
+    d = xs - (own - shift)  # >= -span
+    lower, _ = truncated_lower(d, -span, span, delta, k)
+    gain = Estimate("gain", float(d.mean()), *normal_interval(d), lower,
+                    "empirical Bernstein, truncated")
+    logged_lower = bernstein_lower(own, span, delta)
+    logged_est = Estimate("logged", float(own.mean()), *normal_interval(own), logged_lower,
+                          "empirical Bernstein")
+    ess = est.effective_sample_size(rho, logged.mask)
+    if ess < 0.1 * n:
+        notes.append(f"effective sample size {ess:.1f} of {n}: a few sessions carry the "
+                     "weight; the normal intervals are not to be trusted, the bounds are "
+                     "valid but wide")
+    return Evaluation(estimates, headline, gain, logged_est, ess, n, t_, delta,
+                      mu is not None, notes, candidate)
+
+
+def _max_ratio(logged, pi, mu, rho, pool_no_follow_up) -> np.ndarray:
+    """(T,) the largest ratio each turn allows: over every outcome the person could meet at
+    the logged turns when ``mu`` is known (fixed by the two policies, not by what happened),
+    else the largest ratio seen (then an assumption: say so in the docs)."""
+    if mu is None:
+        return np.where(logged.mask, rho, 0.0).max(axis=0)
+    n, t_, a = pi.shape
+    best = np.zeros(t_)
+    for followed in (False, True):
+        for d in np.unique(logged.difficulty):
+            f = np.full((n, t_), followed)
+            dd = np.full((n, t_), d)
+            num = est.effective(pi, f, dd, logged.rates, logged.difficulty, pool_no_follow_up)
+            den = est.effective(mu, f, dd, logged.rates, logged.difficulty, pool_no_follow_up)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = np.where(num > 0, num / den, 0.0)
+            best = np.maximum(best, np.where(logged.mask, r, 0.0).max(axis=0))
+    return best
+
+
+def _dr_lower(x, folds, rho, max_ratio, g, r_lo, r_hi, delta) -> float:
+    """The doubly robust estimate's (1 - delta) lower bound: the empirical Bernstein bound in
+    each cross-fitting fold (there the model is fixed and the sessions i.i.d.) at delta / K,
+    averaged with the folds' sizes (all K hold together with probability 1 - delta, and each
+    fold's mean is the candidate's value, DR being unbiased for any model). The range is
+    fixed before the data: each turn's ``w_t (r_t - q_t) + w_{t-1} v_t`` with ``w`` up to
+    the product of the largest ratios and ``q``, ``v`` within the remaining turns' range."""
+    t_ = len(g)
+    cap = np.cumprod(np.maximum(max_ratio, 1.0))
+    before = np.concatenate([[1.0], cap[:-1]])
+    to_go = np.array([g[t:].sum() / g[t] for t in range(t_)])
+    lo = np.minimum(0, cap * (r_lo - to_go * r_hi)) + np.minimum(0, before * to_go * r_lo)
+    hi = np.maximum(0, cap * (r_hi - to_go * r_lo)) + np.maximum(0, before * to_go * r_hi)
+    width = float((g * (hi - lo)).sum())
+    if folds is None:
+        return bernstein_lower(x, width, delta)
+    labels = np.unique(folds)
+    total = 0.0
+    for f in labels:
+        part = x[folds == f]
+        total += len(part) * bernstein_lower(part, width, delta / len(labels))
+    return total / len(x)
+
+
+def _check_support(logged, pi, mu, pool, observation_names, action_names) -> None:
+    """``EvaluationError`` at the first logged turn where the candidate gives positive
+    probability to an action whose outcome the logging policy could never produce there."""
+    n, t_, a = pi.shape
+    for followed in (False, True):
+        for d in np.unique(logged.difficulty):
+            f = np.full((n, t_), followed)
+            dd = np.full((n, t_), d)
+            num = est.effective(pi, f, dd, logged.rates, logged.difficulty, pool)
+            den = est.effective(mu, f, dd, logged.rates, logged.difficulty, pool)
+            bad = logged.mask & (num > SUPPORT_TOLERANCE) & (den <= SUPPORT_TOLERANCE)
+            if bad.any():
+                i, t = np.argwhere(bad)[0]
+                same = logged.difficulty == d
+                weight = pi[i, t] * (logged.rates if followed else 1 - logged.rates)
+                if not followed and pool:
+                    same = np.ones_like(same)
+                acts = [int(x) for x in np.flatnonzero(same & (weight > SUPPORT_TOLERANCE))]
+                named = ", ".join(action_names[x] if action_names else str(x) for x in acts)
+                what = "a follow-up" if followed else "no follow-up"
+                raise EvaluationError(
+                    f"the candidate is not supported by the log: at session "
+                    f"{logged.session_name(i)} turn {t + 1} it takes {named} ({what}"
+                    f"{' of this difficulty' if followed else ''}), which the logging policy "
+                    f"never does there ({int(bad.sum())} logged turns like it); no estimator "
+                    "can say what that would have earned. Log with exploration (every action "
+                    "a positive probability), or evaluate a candidate that stays where the log "
+                    "has been")
