@@ -109,17 +109,29 @@ def minimum_sessions(delta: float, thresholds: int = 1) -> int:
 def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
                     reward_range: tuple[float, float], gamma: float = 1.0,
                     delta: float = DEFAULT_DELTA, model_values=None,
-                    folds: np.ndarray | None = None, pool_no_follow_up: bool = True,
-                    candidate: str = "the candidate", observation_names=None,
+                    folds: np.ndarray | None = None, dr_widths=None, bound_values=None,
+                    pool_no_follow_up: bool = True, candidate: str = "the candidate",
                     action_names=None) -> Evaluation:
     """Evaluate the candidate whose distributions at the logged turns are ``pi`` (N, T, A).
 
     ``mu`` (N, T, A): the logging policy's distributions, for the pooled ratios and the
     support check (else only the logged propensities are used); ``reward_range`` the least
-    and largest reward of one turn; ``model_values`` (q_taken, v_expected), each (N, T), a
-    model's values for the doubly robust estimator (``pwdsim.offline.values.
-    logged_model_values``), with ``folds`` (N,) the cross-fitting fold of each session (its
-    values from a model fitted on the other folds) or None for a model given beforehand.
+    and largest reward of one turn. ``model_values``: (q, v, q_mu, v_mu), each (N, T), a
+    model's values at the logged turns (``pwdsim.offline.values.logged_model_values``) for
+    the candidate and for the logging policy, for the doubly robust estimates; ``folds`` (N,)
+    each session's cross-fitting fold (its values from a model fitted on the other folds), or
+    None for a model fixed beforehand; ``dr_widths`` per fold (in fold order) the widths of
+    the ranges of a session's DR value and DR gain, fixed by the fold's model before its data
+    (``pwdsim.offline.from_log`` enumerates them for one-step logs), or None for the general
+    widths (valid, wide: ``_dr_widths``). ``bound_values``: (sessions, values, widths) for
+    bounds from a split instead of the folds: the mask (N,) of the sessions the bound uses,
+    the model's four arrays on them (from a model fitted on the other sessions), and the
+    two widths under that model; one bound at delta over more sessions is tighter than K
+    fold-wise bounds at delta / K.
+
+    The headline, fixed before the data: doubly robust when a model is given, else per-
+    decision importance sampling; pooled ratios when ``mu`` is given. Its bound is the
+    verdict's, and the gain over the logging policy is the same estimator's difference.
 
     ``EvaluationError``: no propensities and no ``mu``; a candidate that chooses, at a logged
     turn, what the logging policy never does there (the first such turn named); fewer
@@ -128,88 +140,128 @@ def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
     n, t_ = logged.action.shape
     if not 0 < delta < 1:
         raise EvaluationError(f"--delta must be between 0 and 1, not {delta}")
-    if mu is None and not np.all(np.isfinite(logged.propensity[logged.mask])):
+    finite = bool(np.all(np.isfinite(logged.propensity[logged.mask])))
+    if mu is None and not finite:
         raise EvaluationError(
             "the log has no propensities (the probability each logged action had under the "
             "policy that chose it), so no estimator can reweight it; log with the robot "
-            "runtime or `pwdsim simulate --policy POLICY`, which record them, or give the "
-            "logging policy's file")
+            "runtime or `pwdsim simulate --policy POLICY.policy.json`, which record them")
     if mu is not None:
-        _check_support(logged, pi, mu, pool_no_follow_up, observation_names, action_names)
+        _check_support(logged, pi, mu, pool_no_follow_up, action_names)
     rho_plain = None
-    if np.all(np.isfinite(logged.propensity[logged.mask])):
+    if finite:
+        bad = logged.mask & (logged.propensity <= 0)
+        if bad.any():
+            i, t = np.argwhere(bad)[0]
+            raise EvaluationError(f"session {logged.session_name(i)} turn {t + 1}: the logged "
+                                  "propensity is 0, but the action was taken: the log and its "
+                                  "policy disagree")
         rho_plain = est.ratios(logged, pi)
-        if mu is None:
-            bad = logged.mask & (logged.propensity <= 0)
-            if bad.any():
-                i, t = np.argwhere(bad)[0]
-                raise EvaluationError(f"session {logged.session_name(i)} turn {t + 1}: the "
-                                      "logged propensity is 0; a logged action had a positive "
-                                      "probability")
     rho = est.ratios(logged, pi, mu, pool_no_follow_up) if mu is not None else rho_plain
     r_lo, r_hi = reward_range
     g = est.discounts(t_, gamma)
-    horizon = float((g * logged.mask.mean(axis=0)).sum())  # expected discounted turns
     span = float(g.sum()) * (r_hi - r_lo)
     max_ratio = _max_ratio(logged, pi, mu, rho, pool_no_follow_up)
-    weight_cap = float(np.prod(np.maximum(max_ratio, 1.0)))
-    k = grid_size(weight_cap)
+    k = grid_size(float(np.prod(np.maximum(max_ratio, 1.0))))
     need = minimum_sessions(delta, k)
     if n < need:
         raise EvaluationError(
             f"{n} sessions are too few for any bound at delta {delta:g}: at least {need} are "
-            "needed before the bound can rise above the least possible value (more, in "
-            "practice; see docs/evaluate.md, 'How many sessions')")
-    notes = []
-    shift = r_lo * horizon
+            "needed before a bound can rise above the least possible value, and many more "
+            "for a useful one (docs/evaluate.md, 'How many sessions')")
     reward = np.where(logged.mask, logged.reward, 0.0)
-    estimates = {}
-
-    def add(name, x, low_high, lower, method):
-        estimates[name] = Estimate(name, float(np.mean(x)) if not isinstance(x, float) else x,
-                                   low_high[0], low_high[1], lower, method)
-
-    def is_bound(rho_):
-        xs = est.pdis(reward - r_lo * logged.mask, rho_, logged.mask, gamma)  # >= 0
-        lower, _ = truncated_lower(xs, 0.0, span, delta, k)
-        return xs + shift, lower + shift
-
-    names = []
-    if rho_plain is not None:
-        names.append(("is", rho_plain))
-    if mu is not None:
-        names.append(("is-pooled", rho))
-    for key, r_ in names:
-        suffix = "" if key == "is" else " (pooled)"
-        x, lower = is_bound(r_)
-        add(f"PDIS{suffix}", x, normal_interval(x), lower, "empirical Bernstein, truncated")
-        value, influence = est.wis(reward, r_, logged.mask, gamma)
-        lh = normal_interval(influence, centre=value)
-        add(f"WIS{suffix}", value, lh, math.nan, "none (biased)")
-    headline = "PDIS (pooled)" if mu is not None else "PDIS"
-    if model_values is not None:
-        q_taken, v_expected = model_values
-        x = est.doubly_robust(reward, rho, logged.mask, gamma, q_taken, v_expected)
-        suffix = " (pooled)" if mu is not None else ""
-        lower = _dr_lower(x, folds, rho, max_ratio, g, r_lo, r_hi, delta)
-        add(f"DR{suffix}", x, normal_interval(x), lower, "empirical Bernstein per fold")
-    # the gain over the logging policy, from the headline's ratios
+    shifted = reward - r_lo * logged.mask  # >= 0
+    shift = float((g * r_lo * logged.mask).sum(axis=1).mean())
     own = est.on_policy(reward, logged.mask, gamma)
-    xs = est.pdis(reward - r_lo * logged.mask, rho, logged.mask, gamma)
-    d = xs - (own - shift)  # >= -span
-    lower, _ = truncated_lower(d, -span, span, delta, k)
-    gain = Estimate("gain", float(d.mean()), *normal_interval(d), lower,
-                    "empirical Bernstein, truncated")
-    logged_lower = bernstein_lower(own, span, delta)
-    logged_est = Estimate("logged", float(own.mean()), *normal_interval(own), logged_lower,
-                          "empirical Bernstein")
+    estimates: dict[str, Estimate] = {}
+    ratio_sets = ([("", rho_plain)] if rho_plain is not None else []) + (
+        [(" (pooled)", rho)] if mu is not None else [])
+    gains = {}
+    for suffix, r_ in ratio_sets:
+        x = est.pdis(reward, r_, logged.mask, gamma)
+        xs = est.pdis(shifted, r_, logged.mask, gamma)
+        lower, _ = truncated_lower(xs, 0.0, span, delta, k)
+        estimates["PDIS" + suffix] = Estimate("PDIS" + suffix, float(x.mean()),
+                                              *normal_interval(x), lower + shift,
+                                              "empirical Bernstein, truncated")
+        d = xs - (own - shift)  # the gain per session, >= -span
+        gl, _ = truncated_lower(d, -span, span, delta, k)
+        gains["PDIS" + suffix] = Estimate("gain", float(d.mean()), *normal_interval(d), gl,
+                                          "empirical Bernstein, truncated")
+        value, influence = est.wis(reward, r_, logged.mask, gamma)
+        estimates["WIS" + suffix] = Estimate("WIS" + suffix, value,
+                                             *normal_interval(influence, centre=value),
+                                             math.nan, "none (biased)")
+    suffix = " (pooled)" if mu is not None else ""
+    headline = "PDIS" + suffix
+    if model_values is not None:
+        q, v, q_mu, v_mu = model_values
+        x = est.doubly_robust(reward, rho, logged.mask, gamma, q, v)
+        x_mu = est.doubly_robust(reward, np.ones_like(rho), logged.mask, gamma, q_mu, v_mu)
+        general = _dr_widths(max_ratio, g, r_lo, r_hi)
+        if bound_values is None:
+            labels = np.zeros(n, dtype=int) if folds is None else np.asarray(folds)
+            widths = dr_widths or [general] * len(np.unique(labels))
+            lower = _fold_lower(x, labels, [w[0] for w in widths], delta)
+            gl = _fold_lower(x - x_mu, labels, [w[1] for w in widths], delta)
+        else:
+            used, (bq, bv, bq_mu, bv_mu), bw = bound_values
+            bw = bw or general
+            part = logged.subset(used)
+            bx = est.doubly_robust(reward[used], rho[used], part.mask, gamma, bq, bv)
+            bx_mu = est.doubly_robust(reward[used], np.ones_like(rho[used]), part.mask, gamma,
+                                      bq_mu, bv_mu)
+            lower = bernstein_lower(bx, bw[0], delta)
+            gl = bernstein_lower(bx - bx_mu, bw[1], delta)
+        estimates["DR" + suffix] = Estimate("DR" + suffix, float(x.mean()),
+                                            *normal_interval(x), lower,
+                                            "empirical Bernstein per fold")
+        gains["DR" + suffix] = Estimate("gain", float((x - x_mu).mean()),
+                                        *normal_interval(x - x_mu), gl,
+                                        "empirical Bernstein per fold")
+        headline = "DR" + suffix
+    logged_est = Estimate("logged", float(own.mean()), *normal_interval(own),
+                          bernstein_lower(own, span, delta), "empirical Bernstein")
     ess = est.effective_sample_size(rho, logged.mask)
+    notes = []
     if ess < 0.1 * n:
         notes.append(f"effective sample size {ess:.1f} of {n}: a few sessions carry the "
                      "weight; the normal intervals are not to be trusted, the bounds are "
                      "valid but wide")
-    return Evaluation(estimates, headline, gain, logged_est, ess, n, t_, delta,
+    return Evaluation(estimates, headline, gains[headline], logged_est, ess, n, t_, delta,
                       mu is not None, notes, candidate)
+
+
+def _dr_widths(max_ratio, g, r_lo, r_hi) -> tuple[float, float]:
+    """General widths of a session's DR value and DR gain, from the largest weights and the
+    rewards' range alone: each turn's ``w_t (r_t - q_t) + w_{t-1} v_t`` with ``w`` up to the
+    product of the largest ratios and ``q``, ``v`` within the remaining turns' range; the
+    logging policy's own DR (all ratios 1) likewise."""
+    t_ = len(g)
+    to_go = np.array([g[t:].sum() / g[t] for t in range(t_)])
+
+    def width(cap):
+        before = np.concatenate([[1.0], cap[:-1]])
+        lo = np.minimum(0, cap * (r_lo - to_go * r_hi)) + np.minimum(0, before * to_go * r_lo)
+        hi = np.maximum(0, cap * (r_hi - to_go * r_lo)) + np.maximum(0, before * to_go * r_hi)
+        return float((g * (hi - lo)).sum())
+
+    w_pi = width(np.cumprod(np.maximum(max_ratio, 1.0)))
+    w_mu = width(np.ones(t_))
+    return w_pi, w_pi + w_mu
+
+
+def _fold_lower(x, labels, widths, delta) -> float:
+    """A (1 - delta) lower bound of the mean of ``x`` (N,) whose sessions in each fold are
+    i.i.d. given that fold's model: the empirical Bernstein bound in each fold at delta / K
+    (all K hold together with probability 1 - delta), averaged with the folds' sizes; each
+    fold's mean is the candidate's value, DR being unbiased for any model."""
+    folds = np.unique(labels)
+    total = 0.0
+    for f, w in zip(folds, widths, strict=True):
+        part = x[labels == f]
+        total += len(part) * bernstein_lower(part, w, delta / len(folds))
+    return total / len(x)
 
 
 def _max_ratio(logged, pi, mu, rho, pool_no_follow_up) -> np.ndarray:
@@ -232,31 +284,7 @@ def _max_ratio(logged, pi, mu, rho, pool_no_follow_up) -> np.ndarray:
     return best
 
 
-def _dr_lower(x, folds, rho, max_ratio, g, r_lo, r_hi, delta) -> float:
-    """The doubly robust estimate's (1 - delta) lower bound: the empirical Bernstein bound in
-    each cross-fitting fold (there the model is fixed and the sessions i.i.d.) at delta / K,
-    averaged with the folds' sizes (all K hold together with probability 1 - delta, and each
-    fold's mean is the candidate's value, DR being unbiased for any model). The range is
-    fixed before the data: each turn's ``w_t (r_t - q_t) + w_{t-1} v_t`` with ``w`` up to
-    the product of the largest ratios and ``q``, ``v`` within the remaining turns' range."""
-    t_ = len(g)
-    cap = np.cumprod(np.maximum(max_ratio, 1.0))
-    before = np.concatenate([[1.0], cap[:-1]])
-    to_go = np.array([g[t:].sum() / g[t] for t in range(t_)])
-    lo = np.minimum(0, cap * (r_lo - to_go * r_hi)) + np.minimum(0, before * to_go * r_lo)
-    hi = np.maximum(0, cap * (r_hi - to_go * r_lo)) + np.maximum(0, before * to_go * r_hi)
-    width = float((g * (hi - lo)).sum())
-    if folds is None:
-        return bernstein_lower(x, width, delta)
-    labels = np.unique(folds)
-    total = 0.0
-    for f in labels:
-        part = x[folds == f]
-        total += len(part) * bernstein_lower(part, width, delta / len(labels))
-    return total / len(x)
-
-
-def _check_support(logged, pi, mu, pool, observation_names, action_names) -> None:
+def _check_support(logged, pi, mu, pool, action_names) -> None:
     """``EvaluationError`` at the first logged turn where the candidate gives positive
     probability to an action whose outcome the logging policy could never produce there."""
     n, t_, a = pi.shape

@@ -87,3 +87,47 @@ def logged_model_values(model: OfflineModel, table: np.ndarray, logged, pi: np.n
     expected = (q[turn, states] * pi[:, :, None, :]).sum(axis=-1)  # (N, T, E)
     v_expected = (beliefs * expected).sum(axis=-1)
     return q_taken, v_expected
+
+
+def every_one_step_turn(model: OfflineModel):
+    """A ``Logged`` of every one-step turn the model's action set allows: each level, each
+    action, each outcome its rate permits (no follow-up if rate < 1; each response if rate
+    > 0), the level recorded. For ranges fixed before the data."""
+    from pwdsim.offline.logged import Logged
+
+    rows = []
+    for e in range(len(model.levels)):
+        for a, (rate, _) in enumerate(model.actions):
+            outcomes = ([1] if rate < 1 else []) + ([2, 3, 4] if rate > 0 else [])
+            rows += [(e, a, o) for o in outcomes]
+    e, a, o = (np.array(c, dtype=np.int64)[:, None] for c in zip(*rows, strict=True))
+    s = e * N_OUTCOMES + QUESTION
+    reward = model.reward[s, a, e * N_OUTCOMES + o]
+    shape = a.shape
+    return Logged(a, o != 1, o, reward, np.ones(shape), e, np.ones(shape, dtype=bool),
+                  model.rates, model.difficulty)
+
+
+def one_step_widths(model: OfflineModel, table_pi: np.ndarray, table_mu: np.ndarray,
+                    distributions, pool_no_follow_up: bool = True) -> tuple[float, float]:
+    """The exact widths of a one-step session's DR value and DR gain under ``model`` (fixed
+    before the data: the profile given, or the other folds' fit): their largest minus their
+    least over every turn the model allows (``every_one_step_turn``) where the logging
+    policy can produce what the person met. ``distributions(which, logged)`` gives the
+    candidate's (``"pi"``) or the logging policy's (``"mu"``) distributions (N, T, A)."""
+    from pwdsim.offline import estimators as est
+
+    every = every_one_step_turn(model)
+    pi, mu = distributions("pi", every), distributions("mu", every)
+    d_taken = every.difficulty[every.action]
+    den = est.effective(mu, every.followed, d_taken, every.rates, every.difficulty,
+                        pool_no_follow_up)
+    keep = den[:, 0] > 0
+    every = every.subset(keep)
+    pi, mu = pi[keep], mu[keep]
+    rho = est.ratios(every, pi, mu, pool_no_follow_up)
+    q, v = logged_model_values(model, table_pi, every, pi)
+    q_mu, v_mu = logged_model_values(model, table_mu, every, mu)
+    x = est.doubly_robust(every.reward, rho, every.mask, model.gamma, q, v)
+    x_mu = est.doubly_robust(every.reward, np.ones_like(rho), every.mask, model.gamma, q_mu, v_mu)
+    return float(x.max() - x.min()), float((x - x_mu).max() - (x - x_mu).min())
