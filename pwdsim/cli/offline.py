@@ -1,0 +1,79 @@
+"""Commands on logs with propensities: evaluate a policy off-policy, plan a study, improve
+the policy in use safely (docs/evaluate.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from pwdsim.cli.app import JsonOption, _print_json, _reports_errors, app, stdout
+
+DeltaOption = Annotated[float, typer.Option(
+    "--delta", metavar="X", help="The lower bounds hold with probability 1 - X.")]
+ModelOption = Annotated[Optional[str], typer.Option(
+    "--model", metavar="PROFILE|fit", help="A model for the doubly robust estimates: a "
+    "profile (file or built-in name), or 'fit' to fit one from the log (cross-fitted). "
+    "Default: none (importance sampling only).", show_default=False)]
+LoggedOption = Annotated[Optional[Path], typer.Option(
+    "--logged", metavar="FILE", help="The logging policy's file (default: ID.policy.json "
+    "beside the log, ID from its policy column): its whole distributions pool the weights "
+    "across rates and check the candidate's support.", show_default=False)]
+
+
+@app.command(short_help="A policy's value from logged sessions, with a bound that holds.")
+@_reports_errors
+def evaluate(
+    log: Annotated[Optional[Path], typer.Argument(
+        metavar="LOG", help="A session log with propensities (docs/logs.md, docs/robot.md).",
+        show_default=False)] = None,
+    policy: Annotated[Path, typer.Option(
+        "--policy", metavar="FILE", help="The candidate policy file.",
+        show_default=False)] = ...,  # type: ignore[assignment]
+    model: ModelOption = None,
+    logged: LoggedOption = None,
+    delta: DeltaOption = 0.05,
+    plan: Annotated[bool, typer.Option(
+        "--plan", help="Before a study: the sessions to log under --baseline for the bound to "
+        "certify the candidate's gain, by simulation on --profile.")] = False,
+    baseline: Annotated[Optional[Path], typer.Option(
+        "--baseline", metavar="FILE", help="--plan: the exploring policy the study will log "
+        "under.", show_default=False)] = None,
+    profile: Annotated[Optional[str], typer.Option(
+        "--profile", metavar="PROFILE", help="--plan: the simulated person.",
+        show_default=False)] = None,
+    studies: Annotated[int, typer.Option(
+        "--studies", metavar="N", help="--plan: simulated studies per size.")] = 200,
+    seed: Annotated[int, typer.Option("--seed", metavar="N", help="--plan: the root seed.")] = 0,
+    as_json: JsonOption = False,
+) -> None:
+    """The candidate policy's expected session return estimated from a log written under
+    another policy: importance sampling (plain and pooled across rates), weighted, and doubly
+    robust with --model; each with a 95% interval and a (1 - delta) lower bound that assumes
+    no normality; the gain over the policy in use, its own value and a verdict. With --plan,
+    how many sessions a study needs instead (docs/evaluate.md)."""
+    from pwdsim.errors import SettingsError
+
+    if plan:
+        if baseline is None or profile is None:
+            raise SettingsError("--plan needs --baseline FILE and --profile PROFILE")
+        from pwdsim.offline.plan import plan_study
+        from pwdsim.report.evaluate import plan_json, plan_view
+
+        result = plan_study(policy, baseline, profile, delta=delta, studies=studies, seed=seed)
+        if as_json:
+            _print_json(plan_json(result))
+            return
+        stdout.print(plan_view(result))
+        return
+    if log is None:
+        raise SettingsError("give the LOG to evaluate (or --plan to plan a study)")
+    from pwdsim.offline.from_log import evaluate_log
+    from pwdsim.report.evaluate import evaluation_json, evaluation_view
+
+    result = evaluate_log(log, policy, model=model, delta=delta, logged_policy=logged)
+    if as_json:
+        _print_json(evaluation_json(result))
+        return
+    stdout.print(evaluation_view(result))

@@ -1,0 +1,78 @@
+"""Renderables and JSON for ``pwdsim evaluate`` and ``pwdsim improve``.
+
+Pure functions over ``pwdsim.offline.from_log.LogEvaluation`` (and the improvement and plan
+results): each estimator's value, 95% interval and (1 - delta) lower bound, the gain over the
+policy in use, the logging policy's own value beside them, the effective sample size and the
+verdict.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from rich import box
+from rich.console import Group
+from rich.table import Table
+from rich.text import Text
+
+
+def _num(x: float) -> str:
+    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3f}"
+
+
+def _finite(x: float) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+def estimates_table(evaluation, title: str = "") -> Table:
+    """One row per estimator, the gain and the logging policy's own value."""
+    conf = f"{100 * (1 - evaluation.delta):g}%"
+    table = Table(box=box.HEAVY_HEAD, title=title or None)
+    for name in ("estimator", "value", "95% interval", f"{conf} lower bound"):
+        table.add_column(name, justify="left" if name == "estimator" else "right")
+    for e in evaluation.estimates.values():
+        mark = " *" if e.name == evaluation.headline else ""
+        table.add_row(e.name + mark, _num(e.value), f"{_num(e.low)} to {_num(e.high)}",
+                      _num(e.lower))
+    g = evaluation.gain
+    table.add_row(f"gain over the policy in use ({evaluation.headline})", _num(g.value),
+                  f"{_num(g.low)} to {_num(g.high)}", _num(g.lower))
+    lg = evaluation.logged
+    table.add_row("the policy in use (on-policy)", _num(lg.value), f"{_num(lg.low)} to "
+                  f"{_num(lg.high)}", _num(lg.lower))
+    return table
+
+
+def evaluation_view(result) -> Group:
+    """What ``pwdsim evaluate`` prints."""
+    ev = result.evaluation
+    head = (f"{result.candidate} on {result.log}: {ev.sessions:,} sessions of up to {ev.turns} "
+            f"turn{"s" if ev.turns != 1 else ""}, logged under 
+            f"{result.logging or 'a policy whose file was not found'}; "
+            f"model: {result.model or 'none (importance sampling only)'}")
+    parts: list[Any] = [Text(head), estimates_table(ev),
+                        Text(f"* the headline: its bound is the verdict's. Effective sample "
+                             f"size {ev.ess:,.1f} of {ev.sessions:,}."),
+                        Text(ev.verdict())]
+    parts += [Text(f"note: {n}") for n in result.notes]
+    return Group(*parts)
+
+
+def estimate_json(e) -> dict[str, Any]:
+    return {"name": e.name, "value": _finite(e.value), "low": _finite(e.low),
+            "high": _finite(e.high), "lower_bound": _finite(e.lower), "bound": e.method}
+
+
+def evaluation_json(result) -> dict[str, Any]:
+    """What ``pwdsim evaluate --json`` prints."""
+    ev = result.evaluation
+    return {
+        "log": result.log, "policy": result.candidate, "logging_policy": result.logging,
+        "model": result.model, "sessions": ev.sessions, "turns": ev.turns, "delta": ev.delta,
+        "pooled": ev.pooled, "headline": ev.headline,
+        "estimates": [estimate_json(e) for e in ev.estimates.values()],
+        "gain": estimate_json(ev.gain), "logged": estimate_json(ev.logged),
+        "effective_sample_size": ev.ess, "certified": ev.certified, "verdict": ev.verdict(),
+        "notes": list(result.notes),
+    }
