@@ -116,3 +116,22 @@ def effective_sample_size(ratio: np.ndarray, mask: np.ndarray) -> float:
 def on_policy(reward: np.ndarray, mask: np.ndarray, gamma: float) -> np.ndarray:
     """(N,) each session's own discounted return: the logging policy's value is their mean."""
     return (discounts(reward.shape[1], gamma) * np.where(mask, reward, 0.0)).sum(axis=1)
+
+
+def weighted_doubly_robust(reward: np.ndarray, ratio: np.ndarray, mask: np.ndarray,
+                           gamma: float, q_taken: np.ndarray, v_expected: np.ndarray
+                           ) -> tuple[float, np.ndarray]:
+    """Weighted doubly robust (Thomas and Brunskill 2016): DR with each turn's weights
+    normalised over the sessions, ``sum_t gamma^t sum_i (~w_it (r_it - q_it) + ~w_i,t-1
+    v_it)``, ``~w_t = w_t / sum_i w_it`` (``~w_-1 = 1/N``). Biased like WIS, consistent, and
+    far less variable than DR where the weights are large. Returns the estimate and each
+    session's share times N (N,), whose sd over sqrt(N) is the interval's approximate
+    standard error (the normalisation's own randomness left out)."""
+    n = reward.shape[0]
+    w = np.cumprod(ratio, axis=1) * mask
+    total = w.sum(axis=0)
+    wn = np.where(total > 0, w / np.where(total > 0, total, 1.0), 0.0)
+    before = np.concatenate([np.full((n, 1), 1.0 / n), wn[:, :-1]], axis=1)
+    term = wn * (reward - q_taken) + before * v_expected
+    share = (discounts(reward.shape[1], gamma) * np.where(mask, term, 0.0)).sum(axis=1)
+    return float(share.sum()), share * n

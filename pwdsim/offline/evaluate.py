@@ -199,6 +199,7 @@ def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
         x = est.doubly_robust(reward, rho, logged.mask, gamma, q, v)
         x_mu = est.doubly_robust(reward, np.ones_like(rho), logged.mask, gamma, q_mu, v_mu)
         general = _dr_widths(max_ratio, g, r_lo, r_hi)
+        method = "empirical Bernstein" + (" per fold" if folds is not None else "")
         if bound_values is None:
             labels = np.zeros(n, dtype=int) if folds is None else np.asarray(folds)
             widths = dr_widths or [general] * len(np.unique(labels))
@@ -213,12 +214,15 @@ def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
                                       bq_mu, bv_mu)
             lower = bernstein_lower(bx, bw[0], delta)
             gl = bernstein_lower(bx - bx_mu, bw[1], delta)
+            method = "empirical Bernstein, on the sessions the split model did not see"
         estimates["DR" + suffix] = Estimate("DR" + suffix, float(x.mean()),
-                                            *normal_interval(x), lower,
-                                            "empirical Bernstein per fold")
+                                            *normal_interval(x), lower, method)
         gains["DR" + suffix] = Estimate("gain", float((x - x_mu).mean()),
-                                        *normal_interval(x - x_mu), gl,
-                                        "empirical Bernstein per fold")
+                                        *normal_interval(x - x_mu), gl, method)
+        value, share = est.weighted_doubly_robust(reward, rho, logged.mask, gamma, q, v)
+        estimates["WDR" + suffix] = Estimate("WDR" + suffix, value,
+                                             *normal_interval(share, centre=value),
+                                             math.nan, "none (biased)")
         headline = "DR" + suffix
     logged_est = Estimate("logged", float(own.mean()), *normal_interval(own),
                           bernstein_lower(own, span, delta), "empirical Bernstein")

@@ -1,0 +1,303 @@
+"""Off-policy evaluation (pwdsim.offline): hand-worked numbers, brute-force checks of the
+exact values and estimators, refusals, and the estimators against the simulator's truth.
+
+The statistical tests run many simulated studies and compare rates with DERIVED tolerances,
+given in each docstring."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from pwdsim.offline import estimators as est
+from pwdsim.offline.bounds import bernstein_lower, truncated_lower
+from pwdsim.offline.evaluate import EvaluationError, evaluate_arrays, minimum_sessions
+from pwdsim.offline.logged import Logged, simulate_logged
+from pwdsim.offline.model import offline_model
+from pwdsim.offline.policies import (
+    TablePolicy,
+    deterministic,
+    logged_distributions,
+    state_table,
+    uniform,
+)
+from pwdsim.offline.values import exact_value, logged_model_values, one_step_widths
+from pwdsim.profiles.check import load_profile
+from pwdsim.sim.settings import Settings
+
+SETTINGS = Settings()
+
+
+@pytest.fixture(scope="module")
+def one_step():
+    return offline_model(load_profile("moderate"), SETTINGS)
+
+
+@pytest.fixture(scope="module")
+def sessions():
+    return offline_model(load_profile("moderate-sessions"), SETTINGS)
+
+
+def _range(m):
+    return float(m.reward.min()), float(m.reward.max())
+
+
+def _values(m, cand, logp, lg, pi, mu):
+    return (logged_model_values(m, state_table(cand, m), lg, pi)
+            + logged_model_values(m, state_table(logp, m), lg, mu))
+
+
+# -- a one-step log worked by hand
+
+# (action label, followed, outcome) of 12 one-step sessions at high engagement, logged under
+# the uniform policy (each action 1/12); the candidate asks [1.0, M] every time.
+HAND = [("[1.0, M]", 2), ("[0.4, M]", 3), ("[0.4, M]", 1), ("[1.0, E]", 2), ("[0.1, D]", 1),
+        ("[0.7, M]", 4)] + [("[0.1, E]", 1)] * 6
+
+
+def _hand_log(m):
+    labels = [m.action_label(a) for a in range(m.n_actions)]
+    action = np.array([[labels.index(a)] for a, _ in HAND])
+    outcome = np.array([[o] for _, o in HAND])
+    s = np.zeros_like(action)  # level high, state Q
+    reward = m.reward[s, action, outcome]
+    n = len(HAND)
+    return Logged(action, outcome != 1, outcome, reward, np.full((n, 1), 1 / 12),
+                  np.zeros((n, 1), dtype=np.int64), np.ones((n, 1), dtype=bool), m.rates,
+                  m.difficulty)
+
+
+def test_a_one_step_log_gives_the_hand_worked_estimates(one_step):
+    """By hand: rewards RR at M = 2, IR = 0.5, NR at M = -0.4, NF = 0. Plain ratio 12 on the
+    one [1.0, M] session: PDIS = WIS = 12 * 2 / 12 = 2, ESS 1. Pooled: a follow-up of M
+    has probability (0.1 + 0.4 + 0.7 + 1.0) / 12 = 2.2 / 12 under the logging policy and 1
+    under the candidate, so ratio 12 / 2.2 on sessions 1, 2 and 6; PDIS = (2 + 0.5 - 0.4) /
+    2.2 = 0.954545..., WIS = (2 + 0.5 - 0.4) / 3 = 0.7, ESS 3. DR with the true model: at
+    high, q = 0.63 * 2 + 0.22 * 0.5 - 0.15 * 0.4 = 1.31 = v, so DR = 1.31 + (12 / 2.2)
+    (0.69 - 0.81 - 1.71) / 12 = 1.31 - 1.83 / 2.2."""
+    m = one_step
+    lg = _hand_log(m)
+    cand = deterministic("engagement", [10, 10, 10], m.n_actions)
+    logp = uniform("engagement", 3, m.n_actions)
+    pi, mu = logged_distributions(cand, lg), logged_distributions(logp, lg)
+    plain = est.ratios(lg, pi)
+    pooled = est.ratios(lg, pi, mu)
+    assert est.pdis(lg.reward, plain, lg.mask, 1.0).mean() == pytest.approx(2.0)
+    assert est.wis(lg.reward, plain, lg.mask, 1.0)[0] == pytest.approx(2.0)
+    assert est.effective_sample_size(plain, lg.mask) == pytest.approx(1.0)
+    assert est.pdis(lg.reward, pooled, lg.mask, 1.0).mean() == pytest.approx(2.1 / 2.2)
+    assert est.wis(lg.reward, pooled, lg.mask, 1.0)[0] == pytest.approx(0.7)
+    assert est.effective_sample_size(pooled, lg.mask) == pytest.approx(3.0)
+    q, v = logged_model_values(m, state_table(cand, m), lg, pi)
+    assert q[:, 0][[0, 1, 5]] == pytest.approx([1.31] * 3)
+    assert v[:, 0] == pytest.approx([1.31] * 12)
+    dr = est.doubly_robust(lg.reward, pooled, lg.mask, 1.0, q, v).mean()
+    assert dr == pytest.approx(1.31 - 1.83 / 2.2)
+    twice = lg.subset(np.tile(np.arange(12), 2))  # 24 sessions, enough for the bounds
+    pi, mu = logged_distributions(cand, twice), logged_distributions(logp, twice)
+    ev = evaluate_arrays(twice, pi, mu=mu, reward_range=_range(m),
+                         model_values=_values(m, cand, logp, twice, pi, mu))
+    assert ev.ess == pytest.approx(6.0)
+    assert ev.estimates["PDIS (pooled)"].value == pytest.approx(2.1 / 2.2)
+    assert ev.estimates["DR (pooled)"].value == pytest.approx(1.31 - 1.83 / 2.2)
+    assert ev.logged.value == pytest.approx((2 + 0.5 + 1 - 0.4) / 12)
+    assert ev.estimates["PDIS"].value == pytest.approx(2.0)
+
+
+# -- exact values, checked independently
+
+
+def _brute_value(m, table, turns):
+    """Every history of ``turns`` turns enumerated: sum over paths of probability x return."""
+    def go(t, s):
+        if t == turns:
+            return 0.0
+        total = 0.0
+        for a in range(m.n_actions):
+            pa = table[t, s, a]
+            if pa == 0:
+                continue
+            for s2 in np.flatnonzero(m.transition[s, a]):
+                total += pa * m.transition[s, a, s2] * (m.reward[s, a, s2]
+                                                        + m.gamma * go(t + 1, s2))
+        return total
+    return sum(p * go(0, s) for s, p in enumerate(m.start) if p > 0)
+
+
+def test_exact_values_equal_brute_force_and_the_oracle_machinery(sessions):
+    from pwdsim.sim.exact.memoryless import policy_value
+    from pwdsim.sim.model.session import compile_session
+
+    short = dataclasses.replace(sessions, turns=2)
+    rng = np.random.default_rng(0)
+    p = rng.dirichlet(np.ones(12), size=(2, 5))
+    policy = TablePolicy("outcome", p)
+    assert exact_value(short, policy) == pytest.approx(
+        _brute_value(short, state_table(policy, short), 2), rel=1e-12)
+    # a deterministic last-outcome policy: as pwdsim.sim.exact.memoryless values it
+    session = compile_session(load_profile("moderate-sessions"), SETTINGS)
+    actions = np.array([11, 0, 10, 5, 9])
+    det = deterministic("outcome", actions, 12)
+    assert exact_value(sessions, det) == pytest.approx(
+        float(policy_value(session, actions[None])[0]), rel=1e-12)
+
+
+@given(st.integers(0, 2**31 - 1))
+def test_vectorised_estimators_equal_a_loop(seed):
+    """PDIS, WIS and DR on random arrays against their definitions written as loops."""
+    rng = np.random.default_rng(seed)
+    n, t_ = 6, 4
+    r = rng.normal(size=(n, t_))
+    rho = rng.exponential(size=(n, t_))
+    mask = np.ones((n, t_), dtype=bool)
+    q, v = rng.normal(size=(n, t_)), rng.normal(size=(n, t_))
+    g = 0.9
+    pd = np.zeros(n)
+    dr = np.zeros(n)
+    for i in range(n):
+        w = 1.0
+        for t in range(t_):
+            before = w
+            w *= rho[i, t]
+            pd[i] += g**t * w * r[i, t]
+            dr[i] += g**t * (w * (r[i, t] - q[i, t]) + before * v[i, t])
+    assert est.pdis(r, rho, mask, g) == pytest.approx(pd)
+    assert est.doubly_robust(r, rho, mask, g, q, v) == pytest.approx(dr)
+    w = np.cumprod(rho, axis=1)
+    wis = sum(g**t * (w[:, t] * r[:, t]).sum() / w[:, t].sum() for t in range(t_))
+    assert est.wis(r, rho, mask, g)[0] == pytest.approx(wis)
+
+
+# -- bounds
+
+
+def test_bernstein_bound_matches_its_formula():
+    x = np.array([0.0, 1.0, 0.5, 0.25, 0.75])
+    expected = 0.5 - math.sqrt(2 * np.var(x, ddof=1) * math.log(40) / 5) - 7 * math.log(40) / 12
+    assert bernstein_lower(x, 1.0, 0.05) == pytest.approx(expected)
+
+
+def test_truncation_never_raises_the_bound_above_the_untruncated_values():
+    """min(X, c) <= X: on values that the grid never truncates, the bound is the plain one."""
+    rng = np.random.default_rng(1)
+    x = rng.uniform(0, 1, 500)
+    bound, _ = truncated_lower(x, 0.0, 1.0, 0.05, 1)
+    assert bound == pytest.approx(bernstein_lower(x, 1.0, 0.05))
+
+
+# -- refusals
+
+
+def test_a_log_without_propensities_is_refused(one_step):
+    lg = _hand_log(one_step)
+    lg = dataclasses.replace(lg, propensity=np.full(lg.action.shape, np.nan))
+    pi = logged_distributions(uniform("engagement", 3, 12), lg)
+    with pytest.raises(EvaluationError, match="no propensities"):
+        evaluate_arrays(lg, pi, reward_range=_range(one_step))
+
+
+def test_an_unsupported_candidate_is_refused_with_where(one_step):
+    m = one_step
+    logp = deterministic("engagement", [10, 10, 10], 12)  # always [1.0, M]
+    lg = simulate_logged(m, logp, 50, np.random.default_rng(0))
+    cand = deterministic("engagement", [11, 10, 10], 12)  # [1.0, D] at high
+    pi, mu = logged_distributions(cand, lg), logged_distributions(logp, lg)
+    first = int(np.flatnonzero(lg.level[:, 0] == 0)[0])
+    with pytest.raises(EvaluationError, match=rf"session {first + 1} turn 1 it takes "
+                       r"\[1.0, D\].*never does there") as info:
+        evaluate_arrays(lg, pi, mu=mu, reward_range=_range(m),
+                        action_names=[m.action_label(a) for a in range(12)])
+    assert f"({int((lg.level[:, 0] == 0).sum())} logged turns like it)" in str(info.value)
+
+
+def test_too_few_sessions_for_any_bound_is_refused(one_step):
+    """Below 1 + 7 ln(2K/delta) / 3 sessions the range term alone exceeds the whole range."""
+    m = one_step
+    logp = uniform("engagement", 3, 12)
+    need = minimum_sessions(0.05, 1)
+    assert need == 10  # 1 + 7 ln(40) / 3 = 9.6
+    lg = simulate_logged(m, logp, 4, np.random.default_rng(0))
+    pi = logged_distributions(logp, lg)
+    with pytest.raises(EvaluationError, match="4 sessions are too few for any bound"):
+        evaluate_arrays(lg, pi, mu=pi, reward_range=_range(m))
+
+
+# -- against the truth: many simulated studies
+
+
+def _study(m, logp, cand, n, rng, model=True):
+    lg = simulate_logged(m, logp, n, rng)
+    pi, mu = logged_distributions(cand, lg), logged_distributions(logp, lg)
+    widths = None
+    if m.one_step:
+        def dist(which, every):
+            return logged_distributions(cand if which == "pi" else logp, every)
+        widths = [one_step_widths(m, state_table(cand, m), state_table(logp, m), dist)]
+    return evaluate_arrays(lg, pi, mu=mu, reward_range=_range(m),
+                           model_values=_values(m, cand, logp, lg, pi, mu) if model else None,
+                           dr_widths=widths)
+
+
+STUDIES = 200
+
+
+def test_intervals_cover_and_bounds_hold_over_simulated_studies(one_step):
+    """200 studies of 1,000 one-step sessions (moderate, uniform logging; the candidate the
+    best action per level). A 95% interval's coverage count is Binomial(200, 0.95) if the
+    interval is right: sd sqrt(200 * 0.95 * 0.05) = 3.1, so 0.95 +- 3 sd is [0.904, 0.996]
+    (the normal intervals are approximate; at 1,000 sessions their error is small). A
+    (1 - delta) bound fails in at most delta of studies: the share below the truth is at
+    least 0.95 - 3 sd = 0.904. The gain (0.55 a session) must be certified in at least 90%
+    of studies (the power goal; measured 100%, docs/evaluate.md)."""
+    m = one_step
+    logp = uniform("engagement", 3, 12)
+    cand = deterministic("engagement", [11, 10, 9], 12)
+    truth = exact_value(m, cand)
+    gain = truth - exact_value(m, logp)
+    rng = np.random.default_rng(2026)
+    cover = {k: 0 for k in ("PDIS (pooled)", "DR (pooled)", "WIS (pooled)", "PDIS")}
+    below = {k: 0 for k in ("PDIS (pooled)", "DR (pooled)", "PDIS")}
+    gain_below = certified = 0
+    for _ in range(STUDIES):
+        ev = _study(m, logp, cand, 1000, rng)
+        for k in cover:
+            e = ev.estimates[k]
+            cover[k] += e.low <= truth <= e.high
+        for k in below:
+            below[k] += ev.estimates[k].lower <= truth
+        gain_below += ev.gain.lower <= gain
+        certified += ev.certified
+    for k, c in cover.items():
+        assert 0.904 <= c / STUDIES <= 0.996, (k, c)
+    for k, c in below.items():
+        assert c / STUDIES >= 0.904, (k, c)
+    assert gain_below / STUDIES >= 0.904
+    assert certified / STUDIES >= 0.9
+
+
+@pytest.mark.parametrize("explore, estimator", [(0.9, "DR (pooled)"), (0.5, "WDR (pooled)")])
+def test_doubly_robust_beats_weighted_importance_sampling_where_the_model_is_right(
+        sessions, explore, estimator):
+    """Sessions of 3 turns (moderate-sessions), logged under [1.0, M] with exploration; the
+    candidate a different last-outcome policy; the model the true one. Over 100 studies of
+    300 sessions the mean squared error of DR (exploration 0.9) and of weighted DR
+    (exploration 0.5, where the weights are larger and plain DR, unbiased, pays for them in
+    variance) must be below weighted importance sampling's. Measured, DR 0.45 against WIS
+    0.78, and WDR 1.08 against 1.26: the test asks only for the ordering."""
+    m = dataclasses.replace(sessions, turns=3)
+    logp = deterministic("outcome", [10] * 5, 12, explore=explore)
+    cand = deterministic("outcome", [11, 9, 10, 11, 9], 12)
+    truth = exact_value(m, cand)
+    rng = np.random.default_rng(7)
+    err = {estimator: [], "WIS (pooled)": []}
+    for _ in range(100):
+        ev = _study(m, logp, cand, 300, rng)
+        for k in err:
+            err[k].append((ev.estimates[k].value - truth) ** 2)
+    assert np.mean(err[estimator]) < np.mean(err["WIS (pooled)"])
