@@ -77,3 +77,39 @@ def evaluate(
         _print_json(evaluation_json(result))
         return
     stdout.print(evaluation_view(result))
+
+
+@app.command(short_help="A safer better policy from a log: SPIBB on the fitted model.")
+@_reports_errors
+def improve(
+    log: Annotated[Path, typer.Argument(metavar="LOG", help="A session log with propensities, "
+                                        "written under --baseline.", show_default=False)],
+    baseline: Annotated[Path, typer.Option(
+        "--baseline", metavar="FILE", help="The policy file that wrote the log.",
+        show_default=False)] = ...,  # type: ignore[assignment]
+    out: Annotated[Path, typer.Option(
+        "--out", metavar="FILE", help="The new policy file to write (NAME.policy.json).",
+        show_default=False)] = ...,  # type: ignore[assignment]
+    threshold: Annotated[int, typer.Option(
+        "--threshold", metavar="N", help="Pairs (observation, action) seen fewer times keep "
+        "the baseline's probability.")] = 20,
+    delta: DeltaOption = 0.05,
+    force: Annotated[bool, typer.Option("--force", help="Replace an existing --out file.")] = False,
+    as_json: JsonOption = False,
+) -> None:
+    """Safe policy improvement (Pi_b-SPIBB, Laroche et al. 2019) on the model fitted from the
+    log: where an (observation, action) pair was seen fewer than --threshold times, the new
+    policy keeps the baseline's probabilities; elsewhere it does what the fitted model says
+    earns most. Prints the estimated gain and its lower bound (evaluate's) and writes a
+    policy file the robot runtime loads (docs/evaluate.md)."""
+    from pwdsim.offline.improve_log import improve_log
+    from pwdsim.report.evaluate import improvement_json, improvement_view
+    from pwdsim.results.atomic import write_atomic
+
+    result = improve_log(log, baseline, threshold=threshold, delta=delta,
+                         policy_id=out.name.removesuffix(".json").removesuffix(".policy"))
+    write_atomic(out, result.text, overwrite=force)
+    if as_json:
+        _print_json(improvement_json(result, out))
+        return
+    stdout.print(improvement_view(result, out))

@@ -47,9 +47,9 @@ def estimates_table(evaluation, title: str = "") -> Table:
 def evaluation_view(result) -> Group:
     """What ``pwdsim evaluate`` prints."""
     ev = result.evaluation
-    head = (f"{result.candidate} on {result.log}: {ev.sessions:,} sessions of up to {ev.turns} "
-            f"turn{"s" if ev.turns != 1 else ""}, logged under 
-            f"{result.logging or 'a policy whose file was not found'}; "
+    turns = f"{ev.turns} turn{'s' if ev.turns != 1 else ''}"
+    head = (f"{result.candidate} on {result.log}: {ev.sessions:,} sessions of up to {turns}, "
+            f"logged under {result.logging or 'a policy whose file was not found'}; "
             f"model: {result.model or 'none (importance sampling only)'}")
     parts: list[Any] = [Text(head), estimates_table(ev),
                         Text(f"* the headline: its bound is the verdict's. Effective sample "
@@ -74,5 +74,37 @@ def evaluation_json(result) -> dict[str, Any]:
         "estimates": [estimate_json(e) for e in ev.estimates.values()],
         "gain": estimate_json(ev.gain), "logged": estimate_json(ev.logged),
         "effective_sample_size": ev.ess, "certified": ev.certified, "verdict": ev.verdict(),
+        "notes": list(result.notes),
+    }
+
+
+def improvement_view(result, out) -> Group:
+    """What ``pwdsim improve`` prints."""
+    imp = result.improvement
+    kept = int(imp.bootstrapped.sum())
+    parts: list[Any] = [Text(
+        f"SPIBB from {result.baseline} on {result.log} (threshold {result.threshold}): "
+        f"{kept} of {imp.bootstrapped.size} (observation, action) pairs seen too rarely keep "
+        f"the baseline's probability. On the fitted model the new policy earns "
+        f"{imp.model_value:.3f} a session against the baseline's {imp.model_baseline:.3f}.")]
+    if result.evaluation is not None:
+        ev = result.evaluation.evaluation
+        conf = f"{100 * (1 - ev.delta):g}%"
+        parts.append(estimates_table(ev, title="the new policy, evaluated on the same log"))
+        parts.append(Text(f"Estimated gain {ev.gain.value:.3f} a session, {conf} lower bound "
+                          f"{ev.gain.lower:.3f} ({ev.headline})."))
+    parts += [Text(f"note: {n}") for n in result.notes]
+    parts.append(Text(f"wrote {out}; check it with: pwdsim validate {out}"))
+    return Group(*parts)
+
+
+def improvement_json(result, out) -> dict[str, Any]:
+    imp = result.improvement
+    return {
+        "log": result.log, "baseline": result.baseline, "threshold": result.threshold,
+        "out": str(out), "bootstrapped_pairs": int(imp.bootstrapped.sum()),
+        "pairs": int(imp.bootstrapped.size), "model_value": imp.model_value,
+        "model_baseline": imp.model_baseline,
+        "evaluation": None if result.evaluation is None else evaluation_json(result.evaluation),
         "notes": list(result.notes),
     }
