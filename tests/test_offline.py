@@ -301,3 +301,42 @@ def test_doubly_robust_beats_weighted_importance_sampling_where_the_model_is_rig
         for k in err:
             err[k].append((ev.estimates[k].value - truth) ** 2)
     assert np.mean(err[estimator]) < np.mean(err["WIS (pooled)"])
+
+
+# -- SPIBB
+
+
+def test_spibb_is_never_worse_than_the_baseline_and_better_on_average():
+    """40 simulated studies of 200 one-step sessions (moderate) logged under [0.7, M] with
+    exploration 0.3; SPIBB (threshold 20) on the model fitted from each log. SPIBB promises
+    the new policy at least the baseline with probability 1 - delta; with 40 studies a
+    violation rate of delta = 0.05 would show at least one failure with probability 1 -
+    0.95^40 = 0.87, so the test allows at most 40 * 0.05 + 3 sd (sd sqrt(40 * 0.05 * 0.95)
+    = 1.4), i.e. 6 failures; measured 0. The mean gain must be positive (measured +0.15)."""
+    from pwdsim.offline.refit import fitted_profile
+    from pwdsim.offline.spibb import improve
+
+    m = offline_model(load_profile("moderate"), SETTINGS)
+    base = deterministic("engagement", [7, 7, 7], 12, explore=0.3)
+    vb = exact_value(m, base)
+    rng = np.random.default_rng(11)
+    gains = []
+    for _ in range(40):
+        lg = simulate_logged(m, base, 200, rng)
+        fitted = offline_model(fitted_profile(lg, m.levels, solver="scipy"), SETTINGS)
+        gains.append(exact_value(m, improve(fitted, base, lg, 20).policy) - vb)
+    gains = np.array(gains)
+    assert (gains < -1e-12).sum() <= 6
+    assert gains.mean() > 0
+
+
+def test_spibb_keeps_the_baseline_where_pairs_are_rare(one_step):
+    """With a threshold above every count, every pair is bootstrapped: the baseline comes
+    back unchanged."""
+    from pwdsim.offline.spibb import improve
+
+    base = deterministic("engagement", [7, 7, 7], 12, explore=0.3)
+    lg = simulate_logged(one_step, base, 50, np.random.default_rng(0))
+    result = improve(one_step, base, lg, threshold=10**6)
+    assert result.bootstrapped.all()
+    assert np.array_equal(result.policy.probabilities, base.probabilities)

@@ -108,3 +108,32 @@ def improvement_json(result, out) -> dict[str, Any]:
         "evaluation": None if result.evaluation is None else evaluation_json(result.evaluation),
         "notes": list(result.notes),
     }
+
+
+def plan_view(plan) -> Group:
+    """What ``pwdsim evaluate --plan`` prints."""
+    conf = f"{100 * (1 - plan.delta):g}%"
+    table = Table(box=box.HEAVY_HEAD, title=f"power: the share of {plan.studies} simulated "
+                  f"studies whose {conf} lower bound certifies the gain")
+    for name in ("sessions", "importance sampling", "doubly robust, right model"):
+        table.add_column(name, justify="right")
+    for n, p1, (l1, h1), p2, (l2, h2) in plan.rows:
+        table.add_row(f"{n:,}", f"{p1:.0%} ({l1:.0%}-{h1:.0%})", f"{p2:.0%} ({l2:.0%}-{h2:.0%})")
+    lines = [Text(f"{plan.candidate} against {plan.baseline} on {plan.profile}: the exact gain "
+                  f"is {plan.gain:.3f} a session."), table]
+    for (analysis, p), n in plan.needed.items():
+        said = f"{n:,} sessions" if n else f"more than {plan.rows[-1][0]:,} sessions"
+        lines.append(Text(f"{p:.0%} power with {analysis}: {said}."))
+    return Group(*lines)
+
+
+def plan_json(plan) -> dict[str, Any]:
+    return {
+        "candidate": plan.candidate, "baseline": plan.baseline, "profile": plan.profile,
+        "gain": plan.gain, "delta": plan.delta, "studies": plan.studies,
+        "sizes": [{"sessions": n, "power_is": p1, "power_is_interval": list(i1),
+                   "power_dr": p2, "power_dr_interval": list(i2)}
+                  for n, p1, i1, p2, i2 in plan.rows],
+        "needed": [{"analysis": a, "power": p, "sessions": n}
+                   for (a, p), n in plan.needed.items()],
+    }
