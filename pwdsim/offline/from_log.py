@@ -17,42 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
-from pwdsim.data.logs import LogReader, LogRow
+from pwdsim.data.logs import LogRow, read_log
 from pwdsim.offline.evaluate import Evaluation, EvaluationError, evaluate_arrays
 from pwdsim.offline.logged import Logged
 from pwdsim.offline.model import OfflineModel, offline_model
 from pwdsim.offline.policies import TablePolicy
 from pwdsim.vocab import DIFFICULTIES
 
-POLICY_COLUMN, PROPENSITY_COLUMN = "policy", "propensity"
 OUTCOME_INDEX = {None: 1, "relevant": 2, "irrelevant": 3, "none": 4}
 OUTCOME_NAMES = ("Q", "NF", "RR", "IR", "NR")
-
-
-class _Reader(LogReader):
-    """The log reader, keeping the ``policy`` and ``propensity`` cells of each row."""
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        self.extras: list[tuple[str, float]] = []
-
-    def _row(self, raw: dict, line: int, cols: dict[str, int]) -> LogRow:
-        row = super()._row(raw, line, cols)
-        text = str(raw.get(PROPENSITY_COLUMN, "") or "").strip()
-        value = math.nan
-        if text:
-            try:
-                value = float(text.replace(",", "."))
-            except ValueError:
-                raise self.error(line, cols.get(PROPENSITY_COLUMN, 1), PROPENSITY_COLUMN,
-                                 f"'{text[:20]}' is not a probability; the runtime writes the "
-                                 "probability of the action taken, a number in (0, 1]") from None
-            if not 0 < value <= 1:
-                raise self.error(line, cols.get(PROPENSITY_COLUMN, 1), PROPENSITY_COLUMN,
-                                 f"{text} is not a probability in (0, 1]: a logged action had a "
-                                 "positive probability")
-        self.extras.append((str(raw.get(POLICY_COLUMN, "") or "").strip(), value))
-        return row
 
 
 @dataclass
@@ -76,12 +49,10 @@ def read_logged(path, settings, levels: tuple[str, ...], display: str | None = N
     log or one of several policies."""
     from pwdsim.sim.model.mdp import action_pairs
 
-    reader = _Reader(Path(path), tuple(float(r) for r in settings.rates),
-                     display or str(path))
+    reader = read_log(Path(path), settings.rates, display or str(path))
     actions = action_pairs(settings)
     index = {(r, d): a for a, (r, d) in enumerate(actions)}
     sessions: list[list[LogRow]] = []
-    extras: list[list[tuple[str, float]]] = []
     previous = None
     for row in reader.rows():
         if row.engagement is not None and row.engagement not in levels:
@@ -91,11 +62,8 @@ def read_logged(path, settings, levels: tuple[str, ...], display: str | None = N
         key = (row.person, row.session)
         if key != previous:
             sessions.append([])
-            extras.append([])
             previous = key
         sessions[-1].append(row)
-        extras[-1].append(reader.extras[-1])
-        reader.extras.clear()
     if not sessions:
         raise EvaluationError(f"{reader.display}: the log has no rows; nothing to evaluate")
     n, t_ = len(sessions), max(len(s) for s in sessions)
@@ -108,8 +76,9 @@ def read_logged(path, settings, levels: tuple[str, ...], display: str | None = N
     rw = settings.rewards
     outcome_rewards = {1: rw.no_follow_up, 2: rw.relevant, 3: rw.irrelevant, 4: rw.none}
     refs = []
-    for i, (rows, ex) in enumerate(zip(sessions, extras, strict=True)):
-        for t, (row, (ref, p)) in enumerate(zip(rows, ex, strict=True)):
+    for i, rows in enumerate(sessions):
+        for t, row in enumerate(rows):
+            ref, p = row.policy, math.nan if row.propensity is None else row.propensity
             a = index[(row.rate, row.difficulty)]
             o = OUTCOME_INDEX[row.response] if row.followed_up else 1
             action[i, t], outcome[i, t], mask[i, t] = a, o, True
@@ -125,7 +94,7 @@ def read_logged(path, settings, levels: tuple[str, ...], display: str | None = N
                   for rows in sessions)
     logged = Logged(action, outcome != 1, outcome, reward, propensity, level, mask, rates,
                     difficulty, names)
-    notes = [x for x in reader.notes if POLICY_COLUMN not in x and PROPENSITY_COLUMN not in x]
+    notes = list(reader.notes)
     return LoggedFile(logged, tuple(refs), reader.display, reader.sha256, sessions, notes)
 
 
