@@ -340,3 +340,70 @@ def test_spibb_keeps_the_baseline_where_pairs_are_rare(one_step):
     result = improve(one_step, base, lg, threshold=10**6)
     assert result.bootstrapped.all()
     assert np.array_equal(result.policy.probabilities, base.probabilities)
+
+
+# -- the commands
+
+
+def _write_policy(path, ident, kind, rule, explore=0.0):
+    from pwdsim.policy.format import policy_text
+
+    acts = [{"rate": r, "difficulty": d} for r in (0.1, 0.4, 0.7, 1.0)
+            for d in ("easy", "moderate", "difficult")]
+    doc = {"format": "pwdsim-policy", "version": 1, "id": ident, "kind": kind,
+           "description": ident, "levels": ["high", "medium", "low"], "actions": acts,
+           "turns": None, "explore": explore, "rule": rule, "provenance": {}}
+    if kind == "engagement":
+        doc["engagement_from"] = "engagement"
+    path.write_text(policy_text(doc), encoding="utf-8")
+    return path
+
+
+def _write_log(path, m, lg, ref):
+    import csv
+
+    names = {2: "relevant", 3: "irrelevant", 4: "none"}
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["person", "session", "turn", "engagement", "rate", "difficulty",
+                    "followed_up", "response"] + (["policy", "propensity"] if ref else []))
+        for i in range(lg.n_sessions):
+            for t in range(lg.turns):
+                r, d = m.actions[lg.action[i, t]]
+                row = ["p", i + 1, t + 1, m.levels[lg.level[i, t]], r, d,
+                       "true" if lg.followed[i, t] else "false",
+                       names.get(int(lg.outcome[i, t]), "")]
+                w.writerow(row + ([ref, repr(float(lg.propensity[i, t]))] if ref else []))
+
+
+def test_evaluate_and_improve_through_the_command_line(run, tmp_path, one_step):
+    import json
+
+    from pwdsim.policy.format import load_policy
+
+    m = one_step
+    logp = _write_policy(tmp_path / "base.policy.json", "base", "engagement",
+                         {"high": 7, "medium": 7, "low": 7}, explore=0.3)
+    cand = _write_policy(tmp_path / "best.policy.json", "best", "engagement",
+                         {"high": 11, "medium": 10, "low": 9})
+    table = deterministic("engagement", [7, 7, 7], 12, explore=0.3)
+    lg = simulate_logged(m, table, 400, np.random.default_rng(3))
+    log = tmp_path / "log.csv"
+    _write_log(log, m, lg, load_policy(logp).ref)
+    result = run("evaluate", log, "--policy", cand, "--model", "moderate", "--json")
+    assert result.exit_code == 0, result.stderr
+    doc = json.loads(result.stdout)
+    assert doc["logging_policy"] == "base" and doc["headline"] == "DR (pooled)"
+    assert doc["sessions"] == 400 and "verdict" in doc
+    out = tmp_path / "new.policy.json"
+    result = run("improve", log, "--baseline", logp, "--out", out)
+    assert result.exit_code == 0, result.stderr
+    assert "wrote" in result.stdout
+    new = load_policy(out)
+    assert len(new.probabilities(1, "Q", "high")) == 12
+    # no propensities: refused with the reason, exit 1
+    bare = tmp_path / "bare.csv"
+    _write_log(bare, m, lg, None)
+    result = run("evaluate", bare, "--policy", cand)
+    assert result.exit_code == 1
+    assert "no propensities" in result.stderr

@@ -22,7 +22,7 @@ LoggedOption = Annotated[Optional[Path], typer.Option(
     "across rates and check the candidate's support.", show_default=False)]
 
 
-@app.command(short_help="A policy's value from logged sessions, with a bound that holds.")
+@app.command(short_help="A policy's value from logs, with a bound that holds.")
 @_reports_errors
 def evaluate(
     log: Annotated[Optional[Path], typer.Argument(
@@ -79,7 +79,7 @@ def evaluate(
     stdout.print(evaluation_view(result))
 
 
-@app.command(short_help="A safer better policy from a log: SPIBB on the fitted model.")
+@app.command(short_help="A safer better policy from a log (SPIBB).")
 @_reports_errors
 def improve(
     log: Annotated[Path, typer.Argument(metavar="LOG", help="A session log with propensities, "
