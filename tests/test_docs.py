@@ -15,7 +15,8 @@ DOCS = "\n".join(p.read_text(encoding="utf-8") for p in (ROOT / "docs").glob("*.
 
 
 def test_the_commands_are_the_ones_documented_here():
-    assert COMMANDS == ["compare", "evaluate", "fit", "improve", "import", "new", "plot", "recommend", "rerun", "schema",
+    assert COMMANDS == ["compare", "evaluate", "fit", "import", "improve", "new", "plot",
+                        "recommend", "rerun", "schema",
                         "serve", "session", "show", "simulate", "solve", "sweep", "table", "train",
                         "validate"]
 

@@ -7,7 +7,6 @@ given in each docstring."""
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 
 import numpy as np
@@ -407,3 +406,42 @@ def test_evaluate_and_improve_through_the_command_line(run, tmp_path, one_step):
     result = run("evaluate", bare, "--policy", cand)
     assert result.exit_code == 1
     assert "no propensities" in result.stderr
+
+
+def test_the_fast_reader_gives_the_readers_arrays_and_defers_bad_logs_to_it(tmp_path, one_step):
+    """The fast path (pwdsim.offline.fastlog) and the row-by-row reader give the same arrays
+    on a clean log; a bad cell makes the fast path step aside, and the reader reports it at
+    its line and column."""
+    import pwdsim.offline.fastlog as fastlog
+    from pwdsim.data.logs import LogError
+    from pwdsim.offline.from_log import read_logged
+    from pwdsim.policy.format import load_policy
+
+    m = one_step
+    logp = _write_policy(tmp_path / "base.policy.json", "base", "engagement",
+                         {"high": 7, "medium": 7, "low": 7}, explore=0.3)
+    lg = simulate_logged(m, deterministic("engagement", [7, 7, 7], 12, explore=0.3), 300,
+                         np.random.default_rng(4))
+    log = tmp_path / "log.csv"
+    _write_log(log, m, lg, load_policy(logp).ref)
+    fast = read_logged(log, SETTINGS, m.levels)
+    assert fastlog.fast_columns(log, SETTINGS.rates, str(log)) is not None
+    original = fastlog.fast_columns
+    try:
+        fastlog.fast_columns = lambda *a: None
+        slow = read_logged(log, SETTINGS, m.levels)
+    finally:
+        fastlog.fast_columns = original
+    for name in ("action", "outcome", "reward", "level", "mask", "followed"):
+        assert np.array_equal(getattr(fast.logged, name), getattr(slow.logged, name)), name
+    assert np.allclose(fast.logged.propensity, slow.logged.propensity)
+    assert (fast.refs, fast.sha256, fast.logged.sessions) == (slow.refs, slow.sha256,
+                                                              slow.logged.sessions)
+    lines = log.read_text().splitlines()
+    lines[5] = lines[5].replace(",none,", ",yes,") if ",none," in lines[5] else \
+        lines[5].replace(",true,", ",maybe,").replace(",false,", ",maybe,")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(lines) + "\n")
+    assert fastlog.fast_columns(bad, SETTINGS.rates, str(bad)) is None
+    with pytest.raises(LogError, match=r"bad.csv:6:"):
+        read_logged(bad, SETTINGS, m.levels)

@@ -26,17 +26,38 @@ from __future__ import annotations
 import numpy as np
 
 
+def parts_matrix(rates: np.ndarray, difficulty: np.ndarray, pool_no_follow_up: bool
+                 ) -> np.ndarray:
+    """(A, 2D) the map from action probabilities to what the person meets: column d is a
+    follow-up of difficulty d (``rate`` of each action of d), column D + d no follow-up after
+    choosing d (``1 - rate``), or, pooled, every one of those columns no follow-up at all."""
+    n_d = int(difficulty.max()) + 1
+    same = difficulty[:, None] == np.arange(n_d)[None, :]  # (A, D)
+    asked = rates[:, None] * same
+    not_asked = (1 - rates)[:, None] * (np.ones_like(same) if pool_no_follow_up else same)
+    return np.concatenate([asked, not_asked], axis=1)
+
+
+def effective_all(p: np.ndarray, rates: np.ndarray, difficulty: np.ndarray,
+                  pool_no_follow_up: bool) -> np.ndarray:
+    """(N, T, 2D) the probability of each thing the person can meet (``parts_matrix``'s
+    columns) under distributions ``p`` (N, T, A): one matrix product."""
+    return p @ parts_matrix(rates, difficulty, pool_no_follow_up)
+
+
+def met(followed: np.ndarray, difficulty_taken: np.ndarray, n_d: int) -> np.ndarray:
+    """(N, T) the column of ``parts_matrix`` each logged turn met."""
+    return np.where(followed, difficulty_taken, n_d + difficulty_taken)
+
+
 def effective(p: np.ndarray, followed: np.ndarray, difficulty_taken: np.ndarray,
               rates: np.ndarray, difficulty: np.ndarray, pool_no_follow_up: bool) -> np.ndarray:
     """The probability, under distributions ``p`` (N, T, A), of what the person met at each
     logged turn: a follow-up of the logged difficulty, or no follow-up. (N, T)."""
-    same = difficulty[None, None, :] == difficulty_taken[..., None]  # (N, T, A)
-    asked = (p * rates * same).sum(axis=-1)
-    if pool_no_follow_up:
-        not_asked = (p * (1 - rates)).sum(axis=-1)
-    else:
-        not_asked = (p * (1 - rates) * same).sum(axis=-1)
-    return np.where(followed, asked, not_asked)
+    n_d = int(difficulty.max()) + 1
+    every = effective_all(p, rates, difficulty, pool_no_follow_up)
+    return np.take_along_axis(every, met(followed, difficulty_taken, n_d)[..., None],
+                              axis=-1)[..., 0]
 
 
 def ratios(logged, pi: np.ndarray, mu: np.ndarray | None = None,

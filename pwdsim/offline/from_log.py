@@ -47,9 +47,16 @@ def read_logged(path, settings, levels: tuple[str, ...], display: str | None = N
     """The log at ``path`` as arrays; ``levels`` name the level indices (engagement not among
     them is an error at its row). ``LogError`` for a bad row, ``EvaluationError`` for an empty
     log or one of several policies."""
+    from pwdsim.offline.fastlog import fast_columns
     from pwdsim.sim.model.mdp import action_pairs
 
-    reader = read_log(Path(path), settings.rates, display or str(path))
+    shown = display or str(path)
+    fast = fast_columns(path, settings.rates, shown)
+    if fast is not None:
+        found = _from_columns(fast, settings, levels, shown)
+        if found is not None:
+            return found
+    reader = read_log(Path(path), settings.rates, shown)
     actions = action_pairs(settings)
     index = {(r, d): a for a, (r, d) in enumerate(actions)}
     sessions: list[list[LogRow]] = []
@@ -96,6 +103,49 @@ def read_logged(path, settings, levels: tuple[str, ...], display: str | None = N
                     difficulty, names)
     notes = list(reader.notes)
     return LoggedFile(logged, tuple(refs), reader.display, reader.sha256, sessions, notes)
+
+
+def _from_columns(fast, settings, levels, display) -> LoggedFile | None:
+    """The fast path's columns as a ``LoggedFile`` (None to let the reader explain a level
+    the policy does not have)."""
+    from pwdsim.sim.model.mdp import action_pairs
+
+    columns, sha, notes = fast
+    combos = columns["combos"]
+    if any(c.engagement is not None and c.engagement not in levels for c in combos):
+        return None
+    actions = action_pairs(settings)
+    index = {(r, d): a for a, (r, d) in enumerate(actions)}
+    rw = settings.rewards
+    outcome_rewards = {1: rw.no_follow_up, 2: rw.relevant, 3: rw.irrelevant, 4: rw.none}
+    c_action = np.array([index[(c.rate, c.difficulty)] for c in combos], dtype=np.int64)
+    c_outcome = np.array([OUTCOME_INDEX[c.response] if c.followed_up else 1 for c in combos],
+                         dtype=np.int64)
+    c_reward = np.array([outcome_rewards[o].of(float(settings.difficulty_values[c.difficulty]))
+                         for c, o in zip(combos, c_outcome, strict=True)])
+    c_prop = np.array([math.nan if c.propensity is None else c.propensity for c in combos])
+    c_level = np.array([levels.index(c.engagement) if c.engagement else -1 for c in combos],
+                       dtype=np.int64)
+    group, pos, combo = columns["group"], columns["position"], columns["combo"]
+    n, t_ = int(group[-1]) + 1, int(pos.max()) + 1
+    action = np.zeros((n, t_), dtype=np.int64)
+    outcome = np.ones((n, t_), dtype=np.int64)
+    reward = np.zeros((n, t_))
+    propensity = np.full((n, t_), math.nan)
+    level = np.full((n, t_), -1, dtype=np.int64)
+    mask = np.zeros((n, t_), dtype=bool)
+    action[group, pos], outcome[group, pos] = c_action[combo], c_outcome[combo]
+    reward[group, pos], propensity[group, pos] = c_reward[combo], c_prop[combo]
+    level[group, pos], mask[group, pos] = c_level[combo], True
+    refs = tuple(dict.fromkeys(c.policy for c in combos if c.policy))
+    starts = columns["starts"]
+    names = tuple(f"{s}" + (f" of {p}" if p else "") for p, s in
+                  zip(columns["person"][starts], columns["session"][starts], strict=True))
+    rates = np.array([r for r, _ in actions])
+    difficulty = np.array([DIFFICULTIES.index(d) for _, d in actions])
+    logged = Logged(action, outcome != 1, outcome, reward, propensity, level, mask, rates,
+                    difficulty, names)
+    return LoggedFile(logged, refs, display, sha, [], notes)
 
 
 # -- a policy file's distributions at the logged turns, vectorised over sessions

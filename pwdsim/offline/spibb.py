@@ -81,7 +81,8 @@ def improve(model: OfflineModel, baseline: TablePolicy, logged,
     value = exact_value(model, TablePolicy(baseline.kind, current))
     start = value
     sweeps = 0
-    for sweeps in range(1, MAX_SWEEPS + 1):
+    for _ in range(MAX_SWEEPS):
+        sweeps += 1
         changed = False
         for t in range(turns):
             for o in range(n_obs):
