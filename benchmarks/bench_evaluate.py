@@ -68,12 +68,13 @@ def speed(folder: Path) -> dict:
     count_rows(read_log(log, (0.1, 0.4, 0.7, 1.0)).rows())
     reference = time.perf_counter() - t0
     out = {"rows": 200_000, "read_and_count_s": reference}
-    for model in (None, "moderate-sessions"):
+    for model, boot in ((None, 0), ("moderate-sessions", 0), (None, 1000)):
         t0 = time.perf_counter()
-        evaluate_log(log, cand, model=model, logged_policy=logging)
+        evaluate_log(log, cand, model=model, logged_policy=logging, bootstrap=boot)
         took = time.perf_counter() - t0
-        out[f"evaluate_s[{model or 'no model'}]"] = took
-        out[f"ratio_to_reading[{model or 'no model'}]"] = took / reference
+        label = (model or "no model") + (f", bootstrap {boot}" if boot else "")
+        out[f"evaluate_s[{label}]"] = took
+        out[f"ratio_to_reading[{label}]"] = took / reference
     return out
 
 
@@ -125,11 +126,62 @@ def studies(n_studies: int) -> dict:
     return out
 
 
+def fitted_power(n_studies: int, n: int = 1000) -> dict:
+    """Power and over-claims at ``n`` one-step sessions with the model fitted from each log
+    (the split bound of ``--model fit``), as ``pwdsim evaluate --model fit`` runs it."""
+    from pwdsim.offline.evaluate import evaluate_arrays
+    from pwdsim.offline.logged import simulate_logged
+    from pwdsim.offline.model import offline_model
+    from pwdsim.offline.policies import deterministic, logged_distributions, state_table, uniform
+    from pwdsim.offline.refit import cross_fitted, split_fitted
+    from pwdsim.offline.values import exact_value, logged_model_values, one_step_widths
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.sim.settings import Settings
+
+    s = Settings()
+    m = offline_model(load_profile("moderate"), s)
+    logp = uniform("engagement", 3, 12)
+    cand = deterministic("engagement", [11, 10, 9], 12)
+    truth, gain = exact_value(m, cand), exact_value(m, cand) - exact_value(m, logp)
+
+    def dist(which, every):
+        return logged_distributions(cand if which == "pi" else logp, every)
+
+    def values(mf, part, pi, mu):
+        return (logged_model_values(mf, state_table(cand, mf), part, pi)
+                + logged_model_values(mf, state_table(logp, mf), part, mu))
+    rng = np.random.default_rng(99)
+    hits = over = below = 0
+    for _ in range(n_studies):
+        lg = simulate_logged(m, logp, n, rng)
+        pi, mu = logged_distributions(cand, lg), logged_distributions(logp, lg)
+        labels, models = cross_fitted(lg, m.levels, s, solver="scipy")
+        arrays = [np.zeros(lg.action.shape) for _ in range(4)]
+        for k, mf in enumerate(models):
+            idx = labels == k
+            for a, x in zip(arrays, values(mf, lg.subset(idx), pi[idx], mu[idx]), strict=True):
+                a[idx] = x
+        used, mf = split_fitted(lg, m.levels, s, solver="scipy")
+        bound = (used, values(mf, lg.subset(used), pi[used], mu[used]),
+                 one_step_widths(mf, state_table(cand, mf), state_table(logp, mf), dist))
+        ev = evaluate_arrays(lg, pi, mu=mu, reward_range=(-0.6, 3.0), model_values=tuple(arrays),
+                             folds=labels, bound_values=bound)
+        hits += ev.certified
+        over += ev.gain.lower > gain
+        below += ev.estimates["DR (pooled)"].lower <= truth
+    return {"sessions": n, "studies": n_studies, "power": hits / n_studies,
+            "over_claims": over / n_studies, "value_bound_below_truth": below / n_studies}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--studies", type=int, default=200)
     parser.add_argument("--skip-speed", action="store_true")
+    parser.add_argument("--fitted", action="store_true", help="only the fitted-model power")
     args = parser.parse_args()
+    if args.fitted:
+        print(json.dumps(fitted_power(args.studies), indent=2))
+        return
     if not args.skip_speed:
         with tempfile.TemporaryDirectory() as folder:
             print(json.dumps(speed(Path(folder)), indent=2))

@@ -445,3 +445,21 @@ def test_the_fast_reader_gives_the_readers_arrays_and_defers_bad_logs_to_it(tmp_
     assert fastlog.fast_columns(bad, SETTINGS.rates, str(bad)) is None
     with pytest.raises(LogError, match=r"bad.csv:6:"):
         read_logged(bad, SETTINGS, m.levels)
+
+
+@pytest.mark.parametrize("name, explore", [("last-outcome", 0.0), ("myopic", 0.1),
+                                           ("oracle", 0.05), ("[0.7, E]", 0.2)])
+def test_exact_values_agree_with_the_policy_stages_independent_evaluation(sessions, name,
+                                                                           explore):
+    """Two implementations of the same backward induction, written apart (this stage's on
+    tables over observations; pwdsim.policy.exact's on the policy file), must agree."""
+    from pwdsim.offline.from_log import table_policy
+    from pwdsim.policy import export_policy
+    from pwdsim.policy.exact import exact_value as file_value
+    from pwdsim.policy.format import parse_policy, policy_text
+
+    doc = export_policy("moderate-sessions", SETTINGS, name, explore=explore)
+    policy = parse_policy(policy_text(doc).encode())
+    ours = exact_value(sessions, table_policy(policy, sessions))
+    theirs = file_value(policy, load_profile("moderate-sessions"))
+    assert ours == pytest.approx(float(theirs), rel=1e-12)

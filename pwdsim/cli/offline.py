@@ -43,9 +43,13 @@ def evaluate(
     profile: Annotated[Optional[str], typer.Option(
         "--profile", metavar="PROFILE", help="--plan: the simulated person.",
         show_default=False)] = None,
+    bootstrap: Annotated[int, typer.Option(
+        "--bootstrap", metavar="N", help="Add the percentile bootstrap's lower bounds from N "
+        "resamples (an assumption: see docs/evaluate.md). 0: none.")] = 0,
     studies: Annotated[int, typer.Option(
         "--studies", metavar="N", help="--plan: simulated studies per size.")] = 200,
-    seed: Annotated[int, typer.Option("--seed", metavar="N", help="--plan: the root seed.")] = 0,
+    seed: Annotated[int, typer.Option("--seed", metavar="N", help="The root seed of the "
+                                      "bootstrap or of --plan's studies.")] = 0,
     as_json: JsonOption = False,
 ) -> None:
     """The candidate policy's expected session return estimated from a log written under
@@ -72,7 +76,8 @@ def evaluate(
     from pwdsim.offline.from_log import evaluate_log
     from pwdsim.report.evaluate import evaluation_json, evaluation_view
 
-    result = evaluate_log(log, policy, model=model, delta=delta, logged_policy=logged)
+    result = evaluate_log(log, policy, model=model, delta=delta, logged_policy=logged,
+                          bootstrap=bootstrap, seed=seed)
     if as_json:
         _print_json(evaluation_json(result))
         return

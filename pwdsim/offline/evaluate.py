@@ -72,6 +72,7 @@ class Evaluation:
     pooled: bool
     notes: list[str] = field(default_factory=list)
     candidate: str = "the candidate"
+    bootstrap: dict | None = None
 
     @property
     def certified(self) -> bool:
@@ -111,7 +112,8 @@ def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
                     delta: float = DEFAULT_DELTA, model_values=None,
                     folds: np.ndarray | None = None, dr_widths=None, bound_values=None,
                     pool_no_follow_up: bool = True, candidate: str = "the candidate",
-                    action_names=None) -> Evaluation:
+                    action_names=None, bootstrap: int = 0,
+                    rng: np.random.Generator | None = None) -> Evaluation:
     """Evaluate the candidate whose distributions at the logged turns are ``pi`` (N, T, A).
 
     ``mu`` (N, T, A): the logging policy's distributions, for the pooled ratios and the
@@ -132,6 +134,11 @@ def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
     The headline, fixed before the data: doubly robust when a model is given, else per-
     decision importance sampling; pooled ratios when ``mu`` is given. Its bound is the
     verdict's, and the gain over the logging policy is the same estimator's difference.
+
+    ``bootstrap`` resamples (with ``rng``) add the percentile bootstrap's (1 - delta) lower
+    bounds of the headline's value and gain, beside the others: tighter, and valid only as
+    far as the bootstrap distribution of the mean is near its sampling distribution (not where
+    a few sessions carry the weight).
 
     ``EvaluationError``: no propensities and no ``mu``; a candidate that chooses, at a logged
     turn, what the logging policy never does there (the first such turn named); fewer
@@ -177,6 +184,7 @@ def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
     ratio_sets = ([("", rho_plain)] if rho_plain is not None else []) + (
         [(" (pooled)", rho)] if mu is not None else [])
     gains = {}
+    headline_sessions: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     for suffix, r_ in ratio_sets:
         x = est.pdis(reward, r_, logged.mask, gamma)
         xs = est.pdis(shifted, r_, logged.mask, gamma)
@@ -188,6 +196,7 @@ def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
         gl, _ = truncated_lower(d, -span, span, delta, k)
         gains["PDIS" + suffix] = Estimate("gain", float(d.mean()), *normal_interval(d), gl,
                                           "empirical Bernstein, truncated")
+        headline_sessions["PDIS" + suffix] = (x, d)
         value, influence = est.wis(reward, r_, logged.mask, gamma)
         estimates["WIS" + suffix] = Estimate("WIS" + suffix, value,
                                              *normal_interval(influence, centre=value),
@@ -217,6 +226,7 @@ def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
             method = "empirical Bernstein, on the sessions the split model did not see"
         estimates["DR" + suffix] = Estimate("DR" + suffix, float(x.mean()),
                                             *normal_interval(x), lower, method)
+        headline_sessions["DR" + suffix] = (x, x - x_mu)
         gains["DR" + suffix] = Estimate("gain", float((x - x_mu).mean()),
                                         *normal_interval(x - x_mu), gl, method)
         value, share = est.weighted_doubly_robust(reward, rho, logged.mask, gamma, q, v)
@@ -224,6 +234,16 @@ def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
                                              *normal_interval(share, centre=value),
                                              math.nan, "none (biased)")
         headline = "DR" + suffix
+    boot = None
+    if bootstrap:
+        from pwdsim.offline.bounds import bootstrap_lower
+
+        if rng is None:
+            raise EvaluationError("a bootstrap needs a generator from a recorded seed")
+        per_session = headline_sessions.get(headline)
+        boot = {"resamples": int(bootstrap),
+                "value_lower": bootstrap_lower(per_session[0], delta, bootstrap, rng),
+                "gain_lower": bootstrap_lower(per_session[1], delta, bootstrap, rng)}
     logged_est = Estimate("logged", float(own.mean()), *normal_interval(own),
                           bernstein_lower(own, span, delta), "empirical Bernstein")
     ess = est.effective_sample_size(rho, logged.mask)
@@ -233,7 +253,7 @@ def evaluate_arrays(logged, pi: np.ndarray, *, mu: np.ndarray | None = None,
                      "weight; the normal intervals are not to be trusted, the bounds are "
                      "valid but wide")
     return Evaluation(estimates, headline, gains[headline], logged_est, ess, n, t_, delta,
-                      mu is not None, notes, candidate)
+                      mu is not None, notes, candidate, boot)
 
 
 def _dr_widths(max_ratio, g, r_lo, r_hi) -> tuple[float, float]:

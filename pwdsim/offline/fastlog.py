@@ -65,7 +65,7 @@ def fast_columns(path, rates, display: str):
     checked = []
     for key in distinct:
         raw = {name: "" for name in header}
-        raw.update(zip(present, key))
+        raw.update(zip(present, key, strict=True))
         raw["turn"] = "1"
         try:
             checked.append(reader._row(raw, 2, cols))

@@ -303,11 +303,13 @@ def find_logging_policy(log: LoggedFile, given=None):
 
 
 def evaluate_log(log_path, policy_path, *, model=None, delta: float = 0.05,
-                 logged_policy=None, settings=None) -> LogEvaluation:
+                 logged_policy=None, settings=None, bootstrap: int = 0,
+                 seed: int = 0) -> LogEvaluation:
     """Evaluate the policy file ``policy_path`` on the log ``log_path``. ``model``: None (no
     model: importance sampling only), ``"fit"`` (fitted from the log, cross-fitted) or a
     profile (a path or a built-in name) for the doubly robust estimates; ``logged_policy``
-    the logging policy's file (else looked for beside the log)."""
+    the logging policy's file (else looked for beside the log); ``bootstrap`` resamples
+    drawn from ``seed`` for the bootstrap's bounds beside the others."""
     from pwdsim.policy.format import load_policy
 
     candidate = load_policy(policy_path)
@@ -340,8 +342,11 @@ def evaluate_log(log_path, policy_path, *, model=None, delta: float = 0.05,
     gamma = float(settings.gamma)
     r_lo, r_hi = _reward_range(settings)
     names = [candidate.action_label(a) for a in range(candidate.n_actions)]
+    if bootstrap < 0:
+        raise EvaluationError(f"--bootstrap must be at least 0, not {bootstrap}")
     kwargs = dict(mu=mu, reward_range=(r_lo, r_hi), gamma=gamma, delta=delta,
-                  candidate=candidate.id, action_names=names)
+                  candidate=candidate.id, action_names=names, bootstrap=bootstrap,
+                  rng=np.random.default_rng(seed))
     described = None
     if model is not None:
         described, extra = _model_values(model, lf, candidate, logging, pi, mu, settings)

@@ -74,7 +74,7 @@ def plan_study(policy_path, baseline_path, profile, *, delta: float = 0.05,
     loaded = load_profile(profile)
     m = offline_model(loaded, settings)
     base = table_policy(baseline, m)
-    gain = exact_value_of(candidate, m) - exact_value(m, base)
+    gain = exact_value_of(candidate, m, loaded) - exact_value(m, base)
     levels = candidate.levels
     ft_c, ft_b = future_table(candidate, m), future_table(baseline, m)
     widths = None
@@ -112,12 +112,14 @@ def plan_study(policy_path, baseline_path, profile, *, delta: float = 0.05,
     return Plan(candidate.id, baseline.id, loaded.name, gain, delta, studies, rows, needed)
 
 
-def exact_value_of(policy, m) -> float:
-    """A policy file's exact value on the model: tables exactly; the belief kind by
-    enumerating its histories would be exponential, so it is refused here."""
+def exact_value_of(policy, m, profile) -> float:
+    """A policy file's exact value on the model: tables by this stage's backward induction;
+    a belief policy by ``pwdsim.policy.exact`` (the sum over its histories, or the lower end
+    of its certified interval for long sessions)."""
     from pwdsim.offline.from_log import table_policy
 
     if policy.kind == "belief":
-        raise EvaluationError("--plan needs the candidate's exact value; for a belief policy "
-                              "use a table policy (last-outcome, engagement) as the candidate")
+        from pwdsim.policy.exact import exact_value as file_value
+
+        return float(file_value(policy, profile).value)
     return exact_value(m, table_policy(policy, m))

@@ -55,6 +55,12 @@ def evaluation_view(result) -> Group:
                         Text(f"* the headline: its bound is the verdict's. Effective sample "
                              f"size {ev.ess:,.1f} of {ev.sessions:,}."),
                         Text(ev.verdict())]
+    if ev.bootstrap:
+        b = ev.bootstrap
+        parts.append(Text(f"Bootstrap ({b['resamples']:,} resamples; assumes the mean's "
+                          f"bootstrap distribution is near its own): the {ev.headline} value "
+                          f"is at least {b['value_lower']:.3f}, the gain at least "
+                          f"{b['gain_lower']:.3f}, with {100 * (1 - ev.delta):g}% confidence."))
     parts += [Text(f"note: {n}") for n in result.notes]
     return Group(*parts)
 
@@ -74,6 +80,7 @@ def evaluation_json(result) -> dict[str, Any]:
         "estimates": [estimate_json(e) for e in ev.estimates.values()],
         "gain": estimate_json(ev.gain), "logged": estimate_json(ev.logged),
         "effective_sample_size": ev.ess, "certified": ev.certified, "verdict": ev.verdict(),
+        "bootstrap": ev.bootstrap,
         "notes": list(result.notes),
     }
 
