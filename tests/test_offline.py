@@ -445,6 +445,13 @@ def test_the_fast_reader_gives_the_readers_arrays_and_defers_bad_logs_to_it(tmp_
     assert fastlog.fast_columns(bad, SETTINGS.rates, str(bad)) is None
     with pytest.raises(LogError, match=r"bad.csv:6:"):
         read_logged(bad, SETTINGS, m.levels)
+    lines = log.read_text().splitlines()
+    lines[3] = lines[3].replace(",1,", ",2,", 1)  # session 3's only turn numbered 2
+    order = tmp_path / "order.csv"
+    order.write_text("\n".join(lines) + "\n")
+    assert fastlog.fast_columns(order, SETTINGS.rates, str(order)) is None
+    with pytest.raises(LogError, match=r"order.csv:4:3: error: turn: turn 2 out of order"):
+        read_logged(order, SETTINGS, m.levels)
 
 
 @pytest.mark.parametrize("name, explore", [("last-outcome", 0.0), ("myopic", 0.1),
