@@ -470,3 +470,27 @@ def test_exact_values_agree_with_the_policy_stages_independent_evaluation(sessio
     ours = exact_value(sessions, table_policy(policy, sessions))
     theirs = file_value(policy, load_profile("moderate-sessions"))
     assert ours == pytest.approx(float(theirs), rel=1e-12)
+
+
+def test_doubly_robust_intervals_cover_in_sessions_and_every_bound_holds(sessions):
+    """200 studies of 300 three-turn sessions (moderate-sessions), logged under the myopic
+    actions with exploration 0.5, the candidate a last-outcome policy, DR with the true
+    model. DR's 95% interval must cover at a rate within 3 binomial sd of 0.95 ([0.904,
+    0.996], as above); every bound (PDIS, pooled PDIS, DR) must lie below the exact value in
+    at least 0.904 of studies. (The importance sampling intervals under-cover here, 0.83 to
+    0.87 measured: docs/evaluate.md, 'When not to trust an estimate'.)"""
+    m = dataclasses.replace(sessions, turns=3)
+    logp = deterministic("engagement", [11, 10, 9], 12, explore=0.5)
+    cand = deterministic("outcome", [11, 9, 10, 11, 9], 12)
+    truth = exact_value(m, cand)
+    rng = np.random.default_rng(3)
+    cover = 0
+    below = {k: 0 for k in ("PDIS", "PDIS (pooled)", "DR (pooled)")}
+    for _ in range(STUDIES):
+        ev = _study(m, logp, cand, 300, rng)
+        e = ev.estimates["DR (pooled)"]
+        cover += e.low <= truth <= e.high
+        for k in below:
+            below[k] += ev.estimates[k].lower <= truth
+    assert 0.904 <= cover / STUDIES <= 0.996
+    assert all(c / STUDIES >= 0.904 for c in below.values()), below
