@@ -494,3 +494,55 @@ def test_doubly_robust_intervals_cover_in_sessions_and_every_bound_holds(session
             below[k] += ev.estimates[k].lower <= truth
     assert 0.904 <= cover / STUDIES <= 0.996
     assert all(c / STUDIES >= 0.904 for c in below.values()), below
+
+
+def test_a_log_written_by_the_runtime_goes_through_evaluate_and_improve(run, tmp_path,
+                                                                          sessions):
+    """60 sessions with the robot runtime (myopic, exploration 0.1, the simulated person
+    answering from the true model), evaluated (last-outcome candidate, fitted model) and
+    improved unchanged; the improved policy loads in the runtime and plays a session."""
+    import json
+
+    from pwdsim.offline.model import split_parts
+    from pwdsim.policy import export_policy
+    from pwdsim.policy.format import policy_text
+    from pwdsim.robot import Robot
+    from pwdsim.sim.model.mdp import cumulative
+
+    m = sessions
+    myopic = tmp_path / "myopic.policy.json"
+    myopic.write_text(policy_text(export_policy("moderate-sessions", SETTINGS, "myopic",
+                                                explore=0.1)))
+    cand = tmp_path / "last.policy.json"
+    cand.write_text(policy_text(export_policy("moderate-sessions", SETTINGS, "last-outcome")))
+    log = tmp_path / "runtime.csv"
+    no, yes = split_parts(m)
+    rng = np.random.default_rng(5)
+    robot = Robot.load(myopic, seed=3, log=log)
+    words = {2: "relevant", 3: "irrelevant", 4: "none"}
+    for _ in range(60):
+        s = int(np.searchsorted(cumulative(m.start), rng.random(), side="right"))
+        session = robot.start_session(person="sim")
+        for _ in range(m.turns):
+            step = session.next(readings={"engagement": m.levels[s // 5]})
+            part = yes if step.ask else no
+            s = int(np.searchsorted(cumulative(part[s, step.action]), rng.random(),
+                                    side="right"))
+            session.record(words[s % 5] if step.ask else None)
+        session.close()
+    robot.close()
+    result = run("evaluate", log, "--policy", cand, "--logged", myopic, "--model", "fit",
+                 "--json")
+    assert result.exit_code == 0, result.stderr
+    doc = json.loads(result.stdout)
+    assert doc["sessions"] == 60 and doc["turns"] == 20 and doc["logging_policy"]
+    out = tmp_path / "improved.policy.json"
+    result = run("improve", log, "--baseline", myopic, "--out", out)
+    assert result.exit_code == 0, result.stderr
+    robot = Robot.load(out, seed=1)
+    session = robot.start_session(person="sim")
+    for _ in range(3):
+        step = session.next(readings={"engagement": "high"})
+        session.record("relevant" if step.ask else None)
+    session.close()
+    robot.close()
