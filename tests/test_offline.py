@@ -369,7 +369,8 @@ def _write_log(path, m, lg, ref):
         for i in range(lg.n_sessions):
             for t in range(lg.turns):
                 r, d = m.actions[lg.action[i, t]]
-                row = ["p", i + 1, t + 1, m.levels[lg.level[i, t]], r, d,
+                level = m.levels[lg.level[i, t]] if lg.level[i, t] >= 0 else ""
+                row = ["p", i + 1, t + 1, level, r, d,
                        "true" if lg.followed[i, t] else "false",
                        names.get(int(lg.outcome[i, t]), "")]
                 w.writerow(row + ([ref, repr(float(lg.propensity[i, t]))] if ref else []))
@@ -546,3 +547,24 @@ def test_a_log_written_by_the_runtime_goes_through_evaluate_and_improve(run, tmp
         session.record("relevant" if step.ask else None)
     session.close()
     robot.close()
+
+
+def test_refusals_for_missing_engagement_are_tested_with_their_messages(tmp_path, one_step):
+    """A policy that sees engagement, on a log without it; --model fit on such a log."""
+    from pwdsim.offline.from_log import evaluate_log
+    from pwdsim.policy.format import load_policy
+
+    m = one_step
+    logp = _write_policy(tmp_path / "base.policy.json", "base", "constant", [1 / 12] * 12)
+    cand = _write_policy(tmp_path / "best.policy.json", "best", "engagement",
+                         {"high": 11, "medium": 10, "low": 9})
+    const = _write_policy(tmp_path / "m.policy.json", "m", "constant", 10)
+    lg = simulate_logged(m, uniform("engagement", 3, 12), 100, np.random.default_rng(1))
+    blank = dataclasses.replace(lg, level=np.full(lg.level.shape, -1))
+    log = tmp_path / "blank.csv"
+    _write_log(log, m, blank, load_policy(logp).ref)
+    with pytest.raises(EvaluationError, match="acts on the engagement level, and session 1 of p "
+                       "turn 1 has none recorded"):
+        evaluate_log(log, cand, logged_policy=logp)
+    with pytest.raises(EvaluationError, match="--model fit needs the engagement recorded"):
+        evaluate_log(log, const, logged_policy=logp, model="fit")

@@ -397,7 +397,8 @@ def _model_values(model, lf: LoggedFile, candidate, logging, pi, mu, settings):
         _check_model(m, logged, candidate, one_step, str(model))
         w = widths(m)
         return (f"the profile {profile.name}",
-                {"model_values": values(m, logged, pi, mu), "dr_widths": None if w is None else [w]})
+                {"model_values": values(m, logged, pi, mu),
+                 "dr_widths": None if w is None else [w]})
     if (logged.mask & (logged.level < 0)).any():
         raise EvaluationError(
             "--model fit needs the engagement recorded at every turn (the fit counts responses "
@@ -424,6 +425,6 @@ def _check_model(m: OfflineModel, logged: Logged, candidate, one_step: bool, nam
                               f"policy's ({', '.join(candidate.levels)})")
     if one_step != m.one_step:
         what = "one-step exchanges" if one_step else "sessions of several turns"
-        raise EvaluationError(f"--model {name}: the log holds {what}, the profile "
-                              f"{'describes sessions' if m.one_step is False else 'a single exchange'}"
-                              "; give a profile of the same kind")
+        kind = "a single exchange" if m.one_step else "sessions"
+        raise EvaluationError(f"--model {name}: the log holds {what}, the profile describes "
+                              f"{kind}; give a profile of the same kind")

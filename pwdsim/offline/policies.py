@@ -37,7 +37,8 @@ class TablePolicy:
         if self.kind not in KINDS:
             raise SettingsError(f"unknown policy kind {self.kind!r}; use one of {', '.join(KINDS)}")
         if np.any(p < 0) or not np.allclose(p.sum(axis=-1), 1.0, atol=1e-9):
-            raise SettingsError(f"policy {self.name!r}: each row must be probabilities summing to 1")
+            raise SettingsError(f"policy {self.name!r}: each row must be probabilities "
+                                "summing to 1")
         object.__setattr__(self, "probabilities", p)
 
     def at_turn(self, t: int) -> np.ndarray:
