@@ -243,3 +243,45 @@ def test_the_log_reader_checks_the_propensity(tmp_path):
                                        "probability above 0"):
         next(rows)
     assert not reader.notes  # the policy columns are known, not "ignored"
+
+
+def test_question_bank_mistakes_name_their_place(tmp_path):
+    from pwdsim.robot.questions import QuestionsError, load_questions
+
+    bank = tmp_path / "q.yaml"
+    bank.write_text("person: mrs-k\n"
+                    "questions:\n"
+                    "  - {difficulty: easy, topic: garden, text: \"Roses?\"}\n"
+                    "  - {difficulty: hard, topic: garden, text: \"Why?\"}\n"
+                    "  - {difficulty: easy, topic: garden, text: \"Roses?\"}\n"
+                    "  - {difficulty: easy, topic: garden, txt: \"Tulips?\"}\n"
+                    "colour: green\n", encoding="utf-8")
+    with pytest.raises(QuestionsError) as caught:
+        load_questions([bank])
+    lines = caught.value.lines()
+    assert f"{bank}:4:18: error: questions.1.difficulty: unknown difficulty 'hard'; use easy, " \
+           "moderate, difficult" in lines
+    assert f"{bank}:5:45: error: questions.2.text: this question is already in the bank; ask " \
+           "it once" in lines
+    assert any(line.startswith(f"{bank}:6:") and "unknown key 'txt'" in line for line in lines)
+    assert any(line.startswith(f"{bank}:7:1:") and "unknown key 'colour'" in line
+               for line in lines)
+    with pytest.raises(QuestionsError, match="no such file"):
+        load_questions([tmp_path / "none.yaml"])
+
+
+def test_a_trained_psrl_belief_robot_plays_as_the_simulator_plays_it(tmp_path):
+    """psrl-belief's exported file (its last drawn model's alpha-vectors and that model as the
+    filter) plays as ``pwdsim session --agent psrl-belief``'s robot does."""
+    from pwdsim.sim.engine.replicas import run_replica
+    from pwdsim.sim.jobs import make_job
+    from pwdsim.sim.learners import load as load_learner
+
+    settings = pwdsim.Settings(agent="psrl-belief", epochs=2, seeds=1, seed=3)
+    profile = pwdsim.load_profile("moderate-sessions")
+    session, _ = session_references(profile, settings)
+    job = make_job(session, settings)
+    run = run_replica(job, replica_generator(3, 0))
+    robot, _ = load_learner("psrl-belief").robot(job.params, run.q, run.stats, session)
+    path = write_policy(tmp_path, export_policy(profile, settings, agent="psrl-belief"))
+    check_plays_alike(session, None, robot, path, tmp_path, n=10)
