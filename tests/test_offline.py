@@ -568,3 +568,20 @@ def test_refusals_for_missing_engagement_are_tested_with_their_messages(tmp_path
         evaluate_log(log, cand, logged_policy=logp)
     with pytest.raises(EvaluationError, match="--model fit needs the engagement recorded"):
         evaluate_log(log, const, logged_policy=logp, model="fit")
+
+
+def test_plan_reports_power_rising_with_sessions(run, tmp_path):
+    """--plan on the one-step pair of the coverage test: with 20 studies per size, DR's power
+    at 1,000 sessions (measured 100% over 200) must exceed its power at 50 (0%): a gap no
+    sampling error of 20 studies could close; its exact gain is the hand-checkable 0.552."""
+    from pwdsim.offline.plan import plan_study
+
+    logp = _write_policy(tmp_path / "uniform.policy.json", "uniform", "constant", [1 / 12] * 12)
+    cand = _write_policy(tmp_path / "best.policy.json", "best", "engagement",
+                         {"high": 11, "medium": 10, "low": 9})
+    plan = plan_study(cand, logp, "moderate", studies=20, sizes=(50, 1000))
+    assert plan.gain == pytest.approx(0.934333333 - 0.38225, abs=1e-6)
+    (n50, _, _, dr50, _), (n1000, _, _, dr1000, _) = plan.rows
+    assert (n50, n1000) == (50, 1000) and dr1000 > dr50
+    result = run("evaluate", "--plan", "--policy", cand)
+    assert result.exit_code == 1 and "--plan needs --baseline FILE and --profile" in result.stderr
