@@ -11,7 +11,6 @@ import typer
 #: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
 from pwdsim.cli.app import (
     JsonOption,
-    ProfileArgument,
     _fail,
     _print_json,
     _reports_errors,
@@ -42,8 +41,16 @@ def validate(
     """Check user profiles: every problem, with its file, line and column."""
     from pwdsim.profiles.builtin import builtin_profiles
     from pwdsim.profiles.check import check_paths
+    from pwdsim.profiles.inputs import capped
     from pwdsim.report.profiles import validation_json, validation_summary
 
+    if any(_is_policy(p) for p in paths or []):  # policy files: checked as policies
+        from pwdsim.cli.robot import validate_policies
+
+        failed = validate_policies([p for p in paths if _is_policy(p)], as_json)
+        paths = [p for p in paths if not _is_policy(p)]
+        if not paths:
+            raise typer.Exit(1 if failed else 0)
     if all_profiles:
         paths = [*(paths or []), *builtin_profiles().values()]
     elif not paths:
@@ -52,10 +59,10 @@ def validate(
     if not reports:
         _fail(f"error: no *.yaml or *.yml files in {', '.join(map(str, paths))}")
         raise typer.Exit(1)
-    for report in reports:
-        for diagnostic in report.diagnostics:
-            if diagnostic.severity != "waived" or not as_json:
-                _fail(diagnostic.format())
+    for report in reports:  # at most MAX_MESSAGES lines a file, then a count of the rest
+        for line in capped([d.format() for d in report.diagnostics
+                            if d.severity != "waived" or not as_json]):
+            _fail(line)
     if as_json:
         _print_json(validation_json(reports, strict))
     else:
@@ -64,15 +71,23 @@ def validate(
         raise typer.Exit(1)
 
 
-@app.command()
+@app.command(short_help="Show a profile's response probabilities, or a policy file.")
 @_reports_errors
 def show(
-    profile: ProfileArgument,
+    profile: Annotated[str, typer.Argument(metavar="PROFILE", help="A profile file or a built-in "
+                                           "name; or a policy file (NAME.policy.json).")],
     as_json: JsonOption = False,
+    on: Annotated[Optional[str], typer.Option(
+        "--profile", metavar="PROFILE", help="With a policy file: its exact expected session "
+        "return on this profile.", show_default=False)] = None,
     as_csv: Annotated[bool, typer.Option(
         "--csv", help="Print the response table as CSV, as pwdsim import reads it.")] = False,
 ) -> None:
-    """Show a profile's response probabilities as the paper prints them."""
+    """Show a profile's response probabilities as the paper prints them (or a policy file)."""
+    if _is_policy(profile):
+        from pwdsim.cli.robot import show_policy
+
+        return show_policy(profile, on, as_json)
     from pwdsim.profiles.check import load_profile
     from pwdsim.report.profiles import profile_json, profile_tables
 
@@ -117,11 +132,24 @@ def import_(
 
 @app.command(short_help="Print the JSON Schema of the profile format, for editors.")
 @_reports_errors
-def schema() -> None:
+def schema(
+    policy: Annotated[bool, typer.Option("--policy", help="The policy file's schema instead "
+                                         "(docs/robot.md).")] = False,
+) -> None:
     """Print the JSON Schema (draft-07) of the profile format, for editors."""
+    if policy:
+        from pwdsim.policy.schema import policy_schema_text
+
+        sys.stdout.write(policy_schema_text())
+        return
     from pwdsim.profiles.schema import profile_schema_text
 
     sys.stdout.write(profile_schema_text())
+
+
+def _is_policy(path) -> bool:
+    """A policy file (``*.json``) given where a profile is expected."""
+    return str(path).lower().endswith(".json")
 
 
 @app.command()
