@@ -15,7 +15,9 @@ from rich.containers import Lines
 from rich.measure import Measurement
 from rich.text import Text
 
+from pwdsim.vocab import DIFFICULTIES as _DIFFS
 from pwdsim.vocab import DIFFICULTY_LETTERS
+from pwdsim.vocab import ENGAGEMENT_LEVELS as _LEVELS
 
 #: A unit of wrapping: a run of characters and whole ``[...]`` groups, with the spaces after it.
 _WORD = re.compile(r"(?:\[[^\]\n]*\]|[^\s\[]|\[)+\s*")
@@ -87,3 +89,64 @@ class PolicyText(Text):
         widest = max(cell_len(line) for line in lines)
         words = [w.group().rstrip() for line in lines for w in _WORD.finditer(line)]
         return Measurement(max((cell_len(w) for w in words), default=widest), widest)
+
+
+#: How a clinician names the parts of a profile, for the page and ``recommend``'s sentences.
+_OUTCOME_WORDS = {"relevant": "relevant answers", "irrelevant": "irrelevant answers",
+                  "none": "no response"}
+_FIELD_WORDS = {"name": "Name", "cognition": "Cognition", "description": "Description",
+                "source": "Source of the numbers", "responses": "Responses",
+                "clinical": "Clinical scores", "clinical.mmse": "MMSE score",
+                "clinical.moca": "MoCA score", "clinical.cdr": "CDR global score",
+                "clinical.notes": "Clinical notes", "waivers": "Waivers",
+                "provenance": "Where the numbers came from", "dynamics": "Sessions",
+                "dynamics.start": "Sessions: engagement at the start",
+                "dynamics.turns": "Sessions: turns per session"}
+_AFTER = {"no_follow_up": "after no follow-up question", "relevant": "after a relevant answer",
+          "irrelevant": "after an irrelevant answer", "none": "after no response"}
+
+
+def place_name(where: str) -> str:
+    """A place in a profile as a clinician names it: ``responses.low.difficult.relevant`` ->
+    ``Low engagement, difficult question, relevant answers``; ``clinical.mmse`` -> ``MMSE
+    score``; ``dynamics.engagement.high.relevant.easy`` -> ``Sessions: from high engagement,
+    after a relevant answer to an easy question``. A path it does not know is given as it is
+    (the file's own words are better than a wrong name)."""
+    parts = where.split(".") if where else []
+    if not parts:
+        return "The whole file"
+    if parts[0] == "responses" and len(parts) >= 2 and parts[1] in _LEVELS:
+        words = [f"{parts[1].capitalize()} engagement"]
+        if len(parts) >= 3 and parts[2] in _DIFFS:
+            words.append(f"{parts[2]} question")
+            if len(parts) >= 4:
+                words.append(_OUTCOME_WORDS.get(parts[3], parts[3]))
+        return ", ".join(words)
+    if parts[0] == "waivers" and len(parts) == 2:
+        return f"Waiver of the rule {parts[1]}"
+    if parts[:2] == ["dynamics", "start"] and len(parts) == 3:
+        return f"Sessions: starting at {parts[2]} engagement"
+    if parts[:2] == ["dynamics", "engagement"] and len(parts) >= 3:
+        text = f"Sessions: from {parts[2]} engagement"
+        if len(parts) >= 4:
+            text += ", " + _AFTER.get(parts[3], parts[3])
+            if len(parts) >= 5 and parts[4] in _DIFFS:
+                text += f" to {'an' if parts[4] == 'easy' else 'a'} {parts[4]} question"
+            elif len(parts) >= 5 and parts[4] in _LEVELS:
+                text += f", to {parts[4]} engagement"
+            if len(parts) >= 6 and parts[5] in _LEVELS:
+                text += f", to {parts[5]} engagement"
+        return text
+    return _FIELD_WORDS.get(where, where)
+
+
+def number_phrase(name: str) -> str:
+    """One of ``recommend``'s numbers, ``high.difficult.relevant``, inside a sentence: ``the
+    share of relevant answers to a difficult question at high engagement``."""
+    parts = name.split(".")
+    if len(parts) == 3 and parts[0] in _LEVELS and parts[1] in _DIFFS:
+        outcome = _OUTCOME_WORDS.get(parts[2], parts[2])
+        article = "an" if parts[1] == "easy" else "a"
+        return f"the share of {outcome} to {article} {parts[1]} question at {parts[0]} engagement"
+    return name
+

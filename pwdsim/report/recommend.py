@@ -31,11 +31,20 @@ def _share(share: float) -> str:
     return f"{share:.1%}" if share >= 0.995 or share < 0.01 else f"{share:.0%}"
 
 
+def action_words(action: tuple[float, str]) -> str:
+    """``(1.0, 'difficult')`` -> ``Ask a difficult question after every answer.``: a policy
+    as a caregiver is told it."""
+    rate, difficulty = action
+    if rate <= 0:
+        return "Ask no follow-up question."
+    return f"Ask {_WORDS[difficulty]} question {_how_often(rate)}."
+
+
 def advice(verdict: Any) -> str:
     """The recommendation at one level in plain words, as a caregiver is told it."""
     rate, difficulty = verdict.actions[verdict.best]
     best = verdict.share[verdict.best]
-    sentence = f"Ask {_WORDS[difficulty]} question {_how_often(rate)}."
+    sentence = action_words((rate, difficulty))
     if verdict.runner_up is None:
         return sentence + " This is best in every profile these numbers allow."
     other_rate, other = verdict.actions[verdict.runner_up]
@@ -61,7 +70,10 @@ def _what_settles(verdict: Any) -> str:
         first, value, share = top[0]
         known = (f"knowing it exactly is worth {value:.4f} points per question" if value > 0 else
                  f"it explains {share:.0%} of the uncertainty in the margin between the two")
-        rest = ", then ".join(name for name, *_ in top[1:])
+        from pwdsim.report.notation import number_phrase
+
+        first = number_phrase(first)
+        rest = ", then ".join(number_phrase(name) for name, *_ in top[1:])
         parts.append(f"The number that matters most is {first} ({known})"
                      + (f"; then {rest}." if rest else "."))
     if verdict.more_data:

@@ -100,24 +100,56 @@ def profile_files(folder: Path) -> list[str]:
 
 
 def validation(text: str, display: str, folder: Path) -> tuple[dict[str, Any], Any]:
-    """``pwdsim validate --json``'s document for ``text`` as a file ``display`` in
-    ``folder``, and the ``Report`` (its profile is ``None`` when invalid)."""
+    """``pwdsim validate FOLDER --json``'s document for the file ``display`` of ``folder``
+    if it held ``text``, and the ``Report`` (its profile is ``None`` when invalid): the text
+    is checked together with the folder's other profiles as they are on disk, as the list of
+    the folder checks them (``listing``), so the form and the list always agree (the cohort's
+    warnings included)."""
     from pwdsim.profiles.check import check_text, check_together
     from pwdsim.report.profiles import validation_json
 
     report = check_text(text, display, folder)
-    check_together([report])
+    names = sorted({*profile_files(folder), display}) if folder.is_dir() else [display]
+    reports = [report if n == display else _disk_report(folder, n) for n in names]
+    check_together(reports)
     return validation_json([report]), report
+
+
+#: The folder's profiles as checked on disk, by (name, size, mtime): the form checks its text
+#: against them at every key, and a file is read again only when it changes.
+_DISK: dict[tuple[str, int, int], Any] = {}
+
+
+def _disk_report(folder: Path, name: str) -> Any:
+    """A fresh ``Report`` (before the across-profile rules) of the file ``name`` of
+    ``folder``; ``check_together`` appends to it, so each call gets its own list."""
+    from pwdsim.profiles.check import Report, check_file
+
+    path = folder / name
+    try:
+        stat = path.stat()
+        key = (str(path), stat.st_size, stat.st_mtime_ns)
+    except OSError:
+        key = None
+    report = _DISK.get(key) if key else None
+    if report is None:
+        report = check_file(path, display=name)
+        if key:
+            if len(_DISK) > 512:
+                _DISK.clear()
+            _DISK[key] = report
+    return Report(report.file, report.profile, list(report.diagnostics), report.positions)
 
 
 def listing(folder: Path) -> dict[str, Any]:
     """The profiles of ``folder`` with their status as ``pwdsim validate FOLDER`` gives it,
     and the built-in profiles a new one can start from."""
     from pwdsim.profiles.builtin import builtin_profiles, session_profiles
-    from pwdsim.profiles.check import check_paths
+    from pwdsim.profiles.check import check_together
 
     names = profile_files(folder)
-    reports = check_paths([folder / n for n in names]) if names else []
+    reports = [_disk_report(folder, n) for n in names]
+    check_together(reports)
     files = [{"path": n, "profile": r.profile.name if r.profile is not None else None,
               "status": r.status(), "errors": len(r.errors), "warnings": len(r.warnings)}
              for n, r in zip(names, reports)]
@@ -129,6 +161,7 @@ def solutions(profile: Any) -> list[dict[str, Any]]:
     """Per engagement level, ``pwdsim solve --json``'s level with each action's label
     (``[1.0, D]``), whether it is optimal, and V*."""
     from pwdsim.report.notation import label
+    from pwdsim.report.recommend import action_words
     from pwdsim.report.runs import solution_json
     from pwdsim.sim.settings_file import load_settings
     from pwdsim.sim.exact.solve import solve
@@ -139,8 +172,10 @@ def solutions(profile: Any) -> list[dict[str, Any]]:
     for level, solution in zip(document["levels"], solved):
         for a, action in enumerate(level["actions"]):
             action["label"] = label(solution.actions[a])
+            action["words"] = action_words(solution.actions[a])
             action["optimal"] = a in solution.optimal
         level["optimal_labels"] = [label(solution.actions[a]) for a in solution.optimal]
+        level["optimal_words"] = [action_words(solution.actions[a]) for a in solution.optimal]
         level["v_star"] = solution.v_star
         if level["gap"] is not None and not math.isfinite(level["gap"]):
             level["gap"] = None  # every action optimal: no next best (JSON has no infinity)
@@ -309,13 +344,22 @@ def view(text: str, display: str, folder: Path) -> dict[str, Any]:
     profile is valid the optimum per level (and ``none`` of each cell, computed)."""
     document, report = validation(text, display, folder)
     out: dict[str, Any] = {"text": text, "validation": document, "form": form_of(text),
-                           "solutions": None, "none": None}
+                           "solutions": None, "none": None, "places": places(document)}
     if report.profile is not None and not report.errors:
         profile = report.profile
         out["solutions"] = solutions(profile)
         out["none"] = {f"responses.{level}.{d}": row[2] for level in profile.levels
                        for d, row in zip(DIFFICULTIES, profile.table(level))}
     return out
+
+
+def places(document: dict[str, Any]) -> dict[str, str]:
+    """Each diagnostic's place (``responses.low.easy.relevant``) as a clinician names it
+    (``Low engagement, easy question, relevant answers``), for the page's messages."""
+    from pwdsim.report.notation import place_name
+
+    return {d["where"]: place_name(d["where"]) for f in document["files"]
+            for d in f["diagnostics"]}
 
 
 # ---- requests ----------------------------------------------------------------------------------
@@ -355,8 +399,9 @@ def open_profile(folder: Path, body: Any) -> dict[str, Any]:
 
         report = check_file(path, display=name)
         check_together([report])
-        return {**opened, "text": "", "validation": validation_json([report]), "form": None,
-                "solutions": None, "none": None}
+        document = validation_json([report])
+        return {**opened, "text": "", "validation": document, "form": None,
+                "solutions": None, "none": None, "places": places(document)}
     return {**opened, **view(text, name, path.parent)}
 
 

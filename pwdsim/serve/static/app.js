@@ -28,15 +28,39 @@ let recommending = false;       // one recommendation at a time: a fitted profil
 let recommendAgain = false;     // the text changed while one was computed: ask again after it
 let lastRecommendation = null;  // the latest /api/recommend answer, kept while a new one comes
 let lastSaid = null;            // level -> "label settled" last shown, to announce changes only
+let checked = false;            // the messages shown are a check's of the text as it stands
+let lastSolutions = null;       // the latest check's optimum per level (for Train's sentence)
 
 async function call(method, url, body) {
-  const response = await fetch(url, {
-    method, headers: { "Content-Type": "application/json", "X-Pwdsim-Token": CONFIG.token },
-    body: body === undefined ? undefined : JSON.stringify(body),
-  });
+  // Every answer is read once, as text, then parsed: a body cannot be read twice, and an
+  // answer that is not the JSON the page expects (a proxy's page, a crash) is a failure
+  // with what the server said, never taken for success. status 0: no answer at all.
+  let response, raw;
+  try {
+    response = await fetch(url, {
+      method, headers: { "Content-Type": "application/json", "X-Pwdsim-Token": CONFIG.token },
+      body: body === undefined ? undefined : JSON.stringify(body),
+    });
+    raw = await response.text();
+  } catch (e) {
+    return { status: 0, ok: false, data: { error: "the server did not answer (is pwdsim serve still running?)" } };
+  }
   let data = null;
-  try { data = await response.json(); } catch (e) { data = { error: await response.text() }; }
-  return { status: response.status, data };
+  try { data = JSON.parse(raw); } catch (e) { data = null; }
+  if (data === null || typeof data !== "object" || Array.isArray(data)) {
+    const said = raw.replace(/<[^>]*>/g, " ").replace(/\s+/g, " ").trim().slice(0, 200);
+    data = { error: said || "an empty answer" };
+    return { status: response.status, ok: false, data };
+  }
+  const ok = response.ok && !data.error;
+  if (!ok && !data.error) data.error = `status ${response.status}`;
+  return { status: response.status, ok, data };
+}
+
+function failure(answer) {
+  // What a failed request is named with: the server's own words and its status.
+  return answer.status === 0 ? answer.data.error
+    : `the server said "${answer.data.error}" (status ${answer.status})`;
 }
 
 function announce(text) {
@@ -61,14 +85,26 @@ const msgId = (key) => "m-" + (key || "general").replace(/\./g, "-");
 
 // ---- the list of profiles ------------------------------------------------------------------
 
+const plural = (n, word) => `${n} ${word}${n === 1 ? "" : "s"}`;
+
+function statusWord(status, errors, warnings) {
+  // The list's word for a file, from the same counts as the form's summary.
+  return status === "ok" ? "✓ ok" : status === "warning" ? `! ${plural(warnings, "warning")}`
+    : `✕ ${plural(errors, "error")}` + (warnings ? `, ${plural(warnings, "warning")}` : "");
+}
+
 async function loadList() {
-  const { data } = await call("GET", "api/profiles");
+  const answer = await call("GET", "api/profiles");
   const list = $("profiles");
+  if (!answer.ok) {
+    list.replaceChildren(el("li", { class: "msg error", role: "alert",
+                                    text: `✕ Could not list the folder: ${failure(answer)}.` }));
+    return;
+  }
+  const data = answer.data;
   list.replaceChildren();
   for (const file of data.files) {
-    const word = file.status === "ok" ? "✓ ok" : file.status === "warning"
-      ? `! ${file.warnings} warning${file.warnings === 1 ? "" : "s"}`
-      : `✕ ${file.errors} error${file.errors === 1 ? "" : "s"}`;
+    const word = statusWord(file.status, file.errors, file.warnings);
     const button = el("button", { type: "button", "data-path": file.path,
                                   "aria-current": current && current.path === file.path ? "true" : null },
                       file.path, el("span", { class: "badge " + file.status, text: word }));
@@ -86,9 +122,9 @@ async function loadList() {
 async function openProfile(path) {
   if (current && Object.keys(edits).length && current.path !== path &&
       !confirm(`Discard your unsaved edits to ${current.path}?`)) return;
-  const { status, data } = await call("POST", "api/open", { path });
-  if (status !== 200) { showGeneralError(data.error); return; }
-  opened(data);
+  const answer = await call("POST", "api/open", { path });
+  if (!answer.ok) { showGeneralError(`Could not open ${path}: ${failure(answer)}`); return; }
+  opened(answer.data);
   $("form-heading").focus();
 }
 
@@ -139,8 +175,7 @@ function buildForm(form) {
                      el("caption", { text: `${LEVEL_NAMES[level]} engagement` }));
     table.append(el("thead", {}, el("tr", {},
       el("th", { scope: "col", text: "question" }), el("th", { scope: "col", text: "relevant" }),
-      el("th", { scope: "col", text: "irrelevant" }), el("th", { scope: "col", text: "none (computed)" }),
-      el("th", { scope: "col", text: "problems" }))));
+      el("th", { scope: "col", text: "irrelevant" }), el("th", { scope: "col", text: "none (computed)" }))));
     const body = el("tbody");
     DIFFICULTIES.forEach((difficulty, row) => {
       const cell = `responses.${level}.${difficulty}`;
@@ -153,15 +188,18 @@ function buildForm(form) {
         input.value = v[key] ?? "";
         input.addEventListener("input", edited);
         input.addEventListener("paste", pasted);
+        input.setAttribute("enterkeyhint", "next");
         const label = el("label", { for: fieldId(key), class: "visually-hidden",
                                     text: `${LEVEL_NAMES[level]} engagement, ${difficulty} question, ${outcome}` });
         tr.append(el("td", {}, label, input));
       });
       tr.append(el("td", {}, el("output", { id: "none-" + cell.replace(/\./g, "-"),
                                             "aria-label": `${LEVEL_NAMES[level]} engagement, ${difficulty} question, no response, computed` })));
-      tr.append(el("td", { class: "messages" }, ...TYPED.map((o) => el("div", { id: msgId(`${cell}.${o}`) })),
-                   el("div", { id: msgId(cell) })));
       body.append(tr);
+      // The row's messages under it, across the table: on a phone a column beside the cells
+      // would push the page sideways.
+      body.append(el("tr", { class: "msgrow" }, el("td", { colspan: "4", class: "messages" },
+        ...TYPED.map((o) => el("div", { id: msgId(`${cell}.${o}`) })), el("div", { id: msgId(cell) }))));
     });
     table.append(body);
     tables.push(el("div", { class: "level-block" }, table, el("div", { id: msgId(`responses.${level}`) })));
@@ -229,11 +267,31 @@ function scheduleCheck() {
 async function checkNow() {
   if (!current) return;
   const number = ++requestNumber;
-  const { status, data } = await call("POST", "api/check",
-                                      { path: current.path, text: current.text, edits });
+  checked = false;  // until this check's answer is shown
+  const answer = await call("POST", "api/check",
+                            { path: current.path, text: current.text, edits });
   if (number !== requestNumber) return;  // a later check is on its way
-  if (status !== 200) { showGeneralError(data.error); return; }
-  render(data);
+  if (!answer.ok || !answer.data.validation) { checkFailed(failure(answer)); return; }
+  render(answer.data);
+}
+
+function checkFailed(why) {
+  // Nothing the page showed before stands: the messages, the optimum and the advice were
+  // for other numbers. Say so where they were.
+  checked = false;
+  for (const box of document.querySelectorAll("[id^='m-']")) box.replaceChildren();
+  for (const input of document.querySelectorAll("[data-key]")) {
+    input.removeAttribute("aria-invalid");
+    input.classList.remove("has-warning");
+  }
+  const text = `✕ Could not check the profile: ${why}. Nothing below is checked until a ` +
+    "check succeeds; edit a cell to try again.";
+  $("general").replaceChildren(el("p", { class: "summary error", id: "summary", role: "alert", text }));
+  renderSolutions(null, "Not shown: the profile could not be checked.");
+  recommendNumber += 1; recommendAgain = false; lastRecommendation = null; lastSaid = null;
+  $("train").disabled = true;
+  markOpenFile(null);
+  announce(text);
 }
 
 // ---- messages, optimum -------------------------------------------------------------------
@@ -243,11 +301,13 @@ function showGeneralError(text) {
   announce(text);
 }
 
-function messageNode(d) {
+function messageNode(d, places) {
+  // The place as a clinician names it first, the file's line as a detail.
   const where = d.line ? ` (line ${d.line}, column ${d.col} of ${d.file} as saved)` : "";
+  const place = (places && places[d.where]) || d.where;
   const node = el("p", { class: "msg " + d.severity },
                   el("strong", { text: SEVERITY_WORD[d.severity] + ": " }),
-                  (d.where && !document.getElementById(fieldId(d.where)) ? d.where + ": " : "") + d.message);
+                  (place ? place + ": " : "") + d.message);
   if (d.rule) node.append(" ", el("span", { class: "rule", text: `rule: ${d.rule}` }));
   node.append(el("span", { class: "where", text: where }));
   return node;
@@ -274,29 +334,32 @@ function render(data) {
   const file = data.validation.files[0];
   const diagnostics = file.diagnostics;
   for (const d of diagnostics) {
-    placeFor(d.where).append(messageNode(d));
-    let key = d.where;
-    const input = document.getElementById(fieldId(key));
-    if (input && d.severity === "error") input.setAttribute("aria-invalid", "true");
-    else if (input && d.severity === "warning") input.classList.add("has-warning");
-    else if (d.severity === "error") {
-      for (const o of TYPED) {
-        const cellInput = document.getElementById(fieldId(`${key}.${o}`));
-        if (cellInput) cellInput.setAttribute("aria-invalid", "true");
-      }
+    placeFor(d.where).append(messageNode(d, data.places));
+    const key = d.where;
+    const own = document.getElementById(fieldId(key));
+    const inputs = own ? [own] : TYPED.map((o) => document.getElementById(fieldId(`${key}.${o}`)))
+      .filter(Boolean);  // a cell's message marks both of its inputs
+    for (const input of inputs) {
+      if (d.severity === "error") input.setAttribute("aria-invalid", "true");
+      else if (d.severity === "warning") input.classList.add("has-warning");
     }
   }
+  checked = true;
+  markOpenFile(file);
   const errors = diagnostics.filter((d) => d.severity === "error").length;
   const warnings = diagnostics.filter((d) => d.severity === "warning").length;
-  const summary = errors ? `✕ ${errors} error${errors === 1 ? "" : "s"}, ${warnings} warning${warnings === 1 ? "" : "s"}`
-    : warnings ? `! no errors, ${warnings} warning${warnings === 1 ? "" : "s"}` : "✓ no problems: the profile is valid";
+  const summary = errors ? `✕ ${plural(errors, "error")}, ${plural(warnings, "warning")}`
+    : warnings ? `! no errors, ${plural(warnings, "warning")} (shown at their cells)`
+      : "✓ no problems: the profile is valid";
   $("general").prepend(el("p", { class: "summary " + file.status, id: "summary", text: summary }));
   if (!data.form) {
     $("general").append(el("p", { class: "msg error", text: "This file cannot be shown as a form " +
       "until the problems above are fixed in a text editor; then choose it again." }));
   }
   const first = diagnostics.find((d) => d.severity === "error");
-  announce(first ? `${summary}. ${first.where ? first.where + ": " : ""}${first.message}` : summary);
+  const firstPlace = first && ((data.places && data.places[first.where]) || first.where);
+  announce(first ? `${summary}. ${firstPlace ? firstPlace + ": " : ""}${first.message}` : summary);
+  lastSolutions = data.solutions;
   renderSolutions(data.solutions);
   if (data.solutions) recommendNow();
   else { recommendNumber += 1; recommendAgain = false; lastRecommendation = null; }  // drop one on its way
@@ -304,10 +367,29 @@ function render(data) {
   $("train").disabled = !data.solutions;
 }
 
-function renderSolutions(solutions) {
+function markOpenFile(file) {
+  // The list's entry of the open file says what the form says: the same check, of the text
+  // as it stands (with "not saved" while the form has edits), or that it could not be checked.
+  if (!current) return;
+  const button = document.querySelector(`#profiles button[data-path="${CSS.escape(current.path)}"]`);
+  if (!button) return;
+  const badge = button.querySelector(".badge");
+  const edited = Object.keys(edits).length ? " (not saved)" : "";
+  if (!file) {
+    badge.className = "badge error";
+    badge.textContent = "✕ not checked";
+    return;
+  }
+  const errors = file.diagnostics.filter((d) => d.severity === "error").length;
+  const warnings = file.diagnostics.filter((d) => d.severity === "warning").length;
+  badge.className = "badge " + file.status;
+  badge.textContent = statusWord(file.status, errors, warnings) + edited;
+}
+
+function renderSolutions(solutions, why) {
   const box = $("solutions");
   if (!solutions) {
-    box.replaceChildren(el("p", { text: "Shown when the profile has no errors: fix the errors first." }));
+    box.replaceChildren(el("p", { text: why || "Shown when the profile has no errors: fix the errors first." }));
     return;
   }
   const note = current && current.form && current.form.dynamics
@@ -316,11 +398,12 @@ function renderSolutions(solutions) {
         "session." })] : [];
   box.replaceChildren(...note, ...solutions.map((level) => {
     const best = level.optimal_labels.join(" or ");
-    const gap = level.gap === null ? "" : `, ${level.gap.toFixed(4)} ahead of the next best`;
+    const gap = level.gap === null ? "" : `, ${level.gap.toFixed(4)} points ahead of the next best`;
     return el("div", { class: "solution", id: "solution-" + level.engagement },
               el("h3", { text: `${LEVEL_NAMES[level.engagement] || level.engagement} engagement` }),
               el("p", {}, "Best follow-up: ", el("span", { class: "best", id: "best-" + level.engagement, text: best }),
-                 ` (Q* = ${level.v_star.toFixed(4)}${gap})`),
+                 ` (expected reward ${level.v_star.toFixed(4)} points per question${gap})`),
+              el("p", { class: "words", text: level.optimal_words.join(" Or: ") }),
               el("div", { class: "recommendation", id: "rec-" + level.engagement }),
               barChart(level));
   }), el("p", { class: "hint", id: "rec-note" }));
@@ -341,15 +424,29 @@ async function recommendNow() {
   let answer;
   try {
     answer = await call("POST", "api/recommend", { path: current.path, text: current.text, edits });
+  } catch (e) {
+    answer = { status: 0, ok: false, data: { error: String(e) } };
   } finally {
     recommending = false;
   }
   if (recommendAgain) { recommendAgain = false; recommendNow(); return; }
-  const { status, data } = answer;
   if (number !== recommendNumber) return;
-  if (status !== 200) { showGeneralError(data.error); return; }
-  lastRecommendation = data;
-  renderRecommendation(data, true);
+  if (!answer.ok || !("recommendation" in answer.data)) { recommendFailed(failure(answer)); return; }
+  lastRecommendation = answer.data;
+  renderRecommendation(answer.data, true);
+}
+
+function recommendFailed(why) {
+  // No verdict stands: say at each level that there is none, and why, once.
+  lastRecommendation = null;
+  lastSaid = null;
+  for (const box of document.querySelectorAll(".recommendation")) {
+    box.removeAttribute("aria-busy");
+    box.replaceChildren(el("p", { class: "msg error", text: "✕ No recommendation: it could not be computed." }));
+  }
+  const note = $("rec-note");
+  if (note) note.textContent = `✕ Could not compute the recommendation: ${why}.`;
+  $("rec-status").textContent = `Could not compute the recommendation: ${why}.`;
 }
 
 function shareText(share) {
@@ -453,30 +550,43 @@ async function save(event) {
   event.preventDefault();
   if (!current) return;
   clearTimeout(checkTimer);
-  const { status, data } = await call("POST", "api/save", {
+  $("save-message").textContent = "Saving…";
+  const answer = await call("POST", "api/save", {
     path: current.path, text: current.text, edits, sha256: current.sha256, mtime_ns: current.mtime_ns });
-  if (status === 409) {
+  const { status, data } = answer;
+  if (status === 409 && data.conflict) {
     $("conflict-text").textContent = "✕ Not saved: " + data.error;
     $("conflict").hidden = false;
     announce("Not saved: " + data.error);
     $("reload").focus();
     return;
   }
-  if (status !== 200) { showGeneralError(data.error); return; }
+  if (!answer.ok || !data.path) {
+    const said = `✕ Not saved: ${failure(answer)}. Your edits are still on the page.`;
+    $("save-message").textContent = said;
+    announce(said);
+    return;
+  }
   opened(data);
-  const state = data.validation.files[0].status;
+  // "validates" only from the check shown now: the server's check of the file as saved.
+  const file = checked && data.validation && data.validation.files && data.validation.files[0];
+  const state = file ? file.status : null;
   const said = `Saved ${data.path}` + (state === "ok" ? ": it validates." : state === "warning"
-    ? ": it validates, with warnings." : ": it has errors; pwdsim will refuse it until they are fixed.");
-  $("save-message").textContent = "✓ " + said;
+    ? ": it validates, with warnings." : state === "error"
+      ? ": it has errors; pwdsim will refuse it until they are fixed."
+      : "; it could not be checked (run pwdsim validate on it).");
+  $("save-message").textContent = (state && state !== "error" ? "✓ " : "! ") + said;
   announce(said);
 }
 
 async function newProfile(event) {
   event.preventDefault();
   const name = $("new-name").value.trim();
-  const { status, data } = await call("POST", "api/new", { name, from: $("new-from").value });
-  if (status !== 200) {
-    $("new-message").textContent = "✕ " + data.error;
+  const answer = await call("POST", "api/new", { name, from: $("new-from").value });
+  const data = answer.data;
+  if (!answer.ok) {
+    $("new-message").textContent = answer.status === 400 || answer.status === 409
+      ? "✕ " + data.error : `✕ Not created: ${failure(answer)}.`;
     return;
   }
   $("new-message").textContent = `✓ Created ${data.path}`;
@@ -486,22 +596,37 @@ async function newProfile(event) {
 }
 
 async function train() {
-  const { status, data } = await call("POST", "api/train",
-                                      { path: current.path, text: current.text, edits });
+  const answer = await call("POST", "api/train",
+                            { path: current.path, text: current.text, edits });
+  const data = answer.data;
   $("training").hidden = false;
-  if (status !== 200) { $("train-status").textContent = "✕ " + data.error; return; }
+  if (!answer.ok || !data.job) {
+    $("train-status").textContent = `✕ Not trained: ${failure(answer)}.`;
+    $("train-result").replaceChildren();
+    return;
+  }
   $("train").disabled = true;
   $("train-result").replaceChildren();
   $("train-status").textContent = "Training…";
   const job = data.job;
+  let misses = 0;
   const poll = async () => {
-    const { data: state } = await call("GET", `api/train/${job}`);
+    const progress = await call("GET", `api/train/${job}`);
+    if (!progress.ok || !progress.data.state) {
+      // One lost answer is retried; three in a row are named, and the button given back.
+      if (++misses < 3 && progress.status === 0) { setTimeout(poll, 800); return; }
+      $("train").disabled = false;
+      $("train-status").textContent = `✕ Training: could not follow its progress: ${failure(progress)}.`;
+      return;
+    }
+    misses = 0;
+    const state = progress.data;
     const bar = $("train-progress");
     bar.max = state.total || 1;
     bar.value = state.done;
     if (state.state === "running") { setTimeout(poll, 400); return; }
     $("train").disabled = false;
-    if (state.state === "failed") { $("train-status").textContent = "✕ " + state.error; return; }
+    if (state.state === "failed") { $("train-status").textContent = "✕ Training failed: " + state.error; return; }
     $("train-status").textContent = `✓ Trained ${state.result.seeds} replicas of ${state.result.agent}.`;
     showTraining(state.result);
   };
@@ -511,11 +636,22 @@ async function train() {
 function showTraining(result) {
   const blocks = result.levels.map((level) => {
     const learned = level.learned.map((a) =>
-      el("li", { text: `[${a.rate.toFixed(1)}, ${a.difficulty[0].toUpperCase()}] ${(a.share * 100).toFixed(0)}% of replicas` }));
+      el("li", { text: `[${a.rate.toFixed(1)}, ${a.difficulty[0].toUpperCase()}] ${(a.share * 100).toFixed(0)}% of replicas (training runs)` }));
     const optimal = level.optimal.map((a) => `[${a.rate.toFixed(1)}, ${a.difficulty[0].toUpperCase()}]`).join(" or ");
+    const top = level.learned.length ? level.learned.reduce((a, b) => (b.share > a.share ? b : a)) : null;
+    const topLabel = top ? `[${top.rate.toFixed(1)}, ${top.difficulty[0].toUpperCase()}]` : null;
+    const solved = (lastSolutions || []).find((s) => s.engagement === level.engagement);
+    const gap = solved && solved.gap !== null ? ` (here the best is ${solved.gap.toFixed(3)} points per question ahead of the next)` : "";
+    const why = topLabel && !optimal.split(" or ").includes(topLabel)
+      ? `Learned and best differ: training learns from a limited number of simulated ` +
+        `conversations and keeps trying other questions, so where two follow-ups are nearly as ` +
+        `good${gap} many training runs end on the nearly-as-good one; the best is computed ` +
+        `exactly from the numbers.`
+      : "Learned and best agree: most training runs found the exactly computed best follow-up.";
     return el("div", { class: "trained", id: "trained-" + level.engagement },
               el("h4", { text: `${LEVEL_NAMES[level.engagement] || "Sessions"}${LEVEL_NAMES[level.engagement] ? " engagement" : ""}: learned policy (best ${optimal})` }),
               el("ul", {}, ...learned),
+              el("p", { class: "hint why", text: why }),
               // A session's return is a whole session's: the first turn's Q* is no reference.
               curve(level.curves.average_return, "average return per epoch",
                     LEVEL_NAMES[level.engagement] ? level.optimal[0].value : null),
@@ -564,6 +700,18 @@ function curve(data, title, reference) {
 // ---- start -------------------------------------------------------------------------------
 
 $("profile-form").addEventListener("submit", save);
+$("profile-form").addEventListener("keydown", (event) => {
+  // Enter in a field moves to the next one (the next cell of the table), as in a
+  // spreadsheet; it never saves. Save is the button, or Ctrl+S.
+  if (event.key !== "Enter" || event.ctrlKey || event.metaKey || event.altKey) return;
+  const target = event.target;
+  if (!(target instanceof HTMLInputElement || target instanceof HTMLSelectElement)) return;
+  event.preventDefault();
+  const fields = [...$("profile-form").querySelectorAll("input[data-key], select[data-key], textarea[data-key]")]
+    .filter((f) => !f.disabled && f.offsetParent !== null);
+  const next = fields[fields.indexOf(target) + (event.shiftKey ? -1 : 1)];
+  if (next) { next.focus(); if (next.select) next.select(); }
+});
 $("new-form").addEventListener("submit", newProfile);
 $("train").addEventListener("click", train);
 $("reload").addEventListener("click", () => { edits = {}; openProfile(current.path); });
