@@ -68,11 +68,13 @@ def opened(client, path="mci.yaml"):
 
 
 def validate_json(run, monkeypatch, folder, name, text):
-    """`pwdsim validate NAME --json` in ``folder`` on a file holding ``text``."""
+    """`pwdsim validate FOLDER --json`'s document for the file NAME of ``folder`` holding
+    ``text``: the page checks a file with the folder's other profiles, as its list does."""
     (folder / name).write_bytes(text.encode("utf-8", "surrogatepass"))
     monkeypatch.chdir(folder)
-    result = run("validate", name, "--json")
-    return json.loads(result.stdout)
+    document = json.loads(run("validate", ".", "--json").stdout)
+    files = [f for f in document["files"] if f["file"] == name]
+    return {**document, "files": files, "ok": all(f["status"] != "error" for f in files)}
 
 
 # ---- the checker is validate's ---------------------------------------------------------------
@@ -148,7 +150,9 @@ def test_the_optimum_is_solves_and_follows_the_numbers(client):
 FITTED = Path(__file__).resolve().parent / "data" / "fitted-moderate.yaml"
 #: mci with its low/difficult relevant 0.5 widened to 0.45..0.55 (and none then left out):
 #: [1.0, D] is best at low engagement in about 74% of the drawn profiles, not settled.
-RANGED = MCI.read_text().replace(ROW, "    difficult: {relevant: 0.45..0.55, irrelevant: 0.18}")
+RANGED = MCI.read_text().replace(ROW, "    difficult: {relevant: 0.45..0.55, irrelevant: 0.18}"
+                                 ).replace("name: mci\n", "name: mci-ranged\n")  # its own name:
+# the page checks it with the folder's mci.yaml, and a name given twice is an error
 
 
 def recommended(client, name, text, edits=None):

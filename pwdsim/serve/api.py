@@ -109,31 +109,33 @@ def validation(text: str, display: str, folder: Path) -> tuple[dict[str, Any], A
     from pwdsim.report.profiles import validation_json
 
     report = check_text(text, display, folder)
-    names = sorted({*profile_files(folder), display}) if folder.is_dir() else [display]
-    reports = [report if n == display else _disk_report(folder, n) for n in names]
+    own, inside = Path(display).name, Path(display).parent
+    names = sorted({*profile_files(folder), own}) if folder.is_dir() else [own]
+    reports = [report if n == own else _disk_report(folder, n, str(inside / n)) for n in names]
     check_together(reports)
     return validation_json([report]), report
 
 
 #: The folder's profiles as checked on disk, by (name, size, mtime): the form checks its text
 #: against them at every key, and a file is read again only when it changes.
-_DISK: dict[tuple[str, int, int], Any] = {}
+_DISK: dict[tuple[str, str, int, int], Any] = {}
 
 
-def _disk_report(folder: Path, name: str) -> Any:
+def _disk_report(folder: Path, name: str, display: str | None = None) -> Any:
     """A fresh ``Report`` (before the across-profile rules) of the file ``name`` of
-    ``folder``; ``check_together`` appends to it, so each call gets its own list."""
+    ``folder`` (shown as ``display``, its path in the served folder); ``check_together``
+    appends to it, so each call gets its own list."""
     from pwdsim.profiles.check import Report, check_file
 
     path = folder / name
     try:
         stat = path.stat()
-        key = (str(path), stat.st_size, stat.st_mtime_ns)
+        key = (str(path), display or name, stat.st_size, stat.st_mtime_ns)
     except OSError:
         key = None
     report = _DISK.get(key) if key else None
     if report is None:
-        report = check_file(path, display=name)
+        report = check_file(path, display=display or name)
         if key:
             if len(_DISK) > 512:
                 _DISK.clear()

@@ -308,7 +308,9 @@ function messageNode(d, places) {
   const node = el("p", { class: "msg " + d.severity },
                   el("strong", { text: SEVERITY_WORD[d.severity] + ": " }),
                   (place ? place + ": " : "") + d.message);
-  if (d.rule) node.append(" ", el("span", { class: "rule", text: `rule: ${d.rule}` }));
+  if (d.rule && !d.message.includes(`[rule ${d.rule}`)) {
+    node.append(" ", el("span", { class: "rule", text: `rule: ${d.rule}` }));
+  }
   node.append(el("span", { class: "where", text: where }));
   return node;
 }
