@@ -164,8 +164,9 @@ def test_a_spreadsheet_export_is_recognised(run, write, name, text, cells, line)
     assert errors(run("validate", path)) == [
         (f"{path}:{line}:1: error: this is a spreadsheet export (a CSV file: rows of cells "
          f"separated by {cells}), not a profile; a profile is a YAML file of 'key: value' lines: "
-         "start one with `pwdsim new NAME --from moderate` and copy the numbers in "
-         "(docs/profiles.md shows how)")]
+         "turn a response table into one with `pwdsim import TABLE --name NAME --cognition "
+         "LEVEL --out NAME.yaml` (docs/data.md), or start one with `pwdsim new NAME --from "
+         "moderate` and copy the numbers in")]
 
 
 @pytest.mark.parametrize("text", ["42\n", "a, b\n", "just some words\n", "- a;b;c\n"])

@@ -87,8 +87,8 @@ def _errors(path: Path) -> list[str]:
      "t.csv:3:3: error: responses.high.moderate.relevant: relevant rate 0.75 is higher than 0.7 "
      "for easy questions"),
     (SEMICOLON.replace("63;22;15", "63;22;25"),
-     "t.csv:3:1: error: responses.high.moderate: relevant + irrelevant + none is 1.10, not 1; "
-     "none should be 0.15"),
+     "t.csv:3:1: error: responses.high.moderate: relevant + irrelevant + none is 110%, not 100%; "
+     "none should be 15% (or leave the none cell empty and it is computed)"),  # in the table's unit
     (COMMA.replace("0.63,0.22", "0.63..0.5,0.22"),
      "t.csv:3:3: error: responses.high.moderate.relevant: the range 0.63..0.5 is reversed"),
     ("", "t.csv:1:1: error: the table is empty"),

@@ -92,7 +92,7 @@ def show(
 @app.command(name="import", short_help="Turn a spreadsheet's response table into a profile.")
 @_reports_errors
 def import_(
-    table: Annotated[Path, typer.Argument(metavar="TABLE", help="A CSV file: columns engagement, "
+    table: Annotated[Path, typer.Argument(metavar="TABLE", help="A CSV file (or .xlsx, .ods): columns engagement, "
                                           "difficulty, relevant, irrelevant and optionally none.",
                                           show_default=False)],
     name: Annotated[str, typer.Option("--name", metavar="NAME", help="The profile's name.",
@@ -103,12 +103,17 @@ def import_(
     out: Annotated[Path, typer.Option("--out", metavar="FILE", help="Where to write the profile.",
                                       show_default=False)],
     force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
+    waive: Annotated[Optional[list[str]], typer.Option(
+        "--waive", metavar="'RULE: REASON'", help="Waive a rule this person really breaks, "
+        "with the reason, kept in the file under waivers: (repeat for several rules).",
+        show_default=False)] = None,
 ) -> None:
-    """Turn a spreadsheet's response table into a commented profile that validates (docs/data.md)."""
-    from pwdsim.data.spreadsheet import import_table
+    """Turn a spreadsheet's response table (CSV, or .xlsx/.ods with the spreadsheet extra) into
+    a commented profile that validates (docs/data.md)."""
+    from pwdsim.data.spreadsheet import import_table, parse_waivers
     from pwdsim.results.atomic import write_atomic
 
-    imported = import_table(table, name, cognition)
+    imported = import_table(table, name, cognition, out=out, waivers=parse_waivers(waive or []))
     write_atomic(out, imported.text, overwrite=force)
     for note in imported.notes:
         _fail(f"note: {note}")

@@ -73,20 +73,90 @@ def _read(path: Path, name: str) -> str:
             "spreadsheet")]) from None
 
 
+#: Workbooks read natively (python-calamine, the ``spreadsheet`` extra): the first sheet.
+WORKBOOKS = (".xlsx", ".xlsm", ".xls", ".ods")
+_SEPARATOR_WORDS = {",": "','", ";": "';'", "\t": "tabs", None: "the workbook's cells"}
+
+
+def _workbook_rows(path: Path, name: str) -> list[list[str]]:
+    """The first sheet of an .xlsx/.xls/.ods workbook as rows of cell texts: a number as
+    Python writes it (``0.7``, ``70`` for 70.0), text as typed. A cell formatted as a
+    percentage holds its fraction (70% is 0.7), which is what it means."""
+    try:
+        from python_calamine import CalamineWorkbook
+    except ImportError:
+        from pwdsim.errors import DependencyError, install_command
+
+        raise DependencyError(f"reading {Path(path).suffix} workbooks needs python-calamine, "
+                              f"which is not installed; {install_command('spreadsheet')}, or "
+                              "save the sheet as CSV") from None
+    if not Path(path).is_file():
+        return [list(row) for row in _read(Path(path), name).splitlines()]  # says why
+    try:
+        sheet = CalamineWorkbook.from_path(str(path)).get_sheet_by_index(0).to_python()
+    except Exception as exc:  # noqa: BLE001 -- the reader's own errors are not one class
+        raise ProfileError([Diagnostic(name, 0, 0, "error", "", f"cannot be read as a "
+                                       f"{Path(path).suffix} workbook ({short(str(exc), 60)}); "
+                                       "save it again from the spreadsheet, or as CSV")]) from None
+
+    def text(value: Any) -> str:
+        if isinstance(value, bool):
+            return str(value).lower()
+        if isinstance(value, float):
+            return repr(int(value)) if value.is_integer() else repr(value)
+        return "" if value is None else str(value)
+
+    return [[text(v) for v in row] for row in sheet]
+
+
+def _table_rows(path: Path, name: str) -> tuple[list[list[str]], str | None]:
+    """The table's rows of cell texts and the separator between cells (``None`` for a
+    workbook): the header row's tab, ``;`` or ``,``, in that order of preference."""
+    if path.suffix.lower() in WORKBOOKS:
+        return _workbook_rows(path, name), None
+    text = _read(path, name)
+    lines = text.splitlines()
+    header = next((line for line in lines if line.strip()), "")
+    separator = "\t" if "\t" in header else ";" if ";" in header else ","
+    return list(csv.reader(io.StringIO(text), delimiter=separator)), separator
+
+
+def _in_table_unit(message: str) -> str:
+    """A checker's message about a percentage table, its probabilities as percentages:
+    ``relevant rate 0.75 is higher than 0.6`` -> ``relevant rate 75% is higher than 60%``
+    (numbers up to 3, a sum of probabilities; there are no others in those messages)."""
+    def percent(match: re.Match) -> str:
+        value = float(match.group())
+        return f"{value * 100:.10g}%" if value <= 3 else match.group()
+
+    return re.sub(r"(?<![\w.%])(?:[0-9]+(?:\.[0-9]+)?|\.[0-9]+)(?![\w%]|\.[0-9])", percent,
+                  message)
+
+
+def _table_words(message: str) -> str:
+    """A checker's message in a table's words: its none is a cell, not a key."""
+    return message.replace("(or leave it out and it is computed)",
+                           "(or leave the none cell empty and it is computed)")
+
+
 def read_table(path: Path | str, *, display: str | None = None) -> tuple[dict, Positions, list[str]]:
     """The responses a table gives, as a profile's ``responses`` mapping (numbers, or range
     text), the positions of its cells (for the checker's messages), and notes. Raises
     ``ProfileError`` with one diagnostic per bad cell."""
-    name = display or str(path)
-    text = _read(Path(path), name)
-    lines = text.splitlines()
-    if not any(line.strip() for line in lines):
+    responses, positions, notes, _ = _read_table(Path(path), display or str(path))
+    return responses, positions, notes
+
+
+def _read_table(path: Path, name: str) -> tuple[dict, Positions, list[str], bool]:
+    """``read_table``'s answer and whether the table is in percentages."""
+    rows, separator = _table_rows(path, name)
+    if not any(any(c.strip() for c in row) for row in rows):
         raise ProfileError([Diagnostic(name, 1, 1, "error", "", "the table is empty; give a "
                                        "header row (engagement, difficulty, relevant, "
                                        "irrelevant) and a row per cell")])
-    header_line = next(i for i, line in enumerate(lines) if line.strip())
-    separator = ";" if ";" in lines[header_line] else ","
-    rows = list(csv.reader(io.StringIO(text), delimiter=separator))
+    header_line = next(i for i, row in enumerate(rows) if any(c.strip() for c in row))
+    # Excel writes empty columns after the table (",,"): they are no columns of it.
+    width = max(k for k, c in enumerate(rows[header_line], 1) if c.strip())
     problems: list[Diagnostic] = []
     notes: list[str] = []
 
@@ -96,9 +166,12 @@ def read_table(path: Path | str, *, display: str | None = None) -> tuple[dict, P
 
     header_row = header_line + 1
     columns: dict[str, int] = {}
-    for k, heading in enumerate(rows[header_line], 1):
+    for k, heading in enumerate(rows[header_line][:width], 1):
         key = heading.strip().lower()
-        if key in columns:
+        if not key:
+            fail(header_row, k, "", "this column has no heading; the columns are "
+                 f"{', '.join(REQUIRED)} and optionally none")
+        elif key in columns:
             fail(header_row, k, key, f"the column '{key}' is given twice; keep one")
         elif key not in COLUMNS:
             fail(header_row, k, "", f"unknown column {short(heading.strip(), 30)}"
@@ -108,8 +181,9 @@ def read_table(path: Path | str, *, display: str | None = None) -> tuple[dict, P
             columns[key] = k
     missing = [c for c in REQUIRED if c not in columns]
     if missing:
-        hint = (" (the cells are separated by ',' here: a ';' export puts every cell in one "
-                "column only if the header has no ';')" if len(rows[header_line]) == 1 else "")
+        hint = (f" (the cells are separated by {_SEPARATOR_WORDS[separator]} here, and the "
+                "header row is one cell: separate its cells with tabs, ';' or ',')"
+                if width == 1 and separator is not None else "")
         fail(header_row, 0, "", f"the header lacks the column{'s' if len(missing) > 1 else ''} "
              f"{', '.join(missing)}{hint}")
         raise ProfileError(problems)
@@ -118,9 +192,10 @@ def read_table(path: Path | str, *, display: str | None = None) -> tuple[dict, P
     seen: dict[tuple[str, str], int] = {}
     cells: dict[tuple[str, str], int] = {}
     for number, row in body:
-        if len(row) > len(rows[header_line]):
-            fail(number, len(rows[header_line]) + 1, "",
-                 f"this row has {len(row)} cells but the header {len(rows[header_line])}"
+        row = row[:max([width, *(k for k, c in enumerate(row, 1) if c.strip())])]
+        if len(row) > width:
+            fail(number, width + 1, "",
+                 f"this row has {len(row)} cells but the header {width}"
                  + ("; with ',' between cells a decimal comma splits a number: use a decimal "
                     "point, or ';' between cells" if separator == "," else ""))
             continue
@@ -170,9 +245,19 @@ def read_table(path: Path | str, *, display: str | None = None) -> tuple[dict, P
                  f"as 0.6..0.8{hint}")
             continue
         parsed[(number, col)] = ends
-    everything = [e for ends in parsed.values() for e in ends]
-    percent = percent or (any(e > 1 for e in everything)
-                          and not any(0 < e < 1 for e in everything))
+    # The table's unit: percentages where a number has % or is above 1, fractions where one
+    # lies strictly between 0 and 1; when both are written, the more common one, and each
+    # number of the other kind is an error at its own cell (one stray 95% in a table of
+    # fractions is one mistake, not every other cell's).
+    kinds: dict[tuple[int, int], tuple[bool, bool]] = {}  # (reads as %, reads as a fraction)
+    for number, col, _, text, _ in raw_numbers:
+        ends = parsed.get((number, col))
+        if ends is not None:
+            kinds[(number, col)] = ("%" in text or any(e > 1 for e in ends),
+                                    "%" not in text and any(0 < e < 1 for e in ends))
+    as_percent = sum(p for p, _ in kinds.values())
+    as_fraction = sum(f for _, f in kinds.values())
+    percent = as_percent > 0 and as_percent >= as_fraction
     if comma:
         notes.append("read decimal commas (0,7) as decimal points (0.7)")
     if percent:
@@ -189,6 +274,12 @@ def read_table(path: Path | str, *, display: str | None = None) -> tuple[dict, P
                      "table's other numbers are percentages; write every number the same way")
                 continue
             ends = [round(e / 100, 12) for e in ends]
+        elif "%" in text:
+            fraction = "..".join(f"{e / 100:g}" for e in ends)
+            fail(number, col, column, f"{text} looks like a percentage, but the table's other "
+                 f"numbers are fractions; write {fraction} here (or every number as a "
+                 "percentage)")
+            continue
         if any(e < 0 or e > 1 for e in ends):
             top = "100%" if percent else ("1 (the table's other numbers are fractions; write "
                                           "them all as percentages or all as fractions)")
@@ -218,15 +309,19 @@ def read_table(path: Path | str, *, display: str | None = None) -> tuple[dict, P
         problems.sort(key=lambda d: (d.line, d.col))
         raise ProfileError(problems)
     positions.keys[("responses",)] = (header_row, 1)
-    return responses, positions, notes
+    return responses, positions, notes, percent
 
 
 def import_table(path: Path | str, name: str, cognition: str, *,
-                 display: str | None = None) -> Imported:
+                 display: str | None = None, out: Path | str | None = None,
+                 waivers: dict[str, str] | None = None) -> Imported:
     """The profile a response table gives, checked, and its commented YAML text (which the
-    checker reads back to the same profile). Raises ``SettingsError`` for a bad ``name`` or
-    ``cognition``, ``ProfileError`` for a bad table (at its rows and columns) or a profile that
-    breaks the rules (at the cells that do)."""
+    checker reads back to the same profile). ``out``: the file it will be written to, named in
+    its comments (default ``NAME.yaml``); ``waivers``: rule -> the reason this person breaks
+    it, written under ``waivers:``. ``cognition`` in any case (``Moderate``), as the table's
+    words are. Raises ``SettingsError`` for a bad ``name``, ``cognition`` or waiver,
+    ``ProfileError`` for a bad table (at its rows and columns) or a profile that breaks the
+    rules (at the cells that do; in the table's unit, percentages or fractions)."""
     from pwdsim.profiles.check import check_data
     from pwdsim.profiles.template import profile_template
     from pwdsim.profiles.yamlio import parse_yaml
@@ -234,18 +329,35 @@ def import_table(path: Path | str, name: str, cognition: str, *,
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
         raise SettingsError(f"--name: '{name[:40]}' is not a valid profile name; use letters, "
                             "digits, '-', '_' and '.', starting with a letter or digit")
+    cognition = cognition.strip().lower()
     if cognition not in COGNITION_LEVELS:
         raise SettingsError(f"--cognition: '{cognition[:40]}' is not a cognition level"
                             f"{did_you_mean(cognition, list(COGNITION_LEVELS))}; use one of "
                             f"{', '.join(COGNITION_LEVELS)}")
+    from dataclasses import replace
+
+    from pwdsim.profiles.check import RULES
+
+    for rule, reason in (waivers or {}).items():
+        if rule not in RULES:
+            raise SettingsError(f"--waive: '{rule[:40]}' is not a rule"
+                                f"{did_you_mean(rule, list(RULES))}; use one of {', '.join(RULES)}")
+        if len(reason.strip()) < 10:
+            raise SettingsError(f"--waive {rule}: give the reason this person breaks the rule, "
+                                "in at least 10 characters (--waive 'RULE: REASON')")
     shown = display or str(path)
-    responses, positions, notes = read_table(path, display=shown)
-    data = {"name": name, "cognition": cognition, "responses": responses}
+    responses, positions, notes, percent = _read_table(Path(path), shown)
+    data: dict[str, Any] = {"name": name, "cognition": cognition, "responses": responses}
+    if waivers:
+        data["waivers"] = {rule: reason.strip() for rule, reason in waivers.items()}
     report = check_data(data, positions, shown)
-    if report.errors:
-        raise ProfileError(report.errors)
+    if report.errors:  # in the table's words and unit: "none should be 20%", not 0.2
+        words = (lambda m: _in_table_unit(_table_words(m))) if percent else _table_words
+        raise ProfileError([replace(d, message=words(d.message)) for d in report.errors])
     text = profile_template(name, report.profile)
     source = Path(path).name
+    written = Path(out).name if out is not None else f"{name}.yaml"
+    text = text.replace(f"#     pwdsim validate {name}.yaml", f"#     pwdsim validate {written}")
     text = text.replace(f"started from '{name}'", f"imported from {source}")
     text = text.replace("source: Say where the numbers come from (a study, a clinician's estimate)",
                         f"source: Imported from {source} (pwdsim import); say where its "
@@ -253,6 +365,22 @@ def import_table(path: Path | str, name: str, cognition: str, *,
     again = check_data(*parse_yaml(text, shown), shown)
     assert again.profile is not None and not again.errors, "the written profile must validate"
     return Imported(again.profile, text, notes)
+
+
+def parse_waivers(given: list[str]) -> dict[str, str]:
+    """``--waive`` values, ``'difficulty-order: she answers harder questions better'``, as
+    rule -> reason; ``SettingsError`` for one without a colon or given twice."""
+    out: dict[str, str] = {}
+    for item in given:
+        rule, colon, reason = item.partition(":")
+        rule = rule.strip()
+        if not colon:
+            raise SettingsError(f"--waive: '{short(item, 40)[1:-1]}' has no reason; write "
+                                "--waive 'RULE: the reason this person breaks it'")
+        if rule in out:
+            raise SettingsError(f"--waive: the rule {rule} is waived twice; give it once")
+        out[rule] = reason.strip()
+    return out
 
 
 def table_csv(profile: Any) -> str:

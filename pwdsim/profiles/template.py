@@ -41,9 +41,7 @@ def profile_template(name: str, base: Any, *, dynamics: bool | None = None) -> s
         "#   mmse: 18        # Mini-Mental State Examination, 0-30",
         "#   cdr: 1          # Clinical Dementia Rating: 0, 0.5, 1, 2 or 3",
         "",
-        "# A rule this person knowingly breaks can be waived, with the reason:",
-        "# waivers:",
-        "#   difficulty-order: Finds yes/no questions patronising and ignores them",
+        *_waiver_lines(base),
         "",
         "# For each engagement level (high, medium, low: give one or more) and each question",
         "# difficulty (all three), the probabilities of a relevant and an irrelevant response",
@@ -66,6 +64,22 @@ def profile_template(name: str, base: Any, *, dynamics: bool | None = None) -> s
     if dynamics or (dynamics is None and base.dynamics is not None):
         lines += dynamics_template(base)
     return "\n".join(lines) + "\n"
+
+
+def _waiver_lines(base: Any) -> list[str]:
+    """The ``waivers:`` section: ``base``'s rules waived with their reasons, else an example
+    in comments."""
+    import json
+
+    waivers = getattr(base, "waivers", None) or {}
+    if not waivers:
+        return ["# A rule this person knowingly breaks can be waived, with the reason:",
+                "# waivers:",
+                "#   difficulty-order: Finds yes/no questions patronising and ignores them"]
+    return ["# Rules this person knowingly breaks, each with the reason (pwdsim validate",
+            "# reports them as waived, not as errors):", "waivers:",
+            *(f"  {rule}: {json.dumps(reason, ensure_ascii=False)}"
+              for rule, reason in waivers.items())]
 
 
 #: The illustrative rows ``dynamics_template`` writes for a profile without dynamics: follow-ups

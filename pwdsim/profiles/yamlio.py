@@ -45,8 +45,9 @@ NO_SUCH_FILE = "no such file; check the path"
 
 #: What a spreadsheet export given as a profile is told (the experiment reader passes None).
 SPREADSHEET = (
-    "a profile is a YAML file of 'key: value' lines: start one with "
-    "`pwdsim new NAME --from moderate` and copy the numbers in (docs/profiles.md shows how)"
+    "a profile is a YAML file of 'key: value' lines: turn a response table into one with "
+    "`pwdsim import TABLE --name NAME --cognition LEVEL --out NAME.yaml` (docs/data.md), or "
+    "start one with `pwdsim new NAME --from moderate` and copy the numbers in"
 )
 
 _CORE = "tag:yaml.org,2002:"
