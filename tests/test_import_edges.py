@@ -188,3 +188,17 @@ def test_a_file_that_is_not_a_workbook_is_told_so(tmp_path):
     book.write_text("engagement,difficulty\n")
     (line,) = _errors(book)
     assert line.startswith("mrs-k.xlsx: error: cannot be read as a .xlsx workbook")
+
+
+@pytest.mark.parametrize("block, rows, notes", [
+    ("relevant\tirrelevant\n0,55\t0,2\n", [["0.55", "0.2"]], ["read decimal commas"]),
+    ("55%\t20%\r\n40\t35\r\n", [["0.55", "0.2"], ["0.4", "0.35"]], ["read the numbers as perc"]),
+    ("60..80\t10..20\n", [["0.6..0.8", "0.1..0.2"]], ["read the numbers as perc"]),
+    ("0.5\t0.3\n95%\tabc\n", [["0.5", "0.3"], ["95%", "abc"]], ["left 95% as copied"]),
+])
+def test_a_pasted_block_is_read_as_import_reads_a_table(block, rows, notes):
+    from pwdsim.data.spreadsheet import pasted_block
+
+    got, said = pasted_block(block)
+    assert got == rows
+    assert [n[:len(p)] for n, p in zip(said, notes)] == notes and len(said) == len(notes)

@@ -557,8 +557,9 @@ def test_any_edits_of_the_top_fields_read_back_as_made_and_keep_every_comment(ed
             section.pop(path[-1], None)
         else:
             section[path[-1]] = int(value) if KINDS[path] == "number" else value
-        if expected.get("clinical") == {}:
-            del expected["clinical"]
+        for name in ("clinical", "waivers"):
+            if expected.get(name) == {}:
+                del expected[name]
         text = apply_edits(text, [(path, value)], KINDS)
     assert parse_yaml(text, "t")[0] == expected
     comments = [line for line in profile_template("alice", load_profile("mci")).splitlines()

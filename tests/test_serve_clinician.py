@@ -268,3 +268,77 @@ def test_no_sideways_scroll_big_targets_and_enter_moves_on(browser, folder, widt
         assert (folder / "mci.yaml").read_text() == before
     finally:
         wrapper.close()
+
+
+# ---- 4. waivers, decimal commas -----------------------------------------------------------------
+
+REASON = "She answers the harder questions more readily: they interest her"
+
+
+def test_a_waiver_is_authored_in_the_page_and_saved_with_its_reason(mci_page, folder):
+    page = mci_page.open()
+    expect(page.locator("#best-low")).to_have_text("[1.0, D]")
+    page.fill("#f-responses-low-moderate-irrelevant", "0.1")
+    page.fill("#f-responses-low-moderate-relevant", "0.78")  # above easy's 0.75
+    box = page.locator("#m-responses-low-moderate-relevant")
+    expect(box).to_contain_text("Low engagement, moderate question, relevant answers: relevant "
+                                "rate 0.78 is higher than 0.75 for easy questions")
+    expect(page.locator("#summary")).to_contain_text("error")
+    box.locator("button.waive").first.click()
+    waiver = page.locator("#f-waivers-difficulty-order")
+    expect(waiver).to_be_focused()
+    page.keyboard.type(REASON)
+    expect(page.locator("#summary")).to_have_text("✓ no problems: the profile is valid; 1 rule "
+                                                  "waived")
+    expect(page.locator("#m-waivers-difficulty-order")).to_contain_text("Waived")
+    expect(page.locator("#m-waivers-difficulty-order")).to_contain_text(REASON)
+    expect(page.locator("#best-low")).to_be_visible()
+    page.screenshot(path=DOCS / "serve-waiver.png", full_page=True)
+    page.click("#save")
+    expect(page.locator("#save-message")).to_contain_text("Saved mci.yaml: it validates")
+    text = (folder / "mci.yaml").read_text()
+    assert f'waivers:\n  difficulty-order: "{REASON}"\n' in text  # quoted: it has a colon
+    assert text.startswith("# yaml-language-server")  # the comments kept
+
+    from pwdsim.profiles.check import check_file
+
+    report = check_file(folder / "mci.yaml")
+    assert report.errors == [] and {d.severity for d in report.diagnostics} == {"waived"}
+    assert REASON in report.diagnostics[0].message
+
+
+def _paste(page, cell: str, text: str):
+    page.evaluate("""([id, text]) => {
+        const data = new DataTransfer();
+        data.setData("text/plain", text);
+        const cell = document.getElementById(id);
+        cell.focus();
+        cell.dispatchEvent(new ClipboardEvent("paste", {clipboardData: data, bubbles: true,
+                                                        cancelable: true}));
+    }""", [cell, text])
+
+
+@pytest.mark.parametrize("block, note", [
+    ("relevant\tirrelevant\n0,55\t0,2\n0,45\t0,25\n", "read decimal commas"),
+    ("55%\t20%\n45%\t25%\n", "read the numbers as percentages"),
+    ("55\t20\r\n45\t25\r\n", "read the numbers as percentages"),
+])
+def test_decimal_commas_and_percentages_pasted_are_read_as_import_reads_them(mci_page, block,
+                                                                              note):
+    page = mci_page.open()
+    expect(page.locator("#best-low")).to_have_text("[1.0, D]")
+    _paste(page, "f-responses-low-easy-relevant", block)
+    expect(page.locator("#f-responses-low-easy-relevant")).to_have_value("0.55")
+    expect(page.locator("#f-responses-low-easy-irrelevant")).to_have_value("0.2")
+    expect(page.locator("#f-responses-low-moderate-relevant")).to_have_value("0.45")
+    expect(page.locator("#f-responses-low-moderate-irrelevant")).to_have_value("0.25")
+    expect(page.locator("#status")).to_contain_text(note)
+    expect(page.locator("#summary")).to_contain_text("no problems")
+
+
+def test_one_number_with_a_decimal_comma_pasted_into_a_cell_is_read(mci_page):
+    page = mci_page.open()
+    expect(page.locator("#best-low")).to_have_text("[1.0, D]")
+    _paste(page, "f-responses-low-difficult-relevant", "0,3")
+    expect(page.locator(CELL)).to_have_value("0.3")
+    expect(page.locator("#best-low")).to_have_text("[1.0, M]")

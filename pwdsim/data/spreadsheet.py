@@ -367,6 +367,59 @@ def import_table(path: Path | str, name: str, cognition: str, *,
     return Imported(again.profile, text, notes)
 
 
+def pasted_block(text: str) -> tuple[list[list[str]], list[str]]:
+    """A block copied from a spreadsheet (rows of tab-separated cells), each number as
+    ``import`` reads it, as the text a form's cell takes (``0,55`` -> ``0.55``; a block in
+    percentages, ``55%`` or ``55``, -> ``0.55``; a range ``60..80`` -> ``0.6..0.8``), and notes
+    on how it was read. Rows without a number (a header) are dropped; a cell that is not a
+    number is given as copied, for the checker to name."""
+    rows = [[c.strip() for c in line.split("\t")]
+            for line in text.replace("\r\n", "\n").replace("\r", "\n").split("\n")]
+    read: dict[tuple[int, int], list[str]] = {}
+    comma = False
+    for i, row in enumerate(rows):
+        for j, cell in enumerate(row):
+            parts = []
+            for part in (cell.split("..") if ".." in cell else [cell]):
+                part = part.strip().rstrip("%").strip()
+                if re.fullmatch(r"[+-]?[0-9]*,[0-9]+", part):
+                    part, comma = part.replace(",", "."), True
+                if not _NUMBER.fullmatch(part):
+                    break
+                parts.append(part)
+            else:
+                if 1 <= len(parts) <= 2:
+                    read[(i, j)] = parts
+    as_percent = sum("%" in rows[i][j] or any(float(p) > 1 for p in parts)
+                     for (i, j), parts in read.items())
+    as_fraction = sum("%" not in rows[i][j] and any(0 < float(p) < 1 for p in parts)
+                      for (i, j), parts in read.items())
+    percent = as_percent > 0 and as_percent >= as_fraction
+    out, strays = [], []
+    for i, row in enumerate(rows):
+        if not any((i, j) in read for j in range(len(row))):
+            continue
+        cells = []
+        for j, cell in enumerate(row):
+            parts = read.get((i, j))
+            odd = percent and parts is not None and "%" not in cell and any(
+                0 < float(p) < 1 for p in parts)
+            if parts is None or odd or (not percent and "%" in cell):
+                cells.append(cell)  # the other unit, as import refuses it: left for the check
+                if parts is not None:
+                    strays.append(cell)
+            elif percent:
+                cells.append("..".join(f"{float(p) / 100:.12g}" for p in parts))
+            else:
+                cells.append("..".join(parts))
+        out.append(cells)
+    notes = (["read decimal commas (0,7) as decimal points (0.7)"] if comma else []) + (
+        ["read the numbers as percentages and divided them by 100 (85 -> 0.85)"] if percent
+        else []) + ([f"left {', '.join(strays)} as copied: the other numbers are "
+                     f"{'percentages' if percent else 'fractions'}"] if strays else [])
+    return out, notes
+
+
 def parse_waivers(given: list[str]) -> dict[str, str]:
     """``--waive`` values, ``'difficulty-order: she answers harder questions better'``, as
     rule -> reason; ``SettingsError`` for one without a colon or given twice."""

@@ -33,6 +33,8 @@ TOP_FIELDS: tuple[tuple[tuple[str, ...], str, str], ...] = (
     (("clinical", "moca"), "number", "MoCA (0-30)"),
     (("clinical", "cdr"), "number", "CDR (0, 0.5, 1, 2 or 3)"),
     (("clinical", "notes"), "text", "Clinical notes"),
+    *((("waivers", rule), "text", f"Waiver of {rule}") for rule in (
+        "difficulty-order", "engagement-order", "cognition-relevant", "cognition-irrelevant")),
 )
 #: The outcomes a person types per cell; ``none`` is computed (and rewritten where written).
 TYPED_OUTCOMES = ("relevant", "irrelevant")
@@ -265,8 +267,11 @@ def form_of(text: str) -> dict[str, Any] | None:
     if dynamics is not None:  # shown read-only, as written
         lines = text.splitlines()
         dynamics_text = "\n".join(lines[dynamics[0].start_mark.line:dynamics[1].end_mark.line + 1])
+    from pwdsim.profiles.check import RULES
+
     return {"levels": levels, "values": values, "dynamics": dynamics is not None,
-            "dynamics_text": dynamics_text, "cognitions": list(COGNITION_LEVELS)}
+            "dynamics_text": dynamics_text, "cognitions": list(COGNITION_LEVELS),
+            "rules": dict(RULES)}
 
 
 def parse_edits(edits: Any) -> list[tuple[tuple[str, ...], str | None]]:
@@ -460,6 +465,15 @@ def new_profile(folder: Path, body: Any) -> dict[str, Any]:
         raise Conflict(f"{name}.yaml already exists in the served folder; choose another "
                        "name, or open it") from None
     return open_profile(folder, {"path": f"{name}.yaml"})
+
+
+def paste(folder: Path, body: Any) -> dict[str, Any]:
+    """``{"text"}``: a block copied from a spreadsheet -> ``{"rows", "notes"}``, each number
+    as ``pwdsim import`` reads it (``pwdsim.data.spreadsheet.pasted_block``)."""
+    from pwdsim.data.spreadsheet import pasted_block
+
+    rows, notes = pasted_block(_field(body, "text", str))
+    return {"rows": rows, "notes": notes}
 
 
 # ---- training ----------------------------------------------------------------------------------

@@ -169,6 +169,9 @@ function buildForm(form) {
     fieldBlock(key, label, kind, wide, v[key], form.cognitions)));
   $("clinical-fields").replaceChildren(...CLINICAL.map(([key, label, kind, wide]) =>
     fieldBlock(key, label, kind, wide, v[key])));
+  $("waiver-fields").replaceChildren(...Object.entries(form.rules).map(([rule, words]) =>
+    fieldBlock(`waivers.${rule}`, `Why this person breaks ${rule}: ${words}`, "text", true,
+               v[`waivers.${rule}`])));
   const tables = [];
   for (const level of form.levels) {
     const table = el("table", { class: "rates", id: "t-" + level },
@@ -232,17 +235,23 @@ function updateNone() {
   }
 }
 
-function pasted(event) {
+async function pasted(event) {
   // A block copied from a spreadsheet: rows of tab-separated cells, filled in from this cell
-  // rightwards and downwards (a third column, none, is computed and skipped).
+  // rightwards and downwards (a third column, none, is computed and skipped). Each number is
+  // read as pwdsim import reads it (the server's pasted_block): 0,55 is 0.55, a block of
+  // percentages is divided by 100. One number with a decimal comma alone is read so too.
   const text = (event.clipboardData || window.clipboardData).getData("text");
-  if (!/[\t\n]/.test(text.trim())) return;
+  if (!/[\t\n]/.test(text.trim()) && !/^\s*[-+]?[0-9]*,[0-9]+\s*$/.test(text)) return;
   event.preventDefault();
   const start = event.target;
   const level = start.dataset.level;
-  const rows = text.replace(/\r/g, "").split("\n").filter((line) => line.trim() !== "")
-    .map((line) => line.split("\t").map((c) => c.trim()))
-    .filter((cells) => cells.some((c) => /^[-+]?[0-9.,eE]+$/.test(c)));
+  const answer = await call("POST", "api/paste", { text });
+  if (!answer.ok || !Array.isArray(answer.data.rows)) {
+    announce(`Not pasted: could not read the cells: ${failure(answer)}.`);
+    $("save-message").textContent = `✕ Not pasted: could not read the cells: ${failure(answer)}.`;
+    return;
+  }
+  const rows = answer.data.rows;
   let filled = 0;
   rows.forEach((cells, i) => {
     const row = Number(start.dataset.row) + i;
@@ -256,7 +265,9 @@ function pasted(event) {
       filled += 1;
     });
   });
-  announce(`pasted ${filled} value${filled === 1 ? "" : "s"} into the ${level} engagement table`);
+  const notes = answer.data.notes.length ? ` (${answer.data.notes.join("; ")})` : "";
+  announce(`pasted ${filled} value${filled === 1 ? "" : "s"} into the ${level} engagement table${notes}`);
+  if (notes) $("save-message").textContent = `Pasted${notes}.`;
 }
 
 function scheduleCheck() {
@@ -311,6 +322,13 @@ function messageNode(d, places) {
   if (d.rule && !d.message.includes(`[rule ${d.rule}`)) {
     node.append(" ", el("span", { class: "rule", text: `rule: ${d.rule}` }));
   }
+  const waiver = d.rule && d.severity !== "waived" && document.getElementById(fieldId(`waivers.${d.rule}`));
+  if (waiver) {
+    // A person who really breaks the rule: record why, and the rule is waived.
+    const button = el("button", { type: "button", class: "waive", text: `Waive ${d.rule}…` });
+    button.addEventListener("click", () => { waiver.scrollIntoView({ block: "center" }); waiver.focus(); });
+    node.append(" ", button);
+  }
   node.append(el("span", { class: "where", text: where }));
   return node;
 }
@@ -350,9 +368,10 @@ function render(data) {
   markOpenFile(file);
   const errors = diagnostics.filter((d) => d.severity === "error").length;
   const warnings = diagnostics.filter((d) => d.severity === "warning").length;
-  const summary = errors ? `✕ ${plural(errors, "error")}, ${plural(warnings, "warning")}`
+  const waived = diagnostics.filter((d) => d.severity === "waived").length;
+  const summary = (errors ? `✕ ${plural(errors, "error")}, ${plural(warnings, "warning")}`
     : warnings ? `! no errors, ${plural(warnings, "warning")} (shown at their cells)`
-      : "✓ no problems: the profile is valid";
+      : "✓ no problems: the profile is valid") + (waived ? `; ${plural(waived, "rule")} waived` : "");
   $("general").prepend(el("p", { class: "summary " + file.status, id: "summary", text: summary }));
   if (!data.form) {
     $("general").append(el("p", { class: "msg error", text: "This file cannot be shown as a form " +
