@@ -15,7 +15,7 @@ DOCS = "\n".join(p.read_text(encoding="utf-8") for p in (ROOT / "docs").glob("*.
 
 
 def test_the_commands_are_the_ones_documented_here():
-    assert COMMANDS == ["compare", "fit", "import", "new", "plot", "recommend", "rerun", "schema",
+    assert COMMANDS == ["compare", "fit", "import", "new", "plot", "recommend", "report", "rerun", "schema",
                         "serve", "session", "show", "simulate", "solve", "sweep", "table", "train",
                         "validate"]
 

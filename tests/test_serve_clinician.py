@@ -342,3 +342,29 @@ def test_one_number_with_a_decimal_comma_pasted_into_a_cell_is_read(mci_page):
     _paste(page, "f-responses-low-difficult-relevant", "0,3")
     expect(page.locator(CELL)).to_have_value("0.3")
     expect(page.locator("#best-low")).to_have_text("[1.0, M]")
+
+
+# ---- 5. the plan for the care team ---------------------------------------------------------------
+
+
+def test_the_plan_button_opens_the_one_page_plan_of_the_form_as_it_stands(mci_page):
+    page = mci_page.open()
+    expect(page.locator("#best-low")).to_have_text("[1.0, D]")
+    page.fill(CELL, "0.3")
+    expect(page.locator("#best-low")).to_have_text("[1.0, M]")
+    with page.expect_popup() as popup:
+        page.click("#plan")
+    plan = popup.value
+    plan.wait_for_load_state()
+    expect(plan.locator("h1")).to_have_text("Conversation plan for Simulated user 2, mild "
+                                            "cognitive impairment")
+    expect(plan.locator(".level").nth(2)).to_contain_text("Ask a moderate question after every "
+                                                         "answer.")  # the edit, unsaved
+    import re as _re
+
+    assert len(_re.findall(rb"/Type\s*/Page(?![s\w])", plan.pdf(format="A4"))) == 1
+    plan.close()
+    page.route("**/api/report", _fail_with)
+    page.click("#plan")
+    expect(page.locator("#save-message")).to_contain_text('No plan: the server said "Internal '
+                                                          'Server Error" (status 500)')

@@ -467,6 +467,25 @@ def new_profile(folder: Path, body: Any) -> dict[str, Any]:
     return open_profile(folder, {"path": f"{name}.yaml"})
 
 
+def care_plan_page(folder: Path, body: Any) -> dict[str, Any]:
+    """``{"path", "text", "edits"}`` -> ``{"html"}``: ``pwdsim report``'s one-page plan of the
+    text with the edits applied (``pwdsim.report.care_plan``, 1,000 draws with seed 0, as the
+    page's recommendation); ``BadRequest`` when the profile has errors."""
+    from pwdsim.report.care_plan import care_plan, plan_html
+    from pwdsim.sim.settings_file import load_settings
+
+    name = _field(body, "path", str)
+    path = resolve(folder, name)
+    new, _ = edited_text(_field(body, "text", str), body.get("edits"))
+    _, report = validation(new, name, path.parent)
+    if report.profile is None or report.errors:
+        raise BadRequest("the profile has errors; fix them (each is shown beside its cell) "
+                         "before making its plan")
+    plan = care_plan(report.profile, load_settings(None), source_file=name,
+                     draws=RECOMMEND_DRAWS, seed=RECOMMEND_SEED)
+    return {"html": plan_html(plan)}
+
+
 def paste(folder: Path, body: Any) -> dict[str, Any]:
     """``{"text"}``: a block copied from a spreadsheet -> ``{"rows", "notes"}``, each number
     as ``pwdsim import`` reads it (``pwdsim.data.spreadsheet.pasted_block``)."""

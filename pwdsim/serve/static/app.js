@@ -301,6 +301,7 @@ function checkFailed(why) {
   renderSolutions(null, "Not shown: the profile could not be checked.");
   recommendNumber += 1; recommendAgain = false; lastRecommendation = null; lastSaid = null;
   $("train").disabled = true;
+  $("plan").disabled = true;
   markOpenFile(null);
   announce(text);
 }
@@ -386,6 +387,7 @@ function render(data) {
   else { recommendNumber += 1; recommendAgain = false; lastRecommendation = null; }  // drop one on its way
   $("save").disabled = !data.form;
   $("train").disabled = !data.solutions;
+  $("plan").disabled = !data.solutions;
 }
 
 function markOpenFile(file) {
@@ -654,6 +656,21 @@ async function train() {
   setTimeout(poll, 200);
 }
 
+async function plan() {
+  // pwdsim report's page for the profile as it stands in the form, opened to print.
+  const opened = window.open("", "_blank");
+  const answer = await call("POST", "api/report", { path: current.path, text: current.text, edits });
+  if (!answer.ok || typeof answer.data.html !== "string") {
+    if (opened) opened.close();
+    $("save-message").textContent = `✕ No plan: ${failure(answer)}.`;
+    announce(`No plan: ${failure(answer)}.`);
+    return;
+  }
+  const url = URL.createObjectURL(new Blob([answer.data.html], { type: "text/html" }));
+  if (opened) opened.location.href = url; else window.location.href = url;
+  $("save-message").textContent = "✓ The plan is open in a new tab: print it from there (one A4 page).";
+}
+
 function showTraining(result) {
   const blocks = result.levels.map((level) => {
     const learned = level.learned.map((a) =>
@@ -735,6 +752,7 @@ $("profile-form").addEventListener("keydown", (event) => {
 });
 $("new-form").addEventListener("submit", newProfile);
 $("train").addEventListener("click", train);
+$("plan").addEventListener("click", plan);
 $("reload").addEventListener("click", () => { edits = {}; openProfile(current.path); });
 document.addEventListener("keydown", (event) => {
   if ((event.ctrlKey || event.metaKey) && event.key === "s" && current) save(event);
