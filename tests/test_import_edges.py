@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from pwdsim.data.spreadsheet import import_table
-from pwdsim.errors import DependencyError, ProfileError, SettingsError
+from pwdsim.errors import DependencyError, ProfileError
 from pwdsim.profiles.check import check_file
 from test_import import COMMA, SEMICOLON
 
@@ -201,4 +201,4 @@ def test_a_pasted_block_is_read_as_import_reads_a_table(block, rows, notes):
 
     got, said = pasted_block(block)
     assert got == rows
-    assert [n[:len(p)] for n, p in zip(said, notes)] == notes and len(said) == len(notes)
+    assert [n[:len(p)] for n, p in zip(said, notes, strict=False)] == notes and len(said) == len(notes)

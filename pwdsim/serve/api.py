@@ -156,7 +156,7 @@ def listing(folder: Path) -> dict[str, Any]:
     check_together(reports)
     files = [{"path": n, "profile": r.profile.name if r.profile is not None else None,
               "status": r.status(), "errors": len(r.errors), "warnings": len(r.warnings)}
-             for n, r in zip(names, reports)]
+             for n, r in zip(names, reports, strict=True)]
     return {"folder": str(folder), "files": files,
             "builtins": [*builtin_profiles(), *session_profiles()]}
 
