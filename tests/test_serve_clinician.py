@@ -368,3 +368,44 @@ def test_the_plan_button_opens_the_one_page_plan_of_the_form_as_it_stands(mci_pa
     page.click("#plan")
     expect(page.locator("#save-message")).to_contain_text('No plan: the server said "Internal '
                                                           'Server Error" (status 500)')
+
+
+# ---- 6. sessions -----------------------------------------------------------------------------------
+
+SESSIONS = USERS / "sessions" / "mci-sessions.yaml"
+EASY_ROW = "        easy:      {high: 0.85, medium: 0.15}"
+
+
+def test_a_session_profiles_dynamics_are_edited_checked_and_saved_with_comments(browser, tmp_path):
+    shutil.copy(SESSIONS, tmp_path / "mci-sessions.yaml")
+    before = (tmp_path / "mci-sessions.yaml").read_text()
+    wrapper = Page(browser, tmp_path, "mci-sessions.yaml")
+    try:
+        page = wrapper.open()
+        expect(page.locator("#best-low")).to_have_text("[1.0, D]")
+        high = "#f-dynamics-engagement-high-relevant-easy-high"
+        expect(page.locator(high)).to_have_value("0.85")
+        expect(page.locator("#f-dynamics-start-low")).to_have_value("0.2")
+        expect(page.locator("#f-dynamics-turns")).to_have_value("20")
+        page.fill(high, "0.9")  # the row now sums to 1.05
+        box = page.locator("#m-dynamics-engagement-high-relevant-easy")
+        expect(box).to_contain_text("Error")
+        expect(box).to_contain_text("Sessions: from high engagement, after a relevant answer to an "
+                                    "easy question")
+        expect(page.locator("#summary")).to_contain_text("1 error")
+        page.screenshot(path=DOCS / "serve-sessions.png", full_page=True)
+        page.fill("#f-dynamics-engagement-high-relevant-easy-medium", "0.1")
+        expect(box).to_be_empty()
+        expect(page.locator("#summary")).to_contain_text("no problems")
+        page.click("#save")
+        expect(page.locator("#save-message")).to_contain_text("Saved mci-sessions.yaml: it validates.")
+        after = (tmp_path / "mci-sessions.yaml").read_text()
+        changed = [(a, b) for a, b in zip(before.splitlines(), after.splitlines(), strict=True)
+                   if a != b]
+        assert changed == [(EASY_ROW, "        easy:      {high: 0.9, medium: 0.1}")]
+        from pwdsim.profiles.check import load_profile
+
+        saved = load_profile(tmp_path / "mci-sessions.yaml")
+        assert saved.dynamics is not None and saved.dynamics.turns == 20
+    finally:
+        wrapper.close()

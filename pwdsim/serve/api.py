@@ -65,7 +65,26 @@ def field_kinds(levels: tuple[str, ...] = ENGAGEMENT_LEVELS) -> dict[tuple[str, 
     return kinds
 
 
-KINDS = field_kinds()
+#: The outcomes of a turn whose next engagement a session profile's ``dynamics:`` gives.
+TURN_OUTCOMES = ("no_follow_up", "relevant", "irrelevant", "none")
+
+
+def dynamics_kinds() -> dict[tuple[str, ...], str]:
+    """Every editable path of a ``dynamics:`` section: the turns, the start levels, and each
+    row's next levels (a row per outcome, or per outcome and difficulty)."""
+    kinds: dict[tuple[str, ...], str] = {("dynamics", "turns"): "number",
+                                         ("dynamics", "source"): "text"}
+    for nxt in ENGAGEMENT_LEVELS:
+        kinds[("dynamics", "start", nxt)] = "number"
+        for level in ENGAGEMENT_LEVELS:
+            for outcome in TURN_OUTCOMES:
+                kinds[("dynamics", "engagement", level, outcome, nxt)] = "number"
+                for difficulty in DIFFICULTIES:
+                    kinds[("dynamics", "engagement", level, outcome, difficulty, nxt)] = "number"
+    return kinds
+
+
+KINDS = {**field_kinds(), **dynamics_kinds()}
 
 
 # ---- paths -----------------------------------------------------------------------------------
@@ -269,9 +288,31 @@ def form_of(text: str) -> dict[str, Any] | None:
         dynamics_text = "\n".join(lines[dynamics[0].start_mark.line:dynamics[1].end_mark.line + 1])
     from pwdsim.profiles.check import RULES
 
+    rows = []  # the dynamics rows as written: (path, outcome, difficulty or None)
+    engagement = at(root, ("dynamics", "engagement"))
+    if isinstance(engagement, yaml.MappingNode):
+        for level in ENGAGEMENT_LEVELS:
+            for outcome in TURN_OUTCOMES:
+                node = at(engagement, (level, outcome))
+                if not isinstance(node, yaml.MappingNode):
+                    continue
+                keys = [k.value for k, _ in node.value if isinstance(k, yaml.ScalarNode)]
+                if any(k in DIFFICULTIES for k in keys):
+                    rows += [{"path": f"dynamics.engagement.{level}.{outcome}.{d}", "level": level,
+                              "outcome": outcome, "difficulty": d} for d in DIFFICULTIES]
+                else:
+                    rows.append({"path": f"dynamics.engagement.{level}.{outcome}", "level": level,
+                                 "outcome": outcome, "difficulty": None})
+        for row in rows:
+            for nxt in ENGAGEMENT_LEVELS:
+                values[f"{row['path']}.{nxt}"] = value((*row["path"].split("."), nxt))
+    if dynamics is not None:
+        for path in (("dynamics", "turns"), ("dynamics", "source"),
+                     *(("dynamics", "start", nxt) for nxt in ENGAGEMENT_LEVELS)):
+            values[".".join(path)] = value(path)
     return {"levels": levels, "values": values, "dynamics": dynamics is not None,
-            "dynamics_text": dynamics_text, "cognitions": list(COGNITION_LEVELS),
-            "rules": dict(RULES)}
+            "dynamics_text": dynamics_text, "dynamics_rows": rows,
+            "cognitions": list(COGNITION_LEVELS), "rules": dict(RULES)}
 
 
 def parse_edits(edits: Any) -> list[tuple[tuple[str, ...], str | None]]:

@@ -211,7 +211,63 @@ function buildForm(form) {
   $("tables").replaceChildren(...tables);
   $("dynamics").hidden = !form.dynamics;
   $("dynamics-text").textContent = form.dynamics_text || "";
+  buildDynamics(form);
   updateNone();
+}
+
+const AFTER = { no_follow_up: "after no follow-up question", relevant: "after a relevant answer",
+                irrelevant: "after an irrelevant answer", none: "after no response" };
+const NEXT = ["high", "medium", "low"];
+
+function numberInput(key, label, extra = {}) {
+  const input = el("input", { id: fieldId(key), "data-key": key, inputmode: "decimal",
+                              autocomplete: "off", enterkeyhint: "next", "aria-describedby": msgId(key), ...extra });
+  input.value = current.form.values[key] ?? "";
+  input.addEventListener("input", edited);
+  return [el("label", { for: fieldId(key), class: "visually-hidden", text: label }), input];
+}
+
+function buildDynamics(form) {
+  // The dynamics rows as the file writes them: a table per engagement level, a row per
+  // outcome (per outcome and difficulty where the file gives them so), a column per next level.
+  if (!form.dynamics) {
+    $("dynamics-top").replaceChildren();
+    $("dynamics-tables").replaceChildren();
+    return;
+  }
+  const v = form.values;
+  const start = el("table", { class: "rates dyn", id: "t-dynamics-start" },
+    el("caption", { text: "Engagement at the start of a session" }),
+    el("thead", {}, el("tr", {}, ...NEXT.map((n) => el("th", { scope: "col", text: n })))),
+    el("tbody", {}, el("tr", {}, ...NEXT.map((n) => el("td", {},
+      ...numberInput(`dynamics.start.${n}`, `Start of a session: ${n} engagement`)))),
+      el("tr", { class: "msgrow" }, el("td", { colspan: "3", class: "messages" },
+        el("div", { id: msgId("dynamics.start") }), ...NEXT.map((n) => el("div", { id: msgId(`dynamics.start.${n}`) }))))));
+  $("dynamics-top").replaceChildren(
+    fieldBlock("dynamics.turns", "Turns (questions) per session", "text", false, v["dynamics.turns"]),
+    fieldBlock("dynamics.source", "Where these numbers come from", "text", true, v["dynamics.source"]),
+    el("div", { class: "wide" }, start, el("div", { id: msgId("dynamics") })));
+  const tables = [];
+  for (const level of NEXT) {
+    const rows = form.dynamics_rows.filter((r) => r.level === level);
+    if (!rows.length) continue;
+    const body = el("tbody");
+    for (const row of rows) {
+      const words = AFTER[row.outcome] + (row.difficulty ? ` to ${row.difficulty === "easy" ? "an" : "a"} ${row.difficulty} question` : "");
+      body.append(el("tr", {}, el("th", { scope: "row", text: words }), ...NEXT.map((n) => el("td", {},
+        ...numberInput(`${row.path}.${n}`, `From ${level} engagement, ${words}: next ${n} engagement`)))));
+      body.append(el("tr", { class: "msgrow" }, el("td", { colspan: "4", class: "messages" },
+        el("div", { id: msgId(row.path) }), ...NEXT.map((n) => el("div", { id: msgId(`${row.path}.${n}`) })))));
+    }
+    tables.push(el("div", { class: "level-block" },
+      el("table", { class: "rates dyn", id: `t-dynamics-${level}` },
+        el("caption", { text: `From ${level} engagement, the next turn's engagement` }),
+        el("thead", {}, el("tr", {}, el("th", { scope: "col", text: "what happened" }),
+          ...NEXT.map((n) => el("th", { scope: "col", text: n })))), body),
+      el("div", { id: msgId(`dynamics.engagement.${level}`) })));
+  }
+  tables.push(el("div", { id: msgId("dynamics.engagement") }));
+  $("dynamics-tables").replaceChildren(...tables);
 }
 
 function edited(event) {
