@@ -414,8 +414,9 @@ function render(data) {
     placeFor(d.where).append(messageNode(d, data.places));
     const key = d.where;
     const own = document.getElementById(fieldId(key));
-    const inputs = own ? [own] : TYPED.map((o) => document.getElementById(fieldId(`${key}.${o}`)))
-      .filter(Boolean);  // a cell's message marks both of its inputs
+    // a row's message (a cell of the table, a dynamics row) marks each of its inputs
+    const inputs = own ? [own] : key && key.split(".").length >= 3
+      ? [...document.querySelectorAll(`[data-key^="${CSS.escape(key)}."]`)] : [];
     for (const input of inputs) {
       if (d.severity === "error") input.setAttribute("aria-invalid", "true");
       else if (d.severity === "warning") input.classList.add("has-warning");
