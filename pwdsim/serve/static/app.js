@@ -178,7 +178,7 @@ function buildForm(form) {
                      el("caption", { text: `${LEVEL_NAMES[level]} engagement` }));
     table.append(el("thead", {}, el("tr", {},
       el("th", { scope: "col", text: "question" }), el("th", { scope: "col", text: "relevant" }),
-      el("th", { scope: "col", text: "irrelevant" }), el("th", { scope: "col", text: "none (computed)" }))));
+      el("th", { scope: "col", text: "irrelevant" }), el("th", { scope: "col" }, "none", el("span", { class: "computed", text: " (computed)" })))));
     const body = el("tbody");
     DIFFICULTIES.forEach((difficulty, row) => {
       const cell = `responses.${level}.${difficulty}`;
