@@ -53,6 +53,21 @@ def recommend(
 
     settings = load_settings(experiment)
     loaded = load_profile(profile)
+    if loaded.dynamics is not None:  # sessions: each draw solved exactly (docs/data.md)
+        from pwdsim.data.recommend_sessions import SESSION_DRAWS, recommend_sessions
+        from pwdsim.report.recommend import (
+            session_recommendation_json,
+            session_recommendation_view,
+        )
+
+        found = recommend_sessions(loaded, settings, draws=SESSION_DRAWS if draws is None
+                                   else draws, seed=DEFAULTS["seed"] if seed is None else seed)
+        if as_json:
+            _print_json(session_recommendation_json(found))
+            return
+        stdout.print(session_recommendation_view(
+            found, SETTLED_SHARE if settled is None else settled))
+        return
     rec = recommend_profile(loaded, settings, _levels(loaded, engagement),
                             draws=DRAWS if draws is None else draws,
                             seed=DEFAULTS["seed"] if seed is None else seed,

@@ -136,3 +136,81 @@ def recommendation_json(rec: Any) -> dict[str, Any]:
             "source": rec.draws.source, "sampler": rec.draws.sampler,
             "acceptance": rec.draws.acceptance, "seed": rec.seed, "observed": rec.observed,
             "levels": levels}
+
+
+# ---- sessions ---------------------------------------------------------------------------------
+
+_AFTER_WORDS = {"Q": "first question of a session", "NF": "after no follow-up question",
+                "RR": "after a relevant answer", "IR": "after an irrelevant answer",
+                "NR": "after no response"}
+
+
+def _ranked(counter: Any, draws: int) -> list[tuple[int, float]]:
+    return sorted(((a, n / draws) for a, n in counter.items()), key=lambda x: (-x[1], x[0]))
+
+
+def session_recommendation_json(rec: Any) -> dict[str, Any]:
+    """``{"profile", "draws", "source", "sampler", "seed", "first_question": {level: [...]},
+    "rule_after": {observation: [...]}, "rules": [...], "oracle_value_mean",
+    "memoryless_value_mean", "oracle_minus_last_outcome_mean"}``; each list of ``{"action"|"policy",
+    "share"}``, most common first."""
+    from pwdsim.report.notation import label
+
+    n = rec.draws
+    names = [label(a) for a in rec.actions]
+    return {
+        "profile": rec.profile.name, "draws": n, "source": rec.source, "sampler": rec.sampler,
+        "seed": rec.seed,
+        "first_question": {lvl: [{"action": names[a], "share": s} for a, s in _ranked(c, n)]
+                           for lvl, c in rec.first.items()},
+        "rule_after": {o: [{"action": names[a], "share": s} for a, s in _ranked(c, n)]
+                       for o, c in rec.rule_after.items()},
+        "rules": [{"policy": {o: names[a] for o, a in zip(rec.observations, p, strict=True)},
+                   "share": s} for p, s in _ranked(rec.rules, n)],
+        "oracle_value_mean": float(rec.oracle_values.mean()),
+        "memoryless_value_mean": float(rec.memoryless_values.mean()),
+        "oracle_minus_last_outcome_mean": float((rec.oracle_values
+                                                 - rec.memoryless_values).mean()),
+    }
+
+
+def session_recommendation_view(rec: Any, threshold: float = 0.9) -> Group:
+    """The session advice in plain words: the first question per start level (the oracle's)
+    and the rule after each outcome (the best last-outcome robot's), each with its share of
+    the draws and whether it is settled (best in at least ``threshold`` of them)."""
+    from pwdsim.report.notation import label
+
+    n = rec.draws
+
+    def line(counter: Any) -> str:
+        ranked = _ranked(counter, n)
+        (a, share), rest = ranked[0], ranked[1:]
+        word = "settled" if share >= threshold else "not settled"
+        text = (f"{action_words(rec.actions[a])[:-1]} ({label(rec.actions[a])}): best in "
+                f"{_share(share)} of the draws, {word}")
+        if rest:
+            text += "; otherwise " + ", ".join(f"{label(rec.actions[b])} ({_share(s)})"
+                                              for b, s in rest[:3])
+        return text + "."
+
+    parts: list[Any] = [Text(
+        f"{rec.profile.name}: sessions of {rec.profile.dynamics.turns} turns; {n:,} profiles drawn "
+        f"({rec.sampler}; seed {rec.seed}), each solved exactly: the robot that sees engagement "
+        "(the oracle) and the best robot that acts on the last outcome alone. The dynamics rows "
+        "are taken as written.")]
+    parts.append(Text("The first question of a session, engagement seen:"))
+    for level, counter in rec.first.items():
+        parts.append(Text(f"  at {level} engagement: {line(counter)}"))
+    parts.append(Text("The robot that acts on the last outcome alone:"))
+    for o in rec.observations:
+        parts.append(Text(f"  {_AFTER_WORDS[o]}: {line(rec.rule_after[o])}"))
+    (policy, share), *_ = _ranked(rec.rules, n)
+    whole = ", ".join(f"{_AFTER_WORDS[o].replace('first question of a session', 'first')} "
+                      f"{label(rec.actions[a])}" for o, a in zip(rec.observations, policy,
+                                                                  strict=True))
+    parts.append(Text(f"Its whole rule ({whole}) is the best in {_share(share)} of the draws."))
+    more = float((rec.oracle_values - rec.memoryless_values).mean())
+    parts.append(Text(f"Seeing engagement earns {more:.3f} points per session more than acting "
+                      f"on the last outcome, on average over the draws (the oracle's "
+                      f"{rec.oracle_values.mean():.3f} against {rec.memoryless_values.mean():.3f})."))
+    return Group(*parts)
