@@ -195,13 +195,25 @@ def test_a_range_typed_into_a_cell_unsettles_the_recommendation(client):
     assert low["advice"].startswith("Not settled:")
 
 
-@pytest.mark.parametrize("text, says", [
-    (MCI.read_text().replace("relevant: 0.9,", "relevant: 1.5,"), "fix them first"),
-    ((MCI.parent / "sessions" / "mci-sessions.yaml").read_text(), "dynamics (sessions)"),
-])
-def test_no_recommendation_for_errors_or_sessions_and_the_answer_says_why(client, text, says):
-    answer = recommended(client, "x.yaml", text)
-    assert answer["recommendation"] is None and says in answer["refused"]
+def test_no_recommendation_for_errors_and_the_answer_says_why(client):
+    answer = recommended(client, "x.yaml", MCI.read_text().replace("relevant: 0.9,",
+                                                                   "relevant: 1.5,"))
+    assert answer["recommendation"] is None and "fix them first" in answer["refused"]
+
+
+def test_a_session_profile_gets_recommends_session_plan(client, folder, run, monkeypatch):
+    """The page's session plan is `pwdsim recommend NAME --draws 1 --seed 0 --json`'s (exact
+    numbers: one draw, the profile), and its lines the command's words."""
+    text = (MCI.parent / "sessions" / "mci-sessions.yaml").read_text()
+    answer = recommended(client, "s.yaml", text)
+    assert answer["recommendation"] is None and answer["draws"] == 1
+    (folder / "s.yaml").write_text(text)
+    monkeypatch.chdir(folder)
+    result = run(*answer["command"].split()[1:], "--json")
+    assert result.exit_code == 0, result.output
+    assert answer["session"] == json.loads(result.stdout)
+    words = " ".join(run(*answer["command"].split()[1:]).stdout.split())
+    assert " ".join(" ".join(answer["session_lines"]).split()) == words
 
 
 def test_the_list_gives_each_files_status_as_validate_does(client, folder):

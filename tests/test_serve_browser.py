@@ -250,7 +250,12 @@ def test_a_profile_with_sessions_is_told_plainly_why_it_has_no_recommendation(pa
     expect(page.locator("#form-heading")).to_have_text("Profile with-sessions.yaml")
     expect(page.locator("#dynamics")).to_be_visible()
     expect(page.locator("#best-low")).to_have_text("[1.0, D]")  # the one-step optimum stays
-    expect(page.locator("#rec-note")).to_have_text(
-        "No recommendation for this profile: pwdsim recommend works on the paper's one-step "
-        "model; this profile has dynamics (sessions), whose values are not solved per draw yet.")
+    # The plan of a whole session, in words: the numbers are exact, so one draw, the profile.
+    plan = page.locator("#session-plan")
+    expect(plan).to_contain_text("The first question of a session, engagement seen:")
+    expect(plan).to_contain_text("at low engagement: Ask a moderate question after every answer "
+                                 "([1.0, M]): best in 100% of the draws, settled.")
+    expect(plan).to_contain_text("The robot that acts on the last outcome alone:")
+    expect(page.locator("#rec-note")).to_contain_text(
+        "pwdsim recommend with-sessions.yaml --draws 1 --seed 0 gives the same.")
     expect(page.locator(".recommendation .verdict")).to_have_count(0)

@@ -130,8 +130,9 @@ def recommend(profile: Any, settings: Any, engagement: str | None = None, *, dra
     settled it is over ``draws`` profiles drawn with root ``seed``. Refuses a profile with
     sessions (``dynamics``): Q* is then not linear in the probabilities."""
     if profile.dynamics is not None:
-        raise SettingsError("pwdsim recommend works on the paper's one-step model; this profile "
-                            "has dynamics (sessions), whose values are not solved per draw yet")
+        raise SettingsError("this profile has dynamics (sessions), whose values are not "
+                            "linear in its numbers: its advice per draw is "
+                            "pwdsim.data.recommend_sessions' (pwdsim recommend prints it)")
     if not 0 < threshold <= 1:
         raise SettingsError(f"--settled must be more than 0 and at most 1, not {threshold:g}")
     levels = list(profile.levels) if engagement is None else [engagement]

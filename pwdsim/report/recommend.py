@@ -175,6 +175,11 @@ def session_recommendation_json(rec: Any) -> dict[str, Any]:
 
 
 def session_recommendation_view(rec: Any, threshold: float = 0.9) -> Group:
+    """``session_recommendation_lines`` as rich text, for the terminal."""
+    return Group(*(Text(line) for line in session_recommendation_lines(rec, threshold)))
+
+
+def session_recommendation_lines(rec: Any, threshold: float = 0.9) -> list[str]:
     """The session advice in plain words: the first question per start level (the oracle's)
     and the rule after each outcome (the best last-outcome robot's), each with its share of
     the draws and whether it is settled (best in at least ``threshold`` of them)."""
@@ -193,24 +198,25 @@ def session_recommendation_view(rec: Any, threshold: float = 0.9) -> Group:
                                               for b, s in rest[:3])
         return text + "."
 
-    parts: list[Any] = [Text(
-        f"{rec.profile.name}: sessions of {rec.profile.dynamics.turns} turns; {n:,} profiles drawn "
-        f"({rec.sampler}; seed {rec.seed}), each solved exactly: the robot that sees engagement "
-        "(the oracle) and the best robot that acts on the last outcome alone. The dynamics rows "
-        "are taken as written.")]
-    parts.append(Text("The first question of a session, engagement seen:"))
+    drawn = ("its numbers are exact, so every draw is the profile itself" if rec.source == "point"
+             else f"{n:,} profiles drawn ({rec.sampler}; seed {rec.seed})")
+    parts = [
+        f"{rec.profile.name}: sessions of {rec.profile.dynamics.turns} turns; {drawn}, each "
+        "solved exactly: the robot that sees engagement (the oracle) and the best robot that "
+        "acts on the last outcome alone. The dynamics rows are taken as written.",
+        "The first question of a session, engagement seen:"]
     for level, counter in rec.first.items():
-        parts.append(Text(f"  at {level} engagement: {line(counter)}"))
-    parts.append(Text("The robot that acts on the last outcome alone:"))
+        parts.append(f"  at {level} engagement: {line(counter)}")
+    parts.append("The robot that acts on the last outcome alone:")
     for o in rec.observations:
-        parts.append(Text(f"  {_AFTER_WORDS[o]}: {line(rec.rule_after[o])}"))
+        parts.append(f"  {_AFTER_WORDS[o]}: {line(rec.rule_after[o])}")
     (policy, share), *_ = _ranked(rec.rules, n)
     whole = ", ".join(f"{_AFTER_WORDS[o].replace('first question of a session', 'first')} "
                       f"{label(rec.actions[a])}" for o, a in zip(rec.observations, policy,
                                                                   strict=True))
-    parts.append(Text(f"Its whole rule ({whole}) is the best in {_share(share)} of the draws."))
+    parts.append(f"Its whole rule ({whole}) is the best in {_share(share)} of the draws.")
     more = float((rec.oracle_values - rec.memoryless_values).mean())
-    parts.append(Text(f"Seeing engagement earns {more:.3f} points per session more than acting "
-                      f"on the last outcome, on average over the draws (the oracle's "
-                      f"{rec.oracle_values.mean():.3f} against {rec.memoryless_values.mean():.3f})."))
-    return Group(*parts)
+    parts.append(f"Seeing engagement earns {more:.3f} points per session more than acting on "
+                 f"the last outcome, on average over the draws (the oracle's "
+                 f"{rec.oracle_values.mean():.3f} against {rec.memoryless_values.mean():.3f}).")
+    return parts

@@ -237,6 +237,8 @@ def recommendation(folder: Path, body: Any) -> dict[str, Any]:
     if report.profile is None or report.errors:
         out["refused"] = "the profile has errors; fix them first"
         return out
+    if report.profile.dynamics is not None:
+        return {**out, **_session_plan(report.profile, name)}
     try:
         rec = recommend(report.profile, load_settings(None), draws=RECOMMEND_DRAWS,
                         seed=RECOMMEND_SEED)
@@ -245,6 +247,28 @@ def recommendation(folder: Path, body: Any) -> dict[str, Any]:
         return out
     out["recommendation"] = recommendation_json(rec)
     return out
+
+
+#: Profiles drawn for a session profile's plan on the page: each is solved exactly (its best
+#: last-outcome rule takes about 0.35 s), so 20, against ``recommend``'s 100.
+SESSION_PLAN_DRAWS = 20
+
+
+def _session_plan(profile: Any, name: str) -> dict[str, Any]:
+    """A session profile's plan in plain words: ``pwdsim recommend NAME --draws N --seed 0``'s
+    lines (one draw when its numbers are exact: every draw is the profile)."""
+    from pwdsim.data.recommend_sessions import recommend_sessions
+    from pwdsim.data.uncertain import counts_of
+    from pwdsim.profiles.ranges import has_ranges
+    from pwdsim.report.recommend import session_recommendation_json, session_recommendation_lines
+    from pwdsim.sim.settings_file import load_settings
+
+    exact = counts_of(profile) is None and not has_ranges(profile)
+    draws = 1 if exact else SESSION_PLAN_DRAWS
+    rec = recommend_sessions(profile, load_settings(None), draws=draws, seed=RECOMMEND_SEED)
+    return {"draws": draws, "command": f"pwdsim recommend {name} --draws {draws} --seed "
+            f"{RECOMMEND_SEED}", "session": session_recommendation_json(rec),
+            "session_lines": session_recommendation_lines(rec)}
 
 
 # ---- the form ----------------------------------------------------------------------------------

@@ -511,7 +511,10 @@ async function recommendNow() {
   }
   if (recommendAgain) { recommendAgain = false; recommendNow(); return; }
   if (number !== recommendNumber) return;
-  if (!answer.ok || !("recommendation" in answer.data)) { recommendFailed(failure(answer)); return; }
+  if (!answer.ok || !("recommendation" in answer.data || "session_lines" in answer.data)) {
+    recommendFailed(failure(answer));
+    return;
+  }
   lastRecommendation = answer.data;
   renderRecommendation(answer.data, true);
 }
@@ -542,6 +545,14 @@ function renderRecommendation(data, fresh) {
   for (const box of document.querySelectorAll(".recommendation")) {
     box.removeAttribute("aria-busy");
     box.replaceChildren();
+  }
+  if (data.session_lines) {
+    // A session profile: the plan of a whole session, in words, as pwdsim recommend says it.
+    note.replaceChildren(el("strong", { text: "The plan for a whole session" }),
+      el("ul", { class: "session-plan", id: "session-plan" },
+         ...data.session_lines.map((line) => el("li", { text: line.trim() }))),
+      `${data.command} gives the same.`);
+    return;
   }
   if (!rec) {
     note.textContent = data.refused ? `No recommendation for this profile: ${data.refused}.` : "";
