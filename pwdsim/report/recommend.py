@@ -209,6 +209,12 @@ def session_recommendation_lines(rec: Any, threshold: float = 0.9) -> list[str]:
         parts.append(f"  at {level} engagement: {line(counter)}")
     parts.append("The robot that acts on the last outcome alone:")
     for o in rec.observations:
+        if o == "NF" and all(rec.actions[a][0] >= 1 for p in rec.rules for a, q in
+                             zip(p, rec.observations, strict=True) if q != "NF"):
+            # no follow-up is skipped when one is asked after every answer: never observed
+            parts.append(f"  {_AFTER_WORDS[o]}: never happens, since the robot asks a "
+                         "follow-up after every answer (any rule will do).")
+            continue
         parts.append(f"  {_AFTER_WORDS[o]}: {line(rec.rule_after[o])}")
     (policy, share), *_ = _ranked(rec.rules, n)
     whole = ", ".join(f"{_AFTER_WORDS[o].replace('first question of a session', 'first')} "
