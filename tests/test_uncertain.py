@@ -320,10 +320,14 @@ def test_counts_for_a_level_the_profile_lacks_are_an_error(write):
     assert report.errors and "provenance.counts.lowe" in report.errors[0].format()
 
 
-def test_recommend_refuses_a_session_profile(run):
-    result = run("recommend", "moderate-sessions")
-    assert result.exit_code == 1
-    assert "one-step model" in result.stderr
+def test_the_one_step_recommendation_refuses_a_session_profile():
+    """The closed form needs values linear in the numbers; sessions go to recommend_sessions
+    (tests/test_recommend_sessions.py), which `pwdsim recommend` calls for them."""
+    from pwdsim.data.recommend import recommend
+    from pwdsim.errors import SettingsError
+
+    with pytest.raises(SettingsError, match="recommend_sessions"):
+        recommend(load_profile("moderate-sessions"), Settings())
 
 
 def test_recommend_cli_prints_the_plain_words_and_json(run, write):
