@@ -266,6 +266,16 @@ def test_no_sideways_scroll_big_targets_and_enter_moves_on(browser, folder, widt
         page.wait_for_timeout(400)
         expect(page.locator("#save-message")).to_be_empty()
         assert (folder / "mci.yaml").read_text() == before
+
+        # a session profile's dynamics tables and session plan fit too
+        shutil.copy(USERS / "sessions" / "mci-sessions.yaml", folder / "s.yaml")
+        page.evaluate("edits = {}; openProfile('s.yaml')")
+        expect(page.locator("#session-plan")).to_be_visible()
+        page.fill("#f-dynamics-engagement-high-relevant-easy-high", "0.9")
+        expect(page.locator("#summary")).to_contain_text("1 error")
+        sizes = page.evaluate("[document.documentElement.scrollWidth, "
+                              "document.documentElement.clientWidth]")
+        assert sizes[0] <= sizes[1], sizes
     finally:
         wrapper.close()
 
