@@ -68,6 +68,17 @@ def test_exact_numbers_give_the_point_in_every_draw(run):
     assert rec.rules == Counter({tuple(names.index(a) for a in rule): 3})
     document = session_recommendation_json(rec)
     assert document["first_question"]["low"] == [{"action": first["low"], "share": 1.0}]
+    solved = json.loads(run("solve", str(SESSIONS), "--json").stdout)["session"]
+    assert document["hidden"]["lower"] == pytest.approx(solved["hidden"]["lower"], abs=1e-9)
+    assert document["oracle_value_mean"] - document["hidden"]["lower"] == pytest.approx(
+        solved["value_of_sensing"], abs=1e-9)
+    assert document["hidden"]["first_question"] == "[1.0, D]"
+
+
+def test_drawn_numbers_leave_the_hidden_optimum_out(tmp_path):
+    (tmp_path / "k.yaml").write_text(RANGED)
+    rec = recommend_sessions(load_profile(tmp_path / "k.yaml"), load_settings(None), draws=2)
+    assert rec.hidden is None and session_recommendation_json(rec)["hidden"] is None
 
 
 def _action(text):

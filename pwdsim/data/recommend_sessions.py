@@ -13,8 +13,9 @@ draws as the one-step recommendation) is compiled into its session model and sol
   ...), a low follow-up rate being a rest.
 
 The share of draws in which each is best follows; the dynamics rows are taken as written (the
-profile format has no ranges for them). The hidden-engagement optimum (``sim.exact.belief``)
-is not drawn: one solve takes seconds, too many for hundreds of draws.
+profile format has no ranges for them). The hidden-engagement optimum (``sim.exact.belief``,
+the robot that cannot see engagement, certified) is solved only for exact numbers, where every
+draw is the profile: one solve takes a second or more, too many for hundreds of draws.
 
 Shapes: D draws, E levels, A actions, O = 5 observations.
 """
@@ -56,6 +57,8 @@ class SessionRecommendation:
     seed: int
     oracle_values: np.ndarray
     memoryless_values: np.ndarray
+    hidden: dict[str, float] | None = None  # exact numbers only: the belief optimum's first
+    # action index ("action") and its certified value interval ("lower", "upper")
 
 
 def drawn_profile(profile: Any, table: np.ndarray, cells: tuple[tuple[str, str], ...]) -> Any:
@@ -104,7 +107,15 @@ def recommend_sessions(profile: Any, settings: Any, *, draws: int = SESSION_DRAW
         oracle_values.append(refs.oracle_value)
         memoryless_values.append(best.value)
     assert session is not None
+    hidden = None
+    if drawn.source == "point":
+        from pwdsim.sim.exact.oracle import hidden_solution
+
+        pomdp, solution = hidden_solution(session)
+        hidden = {"action": int(solution.action(0, pomdp.start)),
+                  "lower": float(solution.lower), "upper": float(solution.upper)}
     return SessionRecommendation(profile, session.levels, session.actions, tuple(STATES), first,
                                  rules, after, len(drawn.tables), drawn.sampler, drawn.source,
-                                 seed, np.array(oracle_values), np.array(memoryless_values))
+                                 seed, np.array(oracle_values), np.array(memoryless_values),
+                                 hidden)
 

@@ -171,6 +171,9 @@ def session_recommendation_json(rec: Any) -> dict[str, Any]:
         "memoryless_value_mean": float(rec.memoryless_values.mean()),
         "oracle_minus_last_outcome_mean": float((rec.oracle_values
                                                  - rec.memoryless_values).mean()),
+        "hidden": None if rec.hidden is None else {
+            "first_question": names[rec.hidden["action"]], "lower": rec.hidden["lower"],
+            "upper": rec.hidden["upper"]},
     }
 
 
@@ -221,6 +224,14 @@ def session_recommendation_lines(rec: Any, threshold: float = 0.9) -> list[str]:
                       f"{label(rec.actions[a])}" for o, a in zip(rec.observations, policy,
                                                                   strict=True))
     parts.append(f"Its whole rule ({whole}) is the best in {_share(share)} of the draws.")
+    if rec.hidden is not None:
+        a = rec.hidden["action"]
+        parts.append(
+            f"Without seeing engagement, the best robot (exact, within "
+            f"{rec.hidden['upper'] - rec.hidden['lower']:.1e} points) starts with: "
+            f"{action_words(rec.actions[a])[:-1]} ({label(rec.actions[a])}); seeing engagement "
+            f"is worth {rec.oracle_values.mean() - rec.hidden['lower']:.3f} points per session "
+            "against it (the value of sensing).")
     more = float((rec.oracle_values - rec.memoryless_values).mean())
     parts.append(f"Seeing engagement earns {more:.3f} points per session more than acting on "
                  f"the last outcome, on average over the draws (the oracle's "
