@@ -329,20 +329,20 @@ def _paste(page, cell: str, text: str):
 
 
 @pytest.mark.parametrize("block, note", [
-    ("relevant\tirrelevant\n0,55\t0,2\n0,45\t0,25\n", "read decimal commas"),
-    ("55%\t20%\n45%\t25%\n", "read the numbers as percentages"),
-    ("55\t20\r\n45\t25\r\n", "read the numbers as percentages"),
+    ("relevant\tirrelevant\n0,7\t0,15\n0,6\t0,2\n", "read decimal commas"),
+    ("70%\t15%\n60%\t20%\n", "read the numbers as percentages"),
+    ("70\t15\r\n60\t20\r\n", "read the numbers as percentages"),
 ])
 def test_decimal_commas_and_percentages_pasted_are_read_as_import_reads_them(mci_page, block,
                                                                               note):
     page = mci_page.open()
     expect(page.locator("#best-low")).to_have_text("[1.0, D]")
     _paste(page, "f-responses-low-easy-relevant", block)
-    expect(page.locator("#f-responses-low-easy-relevant")).to_have_value("0.55")
-    expect(page.locator("#f-responses-low-easy-irrelevant")).to_have_value("0.2")
-    expect(page.locator("#f-responses-low-moderate-relevant")).to_have_value("0.45")
-    expect(page.locator("#f-responses-low-moderate-irrelevant")).to_have_value("0.25")
-    expect(page.locator("#status")).to_contain_text(note)
+    expect(page.locator("#f-responses-low-easy-relevant")).to_have_value("0.7")
+    expect(page.locator("#f-responses-low-easy-irrelevant")).to_have_value("0.15")
+    expect(page.locator("#f-responses-low-moderate-relevant")).to_have_value("0.6")
+    expect(page.locator("#f-responses-low-moderate-irrelevant")).to_have_value("0.2")
+    expect(page.locator("#save-message")).to_contain_text(note)  # said, and announced
     expect(page.locator("#summary")).to_contain_text("no problems")
 
 

@@ -172,6 +172,11 @@ function buildForm(form) {
   $("waiver-fields").replaceChildren(...Object.entries(form.rules).map(([rule, words]) =>
     fieldBlock(`waivers.${rule}`, `Why this person breaks ${rule}: ${words}`, "text", true,
                v[`waivers.${rule}`])));
+  // Closed unless the file waives a rule: most people keep every rule.
+  const waived = Object.keys(form.rules).filter((rule) => v[`waivers.${rule}`]);
+  $("waivers-details").open = waived.length > 0;
+  $("waivers-summary").textContent = "Rules this person really breaks (waivers): " +
+    (waived.length ? waived.join(", ") : "none");
   const tables = [];
   for (const level of form.levels) {
     const table = el("table", { class: "rates", id: "t-" + level },
@@ -383,7 +388,11 @@ function messageNode(d, places) {
   if (waiver) {
     // A person who really breaks the rule: record why, and the rule is waived.
     const button = el("button", { type: "button", class: "waive", text: `Waive ${d.rule}…` });
-    button.addEventListener("click", () => { waiver.scrollIntoView({ block: "center" }); waiver.focus(); });
+    button.addEventListener("click", () => {
+      $("waivers-details").open = true;
+      waiver.scrollIntoView({ block: "center" });
+      waiver.focus();
+    });
     node.append(" ", button);
   }
   node.append(el("span", { class: "where", text: where }));
