@@ -302,6 +302,8 @@ def test_a_waiver_is_authored_in_the_page_and_saved_with_its_reason(mci_page, fo
                                                   "waived")
     expect(page.locator("#m-waivers-difficulty-order")).to_contain_text("Waived")
     expect(page.locator("#m-waivers-difficulty-order")).to_contain_text(REASON)
+    expect(page.locator("#waivers-summary")).to_have_text(
+        "Rules this person really breaks (waivers): difficulty-order")
     expect(page.locator("#best-low")).to_be_visible()
     page.screenshot(path=DOCS / "serve-waiver.png", full_page=True)
     page.click("#save")

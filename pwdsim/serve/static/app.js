@@ -173,10 +173,7 @@ function buildForm(form) {
     fieldBlock(`waivers.${rule}`, `Why this person breaks ${rule}: ${words}`, "text", true,
                v[`waivers.${rule}`])));
   // Closed unless the file waives a rule: most people keep every rule.
-  const waived = Object.keys(form.rules).filter((rule) => v[`waivers.${rule}`]);
-  $("waivers-details").open = waived.length > 0;
-  $("waivers-summary").textContent = "Rules this person really breaks (waivers): " +
-    (waived.length ? waived.join(", ") : "none");
+  $("waivers-details").open = updateWaiverSummary() > 0;
   const tables = [];
   for (const level of form.levels) {
     const table = el("table", { class: "rates", id: "t-" + level },
@@ -275,12 +272,22 @@ function buildDynamics(form) {
   $("dynamics-tables").replaceChildren(...tables);
 }
 
+function updateWaiverSummary() {
+  // The folded waivers say which rules are waived, as typed.
+  const waived = [...document.querySelectorAll("input[data-key^='waivers.']")]
+    .filter((input) => input.value.trim()).map((input) => input.dataset.key.slice(8));
+  $("waivers-summary").textContent = "Rules this person really breaks (waivers): " +
+    (waived.length ? waived.join(", ") : "none");
+  return waived.length;
+}
+
 function edited(event) {
   const key = event.target.dataset.key;
   const value = event.target.value;
   const original = current.form.values[key] ?? "";
   if (value === original) delete edits[key]; else edits[key] = value;
   if (key.startsWith("responses.")) updateNone();
+  if (key.startsWith("waivers.")) updateWaiverSummary();
   scheduleCheck();
 }
 
