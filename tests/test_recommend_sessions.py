@@ -95,3 +95,8 @@ def test_the_command_says_it_in_plain_words(run, tmp_path):
     assert "at high engagement: Ask a difficult question after every answer ([1.0, D]): best in " \
         "100% of the draws, settled." in out
     assert "after no response:" in out and "Its whole rule" in out
+
+
+def test_a_caregiver_profile_is_told_to_use_solve(run):
+    result = run("recommend", "moderate-caregiver", "--draws", "1")
+    assert result.exit_code == 1 and "pwdsim solve gives its exact plan" in result.output

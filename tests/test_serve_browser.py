@@ -252,7 +252,8 @@ def test_a_profile_with_sessions_is_told_plainly_why_it_has_no_recommendation(pa
     expect(page.locator("#best-low")).to_have_text("[1.0, D]")  # the one-step optimum stays
     # The plan of a whole session, in words: the numbers are exact, so one draw, the profile.
     plan = page.locator("#session-plan")
-    expect(plan).to_contain_text("The first question of a session, engagement seen:")
+    expect(plan).to_contain_text("The first question of a session, engagement seen:",
+                                 timeout=60_000)  # each draw solved exactly, the hidden too
     expect(plan).to_contain_text("at low engagement: Ask a moderate question after every answer "
                                  "([1.0, M]): best in 100% of the draws, settled.")
     expect(plan).to_contain_text("The robot that acts on the last outcome alone:")

@@ -270,7 +270,7 @@ def test_no_sideways_scroll_big_targets_and_enter_moves_on(browser, folder, widt
         # a session profile's dynamics tables and session plan fit too
         shutil.copy(USERS / "sessions" / "mci-sessions.yaml", folder / "s.yaml")
         page.evaluate("edits = {}; openProfile('s.yaml')")
-        expect(page.locator("#session-plan")).to_be_visible()
+        expect(page.locator("#session-plan")).to_be_visible(timeout=60_000)  # solved exactly
         page.fill("#f-dynamics-engagement-high-relevant-easy-high", "0.9")
         expect(page.locator("#summary")).to_contain_text("1 error")
         sizes = page.evaluate("[document.documentElement.scrollWidth, "
@@ -419,5 +419,39 @@ def test_a_session_profiles_dynamics_are_edited_checked_and_saved_with_comments(
 
         saved = load_profile(tmp_path / "mci-sessions.yaml")
         assert saved.dynamics is not None and saved.dynamics.turns == 20
+    finally:
+        wrapper.close()
+
+
+# ---- 7. the caregiver ------------------------------------------------------------------------------
+
+CAREGIVER = USERS / "sessions" / "moderate-caregiver.yaml"
+
+
+def test_the_caregiver_and_safety_fields_are_edited_checked_and_saved(browser, tmp_path):
+    shutil.copy(CAREGIVER, tmp_path / "k.yaml")
+    before = (tmp_path / "k.yaml").read_text()
+    wrapper = Page(browser, tmp_path, "k.yaml")
+    try:
+        page = wrapper.open()
+        expect(page.locator("#caregiver")).to_be_visible()
+        expect(page.locator("#f-caregiver-comes")).to_have_value("0.9")
+        expect(page.locator("#f-caregiver-after-high")).to_have_value("0.6")
+        expect(page.locator("#f-safety-low_turns")).to_have_value("3")
+        page.fill("#f-caregiver-comes", "1.2")
+        box = page.locator("#m-caregiver-comes")
+        expect(box).to_contain_text("Caregiver: the chance they come when called: 1.2 is out of "
+                                    "range")
+        page.fill("#f-caregiver-comes", "0.8")
+        expect(box).to_be_empty()
+        expect(page.locator("#summary")).not_to_contain_text("error")
+        page.click("#save")
+        expect(page.locator("#save-message")).to_contain_text("Saved k.yaml")
+        after = (tmp_path / "k.yaml").read_text()
+        changed = [(a, b) for a, b in zip(before.splitlines(), after.splitlines(), strict=True)
+                   if a != b]
+        assert changed == [("  comes: 0.9                          # the chance the caregiver "
+                            "comes when called", "  comes: 0.8                          # the "
+                            "chance the caregiver comes when called")]
     finally:
         wrapper.close()

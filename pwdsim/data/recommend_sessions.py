@@ -86,6 +86,10 @@ def recommend_sessions(profile: Any, settings: Any, *, draws: int = SESSION_DRAW
 
     if profile.dynamics is None:
         raise SettingsError(f"profile {profile.name!r} has no sessions (dynamics)")
+    if getattr(profile, "caregiver", None) is not None or getattr(profile, "safety", None):
+        raise SettingsError(f"profile {profile.name!r} has a caregiver or a safety limit, whose "
+                            "calls and limits this recommendation does not draw yet; pwdsim "
+                            "solve gives its exact plan (docs/caregiver.md)")
     target = progression_target(profile)
     drawn = draw_profiles(profile, draws, replica_generator(seed, 0))
     first: dict[str, Counter] = {}

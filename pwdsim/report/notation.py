@@ -104,7 +104,14 @@ _FIELD_WORDS = {"name": "Name", "cognition": "Cognition", "description": "Descri
                 "clinical.notes": "Clinical notes", "waivers": "Waivers",
                 "provenance": "Where the numbers came from", "dynamics": "Sessions",
                 "dynamics.start": "Sessions: engagement at the start",
-                "dynamics.turns": "Sessions: turns per session"}
+                "dynamics.turns": "Sessions: turns per session",
+                "caregiver": "Caregiver", "caregiver.cost": "Caregiver: the cost of a call",
+                "caregiver.comes": "Caregiver: the chance they come when called",
+                "caregiver.after": "Caregiver: engagement after a visit",
+                "caregiver.otherwise": "Caregiver: engagement after a call nobody answered",
+                "safety": "Safety limits",
+                "safety.low_turns": "Safety: the most turns at low engagement a session",
+                "safety.calls": "Safety: the most caregiver calls a session"}
 _AFTER = {"no_follow_up": "after no follow-up question", "relevant": "after a relevant answer",
           "irrelevant": "after an irrelevant answer", "none": "after no response"}
 

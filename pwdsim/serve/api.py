@@ -84,7 +84,18 @@ def dynamics_kinds() -> dict[tuple[str, ...], str]:
     return kinds
 
 
-KINDS = {**field_kinds(), **dynamics_kinds()}
+def caregiver_kinds() -> dict[tuple[str, ...], str]:
+    """Every editable path of the ``caregiver:`` and ``safety:`` sections (docs/caregiver.md)."""
+    kinds = {("caregiver", "source"): "text", ("caregiver", "cost"): "number",
+             ("caregiver", "comes"): "number", ("safety", "low_turns"): "number",
+             ("safety", "calls"): "number"}
+    for row in ("after", "otherwise"):
+        for level in ENGAGEMENT_LEVELS:
+            kinds[("caregiver", row, level)] = "number"
+    return kinds
+
+
+KINDS = {**field_kinds(), **dynamics_kinds(), **caregiver_kinds()}
 
 
 # ---- paths -----------------------------------------------------------------------------------
@@ -238,7 +249,11 @@ def recommendation(folder: Path, body: Any) -> dict[str, Any]:
         out["refused"] = "the profile has errors; fix them first"
         return out
     if report.profile.dynamics is not None:
-        return {**out, **_session_plan(report.profile, name)}
+        try:
+            return {**out, **_session_plan(report.profile, name)}
+        except PwdsimError as exc:  # a caregiver's calls: not drawn yet, and said so
+            out["refused"] = str(exc)
+            return out
     try:
         rec = recommend(report.profile, load_settings(None), draws=RECOMMEND_DRAWS,
                         seed=RECOMMEND_SEED)
@@ -330,12 +345,16 @@ def form_of(text: str) -> dict[str, Any] | None:
         for row in rows:
             for nxt in ENGAGEMENT_LEVELS:
                 values[f"{row['path']}.{nxt}"] = value((*row["path"].split("."), nxt))
+    caregiver = at(root, ("caregiver",)) is not None or at(root, ("safety",)) is not None
+    if caregiver:
+        for path in caregiver_kinds():
+            values[".".join(path)] = value(path)
     if dynamics is not None:
         for path in (("dynamics", "turns"), ("dynamics", "source"),
                      *(("dynamics", "start", nxt) for nxt in ENGAGEMENT_LEVELS)):
             values[".".join(path)] = value(path)
     return {"levels": levels, "values": values, "dynamics": dynamics is not None,
-            "dynamics_text": dynamics_text, "dynamics_rows": rows,
+            "dynamics_text": dynamics_text, "dynamics_rows": rows, "caregiver": caregiver,
             "cognitions": list(COGNITION_LEVELS), "rules": dict(RULES)}
 
 

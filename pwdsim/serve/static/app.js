@@ -214,6 +214,7 @@ function buildForm(form) {
   $("dynamics").hidden = !form.dynamics;
   $("dynamics-text").textContent = form.dynamics_text || "";
   buildDynamics(form);
+  buildCaregiver(form);
   updateNone();
 }
 
@@ -270,6 +271,38 @@ function buildDynamics(form) {
   }
   tables.push(el("div", { id: msgId("dynamics.engagement") }));
   $("dynamics-tables").replaceChildren(...tables);
+}
+
+function buildCaregiver(form) {
+  // The caregiver's numbers and the safety limits, as fields; the two engagement rows (after a
+  // visit, after a call nobody answered) as a table like the dynamics rows.
+  $("caregiver").hidden = !form.caregiver;
+  if (!form.caregiver) {
+    $("caregiver-fields").replaceChildren();
+    $("caregiver-tables").replaceChildren();
+    return;
+  }
+  const v = form.values;
+  const fields = [["caregiver.cost", "Cost of a call (reward points)"],
+                  ["caregiver.comes", "Chance the caregiver comes when called (0-1)"],
+                  ["safety.low_turns", "At most this many turns a session at low engagement"],
+                  ["safety.calls", "At most this many calls a session (optional)"]];
+  $("caregiver-fields").replaceChildren(
+    ...fields.map(([key, label]) => fieldBlock(key, label, "text", false, v[key])),
+    fieldBlock("caregiver.source", "Where these numbers come from", "text", true, v["caregiver.source"]),
+    el("div", { id: msgId("caregiver"), class: "wide" }), el("div", { id: msgId("safety"), class: "wide" }));
+  const rows = [["caregiver.after", "after a visit"], ["caregiver.otherwise", "after a call nobody answered (empty: the no-follow-up row)"]];
+  const body = el("tbody");
+  for (const [key, words] of rows) {
+    body.append(el("tr", {}, el("th", { scope: "row", text: words }), ...NEXT.map((n) => el("td", {},
+      ...numberInput(`${key}.${n}`, `Caregiver, ${words}: ${n} engagement`)))));
+    body.append(el("tr", { class: "msgrow" }, el("td", { colspan: "4", class: "messages" },
+      el("div", { id: msgId(key) }), ...NEXT.map((n) => el("div", { id: msgId(`${key}.${n}`) })))));
+  }
+  $("caregiver-tables").replaceChildren(el("table", { class: "rates dyn", id: "t-caregiver" },
+    el("caption", { text: "The person's engagement after a call" }),
+    el("thead", {}, el("tr", {}, el("th", { scope: "col", text: "after" }),
+      ...NEXT.map((n) => el("th", { scope: "col", text: n })))), body));
 }
 
 function updateWaiverSummary() {
