@@ -23,6 +23,15 @@ from typing import Any
 
 from pwdsim.errors import ProfileError, SettingsError
 from pwdsim.profiles.diagnostics import Diagnostic, Positions, did_you_mean, short
+from pwdsim.profiles.inputs import (
+    BadField,
+    NotRegular,
+    TooLarge,
+    csv_fields,
+    open_regular,
+    parse_number,
+    split_lines,
+)
 from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
 
 COLUMNS = ("engagement", "difficulty", "relevant", "irrelevant", "none")
@@ -31,7 +40,6 @@ PROBABILITIES = ("relevant", "irrelevant", "none")
 #: Tables are a few rows; anything this large is refused before it is parsed.
 MAX_BYTES = 1 << 20
 
-_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 
 
 @dataclass
@@ -55,13 +63,18 @@ def _cell(col: int, row: int) -> str:
 
 def _read(path: Path, name: str) -> str:
     try:
-        with open(path, "rb") as file:
+        with open_regular(path, MAX_BYTES) as file:  # a FIFO or a device: refused unopened
             raw = file.read(MAX_BYTES + 1)
     except FileNotFoundError:
-        raise ProfileError([Diagnostic(name, 0, 0, "error", "", "no such file; check the path")])
-    except IsADirectoryError:
-        raise ProfileError([Diagnostic(name, 0, 0, "error", "", "is a folder; give a .csv file")])
-    if len(raw) > MAX_BYTES:
+        raise ProfileError([Diagnostic(name, 0, 0, "error", "", "no such file; check the path")]) from None
+    except NotRegular as exc:
+        raise ProfileError([Diagnostic(name, 0, 0, "error", "", exc.reason)]) from None
+    except TooLarge:
+        raw = None  # refused below, unread
+    except OSError as exc:
+        raise ProfileError([Diagnostic(name, 0, 0, "error", "",
+                                       f"cannot be read: {exc.strerror or exc}")]) from None
+    if raw is None or len(raw) > MAX_BYTES:
         raise ProfileError([Diagnostic(name, 0, 0, "error", "",
                                        "is over 1 MB; a response table is a few rows")])
     try:
@@ -71,6 +84,18 @@ def _read(path: Path, name: str) -> str:
         raise ProfileError([Diagnostic(
             name, line, 1, "error", "", "is not UTF-8 text; save it as 'CSV UTF-8' from the "
             "spreadsheet")]) from None
+
+
+def _rows(lines: list[str], separator: str, name: str) -> list[list[str]]:
+    """The cells of each line (row k is line k + 1); ``ProfileError`` at the first line that
+    is not CSV (an open quote, at its column; a cell over the csv module's limit)."""
+    rows = []
+    for number, line in enumerate(lines, 1):
+        try:
+            rows.append(csv_fields(line, separator))
+        except BadField as exc:
+            raise ProfileError([Diagnostic(name, number, exc.col, "error", "", exc.message)]) from None
+    return rows
 
 
 #: Workbooks read natively (python-calamine, the ``spreadsheet`` extra): the first sheet.
@@ -115,10 +140,10 @@ def _table_rows(path: Path, name: str) -> tuple[list[list[str]], str | None]:
     if path.suffix.lower() in WORKBOOKS:
         return _workbook_rows(path, name), None
     text = _read(path, name)
-    lines = text.splitlines()
+    lines = split_lines(text)  # as csv splits them: \r alone too, never at \v or \f
     header = next((line for line in lines if line.strip()), "")
     separator = "\t" if "\t" in header else ";" if ";" in header else ","
-    return list(csv.reader(io.StringIO(text), delimiter=separator)), separator
+    return _rows(lines, separator, name), separator
 
 
 def _in_table_unit(message: str) -> str:
@@ -234,10 +259,11 @@ def _read_table(path: Path, name: str) -> tuple[dict, Positions, list[str], bool
             part = part.strip().rstrip("%").strip()
             if separator == ";" and re.fullmatch(r"[+-]?[0-9]*,[0-9]+", part):
                 part, comma = part.replace(",", "."), True
-            if not _NUMBER.fullmatch(part):
+            number_read = parse_number(part)
+            if number_read is None:
                 ends = None
                 break
-            ends.append(float(part))
+            ends.append(number_read)
         if ends is None or len(ends) > 2:
             hint = ("; with ',' between cells write a decimal point" if separator == "," and ","
                     in text else "")
@@ -384,7 +410,7 @@ def pasted_block(text: str) -> tuple[list[list[str]], list[str]]:
                 part = part.strip().rstrip("%").strip()
                 if re.fullmatch(r"[+-]?[0-9]*,[0-9]+", part):
                     part, comma = part.replace(",", "."), True
-                if not _NUMBER.fullmatch(part):
+                if parse_number(part) is None:
                     break
                 parts.append(part)
             else:
