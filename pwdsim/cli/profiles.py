@@ -145,6 +145,9 @@ def new(
         "--dynamics", help="Add a commented dynamics section: sessions of several turns in "
         "which engagement changes (docs/sessions.md). A profile made --from one with sessions "
         "has its section without this.")] = False,
+    sensors: Annotated[bool, typer.Option(
+        "--sensors", help="Add a commented sensors section: a camera that reads engagement at "
+        "every turn (docs/sensing.md); it brings a dynamics section with it.")] = False,
 ) -> None:
     """Write a commented profile to start from; it validates as written."""
     import re
@@ -159,6 +162,7 @@ def new(
         raise typer.Exit(1)
     target = out or Path(f"{name}.yaml")
     write_atomic(target, profile_template(name, load_profile(base or DEFAULT_BASE),
-                                             dynamics=True if dynamics else None),
+                                             dynamics=True if dynamics else None,
+                                             sensors=True if sensors else None),
                  overwrite=force)
     _fail(f"wrote {target}; edit it, then run: pwdsim validate {target}")

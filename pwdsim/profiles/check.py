@@ -42,6 +42,7 @@ from pwdsim.profiles.diagnostics import (
     from_validation_error,
 )
 from pwdsim.profiles.ranges import has_ranges, range_rules
+from pwdsim.profiles.sensors import sensor_rules
 from pwdsim.profiles.sessions import dynamics_rules
 from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
 
@@ -113,6 +114,7 @@ def check_data(data: Any, positions: Positions, file: str, folder: Path | None =
     report.profile.set_folder(folder)
     report.diagnostics += dynamics_rules(report.profile, positions, file, folder,
                                          load or load_profile)
+    report.diagnostics += sensor_rules(report.profile, positions, file)
     return report
 
 

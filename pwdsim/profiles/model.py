@@ -389,6 +389,45 @@ class Dynamics(_Strict):
     progression: Progression | None = None
 
 
+#: A sensor's name as a profile writes it: letters, digits and ``-``.
+SENSOR_NAME = r"^[A-Za-z0-9][A-Za-z0-9-]*$"
+
+#: When a sensor is read: at the start of every turn, or when the robot decides to look.
+SENSOR_WHEN = ("every-turn", "on-request")
+
+
+class SensorReads(_Strict):
+    """What a sensor reads when the person is at each engagement level: one distribution over
+    the levels per level (levels left out are 0)."""
+
+    high: LevelDistribution | None = None
+    medium: LevelDistribution | None = None
+    low: LevelDistribution | None = None
+
+
+class Sensor(_Strict):
+    """One sensor of engagement (a camera, a heart-rate band, an EEG headset): its reading's
+    distribution given the true level, what a reading costs, and when it is read
+    (docs/sensing.md)."""
+
+    source: str | None = Field(default=None, description="Where these numbers come from.")
+    reads: SensorReads = Field(
+        description="For each engagement level of the profile: what the sensor reads when the "
+        "person is at that level, a distribution over the levels (levels left out are 0).")
+    cost: Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)] = Field(
+        default=0, description="Reward points each reading costs (subtracted from that turn's "
+        "reward). Default 0.")
+    when: Literal["every-turn", "on-request"] = Field(
+        default="every-turn", description="every-turn: read at the start of every turn, before "
+        "the robot chooses; on-request: read only when the robot decides to look (after the "
+        "every-turn readings, one sensor at a time).")
+
+    def rows(self, levels: tuple[str, ...]) -> tuple[tuple[float, ...], ...]:
+        """The reading rows over ``levels``: (E, E), row e the reading's distribution when
+        the person is at level e (0 for a level left out)."""
+        return tuple(getattr(self.reads, lvl).vector(levels) for lvl in levels)
+
+
 #: An observed count: a whole number, or, for a fit over hidden engagement (EM), an expected
 #: count, which may be fractional. Never negative.
 Count = Annotated[StrictInt | StrictFloat, Field(ge=0, allow_inf_nan=False)]
@@ -437,6 +476,10 @@ class Profile(_Strict):
     provenance: Provenance | None = Field(
         default=None, description="Optional: for a profile fitted from logs (pwdsim fit), where "
         "its numbers come from and the counts they were fitted to (docs/data.md).")
+    sensors: dict[str, Sensor] | None = Field(
+        default=None, description="Optional, with dynamics: sensors that read the person's "
+        "engagement, each noisy and each with a cost (docs/sensing.md). A sensor's name: "
+        "letters, digits and '-'.", json_schema_extra={"propertyNames": {"pattern": SENSOR_NAME}})
     _folder: Path | None = PrivateAttr(default=None)
     _target: Profile | None = PrivateAttr(default=None)
 

@@ -6,6 +6,7 @@ manual open; it validates as written (a test checks this for every built-in star
 
 from __future__ import annotations
 
+import json
 from typing import Any
 
 from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES
@@ -14,11 +15,17 @@ from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES
 DEFAULT_BASE = "moderate"
 
 
-def profile_template(name: str, base: Any, *, dynamics: bool | None = None) -> str:
+def profile_template(name: str, base: Any, *, dynamics: bool | None = None,
+                     sensors: bool | None = None) -> str:
     """YAML text of a new profile called ``name`` with the numbers of the profile ``base``;
     with ``dynamics``, a commented ``dynamics`` section too (``base``'s when it has one, else
     the illustrative rows of the shipped session users). ``None``: the section when ``base``
-    has one, so that a profile made from a session profile has sessions too."""
+    has one, so that a profile made from a session profile has sessions too. ``sensors``
+    likewise for a commented ``sensors`` section (which needs sessions, so it brings the
+    dynamics section with it)."""
+    with_sensors = sensors or (sensors is None and bool(base.sensors))
+    if with_sensors and not dynamics and base.dynamics is None:
+        dynamics = True
     lines = [
         "# To have an editor check this file as you type, run",
         "#     pwdsim schema > profile.schema.json",
@@ -65,7 +72,52 @@ def profile_template(name: str, base: Any, *, dynamics: bool | None = None) -> s
             )
     if dynamics or (dynamics is None and base.dynamics is not None):
         lines += dynamics_template(base)
+    if with_sensors:
+        lines += sensors_template(base)
     return "\n".join(lines) + "\n"
+
+
+def sensors_template(base: Any) -> list[str]:
+    """The lines of a commented ``sensors`` section for ``base``'s levels: ``base``'s sensors
+    when it has some, else one every-turn camera right 75% of the time (wrong readings shared
+    evenly)."""
+    levels = base.levels
+    if base.sensors:
+        sensors = {name: (s.source, dict(zip(levels, (dict(zip(levels, row))
+                                                      for row in s.rows(levels)))), s.cost, s.when)
+                   for name, s in base.sensors.items()}
+    else:
+        n = len(levels)
+        right, wrong = (1.0, 0.0) if n == 1 else (0.75, round(0.25 / (n - 1), 6))
+        rows = {lvl: {other: (right if other == lvl else wrong) for other in levels}
+                for lvl in levels}
+        if n > 1:  # the rounding's rest on the right reading, so each row sums to 1 as written
+            for lvl in levels:
+                rows[lvl][lvl] = round(1 - wrong * (n - 1), 6)
+        sensors = {"camera": ("Say where these numbers come from (illustrative until then)",
+                              rows, 0.0, "every-turn")}
+    lines = [
+        "",
+        "# Optional, with sessions: sensors that read engagement (docs/sensing.md). For each",
+        "# sensor, what it reads when the person is at each level (a row per level, each",
+        "# summing to 1; levels left out are 0), the reward points a reading costs, and when",
+        "# it is read: every-turn (at the start of each turn, before the robot chooses) or",
+        "# on-request (when the robot decides to look). For example 'low: {..., low: 0.75}':",
+        "# when the person is at low engagement, the camera says low 3 times in 4.",
+        "sensors:",
+    ]
+    for name, (source, rows, cost, when) in sensors.items():
+        lines.append(f"  {name}:")
+        if source:
+            plain = not any(c in source for c in ":#'\"{}[],&*!|>%@`")
+            lines.append(f"    source: {source if plain else json.dumps(source)}")
+        lines.append("    reads:")
+        for lvl in levels:
+            pad = " " * (len("medium") - len(lvl))
+            lines.append(f"      {lvl}:{pad} {_flow(rows[lvl])}")
+        lines += [f"    cost: {float(cost)!r}            # reward points per reading",
+                  f"    when: {when}   # every-turn or on-request"]
+    return lines
 
 
 #: The illustrative rows ``dynamics_template`` writes for a profile without dynamics: follow-ups

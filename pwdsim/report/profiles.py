@@ -79,6 +79,28 @@ def profile_tables(profile: Any) -> list[Table]:
         tables.append(table)
     if profile.dynamics is not None:
         tables += dynamics_tables(profile)
+    if profile.sensors:
+        tables += sensor_tables(profile)
+    return tables
+
+
+def sensor_tables(profile: Any) -> list[Table]:
+    """Each sensor as a person reads it: a row per true engagement level, a column per
+    reading, with its cost and when it is read in the caption."""
+    levels = profile.levels
+    tables = []
+    for name, sensor in profile.sensors.items():
+        cost = f"costs {sensor.cost:g} a reading" if sensor.cost else "free"
+        when = "read at every turn" if sensor.when == "every-turn" else "read when the robot asks"
+        caption = f"{when}, {cost}" + (f"; {sensor.source}" if sensor.source else "")
+        table = Table(title=f"sensor {name}: what it reads at each engagement level",
+                      title_justify="left", caption=caption, caption_justify="left")
+        table.add_column("person is at")
+        for reading in levels:
+            table.add_column(f"reads {reading}", justify="right")
+        for level, row in zip(levels, sensor.rows(levels)):
+            table.add_row(level, *(f"{p:g}" for p in row))
+        tables.append(table)
     return tables
 
 
@@ -136,4 +158,7 @@ def profile_json(profile: Any) -> dict[str, Any]:
         document["ranges"] = {level: cells for level, cells in ranged.items() if cells}
     if profile.dynamics is not None:
         document["dynamics"] = profile.dynamics.model_dump(mode="json", exclude_none=True)
+    if profile.sensors:
+        document["sensors"] = {name: sensor.model_dump(mode="json", exclude_none=True)
+                               for name, sensor in profile.sensors.items()}
     return document
