@@ -73,8 +73,8 @@ def test_a_profile_without_sensors_has_none():
      ":60:22:", "expected a number, found the text 'lots'"),
     (("{high: 0.05, medium: 0.2, low: 0.75}", "{high: true, medium: 0.2, low: 0.75}"),
      ":60:22:", "expected a number"),
-    (("cost: 0.3", "cost: -1"), ":69:11:", "it must be at least 0"),
-    (("cost: 0.3", "cost: free"), ":69:11:", "expected a number, found the text 'free'"),
+    (("cost: 0.05", "cost: -1"), ":69:11:", "it must be at least 0"),
+    (("cost: 0.05", "cost: free"), ":69:11:", "expected a number, found the text 'free'"),
     (("when: on-request", "when: sometimes"), ":70:11:", "use one of every-turn, on-request"),
     (("    reads:\n      high:   {high: 0.9", "    read:\n      high:   {high: 0.9"), ":63:3:",
      "missing required key 'reads'"),
@@ -125,7 +125,7 @@ def test_show_prints_each_sensor_as_a_table_and_in_json(run):
     result = run("show", "moderate-camera-eeg")
     assert result.exit_code == 0, result.stderr
     assert "sensor camera: what it reads" in result.stdout
-    assert "read when the robot asks, costs 0.3 a reading" in result.stdout
+    assert "read when the robot asks, costs 0.05 a reading" in result.stdout
     document = json.loads(run("show", "moderate-camera", "--json").stdout)
     assert document["sensors"]["camera"]["reads"]["low"] == {"high": 0.05, "medium": 0.2,
                                                              "low": 0.75}

@@ -1,7 +1,7 @@
 # yaml-language-server: $schema=../../docs/profile.schema.json
 # The moderate user in 20-turn sessions with two sensors (docs/sensing.md): the camera of
 # moderate-camera, read at every turn for free, and an EEG headset, right 90% of the time,
-# read only when the robot decides to, at 0.3 reward points a reading. Illustrative rows.
+# read only when the robot decides to, at 0.05 reward points a reading. Illustrative rows.
 name: moderate-camera-eeg
 cognition: moderate
 description: Simulated user 3, moderate dementia, in 20-turn sessions, with a camera and an on-request EEG
@@ -66,5 +66,5 @@ sensors:
       high:   {high: 0.9, medium: 0.08, low: 0.02}
       medium: {high: 0.05, medium: 0.9, low: 0.05}
       low:    {high: 0.02, medium: 0.08, low: 0.9}
-    cost: 0.3
+    cost: 0.05
     when: on-request

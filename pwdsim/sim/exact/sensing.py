@@ -1,0 +1,304 @@
+"""The certified solver of the hidden-engagement POMDP with sensors (``pwdsim.sim.model.sensing``).
+
+A turn has layers. With ``S`` the set of on-request sensors read so far this turn (a bitmask
+over the m of them), the value after the every-turn readings is
+
+    W_t(b, S) = max( max_a Q_t(b, a),  max_{j not in S} -c_j + sum_r P(r | b, j) W_t(b_r, S + j) )
+    Q_t(b, a) = b . reward[:, a] + gamma sum_{o, r'} P(o, r' | b, a) W_{t+1}(b', {})
+
+(``r'`` the next turn's every-turn reading, folded into the observation), and the optimum is
+``sum_r P(r | start) W_0(start_r, {}) - every_cost * sum_t gamma^t``. Every layer is a max of
+piecewise-linear convex functions of the belief, so both bounds of ``pwdsim.sim.exact.belief``
+carry over, layer by layer:
+
+- **lower bound**: point-based backups (Pineau, Gordon and Thrun 2003), an alpha-vector per
+  point and layer, each the value of an actual conditional plan (an action, or a look and a
+  plan per reading), so the value at the start is that of a policy the robot can play. Each
+  vector carries its plan's expected number of reads of each on-request sensor (``reads``,
+  linear in the belief as the value is), which gives the reads per session of that policy;
+- **upper bound**: the Freudenthal triangulation (Lovejoy 1991), the same layers backed up at
+  its points from the interpolation of the layer after; the start's posteriors get exact
+  backups over the interpolated next turn.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pwdsim.sim.exact.belief import FreudenthalBound, reachable, simplex_grid
+from pwdsim.sim.exact.plans import best_plans
+from pwdsim.sim.model.sensing import Sensing
+
+#: Rows of successor beliefs located in the triangulation at once (bounds the memory).
+_CHUNK = 200_000
+
+
+@dataclass(frozen=True, eq=False)
+class Layer:
+    """The alpha-vectors of one turn and one set of on-request sensors read. n vectors.
+
+    ``alphas`` (n, E) values; ``tags`` (n,) the first decision of each plan: an action index
+    (>= 0), or ``-(j + 1)`` to read on-request sensor j; ``reads`` (n, m, E) the plan's
+    expected reads of each on-request sensor for the rest of the session, by level."""
+
+    alphas: np.ndarray
+    tags: np.ndarray
+    reads: np.ndarray
+
+    def best(self, belief: np.ndarray) -> int:
+        """The index of the vector best at ``belief`` (E,) (unnormalised beliefs too)."""
+        return int(np.argmax(self.alphas @ belief))
+
+
+@dataclass(frozen=True, eq=False)
+class SensingSolution:
+    """The certified solution with sensors. T turns, m on-request sensors.
+
+    ``lower`` the value of the policy of ``layers`` at the start (every cost paid), ``upper``
+    an upper bound of the optimum; ``reads`` (m,) that policy's expected reads of each
+    on-request sensor a session; ``layers[t][mask]`` the ``Layer`` of turn t with the
+    on-request sensors of ``mask`` read; ``points`` (P, E) the belief points used."""
+
+    lower: float
+    upper: float
+    reads: np.ndarray
+    layers: list[dict[int, Layer]]
+    points: np.ndarray
+    sensing: Sensing
+
+    @property
+    def gap(self) -> float:
+        return self.upper - self.lower
+
+    def decide(self, turn: int, belief: np.ndarray, mask: int = 0) -> int:
+        """The policy's next decision at ``turn`` (0-based) in ``belief`` after the readings so
+        far, with the on-request sensors of ``mask`` read: an action index, or ``-(j + 1)``
+        to read on-request sensor j."""
+        layer = self.layers[turn][mask]
+        return int(layer.tags[layer.best(belief)])
+
+
+def _masks(m: int) -> list[int]:
+    """Every subset of m sensors, those with more sensors first (a layer needs its
+    supersets)."""
+    return sorted(range(2 ** m), key=lambda s: -bin(s).count("1"))
+
+
+def _unique(alphas: np.ndarray, tags: np.ndarray, reads: np.ndarray) -> Layer:
+    _, first = np.unique(np.round(alphas, 12), axis=0, return_index=True)
+    first = np.sort(first)
+    return Layer(alphas[first], tags[first], reads[first])
+
+
+def _posteriors(beliefs: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For beliefs (B, E) and a reading's rows (E, R): the probability of each reading (B, R)
+    and the belief after it (B, R, E) (the belief itself where the probability is 0)."""
+    joint = beliefs[:, None, :] * rows.T[None, :, :]
+    p = joint.sum(axis=2)
+    safe = np.where(p > 0, p, 1.0)
+    post = np.where(p[..., None] > 0, joint / safe[..., None], beliefs[:, None, :])
+    return p, post
+
+
+def _points(sensing: Sensing, kernel: np.ndarray, resolution: int) -> np.ndarray:
+    """The points of ``pwdsim.sim.exact.belief.solve_pomdp`` (the grid of ``resolution`` and
+    the beliefs the base POMDP reaches in two turns: so that an uninformative sensor gives
+    its value exactly), the start's posteriors, every belief one turn after them, and their
+    posteriors after the on-request readings: (P, E)."""
+    n = sensing.base.n_states
+    _, start = sensing.start_readings()
+    found = [simplex_grid(n, resolution), reachable(sensing.base, 2), start]
+    joint = np.einsum("be,eaof->baof", start, kernel)
+    p = joint.sum(axis=3)
+    found.append(joint[p > 0] / p[p > 0][:, None])
+    frontier = start
+    for spec in sensing.looks:
+        p, post = _posteriors(frontier, spec.rows)
+        frontier = np.vstack([frontier, post[p > 0]])
+    found.append(frontier)
+    return np.unique(np.round(np.vstack(found), 12), axis=0)
+
+
+def _act_layer(sensing: Sensing, kernel: np.ndarray, after: Layer, points: np.ndarray,
+               gamma: float) -> Layer:
+    """The point-based backup of acting now, over ``after`` (the next turn's first layer)."""
+    n_e, n_a, n_o, _ = kernel.shape
+    m = len(sensing.looks)
+    reward = sensing.base.reward
+    # g[a, o, i, e] = gamma sum_e' kernel[e, a, o, e'] alpha_i(e'); the same for the reads.
+    n_i = len(after.alphas)
+    g = gamma * (kernel.reshape(-1, n_e) @ after.alphas.T).reshape(n_e, n_a, n_o, n_i)
+    g = np.ascontiguousarray(g.transpose(1, 2, 3, 0))  # (A, O, I, E)
+    gr = np.einsum("eaof,ijf->aoije", kernel, after.reads) if m else None
+    n_p = len(points)
+    reads = np.zeros((n_p, n_a, m, n_e))
+    # u[p, a, o, e'] = sum_e p(e) kernel[e, a, o, e']: each successor, unnormalised.
+    u = np.ascontiguousarray((points @ kernel.reshape(n_e, -1)).reshape(-1, n_e))
+    best = best_plans(u, np.ascontiguousarray(after.alphas)).reshape(n_p, n_a, n_o)
+    a_idx, o_idx = np.meshgrid(np.arange(n_a), np.arange(n_o), indexing="ij")
+    vectors = reward.T[None] + g[a_idx[None], o_idx[None], best].sum(axis=2)  # (P, A, E)
+    if m:
+        reads = gr[a_idx[None], o_idx[None], best].sum(axis=2)  # (P, A, m, E)
+    pick = np.einsum("pae,pe->pa", vectors, points).argmax(axis=1)
+    return _unique(vectors[np.arange(n_p), pick], pick.astype(np.int64),
+                   reads[np.arange(n_p), pick])
+
+
+def _look_vectors(spec_rows: np.ndarray, cost: float, j: int, m: int, after: Layer,
+                  points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """At each point, the plan: read sensor j (rows (E, R)), then the best vector of
+    ``after`` for each reading. Values (P, E) and reads (P, m, E)."""
+    # score[p, r, i] = alpha_i . (p * rows[:, r])
+    weighted = points[:, None, :] * spec_rows.T[None, :, :]  # (P, R, E)
+    best = np.einsum("pre,ie->pri", weighted, after.alphas).argmax(axis=2)  # (P, R)
+    values = -cost + np.einsum("er,pre->pe", spec_rows, after.alphas[best])
+    reads = np.einsum("er,prje->pje", spec_rows, after.reads[best])
+    reads[:, j, :] += 1.0
+    return values, reads
+
+
+def _look_layers(sensing: Sensing, act: Layer, points: np.ndarray) -> dict[int, Layer]:
+    """Every layer of a turn, from the act layer: at each point and set of sensors read, the
+    best of acting and reading each sensor not yet read."""
+    m = len(sensing.looks)
+    layers: dict[int, Layer] = {}
+    act_at = act.alphas[np.einsum("ie,pe->pi", act.alphas, points).argmax(axis=1)]
+    act_idx = np.einsum("ie,pe->pi", act.alphas, points).argmax(axis=1)
+    for mask in _masks(m):
+        cand_v = [act_at]
+        cand_t = [act.tags[act_idx]]
+        cand_r = [act.reads[act_idx]]
+        for j, spec in enumerate(sensing.looks):
+            if mask & (1 << j):
+                continue
+            v, r = _look_vectors(spec.rows, spec.cost, j, m, layers[mask | (1 << j)], points)
+            cand_v.append(v)
+            cand_t.append(np.full(len(points), -(j + 1), dtype=np.int64))
+            cand_r.append(r)
+        values = np.stack(cand_v, axis=1)  # (P, C, E)
+        pick = np.einsum("pce,pe->pc", values, points).argmax(axis=1)
+        rows = np.arange(len(points))
+        layers[mask] = _unique(values[rows, pick], np.stack(cand_t, axis=1)[rows, pick],
+                               np.stack(cand_r, axis=1)[rows, pick])
+        if mask == 0:
+            # Keep the act layer's own vectors too: a valid plan each, and what the start
+            # posteriors may need where the points did not reach.
+            layers[mask] = _unique(np.vstack([layers[mask].alphas, act.alphas]),
+                                   np.concatenate([layers[mask].tags, act.tags]),
+                                   np.concatenate([layers[mask].reads, act.reads]))
+    return layers
+
+
+class _Upper:
+    """The Freudenthal upper bound with layers (see the module)."""
+
+    def __init__(self, sensing: Sensing, kernel: np.ndarray, resolution: int) -> None:
+        base = sensing.base
+        self.sensing, self.kernel = sensing, kernel
+        self.grid = FreudenthalBound.__new__(FreudenthalBound)
+        grid = self.grid
+        n, mres = base.n_states, resolution
+        grid.n, grid.m = n, mres
+        grid.points = simplex_grid(n, mres)
+        grid.xs = grid._x(grid.points).round().astype(np.int64)
+        grid.index = np.full((mres + 1,) * max(n - 1, 1), -1, dtype=np.int64)
+        grid.index[tuple(grid.xs[:, 1:].T)] = np.arange(len(grid.points))
+        pts = grid.points
+        joint = np.einsum("be,eaof->baof", pts, kernel)
+        p = joint.sum(axis=3)  # (P, A, O)
+        safe = np.where(p > 0, p, 1.0)
+        tau = np.where(p[..., None] > 0, joint / safe[..., None], pts[:, None, None, :])
+        self.p_act = p
+        self.act_vw = self._locate(tau.reshape(-1, n))
+        self.looks = []
+        for spec in sensing.looks:
+            pj, post = _posteriors(pts, spec.rows)
+            self.looks.append((pj, self._locate(post.reshape(-1, n)), spec.cost))
+        self.immediate = pts @ base.reward  # (P, A)
+        m = len(sensing.looks)
+        values = {mask: np.zeros(len(pts)) for mask in range(2 ** m)}
+        self.turns = [values]  # turns[j]: the layers with j turns to go
+        for _ in range(base.horizon):
+            act = self._act(values[0])
+            values = self._layers(act)
+            self.turns.append(values)
+
+    def _locate(self, beliefs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        parts = [self.grid.simplex(beliefs[i:i + _CHUNK]) for i in range(0, len(beliefs), _CHUNK)]
+        return (np.vstack([v for v, _ in parts]), np.vstack([w for _, w in parts]))
+
+    @staticmethod
+    def _interp(values: np.ndarray, vw: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        vertices, weights = vw
+        return (values[vertices] * weights).sum(axis=1)
+
+    def _act(self, after: np.ndarray) -> np.ndarray:
+        future = self._interp(after, self.act_vw).reshape(self.p_act.shape)
+        q = self.immediate + self.sensing.base.gamma * (self.p_act * future).sum(axis=2)
+        return q.max(axis=1)
+
+    def _layers(self, act: np.ndarray) -> dict[int, np.ndarray]:
+        values: dict[int, np.ndarray] = {}
+        for mask in _masks(len(self.looks)):
+            best = act.copy()
+            for j, (pj, vw, cost) in enumerate(self.looks):
+                if not mask & (1 << j):
+                    after = self._interp(values[mask | (1 << j)], vw).reshape(pj.shape)
+                    best = np.maximum(best, -cost + (pj * after).sum(axis=1))
+            values[mask] = best
+        return values
+
+    def at(self, belief: np.ndarray, mask: int = 0) -> float:
+        """The bound at ``belief`` (E,) after the first turn's every-turn reading, with the
+        sensors of ``mask`` read: exact backups at the belief over the interpolated next
+        turn (and over the exact layers after each look)."""
+        base = self.sensing.base
+        if base.horizon == 0:
+            return 0.0
+        joint = np.einsum("e,eaof->aof", belief, self.kernel)
+        p = joint.sum(axis=2)
+        safe = np.where(p > 0, p, 1.0)
+        tau = np.where(p[..., None] > 0, joint / safe[..., None], belief[None, None, :])
+        vw = self._locate(tau.reshape(-1, base.n_states))
+        future = self._interp(self.turns[base.horizon - 1][0], vw).reshape(p.shape)
+        best = float((belief @ base.reward + base.gamma * (p * future).sum(axis=1)).max())
+        for j, spec in enumerate(self.sensing.looks):
+            if not mask & (1 << j):
+                pj, post = _posteriors(belief[None], spec.rows)
+                look = -spec.cost + sum(float(pj[0, r]) * self.at(post[0, r], mask | (1 << j))
+                                        for r in range(pj.shape[1]) if pj[0, r] > 0)
+                best = max(best, look)
+        return best
+
+
+def solve_sensing(sensing: Sensing, resolution: int = 12,
+                  upper_resolution: int = 96) -> SensingSolution:
+    """The certified interval of the optimum with sensors (see the module): the lower bound by
+    point-based backups over the grid of ``resolution`` and the beliefs the start reaches in
+    its first turn; the upper by the Freudenthal grid of ``upper_resolution``."""
+    base = sensing.base
+    kernel = sensing.observed()
+    points = _points(sensing, kernel, resolution)
+    n_e, m = base.n_states, len(sensing.looks)
+    after = Layer(np.zeros((1, n_e)), np.zeros(1, dtype=np.int64), np.zeros((1, m, n_e)))
+    layers: list[dict[int, Layer]] = []
+    for _ in range(base.horizon):
+        act = _act_layer(sensing, kernel, after, points, base.gamma)
+        turn = _look_layers(sensing, act, points)
+        layers.insert(0, turn)
+        after = turn[0]
+    p_start, weighted = sensing.every.T * base.start[None, :], None
+    weighted = p_start  # (R, E): start * P(reading | level), unnormalised posteriors
+    first = after
+    best = (weighted @ first.alphas.T).argmax(axis=1)  # (R,)
+    every = sensing.every_cost * sensing.discounted_turns()
+    lower = float(np.einsum("re,re->", weighted, first.alphas[best])) - every
+    reads = np.einsum("re,rje->j", weighted, first.reads[best]) if m else np.zeros(0)
+    upper_grid = _Upper(sensing, kernel, upper_resolution)
+    p, post = sensing.start_readings()
+    upper = sum(float(p[r]) * upper_grid.at(post[r]) for r in range(len(p)) if p[r] > 0) - every
+    # Both bounds are exact computations in floating point: where they meet, rounding can put
+    # the upper a few ulps below the lower; the interval is then the point.
+    return SensingSolution(lower, max(upper, lower), reads, layers, points, sensing)
