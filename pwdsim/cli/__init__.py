@@ -3,7 +3,8 @@
 The only package that imports typer. Results go to stdout (``--json`` without markup),
 diagnostics and progress to stderr. Exit statuses: 0 success, 1 a problem in the user's
 input or files (each reported as one plain line), 2 a usage error (typer's), 130 interrupted.
-One module per face: ``profiles``, ``runs``, ``data``, ``sessions``, ``sweeps``, ``serve``;
+One module per face: ``profiles``, ``runs``, ``data``, ``sessions``, ``sensing``, ``sweeps``,
+``serve``;
 ``app`` holds the typer app and what they share. Each command parses, calls one library
 function and renders with ``pwdsim.report``.
 """
@@ -11,7 +12,7 @@ function and renders with ``pwdsim.report``.
 from __future__ import annotations
 
 # The faces, imported in the order their commands are listed in --help.
-from pwdsim.cli import profiles, runs, data, sessions, serve, sweeps  # noqa: F401, I001
+from pwdsim.cli import profiles, runs, data, sessions, sensing, serve, sweeps  # noqa: F401, I001
 from pwdsim.cli.app import app
 
 __all__ = ["app", "main"]

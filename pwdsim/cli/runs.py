@@ -54,7 +54,8 @@ def solve(
     as_json: JsonOption = False,
 ) -> None:
     """The exact optimum: Q*(Question, a) of every action; for sessions, the oracle's plan,
-    the certified best plan with engagement hidden, and the best last-outcome robot."""
+    the certified best plan with engagement hidden, and the best last-outcome robot; with
+    sensors, what each sensor is worth."""
     from pwdsim.profiles.check import load_profile
     from pwdsim.report.runs import solution_json, solution_table
     from pwdsim.sim.exact.solve import solve as solve_profile
@@ -63,13 +64,17 @@ def solve(
     settings = load_settings(experiment)
     loaded = load_profile(profile)
     solutions = solve_profile(loaded, settings, _levels(loaded, engagement))
-    references = hidden = None
+    references = hidden = worth = None
     if loaded.dynamics is not None:
         from pwdsim.report.sessions import session_json, session_view
         from pwdsim.sim.exact.oracle import hidden_references, session_references
 
         session, references = session_references(loaded, settings)
         hidden = hidden_references(session)
+        if loaded.sensors:
+            from pwdsim.sim.exact.worth import profile_sensor_worth
+
+            worth = profile_sensor_worth(loaded, settings)
         if export_pomdp is not None:
             from pwdsim.results.atomic import write_atomic
             from pwdsim.sim.model.pomdp import cassandra_text
@@ -84,12 +89,20 @@ def solve(
         document = solution_json(loaded, solutions)
         if references is not None:
             document["session"] = session_json(session, references, hidden)
+        if worth is not None:
+            from pwdsim.report.sensing import worth_json
+
+            document["sensing"] = worth_json(worth)
         _print_json(document)
         return
     for solution in solutions:
         stdout.print(solution_table(loaded, solution, settings))
     if references is not None:
         stdout.print(session_view(loaded, session, references, hidden))
+    if worth is not None:
+        from pwdsim.report.sensing import worth_view
+
+        stdout.print(worth_view(loaded, worth))
 
 
 @app.command(short_help="Train a learner on a simulated user: policy, curves, convergence.")
