@@ -180,3 +180,70 @@ def test_the_shipped_sensors_add_value_and_the_eeg_is_read():
     assert 0 < both.reads[0] < 20
     with pytest.raises(pwdsim.SettingsError, match="no sensor 'sonar'"):
         sensor_specs(profile, ["sonar"])
+
+
+# ---- the commands ---------------------------------------------------------------------------
+
+
+def test_solve_reports_the_worth_of_each_sensor_in_json(run):
+    import json
+
+    result = run("solve", "moderate-camera-eeg", "--json")
+    assert result.exit_code == 0, result.stderr
+    document = json.loads(result.stdout)
+    sensing = document["sensing"]
+    hidden = document["session"]["hidden"]["value"]
+    assert sensing["none"] == hidden and sensing["perfect"] == document["session"]["oracle"]["value"]
+    camera, eeg, both = sensing["sensors"]["camera"], sensing["sensors"]["eeg"], sensing["all"]
+    for w in (camera, eeg, both):
+        assert w["lower"] <= w["upper"] <= w["lower"] * 1.001
+        assert w["worth"] == pytest.approx(w["value"] - hidden)
+        assert w["share_of_perfect"] == pytest.approx(w["worth"] / (sensing["perfect"] - hidden))
+    assert camera["worth"] == camera["worth_if_free"]  # the camera is free
+    assert eeg["worth_if_free"] > eeg["worth"] > 0 and eeg["reads_per_session"]["eeg"] > 0
+    assert both["sensors"] == ["camera", "eeg"] and both["value"] >= camera["value"]
+    assert "reads_per_session" not in camera
+    text = run("solve", "moderate-camera-eeg")
+    assert "what each sensor is worth" in text.stdout and "all:" in text.stdout
+
+
+def test_a_profile_without_sensors_solves_as_before(run):
+    import json
+
+    document = json.loads(run("solve", "moderate-sessions", "--json").stdout)
+    assert "sensing" not in document
+    pomdp, _ = base_pomdp()
+    assert document["session"]["hidden"]["value"] == solve_pomdp(pomdp).lower
+
+
+def test_the_accuracy_curve_command(run, tmp_path):
+    import json
+
+    out = tmp_path / "curve.png"
+    result = run("sensors", "moderate-sessions", "--accuracy", "0.5..1.0", "--steps", "2",
+                 "--cost", "0.02", "--out", out, "--json")
+    assert result.exit_code == 0, result.stderr
+    curve = json.loads(result.stdout)
+    assert out.stat().st_size > 1000
+    first, last = curve["points"]
+    assert [first["accuracy"], last["accuracy"]] == [0.5, 1.0]
+    paid = 0.02 * 20
+    assert last["every_turn"]["value"] == pytest.approx(curve["perfect"] - paid, abs=1e-6)
+    assert last["break_even_cost"] == pytest.approx((curve["perfect"] - curve["none"]) / 20,
+                                                    abs=1e-6)
+    assert first["every_turn"]["lower"] <= last["every_turn"]["lower"]
+    assert curve["accuracy_needed"]["every-turn"]["0.5"] is not None
+    again = run("sensors", "moderate-sessions", "--steps", "1", "--out", out)
+    assert again.exit_code == 1 and "already exists" in again.stderr
+
+
+@pytest.mark.parametrize("args, status, fragment", [
+    (("moderate-sessions", "--accuracy", "0.2..1"), 1, "accuracy 0.2 is outside 0.333..1"),
+    (("moderate-sessions", "--accuracy", "high"), 2, "is not an accuracy"),
+    (("moderate", "--steps", "1"), 1, "has no dynamics section"),
+    (("moderate-sessions", "--steps", "1", "--out", "curve.gif"), 1, "figure format"),
+])
+def test_the_accuracy_curve_refuses_bad_input(run, args, status, fragment):
+    result = run("sensors", *args)
+    assert result.exit_code == status
+    assert fragment in result.stderr

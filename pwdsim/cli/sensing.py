@@ -69,10 +69,6 @@ def sensors(
 
     settings = load_settings(experiment)
     loaded = load_profile(profile)
-    if loaded.dynamics is None:
-        raise typer.BadParameter(f"{loaded.name!r} has no dynamics section: sensors read "
-                                 "engagement in sessions (docs/sessions.md)",
-                                 param_hint="PROFILE")
     if out is not None:  # before the solves: a figure that cannot be written is said first
         from pwdsim.errors import ResultsError
         from pwdsim.report.figures import figure_format, require_matplotlib

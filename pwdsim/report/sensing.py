@@ -38,8 +38,7 @@ def worth_view(profile: Any, worth: Any) -> Group:
     """A row per sensor alone and for all together: the optimum with it (its costs paid),
     its certified interval, its worth before and after its cost, the share of the perfect
     sensing gap it closes, and the reads a session of each on-request sensor."""
-    table = Table(title=f"{profile.name}: what each sensor is worth (a session's expected "
-                  "return, exact)", title_justify="left")
+    table = Table(title=f"{profile.name}: what each sensor is worth", title_justify="left")
     for column in ("with", "value", "interval", "worth", "worth if free", "share of perfect",
                    "reads a session"):
         table.add_column(column, justify="left" if column == "with" else "right")
@@ -50,7 +49,8 @@ def worth_view(profile: Any, worth: Any) -> Group:
         label = " + ".join(w.names) if w is not worth.all else "all: " + " + ".join(w.names)
         table.add_row(label, f"{w.value:.3f}", f"[{w.lower:.4f}, {w.upper:.4f}]",
                       f"{w.worth:+.3f}", f"{w.worth_if_free:+.3f}", share, reads)
-    caption = (f"no sensor (hidden) {worth.none:.3f}; perfect sensing (oracle) "
+    caption = ("a session's expected return, exact (the value of the policy behind the lower "
+               f"bound); no sensor (hidden) {worth.none:.3f}; perfect sensing (oracle) "
                f"{worth.perfect:.3f}; worth = value - hidden (its costs paid); share = worth / "
                f"(oracle - hidden); reads: of the on-request sensors, by the policy behind the "
                "lower bound")

@@ -1,0 +1,82 @@
+"""Time of the certified solver with sensors, against the hidden solver in the same run.
+
+Run: ``python benchmarks/bench_sensing.py [--repeat R]``. On ``moderate-camera-eeg`` (20
+turns, 3 levels), one process, one core (numpy's threads pinned to 1 below), after a warm-up
+that loads or compiles the compiled inner loop: the hidden solver (no sensor, the reference),
+then ``solve_sensing`` with one every-turn sensor (the camera, 3 readings), with two
+every-turn sensors (the camera and a second one, 9 reading pairs), with the camera and the
+on-request EEG, and the accuracy curve of ``pwdsim sensors`` at 15 points (30 solves). Each
+figure is the best of ``--repeat`` timings, printed with its ratio to the hidden solver's and
+the machine's load average (the figure on a shared machine is not the idle one).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+import pwdsim  # noqa: E402
+from pwdsim.sim.exact.belief import solve_pomdp  # noqa: E402
+from pwdsim.sim.exact.oracle import session_references  # noqa: E402
+from pwdsim.sim.exact.sensing import solve_sensing  # noqa: E402
+from pwdsim.sim.exact.worth import accuracies_between, accuracy_curve  # noqa: E402
+from pwdsim.sim.model.pomdp import from_session  # noqa: E402
+from pwdsim.sim.model.sensing import (  # noqa: E402
+    SensorSpec,
+    sensor_specs,
+    symmetric_sensor,
+    with_sensors,
+)
+
+
+def best(repeat: int, work) -> tuple[float, object]:
+    times, out = [], None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        out = work()
+        times.append(time.perf_counter() - start)
+    return min(times), out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    profile = pwdsim.load_profile("moderate-camera-eeg")
+    session, refs = session_references(profile, pwdsim.Settings())
+    pomdp = from_session(session)
+    camera = sensor_specs(profile, ["camera"])
+    second = symmetric_sensor(3, 0.7, name="band", levels=pomdp.states)
+    cases = {
+        "hidden, no sensor (reference)": lambda: solve_pomdp(pomdp),
+        "one every-turn sensor (3 readings)": lambda: solve_sensing(with_sensors(pomdp, camera)),
+        "two every-turn sensors (9 pairs)": lambda: solve_sensing(
+            with_sensors(pomdp, [*camera, SensorSpec(**{**second.__dict__})])),
+        "every-turn camera + on-request eeg": lambda: solve_sensing(
+            with_sensors(pomdp, sensor_specs(profile))),
+    }
+    solve_sensing(with_sensors(from_session(session), camera))  # warm-up: the compiled loop
+    print(f"pwdsim {pwdsim.__version__}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
+          f"load average {os.getloadavg()[0]:.1f}")
+    reference = None
+    for name, work in cases.items():
+        seconds, solution = best(args.repeat, work)
+        reference = reference or seconds
+        gap = 100 * (solution.upper - solution.lower) / abs(solution.lower)
+        print(f"{name:38s} {seconds:6.2f} s  x{seconds / reference:5.1f}  "
+              f"[{solution.lower:.4f}, {solution.upper:.4f}] gap {gap:.4f}%")
+    hidden = solve_pomdp(pomdp).lower
+    seconds, curve = best(1, lambda: accuracy_curve(pomdp, hidden, refs.oracle_value,
+                                                     accuracies_between(0.34, 1.0, 15), 0.02))
+    print(f"{'accuracy curve, 15 points (30 solves)':38s} {seconds:6.2f} s  "
+          f"x{seconds / reference:5.1f}")
+    print(f"load average after: {os.getloadavg()[0]:.1f}")
+
+
+if __name__ == "__main__":
+    main()
