@@ -83,10 +83,14 @@ def simulate(
     trained_for: Annotated[Optional[int], typer.Option(
         "--trained-for", metavar="EPOCHS", help="Epochs the --agent trains first. "
         + _default("epochs"), show_default=False)] = None,
+    blank_engagement: Annotated[bool, typer.Option(
+        "--blank-engagement", help="Leave the engagement column blank: an unannotated log, as "
+        "a robot in a care home would keep.")] = False,
     experiment: ExperimentOption = None,
     force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
 ) -> None:
-    """Write a session log simulated from a profile, for testing a fit or planning a study."""
+    """Write a session log simulated from a profile, for testing a fit or planning a study
+    (with a column per sensor for a profile with sensors)."""
     from pwdsim.data.logs import log_format
     from pwdsim.data.simulate import DEFAULT_POLICY, simulated_log
     from pwdsim.profiles.check import load_profile
@@ -103,7 +107,7 @@ def simulate(
         raise typer.BadParameter(f"{out} already exists; choose another name, or pass --force",
                                  param_hint="--out")
     text, rows = simulated_log(loaded, settings, sessions, policy, agent is not None,
-                               log_format(out))
+                               log_format(out), engagement=not blank_engagement)
     write_atomic(out, text, overwrite=force)
     who = f"{settings.agent} (trained)" if agent is not None else (policy or DEFAULT_POLICY)
     _fail(simulate_text(out, rows, sessions, loaded.name, who))
@@ -125,6 +129,10 @@ def fit(
     prior: Annotated[Optional[float], typer.Option(
         "--prior", metavar="X", help="Dirichlet pseudo-count per response. Default: 0.5 "
         "(Jeffreys').", show_default=False)] = None,
+    sensors: Annotated[Optional[str], typer.Option(
+        "--sensors", metavar="PROFILE", help="A profile with a sensors section: the log's "
+        "columns named as its sensors are read, and each reading is evidence of engagement "
+        "(its rows given) in the fit over hidden engagement.", show_default=False)] = None,
     experiment: ExperimentOption = None,
     force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
     as_json: JsonOption = False,
@@ -145,8 +153,11 @@ def fit(
         raise typer.BadParameter(f"{out} already exists; choose another name, or pass --force",
                                  param_hint="--out")
     settings = load_settings(experiment)
+    from pwdsim.profiles.check import load_profile
+
     result = fit_log(log, name=name, cognition=cognition, settings=settings,
-                     prior=DEFAULT_PRIOR if prior is None else prior, display=str(log))
+                     prior=DEFAULT_PRIOR if prior is None else prior, display=str(log),
+                     sensors=load_profile(sensors) if sensors is not None else None)
     write_atomic(out, result.text, overwrite=force)
     if as_json:
         _print_json(fit_json(result, str(out)))

@@ -36,12 +36,14 @@ class FittedLog:
 def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: float = DEFAULT_PRIOR,
             solver: str = "auto", display: str | None = None,
             date: datetime.date | None = None,
-            levels: tuple[str, ...] | None = None) -> FittedLog:
+            levels: tuple[str, ...] | None = None, sensors=None) -> FittedLog:
     """Fit a profile called ``name`` of ``cognition`` to the log at ``path`` (its rates checked
     against ``settings.rates``). A log whose engagement is blank on some rows is fitted by EM
     over the hidden level (``pwdsim.data.hidden``), over the levels annotated, or ``levels``
-    (default: all three) when none is. ``SettingsError`` for a bad cognition or prior;
-    ``LogError`` for a bad log."""
+    (default: all three, or ``sensors``' levels) when none is. ``sensors``: a loaded profile
+    whose sensors' columns the log holds, their rows given: EM takes each reading as evidence
+    of the level (``pwdsim.data.hidden``). ``SettingsError`` for a bad cognition or prior, or
+    a sensors profile without sensors; ``LogError`` for a bad log."""
     from pwdsim import __version__
     from pwdsim.profiles.check import check_data
     from pwdsim.profiles.yamlio import parse_yaml
@@ -50,7 +52,11 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
     if cognition not in COGNITION_LEVELS:
         raise SettingsError(f"--cognition {cognition!r} is not one of "
                             f"{', '.join(COGNITION_LEVELS)}")
-    reader = read_log(path, settings.rates, display)
+    if sensors is not None and not sensors.sensors:
+        raise SettingsError(f"--sensors {sensors.name!r} has no sensors section: give the "
+                            "profile whose sensors wrote the log's sensor columns")
+    reader = read_log(path, settings.rates, display,
+                      sensors=tuple(sensors.sensors) if sensors is not None else ())
     counts = count_rows(reader.rows())
     notes = list(reader.notes)
     if counts.rows == 0:
@@ -58,7 +64,7 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
     if counts.annotated_rows == counts.rows:
         fit = fit_counts(counts, prior, solver)
     else:
-        fit = _fit_hidden(reader, counts, prior, solver, levels, notes)
+        fit = _fit_hidden(reader, counts, prior, solver, levels, notes, sensors)
     text = profile_text(fit, name=name, cognition=cognition, log=Path(str(path)).name,
                         sha256=reader.sha256,
                         date=date or datetime.datetime.now(datetime.UTC).date(),
@@ -73,7 +79,7 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
 
 
 def _fit_hidden(reader, counts: Counts, prior: float, solver: str,
-                levels: tuple[str, ...] | None, notes: list[str]) -> Fit:
+                levels: tuple[str, ...] | None, notes: list[str], sensors=None) -> Fit:
     """EM over the hidden engagement (a second pass over the log, held as 3 bytes a turn)."""
     from pwdsim.data.fit import check_prior, fit_dynamics, fit_table
     from pwdsim.data.hidden import em, turns_of
@@ -84,8 +90,20 @@ def _fit_hidden(reader, counts: Counts, prior: float, solver: str,
         raise SettingsError("the fit over hidden engagement needs a positive --prior (a level "
                             "no turn is assigned to would have no numbers)")
     turns = turns_of(reader.rows())
-    chosen = turns.annotated or tuple(levels or ENGAGEMENT_LEVELS)
-    result = em(turns, chosen, prior)
+    fallback = sensors.levels if sensors is not None else ENGAGEMENT_LEVELS
+    chosen = turns.annotated or tuple(levels or fallback)
+    rows = None
+    if sensors is not None:
+        import numpy as np
+
+        missing = [lvl for lvl in chosen if lvl not in sensors.levels]
+        if missing:
+            raise SettingsError(f"the sensors of {sensors.name!r} have no rows for the "
+                                f"{', '.join(missing)} level(s) the log is fitted over")
+        rows = np.array([s.rows(chosen) for s in sensors.sensors.values()])
+        notes.append(f"sensor readings taken as evidence of engagement, with the rows of "
+                     f"{sensors.name!r}: " + ", ".join(sensors.sensors))
+    result = em(turns, chosen, prior, rows)
     blank = counts.rows - counts.annotated_rows
     notes.append(
         f"engagement is blank on {blank:,} of {counts.rows:,} rows: fitted by EM over the hidden "

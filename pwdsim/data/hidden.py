@@ -7,7 +7,10 @@ Model
     level: the robot's draw does not depend on it), the next level from the dynamics row of
     (level, outcome, difficulty asked): ``no_follow_up`` pooled over difficulties, each
     response row by difficulty, as ``pwdsim.data.fit.fit_dynamics`` writes them. An annotated
-    turn fixes its level.
+    turn fixes its level. A sensor's reading (a log's sensor column, with its rows given:
+    ``fit --sensors PROFILE``) is evidence of the level: the turn's emission is multiplied by
+    the reading's probability at each level, independently for each sensor given the level,
+    as the sensors' semantics say (docs/sensing.md); a blank reading tells nothing.
 EM
     The E-step is the forward-backward pass (scaled), vectorised over the sessions of each
     length; it gives the expected counts of each (level, difficulty, response), start level
@@ -62,9 +65,11 @@ class Turns:
     """A log's sessions as arrays, grouped by length T: ``groups[T] = (difficulty, outcome,
     level)``, each (S, T) int8; outcome 0 no follow-up, 1-3 relevant, irrelevant, none (the
     dynamics rows' order); level the annotated level's index in ``ENGAGEMENT_LEVELS``, -1
-    when blank."""
+    when blank; ``readings[T]`` (S, T, m) int8 each sensor's reading (an index in
+    ``ENGAGEMENT_LEVELS``, -1 when blank), None without sensor columns."""
 
     groups: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]
+    readings: dict[int, np.ndarray] | None = None
 
     @property
     def annotated(self) -> tuple[str, ...]:
@@ -75,24 +80,29 @@ class Turns:
 
 
 def turns_of(rows: Iterable[LogRow]) -> Turns:
-    """The ``Turns`` of ``rows`` (a session's rows together, in order)."""
-    sessions: dict[int, list[list[tuple[int, int, int]]]] = {}
-    current: list[tuple[int, int, int]] = []
+    """The ``Turns`` of ``rows`` (a session's rows together, in order), with their sensor
+    readings when the rows have some."""
+    sessions: dict[int, list[list[tuple[int, ...]]]] = {}
+    current: list[tuple[int, ...]] = []
     key = None
+    m = None
     for row in rows:
         if (row.person, row.session) != key:
             if current:
                 sessions.setdefault(len(current), []).append(current)
             current, key = [], (row.person, row.session)
+        m = len(row.readings)
         current.append((_DIFF[row.difficulty], _ROW[row.response],
-                        -1 if row.engagement is None else _LEVEL[row.engagement]))
+                        -1 if row.engagement is None else _LEVEL[row.engagement],
+                        *(-1 if r is None else _LEVEL[r] for r in row.readings)))
     if current:
         sessions.setdefault(len(current), []).append(current)
-    groups = {}
+    groups, readings = {}, {}
     for t, found in sessions.items():
-        a = np.array(found, dtype=np.int8)  # (S, T, 3)
+        a = np.array(found, dtype=np.int8)  # (S, T, 3 + m)
         groups[t] = (a[..., 0], a[..., 1], a[..., 2])
-    return Turns(groups)
+        readings[t] = a[..., 3:]
+    return Turns(groups, readings if m else None)
 
 
 @dataclass
@@ -132,8 +142,10 @@ def _initial(turns: Turns, n_levels: int):
     return p, pi, dyn
 
 
-def _e_step(turns: Turns, levels_index: np.ndarray, p, pi, dyn):
-    """Expected counts and the log likelihood of the data under (p, pi, dyn)."""
+def _e_step(turns: Turns, levels_index: np.ndarray, p, pi, dyn, sensor_rows=None):
+    """Expected counts and the log likelihood of the data under (p, pi, dyn); with
+    ``sensor_rows`` (m, L, L), the readings' likelihoods too (rows and readings in the
+    fitted levels' order)."""
     n_l = len(levels_index)
     lookup = np.full(len(ENGAGEMENT_LEVELS), -1)
     lookup[levels_index] = np.arange(n_l)
@@ -141,7 +153,7 @@ def _e_step(turns: Turns, levels_index: np.ndarray, p, pi, dyn):
     start = np.zeros(n_l)
     transitions = np.zeros((n_l, len(ROWS), 3, n_l))
     loglik = 0.0
-    for d, o, a in turns.groups.values():
+    for length, (d, o, a) in turns.groups.items():
         s, t_len = d.shape
         # emission (S, T, L): the response's probability, 1 without a follow-up; an
         # annotated turn keeps its level only.
@@ -153,6 +165,8 @@ def _e_step(turns: Turns, levels_index: np.ndarray, p, pi, dyn):
         rows_known = np.nonzero(known)
         mask[rows_known[0], rows_known[1], lookup[a[known]]] = 1.0
         emit = emit * mask
+        if sensor_rows is not None:
+            emit = emit * _reading_likelihood(turns.readings[length], lookup, sensor_rows)
         alpha = np.empty((s, t_len, n_l))
         scale = np.empty((s, t_len))
         step = pi[None] * emit[:, 0]
@@ -180,6 +194,23 @@ def _e_step(turns: Turns, levels_index: np.ndarray, p, pi, dyn):
     return responses, start, transitions, loglik
 
 
+def _reading_likelihood(readings: np.ndarray, lookup: np.ndarray,
+                        sensor_rows: np.ndarray) -> np.ndarray:
+    """(S, T, L): the product over sensors of each turn's reading's probability at each level
+    (1 for a blank reading). ``readings`` (S, T, m) indices in ``ENGAGEMENT_LEVELS``."""
+    s, t_len, m = readings.shape
+    out = np.ones((s, t_len, sensor_rows.shape[1]))
+    for j in range(m):
+        r = readings[..., j]
+        read = r >= 0
+        idx = lookup[np.where(read, r, 0)]
+        if (read & (idx < 0)).any():
+            raise ValueError("a reading of a level the fit does not have")
+        like = sensor_rows[j][:, np.maximum(idx, 0)].transpose(1, 2, 0)  # (S, T, L)
+        out *= np.where(read[..., None], like, 1.0)
+    return out
+
+
 def _m_step(responses, start, transitions, prior, sessions: bool):
     from pwdsim.data.fit import constraints, restricted_mle
 
@@ -201,17 +232,19 @@ def _objective(loglik, p, pi, dyn, prior, sessions: bool) -> float:
     return value
 
 
-def em(turns: Turns, levels: tuple[str, ...], prior: float) -> HiddenFit:
+def em(turns: Turns, levels: tuple[str, ...], prior: float,
+       sensor_rows: np.ndarray | None = None) -> HiddenFit:
     """The EM fit of ``turns`` over ``levels`` (most engaged first) with a Dirichlet ``prior``
-    per response and per next level. ``prior`` must be positive (a level never seen would
-    otherwise have no numbers)."""
+    per response and per next level; ``sensor_rows`` (m, L, L): the rows of the sensors whose
+    readings ``turns`` holds, over ``levels`` (given, not fitted). ``prior`` must be positive
+    (a level never seen would otherwise have no numbers)."""
     index = np.array([ENGAGEMENT_LEVELS.index(lvl) for lvl in levels])
     sessions = any(t > 1 for t in turns.groups)
     p, pi, dyn = _initial(turns, len(levels))
     objective: list[float] = []
     converged = False
     for _ in range(MAX_ITERATIONS):
-        responses, start, transitions, loglik = _e_step(turns, index, p, pi, dyn)
+        responses, start, transitions, loglik = _e_step(turns, index, p, pi, dyn, sensor_rows)
         objective.append(_objective(loglik, p, pi, dyn, prior, sessions))
         if len(objective) > 1 and objective[-1] - objective[-2] < TOLERANCE * abs(objective[-1]):
             converged = True

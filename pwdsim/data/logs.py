@@ -2,7 +2,9 @@
 
 Columns: ``person, session, turn, engagement, rate, difficulty, followed_up, response``.
 ``engagement`` is blank when it was not annotated; ``response`` (``relevant``, ``irrelevant``,
-``none``) is blank when the robot did not follow up. Extra columns are ignored and named in a
+``none``) is blank when the robot did not follow up. A log of a profile with sensors may have
+one more column per sensor, named as the sensor, holding the level it read at that turn
+(blank when it was not read); the reader reads the columns of the sensors it is given. Extra columns are ignored and named in a
 note. The reader is a generator: it holds one row whatever the file's length. A bad row is a
 ``LogError`` at ``FILE:LINE:COL``, where COL is the field's number in the row (a spreadsheet's
 column; for JSON Lines, 1).
@@ -55,6 +57,7 @@ class LogRow(NamedTuple):
     followed_up: bool
     response: str | None
     line: int = 0
+    readings: tuple[str | None, ...] = ()
 
 
 @dataclass
@@ -70,6 +73,7 @@ class LogReader:
     sha256: str = ""
     rows_read: int = 0
     turn_col: int = 1
+    sensors: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         self.path = Path(self.path)
@@ -168,7 +172,7 @@ class LogReader:
                 raise self.error(line, 1, "", f"missing column '{name}'{hint}; a log has the "
                                  "columns " + ", ".join(COLUMNS) + " (engagement optional)")
         self.turn_col = cols.get("turn", 1)
-        extra = [clip(n) for n in names if n not in COLUMNS]
+        extra = [clip(n) for n in names if n not in COLUMNS and n not in self.sensors]
         if extra:
             self.notes.append("ignored the columns " + ", ".join(extra))
         return cols
@@ -225,8 +229,16 @@ class LogReader:
         if not followed and response is not None:
             raise bad("response", f"response '{response}' after no follow-up; leave it blank, "
                       "or set followed_up to true")
+        readings = []
+        for sensor in self.sensors:
+            read = cell(sensor).lower() or None
+            if read is not None and read not in ENGAGEMENT_LEVELS:
+                raise bad(sensor, f"unknown reading '{clip(read)}' of sensor {sensor}"
+                          f"{did_you_mean(read, list(ENGAGEMENT_LEVELS))}; use "
+                          f"{', '.join(ENGAGEMENT_LEVELS)}, or leave it blank when not read")
+            readings.append(read)
         return LogRow(cell("person"), cell("session"), turn, engagement, known[0], difficulty,
-                      followed, response, line)
+                      followed, response, line, tuple(readings))
 
 
 class _TurnOrder:
@@ -254,10 +266,13 @@ class _TurnOrder:
         self.last = row.turn
 
 
-def read_log(path: Path | str, rates: Iterable[float], display: str | None = None) -> LogReader:
+def read_log(path: Path | str, rates: Iterable[float], display: str | None = None,
+             sensors: Iterable[str] = ()) -> LogReader:
     """A ``LogReader`` for ``path`` (``.csv``, or ``.jsonl`` for JSON Lines); iterate its
-    ``rows()``."""
-    return LogReader(Path(path), tuple(float(r) for r in rates), display or str(path))
+    ``rows()``. ``sensors``: the sensor columns to read (a row's ``readings``, in this order;
+    a column absent from the log reads blank)."""
+    return LogReader(Path(path), tuple(float(r) for r in rates), display or str(path),
+                     sensors=tuple(sensors))
 
 
 def log_format(path: Path | str) -> str:
@@ -265,23 +280,29 @@ def log_format(path: Path | str) -> str:
     return "jsonl" if Path(path).suffix.lower() in (".jsonl", ".ndjson") else "csv"
 
 
-def log_text(rows: Iterable[LogRow], fmt: str = "csv") -> str:
-    """The text of a log of ``rows`` in ``fmt`` (``csv`` or ``jsonl``)."""
+def log_text(rows: Iterable[LogRow], fmt: str = "csv", sensors: tuple[str, ...] = ()) -> str:
+    """The text of a log of ``rows`` in ``fmt`` (``csv`` or ``jsonl``); ``sensors``: the
+    names of the sensor columns after the others, one per entry of each row's ``readings``."""
     out = io.StringIO()
+    columns = COLUMNS + tuple(sensors)
     if fmt == "jsonl":
         for row in rows:
-            out.write(json.dumps(_as_record(row)) + "\n")
+            out.write(json.dumps(_as_record(row, sensors)) + "\n")
         return out.getvalue()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(COLUMNS)
+    writer.writerow(columns)
     for row in rows:
-        record = _as_record(row)
+        record = _as_record(row, sensors)
         writer.writerow(["" if record[c] is None else str(record[c]).lower()
-                         if isinstance(record[c], bool) else record[c] for c in COLUMNS])
+                         if isinstance(record[c], bool) else record[c] for c in columns])
     return out.getvalue()
 
 
-def _as_record(row: LogRow) -> dict:
-    return {"person": row.person, "session": row.session, "turn": row.turn,
-            "engagement": row.engagement, "rate": float(row.rate), "difficulty": row.difficulty,
-            "followed_up": bool(row.followed_up), "response": row.response}
+def _as_record(row: LogRow, sensors: tuple[str, ...] = ()) -> dict:
+    record = {"person": row.person, "session": row.session, "turn": row.turn,
+              "engagement": row.engagement, "rate": float(row.rate),
+              "difficulty": row.difficulty, "followed_up": bool(row.followed_up),
+              "response": row.response}
+    for name, read in zip(sensors, row.readings):
+        record[name] = read
+    return record

@@ -33,16 +33,58 @@ RESPONSES = {"NF": (False, None), "RR": (True, "relevant"), "IR": (True, "irrele
 
 
 def simulate_log(profile, settings, sessions: int, policy: str | None = None,
-                 agent: bool = False) -> Iterator[LogRow]:
+                 agent: bool = False, engagement: bool = True) -> Iterator[LogRow]:
     """The rows of ``sessions`` simulated sessions of ``profile`` under ``policy`` (or, with
-    ``agent``, ``settings.agent`` trained and acting greedily), drawn from ``settings.seed``.
-    ``SettingsError`` for an unknown policy or a policy the profile's kind does not have."""
+    ``agent``, ``settings.agent`` trained and acting greedily), drawn from ``settings.seed``;
+    without ``engagement``, its column blank (an unannotated log). With sensors, each row's
+    ``readings`` are those of the profile's sensors in order (``sensor_columns``): every-turn
+    ones drawn from their row at the true level, on another stream than the session's (so the
+    sessions are those of the profile without sensors), on-request ones blank (these
+    policies never ask). ``SettingsError`` for an unknown policy or a policy the profile's
+    kind does not have."""
     if sessions < 1:
         raise SettingsError(f"--sessions must be at least 1, not {sessions}")
     policy = None if agent else (policy or DEFAULT_POLICY)
-    if profile.dynamics is None:
-        return _one_step(profile, settings, sessions, policy)
-    return _sessions(profile, settings, sessions, policy)
+    rows = (_one_step(profile, settings, sessions, policy) if profile.dynamics is None
+            else _sessions(profile, settings, sessions, policy))
+    if not engagement:
+        rows = (row._replace(engagement=None) for row in rows)
+    return rows
+
+
+def sensor_columns(profile) -> tuple[str, ...]:
+    """The sensor columns of a log of ``profile``: its sensors' names, in order."""
+    return tuple(profile.sensors or ())
+
+
+#: The child of replica k's seed sequence that draws session k's sensor readings.
+SENSOR_STREAM = 1
+
+
+def _reader(profile, seed: int, k: int):
+    """``read(level) -> readings`` for session ``k``: a reading of each every-turn sensor at
+    ``level``, None for the on-request ones (``None`` without sensors)."""
+    if not profile.sensors:
+        return None
+    levels = profile.levels
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(
+        entropy=int(seed), spawn_key=(int(k), SENSOR_STREAM))))
+    cums = []
+    for sensor in profile.sensors.values():
+        if sensor.when != "every-turn":
+            cums.append(None)
+            continue
+        cum = np.cumsum(np.array(sensor.rows(levels)), axis=1)
+        cum[:, -1] = 1.0  # a rounding error must not send a draw past the last reading
+        cums.append(cum)
+
+    def read(level: str) -> tuple[str | None, ...]:
+        e = levels.index(level)
+        return tuple(None if cum is None else levels[int(np.searchsorted(cum[e], rng.random(),
+                                                                         side="right"))]
+                     for cum in cums)
+
+    return read
 
 
 def _one_step(profile, settings, n: int, policy: str | None) -> Iterator[LogRow]:
@@ -119,16 +161,20 @@ def _sessions(profile, settings, n: int, policy: str | None) -> Iterator[LogRow]
         chosen = act
         if policy == "random":
             chosen = lambda t, s, rng=rng: int(rng.integers(session.n_actions))
+        read = _reader(profile, int(settings.seed), k)
         for turn in play(session, chosen, rng, number=k, robot=robot):
             followed, response = RESPONSES[turn.outcome]
             yield LogRow(profile.name, str(k + 1), turn.turn, turn.engagement, turn.rate,
-                         turn.difficulty, followed, response)
+                         turn.difficulty, followed, response, 0,
+                         read(turn.engagement) if read is not None else ())
 
 
 def simulated_log(profile, settings, sessions: int, policy: str | None = None,
-                  agent: bool = False, fmt: str = "csv") -> tuple[str, int]:
-    """The text of a simulated log in ``fmt`` (``csv`` or ``jsonl``) and its number of rows."""
+                  agent: bool = False, fmt: str = "csv",
+                  engagement: bool = True) -> tuple[str, int]:
+    """The text of a simulated log in ``fmt`` (``csv`` or ``jsonl``) and its number of rows
+    (a column per sensor after the others, for a profile with sensors)."""
     from pwdsim.data.logs import log_text
 
-    rows = list(simulate_log(profile, settings, sessions, policy, agent))
-    return log_text(rows, fmt), len(rows)
+    rows = list(simulate_log(profile, settings, sessions, policy, agent, engagement))
+    return log_text(rows, fmt, sensor_columns(profile)), len(rows)
