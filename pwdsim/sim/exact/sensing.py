@@ -105,14 +105,12 @@ def _posteriors(beliefs: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.n
 def _points(sensing: Sensing, kernel: np.ndarray, resolution: int) -> np.ndarray:
     """The points of ``pwdsim.sim.exact.belief.solve_pomdp`` (the grid of ``resolution`` and
     the beliefs the base POMDP reaches in two turns: so that an uninformative sensor gives
-    its value exactly), the start's posteriors, every belief one turn after them, and their
-    posteriors after the on-request readings: (P, E)."""
+    its value exactly), the start's posteriors and their posteriors after the on-request
+    readings: (P, E). (Adding every belief a turn after them multiplied the points, and the
+    time, by up to 20 with two every-turn sensors, for a gap already under 0.01%.)"""
     n = sensing.base.n_states
     _, start = sensing.start_readings()
     found = [simplex_grid(n, resolution), reachable(sensing.base, 2), start]
-    joint = np.einsum("be,eaof->baof", start, kernel)
-    p = joint.sum(axis=3)
-    found.append(joint[p > 0] / p[p > 0][:, None])
     frontier = start
     for spec in sensing.looks:
         p, post = _posteriors(frontier, spec.rows)
@@ -191,6 +189,33 @@ def _look_layers(sensing: Sensing, act: Layer, points: np.ndarray) -> dict[int, 
     return layers
 
 
+class _Weights:
+    """A fixed linear map from the grid's values to expectations over located successors:
+    ``apply(values)[row] = sum over the row's successors s of prob[s] * interp(values, s)``,
+    (rows,). A scipy sparse matrix when scipy is installed (duplicated vertices merged once),
+    else the same sum by gathering."""
+
+    def __init__(self, vw: tuple[np.ndarray, np.ndarray], prob: np.ndarray, rows: int,
+                 n_grid: int) -> None:
+        vertices, weights = vw  # (N, n) each; successor s belongs to row s // (N / rows)
+        per_row = len(vertices) // rows
+        coef = weights * prob.reshape(-1)[:, None]
+        try:
+            from scipy.sparse import csr_matrix
+        except ImportError:  # pragma: no cover - scipy is installed where the suite runs
+            self.matrix = None
+            self.vertices, self.coef = vertices.reshape(rows, -1), coef.reshape(rows, -1)
+            return
+        row = np.repeat(np.arange(rows), per_row * vertices.shape[1])
+        self.matrix = csr_matrix((coef.ravel(), (row, vertices.ravel())), shape=(rows, n_grid))
+        self.matrix.sum_duplicates()
+
+    def apply(self, values: np.ndarray) -> np.ndarray:
+        if self.matrix is not None:
+            return self.matrix @ values
+        return (values[self.vertices] * self.coef).sum(axis=1)  # pragma: no cover
+
+
 class _Upper:
     """The Freudenthal upper bound with layers (see the module)."""
 
@@ -206,19 +231,20 @@ class _Upper:
         grid.index = np.full((mres + 1,) * max(n - 1, 1), -1, dtype=np.int64)
         grid.index[tuple(grid.xs[:, 1:].T)] = np.arange(len(grid.points))
         pts = grid.points
+        n_p, n_a = len(pts), kernel.shape[1]
         joint = np.einsum("be,eaof->baof", pts, kernel)
         p = joint.sum(axis=3)  # (P, A, O)
         safe = np.where(p > 0, p, 1.0)
         tau = np.where(p[..., None] > 0, joint / safe[..., None], pts[:, None, None, :])
-        self.p_act = p
-        self.act_vw = self._locate(tau.reshape(-1, n))
+        self.act = _Weights(self._locate(tau.reshape(-1, n)), p, n_p * n_a, n_p)
         self.looks = []
         for spec in sensing.looks:
             pj, post = _posteriors(pts, spec.rows)
-            self.looks.append((pj, self._locate(post.reshape(-1, n)), spec.cost))
+            self.looks.append((_Weights(self._locate(post.reshape(-1, n)), pj, n_p, n_p),
+                               spec.cost))
         self.immediate = pts @ base.reward  # (P, A)
         m = len(sensing.looks)
-        values = {mask: np.zeros(len(pts)) for mask in range(2 ** m)}
+        values = {mask: np.zeros(n_p) for mask in range(2 ** m)}
         self.turns = [values]  # turns[j]: the layers with j turns to go
         for _ in range(base.horizon):
             act = self._act(values[0])
@@ -235,18 +261,16 @@ class _Upper:
         return (values[vertices] * weights).sum(axis=1)
 
     def _act(self, after: np.ndarray) -> np.ndarray:
-        future = self._interp(after, self.act_vw).reshape(self.p_act.shape)
-        q = self.immediate + self.sensing.base.gamma * (self.p_act * future).sum(axis=2)
-        return q.max(axis=1)
+        future = self.act.apply(after).reshape(self.immediate.shape)
+        return (self.immediate + self.sensing.base.gamma * future).max(axis=1)
 
     def _layers(self, act: np.ndarray) -> dict[int, np.ndarray]:
         values: dict[int, np.ndarray] = {}
         for mask in _masks(len(self.looks)):
             best = act.copy()
-            for j, (pj, vw, cost) in enumerate(self.looks):
+            for j, (weights, cost) in enumerate(self.looks):
                 if not mask & (1 << j):
-                    after = self._interp(values[mask | (1 << j)], vw).reshape(pj.shape)
-                    best = np.maximum(best, -cost + (pj * after).sum(axis=1))
+                    best = np.maximum(best, -cost + weights.apply(values[mask | (1 << j)]))
             values[mask] = best
         return values
 
@@ -273,13 +297,23 @@ class _Upper:
         return best
 
 
+#: The upper bound's grid: ``solve_pomdp``'s resolution while a turn has at most this many
+#: observations (outcomes x every-turn readings), else ``FINE_UPPER // 2``: the successors to
+#: locate grow with both, and the coarser grid's gap stays under 0.01% of the value on the
+#: shipped profiles (0.1% is asked).
+FINE_UPPER, FINE_OBSERVATIONS = 96, 12
+
+
 def solve_sensing(sensing: Sensing, resolution: int = 12,
-                  upper_resolution: int = 96) -> SensingSolution:
+                  upper_resolution: int | None = None) -> SensingSolution:
     """The certified interval of the optimum with sensors (see the module): the lower bound by
-    point-based backups over the grid of ``resolution`` and the beliefs the start reaches in
-    its first turn; the upper by the Freudenthal grid of ``upper_resolution``."""
+    point-based backups over the grid of ``resolution``, the points of ``solve_pomdp`` and the
+    start's posteriors; the upper by the Freudenthal grid of ``upper_resolution`` (default:
+    ``FINE_UPPER``, halved past ``FINE_OBSERVATIONS`` observations a turn)."""
     base = sensing.base
     kernel = sensing.observed()
+    if upper_resolution is None:
+        upper_resolution = FINE_UPPER if kernel.shape[2] <= FINE_OBSERVATIONS else FINE_UPPER // 2
     points = _points(sensing, kernel, resolution)
     n_e, m = base.n_states, len(sensing.looks)
     after = Layer(np.zeros((1, n_e)), np.zeros(1, dtype=np.int64), np.zeros((1, m, n_e)))

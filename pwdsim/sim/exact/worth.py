@@ -78,7 +78,7 @@ def _worth(names, solution: SensingSolution, free: SensingSolution, none: float,
     worth = solution.lower - none
     return Worth(tuple(names), solution.lower, solution.upper, worth, free.lower - none,
                  worth / gap if gap > 1e-12 else float("nan"),
-                 {spec.name: float(r) for spec, r in zip(looks, solution.reads)})
+                 {spec.name: float(r) for spec, r in zip(looks, solution.reads, strict=True)})
 
 
 def sensor_worth(profile, pomdp, hidden, perfect: float,
