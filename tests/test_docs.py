@@ -16,8 +16,8 @@ DOCS = "\n".join(p.read_text(encoding="utf-8") for p in (ROOT / "docs").glob("*.
 
 def test_the_commands_are_the_ones_documented_here():
     assert COMMANDS == ["compare", "fit", "import", "new", "plot", "recommend", "rerun", "schema",
-                        "serve", "session", "show", "simulate", "solve", "sweep", "table", "train",
-                        "validate"]
+                        "sensors", "serve", "session", "show", "simulate", "solve", "sweep",
+                        "table", "train", "validate"]
 
 
 @pytest.mark.parametrize("command", COMMANDS)
