@@ -96,7 +96,7 @@ def test_a_spreadsheet_export_is_read_bom_semicolons_and_all(tmp_path):
     lines = [HEADER + ",comment", *(g + ",seen" for g in GOOD)]
     excel.write_bytes(b"\xef\xbb\xbf" + "\r\n".join(x.replace(",", ";") for x in lines).encode())
     reader = read_log(excel, RATES)
-    assert [r[:-1] for r in reader.rows()] == [r[:-1] for r in rows_of(plain)]
+    assert [r[:8] for r in reader.rows()] == [r[:8] for r in rows_of(plain)]
     assert reader.notes == ["columns separated by ';' (a spreadsheet's export)",
                             "ignored the columns comment"]
 
@@ -114,7 +114,7 @@ def test_json_lines_are_read_and_checked(tmp_path):
     records[1]["followed_up"] = False
     records[1]["response"] = None
     path.write_text("\n".join(json.dumps(r) for r in records) + "\n")
-    assert [r[:-1] for r in rows_of(path)] == [
+    assert [r[:8] for r in rows_of(path)] == [
         ("ann", "1", 1, "high", 1.0, "easy", True, "relevant"),
         ("ann", "1", 2, "medium", 0.4, "difficult", False, None)]
     path.write_text(json.dumps(records[0]) + "\n" + json.dumps({**records[1], "turn": 3}) + "\n")
@@ -150,7 +150,7 @@ ROW = st.builds(
 def test_the_writer_and_the_reader_agree(tmp_path_factory, rows, fmt):
     path = tmp_path_factory.mktemp("w") / f"log.{fmt}"
     path.write_text(log_text(rows, fmt), encoding="utf-8")
-    assert [r[:-1] for r in rows_of(path)] == [r[:-1] for r in rows]
+    assert [r[:8] for r in rows_of(path)] == [r[:8] for r in rows]
 
 
 def _big_log(path, sessions: int, turns: int = 20) -> None:
@@ -233,8 +233,8 @@ def test_the_simulate_command_writes_csv_and_json_lines(run, tmp_path):
                      tmp_path / name)
         assert result.exit_code == 0, result.output
         assert "40 rows, 40 sessions of moderate under random" in result.stderr
-    assert [r[:-1] for r in rows_of(tmp_path / "log.csv")] == [
-        r[:-1] for r in rows_of(tmp_path / "log.jsonl")]
+    assert [r[:8] for r in rows_of(tmp_path / "log.csv")] == [
+        r[:8] for r in rows_of(tmp_path / "log.jsonl")]
     again = run("simulate", "moderate", "--sessions", "4", "--out", tmp_path / "log.csv")
     assert again.exit_code == 2 and "already exists" in again.stderr
     bad = run("simulate", "moderate", "--sessions", "4", "--policy", "oracle", "--out",
