@@ -247,3 +247,71 @@ def test_the_accuracy_curve_refuses_bad_input(run, args, status, fragment):
     result = run("sensors", *args)
     assert result.exit_code == status
     assert fragment in result.stderr
+
+
+def play_value(solution, pomdp) -> float:
+    """The expected return of the solver's policy (``SensingSolution.decide``) played along
+    every branch of the history tree: its readings, its looks, its actions, every outcome."""
+    sensing = solution.sensing
+    looks = sensing.looks
+
+    def turn(t, belief):
+        if t == pomdp.horizon:
+            return 0.0
+        total = -sensing.every_cost
+        for r in range(sensing.n_readings):
+            joint = belief * sensing.every[:, r]
+            p = joint.sum()
+            if p > 0:
+                total += p * act(t, joint / p, 0)
+        return total
+
+    def act(t, belief, mask):
+        choice = solution.decide(t, belief, mask)
+        if choice < 0:
+            j = -choice - 1
+            total = -looks[j].cost
+            for r in range(looks[j].rows.shape[1]):
+                joint = belief * looks[j].rows[:, r]
+                p = joint.sum()
+                if p > 0:
+                    total += p * act(t, joint / p, mask | (1 << j))
+            return total
+        total = float(belief @ pomdp.reward[:, choice])
+        for o in range(pomdp.kernel.shape[2]):
+            joint = belief @ pomdp.kernel[:, choice, o, :]
+            p = joint.sum()
+            if p > 0:
+                total += pomdp.gamma * p * turn(t + 1, joint / p)
+        return total
+
+    return turn(0, pomdp.start)
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@st.composite
+def random_sensor(draw, name):
+    rows = np.array([[draw(st.floats(0.05, 1.0)) for _ in range(3)] for _ in range(3)])
+    rows /= rows.sum(axis=1, keepdims=True)
+    when = draw(st.sampled_from([EVERY_TURN, ON_REQUEST]))
+    cost = draw(st.sampled_from([0.0, 0.01, 0.1]))
+    return SensorSpec(name, rows, cost, when, ("high", "medium", "low"))
+
+
+@settings(max_examples=8, deadline=None)
+@given(first=random_sensor("a"), second=random_sensor("b"), two=st.booleans())
+def test_random_sensors_the_interval_holds_the_tree_and_the_policy_plays_its_value(first,
+                                                                                   second, two):
+    """Any sensors (random rows, costs, kinds), two turns, three actions: the interval holds
+    the exhaustive tree's optimum, and the policy the solver returns, played along every
+    branch, earns at least its lower bound (and no more than the optimum)."""
+    pomdp, _ = base_pomdp(turns=2, actions=[0, 4, 11])
+    sensors = [first, second] if two else [first]
+    exact = tree(pomdp, sensors)
+    solution = solve_sensing(with_sensors(pomdp, sensors))
+    assert solution.lower <= exact + 1e-9 <= solution.upper + 2e-9
+    played = play_value(solution, pomdp)
+    assert solution.lower - 1e-9 <= played <= exact + 1e-9
