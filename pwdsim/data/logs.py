@@ -303,6 +303,6 @@ def _as_record(row: LogRow, sensors: tuple[str, ...] = ()) -> dict:
               "engagement": row.engagement, "rate": float(row.rate),
               "difficulty": row.difficulty, "followed_up": bool(row.followed_up),
               "response": row.response}
-    for name, read in zip(sensors, row.readings):
+    for name, read in zip(sensors, row.readings, strict=True):
         record[name] = read
     return record

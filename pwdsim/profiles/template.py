@@ -83,9 +83,11 @@ def sensors_template(base: Any) -> list[str]:
     evenly)."""
     levels = base.levels
     if base.sensors:
-        sensors = {name: (s.source, dict(zip(levels, (dict(zip(levels, row))
-                                                      for row in s.rows(levels)))), s.cost, s.when)
-                   for name, s in base.sensors.items()}
+        sensors = {}
+        for name, s in base.sensors.items():
+            rows = {lvl: dict(zip(levels, row, strict=True))
+                    for lvl, row in zip(levels, s.rows(levels), strict=True)}
+            sensors[name] = (s.source, rows, s.cost, s.when)
     else:
         n = len(levels)
         right, wrong = (1.0, 0.0) if n == 1 else (0.75, round(0.25 / (n - 1), 6))

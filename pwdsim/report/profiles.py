@@ -98,7 +98,7 @@ def sensor_tables(profile: Any) -> list[Table]:
         table.add_column("person is at")
         for reading in levels:
             table.add_column(f"reads {reading}", justify="right")
-        for level, row in zip(levels, sensor.rows(levels)):
+        for level, row in zip(levels, sensor.rows(levels), strict=True):
             table.add_row(level, *(f"{p:g}" for p in row))
         tables.append(table)
     return tables
