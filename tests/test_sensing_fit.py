@@ -72,3 +72,7 @@ def test_fit_with_the_cameras_rows_recovers_every_cell(tmp_path):
                 worst["blind"] = max(worst["blind"], abs(y - p))
     assert worst["camera"] < worst["blind"]
     assert any("sensor readings taken as evidence" in note for note in result.notes)
+    # The fitted person keeps the camera (its rows as given), and the provenance says so.
+    assert result.profile.sensors == truth.sensors
+    assert result.profile.provenance.sensors == "moderate-camera"
+    assert blind.profile.sensors is None and blind.profile.provenance.sensors is None

@@ -68,7 +68,8 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
     text = profile_text(fit, name=name, cognition=cognition, log=Path(str(path)).name,
                         sha256=reader.sha256,
                         date=date or datetime.datetime.now(datetime.UTC).date(),
-                        version=__version__, sessions=counts.sessions or None)
+                        version=__version__, sessions=counts.sessions or None,
+                        sensors=sensors)
     data, positions = parse_yaml(text, f"{name}.yaml")
     report = check_data(data, positions, f"{name}.yaml")
     if report.errors:  # a defect of the fit, never of the log: say so plainly
@@ -131,7 +132,8 @@ def _count(x: float) -> str:
 
 
 def profile_text(fit: Fit, *, name: str, cognition: str, log: str, sha256: str,
-                 date: datetime.date, version: str, sessions: int | None = None) -> str:
+                 date: datetime.date, version: str, sessions: int | None = None,
+                 sensors=None) -> str:
     """The commented YAML of the fitted profile (see ``pwdsim.profiles.template`` for the
     style): each cell's counts and 95% intervals in a comment beside it, thin cells marked;
     ``sessions``: how many the log holds, recorded for ``pwdsim recommend``."""
@@ -164,6 +166,11 @@ def profile_text(fit: Fit, *, name: str, cognition: str, log: str, sha256: str,
                          f"none: {float(none)!r}}}  # n={_count(n)}; 95% {ci}{thin}")
     if fit.dynamics is not None:
         lines += _dynamics_lines(fit, log)
+        if sensors is not None and tuple(fit.levels) == tuple(sensors.levels):
+            from pwdsim.profiles.template import sensors_template
+
+            lines += [f"# The sensors whose readings the fit used, as {sensors.name} gives "
+                      "them (not fitted)."] + sensors_template(sensors)[7:]
     lines += [
         "# Where these numbers come from: the log, its checksum, the prior and the counts.",
         "provenance:",
@@ -173,6 +180,8 @@ def profile_text(fit: Fit, *, name: str, cognition: str, log: str, sha256: str,
         f"  pwdsim: {_quoted(version)}",
         f"  prior: {fit.prior!r}",
         *([f"  sessions: {sessions}           # in the log"] if sessions else []),
+        *([f"  sensors: {_quoted(sensors.name)}   # the readings' rows, from this profile"]
+          if sensors is not None else []),
         "  counts:",
     ]
     for e, level in enumerate(fit.levels):

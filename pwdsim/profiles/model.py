@@ -447,6 +447,9 @@ class Provenance(_Strict):
     sessions: Annotated[StrictInt, Field(ge=1)] | None = Field(
         default=None, description="Optional: how many sessions the log holds (exchanges, for a "
         "one-step log), so that `pwdsim recommend` can say how many more would settle it.")
+    sensors: Annotated[str, Field(min_length=1)] | None = Field(
+        default=None, description="Optional: the profile whose sensors' rows the fit took the "
+        "log's readings with, as evidence of engagement (pwdsim fit --sensors).")
     counts: dict[Engagement, dict[Difficulty, dict[Outcome, Count]]] = Field(
         description="Observed responses per engagement level and difficulty (expected counts, "
         "possibly fractional, for a fit over hidden engagement).")
