@@ -64,13 +64,17 @@ def solve(
     settings = load_settings(experiment)
     loaded = load_profile(profile)
     solutions = solve_profile(loaded, settings, _levels(loaded, engagement))
-    references = hidden = worth = None
+    references = hidden = worth = safety = None
     if loaded.dynamics is not None:
         from pwdsim.report.sessions import session_json, session_view
         from pwdsim.sim.exact.oracle import hidden_references, session_references
 
         session, references = session_references(loaded, settings)
         hidden = hidden_references(session)
+        if loaded.safety is not None:
+            from pwdsim.sim.exact.safety import safety_references
+
+            safety = safety_references(loaded, settings, session, hidden.solution)
         if loaded.sensors:
             from pwdsim.sim.exact.worth import profile_sensor_worth
 
@@ -89,6 +93,10 @@ def solve(
         document = solution_json(loaded, solutions)
         if references is not None:
             document["session"] = session_json(session, references, hidden)
+        if safety is not None:
+            from pwdsim.report.caregiver import safety_json
+
+            document["safety"] = safety_json(session, safety)
         if worth is not None:
             from pwdsim.report.sensing import worth_json
 
@@ -99,6 +107,10 @@ def solve(
         stdout.print(solution_table(loaded, solution, settings))
     if references is not None:
         stdout.print(session_view(loaded, session, references, hidden))
+    if safety is not None:
+        from pwdsim.report.caregiver import safety_view
+
+        stdout.print(safety_view(loaded, session, safety))
     if worth is not None:
         from pwdsim.report.sensing import worth_view
 

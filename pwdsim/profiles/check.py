@@ -41,6 +41,7 @@ from pwdsim.profiles.diagnostics import (
     dotted,
     from_validation_error,
 )
+from pwdsim.profiles.caregiver import caregiver_rules
 from pwdsim.profiles.ranges import has_ranges, range_rules
 from pwdsim.profiles.sensors import sensor_rules
 from pwdsim.profiles.sessions import dynamics_rules
@@ -115,6 +116,7 @@ def check_data(data: Any, positions: Positions, file: str, folder: Path | None =
     report.diagnostics += dynamics_rules(report.profile, positions, file, folder,
                                          load or load_profile)
     report.diagnostics += sensor_rules(report.profile, positions, file)
+    report.diagnostics += caregiver_rules(report.profile, positions, file)
     return report
 
 
