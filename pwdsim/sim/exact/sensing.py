@@ -297,11 +297,11 @@ class _Upper:
         return best
 
 
-#: The upper bound's grid: ``solve_pomdp``'s resolution while a turn has at most this many
-#: observations (outcomes x every-turn readings), else ``FINE_UPPER // 2``: the successors to
-#: locate grow with both, and the coarser grid's gap stays under 0.01% of the value on the
-#: shipped profiles (0.1% is asked).
-FINE_UPPER, FINE_OBSERVATIONS = 96, 12
+#: The upper bound's grid: ``solve_pomdp``'s resolution while the every-turn sensors give at
+#: most this many joint readings (one sensor of three levels), else ``FINE_UPPER // 2``: the
+#: successors to locate grow with the readings, and the coarser grid's gap stays under 0.01%
+#: of the value on the shipped profiles (0.1% is asked).
+FINE_UPPER, FINE_READINGS = 96, 3
 
 
 def solve_sensing(sensing: Sensing, resolution: int = 12,
@@ -309,11 +309,11 @@ def solve_sensing(sensing: Sensing, resolution: int = 12,
     """The certified interval of the optimum with sensors (see the module): the lower bound by
     point-based backups over the grid of ``resolution``, the points of ``solve_pomdp`` and the
     start's posteriors; the upper by the Freudenthal grid of ``upper_resolution`` (default:
-    ``FINE_UPPER``, halved past ``FINE_OBSERVATIONS`` observations a turn)."""
+    ``FINE_UPPER``, halved past ``FINE_READINGS`` joint every-turn readings)."""
     base = sensing.base
     kernel = sensing.observed()
     if upper_resolution is None:
-        upper_resolution = FINE_UPPER if kernel.shape[2] <= FINE_OBSERVATIONS else FINE_UPPER // 2
+        upper_resolution = FINE_UPPER if sensing.n_readings <= FINE_READINGS else FINE_UPPER // 2
     points = _points(sensing, kernel, resolution)
     n_e, m = base.n_states, len(sensing.looks)
     after = Layer(np.zeros((1, n_e)), np.zeros(1, dtype=np.int64), np.zeros((1, m, n_e)))
