@@ -178,6 +178,9 @@ def new(
         "--dynamics", help="Add a commented dynamics section: sessions of several turns in "
         "which engagement changes (docs/sessions.md). A profile made --from one with sessions "
         "has its section without this.")] = False,
+    sensors: Annotated[bool, typer.Option(
+        "--sensors", help="Add a commented sensors section: a camera that reads engagement at "
+        "every turn (docs/sensing.md); it brings a dynamics section with it.")] = False,
     caregiver: Annotated[bool, typer.Option(
         "--caregiver", help="Add commented caregiver and safety sections (and dynamics): a "
         "call the robot can make, and limits a session must keep (docs/caregiver.md).")] = False,
@@ -196,6 +199,7 @@ def new(
     target = out or Path(f"{name}.yaml")
     write_atomic(target, profile_template(name, load_profile(base or DEFAULT_BASE),
                                              dynamics=True if dynamics else None,
+                                             sensors=True if sensors else None,
                                              caregiver=caregiver),
                  overwrite=force)
     _fail(f"wrote {target}; edit it, then run: pwdsim validate {target}")

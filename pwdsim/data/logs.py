@@ -2,7 +2,9 @@
 
 Columns: ``person, session, turn, engagement, rate, difficulty, followed_up, response``.
 ``engagement`` is blank when it was not annotated; ``response`` (``relevant``, ``irrelevant``,
-``none``) is blank when the robot did not follow up. Extra columns are ignored and named in a
+``none``) is blank when the robot did not follow up. A log of a profile with sensors may have
+one more column per sensor, named as the sensor, holding the level it read at that turn
+(blank when it was not read); the reader reads the columns of the sensors it is given. Extra columns are ignored and named in a
 note. The reader is a generator: it holds one row whatever the file's length. A bad row is a
 ``LogError`` at ``FILE:LINE:COL``, where COL is the field's number in the row (a spreadsheet's
 column; for JSON Lines, 1).
@@ -82,6 +84,7 @@ class LogRow(NamedTuple):
     followed_up: bool
     response: str | None
     line: int = 0
+    readings: tuple[str | None, ...] = ()
     policy: str | None = None
     propensity: float | None = None
 
@@ -99,6 +102,7 @@ class LogReader:
     sha256: str = ""
     rows_read: int = 0
     turn_col: int = 1
+    sensors: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         self.path = Path(self.path)
@@ -212,7 +216,8 @@ class LogReader:
                 raise self.error(line, 1, "", f"missing column '{name}'{hint}; a log has the "
                                  "columns " + ", ".join(COLUMNS) + " (engagement optional)")
         self.turn_col = cols.get("turn", 1)
-        extra = [clip(n) for n in names if n not in COLUMNS + POLICY_COLUMNS]
+        extra = [clip(n) for n in names
+                 if n not in COLUMNS + POLICY_COLUMNS and n not in self.sensors]
         if extra:
             self.notes.append("ignored the columns " + ", ".join(extra))
         return cols
@@ -277,8 +282,17 @@ class LogReader:
             if not 0 < propensity <= 1:
                 raise bad("propensity", f"'{clip(propensity_text)}' is not a probability above "
                           "0; it is the probability the policy gave the action taken")
+        readings = []
+        for sensor in self.sensors:
+            read = cell(sensor).lower() or None
+            if read is not None and read not in ENGAGEMENT_LEVELS:
+                raise bad(sensor, f"unknown reading '{clip(read)}' of sensor {sensor}"
+                          f"{did_you_mean(read, list(ENGAGEMENT_LEVELS))}; use "
+                          f"{', '.join(ENGAGEMENT_LEVELS)}, or leave it blank when not read")
+            readings.append(read)
         return LogRow(cell("person"), cell("session"), turn, engagement, known[0], difficulty,
-                      followed, response, line, cell("policy") or None, propensity)
+                      followed, response, line, tuple(readings), cell("policy") or None,
+                      propensity)
 
 
 def _lines(handle, digest) -> Iterator[bytes | None]:
@@ -348,10 +362,13 @@ class _TurnOrder:
         self.last = row.turn
 
 
-def read_log(path: Path | str, rates: Iterable[float], display: str | None = None) -> LogReader:
+def read_log(path: Path | str, rates: Iterable[float], display: str | None = None,
+             sensors: Iterable[str] = ()) -> LogReader:
     """A ``LogReader`` for ``path`` (``.csv``, or ``.jsonl`` for JSON Lines); iterate its
-    ``rows()``."""
-    return LogReader(Path(path), tuple(float(r) for r in rates), display or str(path))
+    ``rows()``. ``sensors``: the sensor columns to read (a row's ``readings``, in this order;
+    a column absent from the log reads blank)."""
+    return LogReader(Path(path), tuple(float(r) for r in rates), display or str(path),
+                     sensors=tuple(sensors))
 
 
 def log_format(path: Path | str) -> str:
@@ -359,19 +376,21 @@ def log_format(path: Path | str) -> str:
     return "jsonl" if Path(path).suffix.lower() in (".jsonl", ".ndjson") else "csv"
 
 
-def log_text(rows: Iterable[LogRow], fmt: str = "csv") -> str:
-    """The text of a log of ``rows`` in ``fmt`` (``csv`` or ``jsonl``)."""
+def log_text(rows: Iterable[LogRow], fmt: str = "csv", sensors: tuple[str, ...] = ()) -> str:
+    """The text of a log of ``rows`` in ``fmt`` (``csv`` or ``jsonl``); ``sensors``: the
+    names of the sensor columns after the others, one per entry of each row's ``readings``."""
     out = io.StringIO()
     rows = list(rows)
-    columns = COLUMNS + (POLICY_COLUMNS if any(r.policy for r in rows) else ())
+    columns = (COLUMNS + tuple(sensors)
+               + (POLICY_COLUMNS if any(r.policy for r in rows) else ()))
     if fmt == "jsonl":
         for row in rows:
-            out.write(json.dumps(_as_record(row, columns)) + "\n")
+            out.write(json.dumps(_as_record(row, columns, sensors)) + "\n")
         return out.getvalue()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(columns)
     for row in rows:
-        writer.writerow(csv_fields(_as_record(row, columns), columns))
+        writer.writerow(csv_fields(_as_record(row, columns, sensors), columns))
     return out.getvalue()
 
 
@@ -382,11 +401,15 @@ def csv_fields(record: dict, columns: tuple[str, ...]) -> list:
             if isinstance(record[c], bool) else record[c] for c in columns]
 
 
-def _as_record(row: LogRow, columns: tuple[str, ...] = COLUMNS) -> dict:
+def _as_record(row: LogRow, columns: tuple[str, ...] = COLUMNS,
+               sensors: tuple[str, ...] = ()) -> dict:
     record = {"person": row.person, "session": row.session, "turn": row.turn,
               "engagement": row.engagement, "rate": float(row.rate),
               "difficulty": row.difficulty, "followed_up": bool(row.followed_up),
               "response": row.response}
+    # A row from a source that read no sensor (a policy file's robot) has its readings blank.
+    for name, read in zip(sensors, row.readings or (None,) * len(sensors), strict=True):
+        record[name] = read
     if "policy" in columns:
         record["policy"], record["propensity"] = row.policy, row.propensity
     return record
