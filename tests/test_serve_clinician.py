@@ -359,7 +359,7 @@ def test_one_number_with_a_decimal_comma_pasted_into_a_cell_is_read(mci_page):
 # ---- 5. the plan for the care team ---------------------------------------------------------------
 
 
-def test_the_plan_button_opens_the_one_page_plan_of_the_form_as_it_stands(mci_page):
+def test_the_plan_button_opens_the_one_page_plan_of_the_form_as_it_stands(browser, mci_page):
     page = mci_page.open()
     expect(page.locator("#best-low")).to_have_text("[1.0, D]")
     page.fill(CELL, "0.3")
@@ -374,7 +374,12 @@ def test_the_plan_button_opens_the_one_page_plan_of_the_form_as_it_stands(mci_pa
                                                          "answer.")  # the edit, unsaved
     import re as _re
 
-    assert len(_re.findall(rb"/Type\s*/Page(?![s\w])", plan.pdf(format="A4"))) == 1
+    # printed as a page of its own (a popup window's own size can add a blank second page in
+    # headless Chromium's print; test_care_plan.py prints every shipped plan the same way)
+    printed = browser.new_page()
+    printed.set_content(plan.content())
+    assert len(_re.findall(rb"/Type\s*/Page(?![s\w])", printed.pdf(format="A4"))) == 1
+    printed.close()
     plan.close()
     page.route("**/api/report", _fail_with)
     page.click("#plan")
