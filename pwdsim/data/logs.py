@@ -390,11 +390,11 @@ def log_text(rows: Iterable[LogRow], fmt: str = "csv", sensors: tuple[str, ...] 
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(columns)
     for row in rows:
-        writer.writerow(csv_fields(_as_record(row, columns, sensors), columns))
+        writer.writerow(record_fields(_as_record(row, columns, sensors), columns))
     return out.getvalue()
 
 
-def csv_fields(record: dict, columns: tuple[str, ...]) -> list:
+def record_fields(record: dict, columns: tuple[str, ...]) -> list:
     """A record's CSV fields: None blank, booleans ``true``/``false``, numbers as Python
     writes them."""
     return ["" if record.get(c) is None else str(record[c]).lower()

@@ -22,7 +22,7 @@ import json
 import os
 from pathlib import Path
 
-from pwdsim.data.logs import COLUMNS, POLICY_COLUMNS, csv_fields
+from pwdsim.data.logs import COLUMNS, POLICY_COLUMNS, record_fields
 from pwdsim.errors import PolicyError
 
 
@@ -81,7 +81,7 @@ class TurnLog:
         if self.jsonl:
             line = (json.dumps({c: record.get(c) for c in self.columns}) + "\n").encode("utf-8")
         else:
-            line = self._line(csv_fields(record, self.columns))
+            line = self._line(record_fields(record, self.columns))
         self.handle.write(line)
         self.handle.flush()
         if self.fsync:
