@@ -64,10 +64,12 @@ def test_imports_run_one_way():
     assert not wrong, "\n".join(wrong)
 
 
-#: The sub-stages of ``sim``, in the order its imports run; ``jit`` (how every compiled
-#: function is declared) is their common base, and the modules at ``sim``'s top are the
-#: orchestration, which may import every sub-stage.
-SIM_STAGES = ("jit", "model", "exact", "learners", "engine", "orchestration")
+#: The sub-stages of ``sim``, in the order its imports run; ``base`` (``jit``, how every
+#: compiled function is declared, and ``defaults``, the plain default values, a learner's
+#: included) is their common base, and the modules at ``sim``'s top are the orchestration,
+#: which may import every sub-stage.
+SIM_STAGES = ("base", "model", "exact", "learners", "engine", "orchestration")
+SIM_BASE = ("jit", "defaults")
 
 
 def sim_stage(module: str) -> str | None:
@@ -77,6 +79,8 @@ def sim_stage(module: str) -> str | None:
         return None
     if len(parts) == 2:
         return "orchestration"
+    if parts[2] in SIM_BASE:
+        return "base"
     return parts[2] if parts[2] in SIM_STAGES else "orchestration"
 
 

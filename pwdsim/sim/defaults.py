@@ -1,7 +1,9 @@
 """The default of each scalar experiment setting, written once: the paper's, except ``seeds``.
 
 Plain values, importable without pydantic, so that command-line help can show them without
-building the settings model; ``pwdsim.sim.settings.Settings`` takes its defaults from here.
+building the settings model; ``pwdsim.sim.settings.Settings`` and the learners' models of
+their hyperparameters (``pwdsim.sim.learners.*_args``) take their defaults from here. With
+``pwdsim.sim.jit`` it is the common base of ``sim``'s sub-stages: it imports nothing.
 """
 
 DEFAULTS = {

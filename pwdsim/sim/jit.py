@@ -31,14 +31,16 @@ _checked: set[Path] = set()
 
 def compiled_sources() -> list[Path]:
     """The sources whose code numba compiles into pwdsim's cached functions, or whose
-    constants it freezes in: the kernels and their argument tuples, this module, the whole
-    ``pwdsim.sim.learners`` package, ``pwdsim.sim.model.mdp`` and ``pwdsim.vocab``, in a
-    stable order."""
+    constants it freezes in: the kernels and their argument tuples, this module, the
+    ``pwdsim.sim.learners`` package but for the learners' hyperparameters' models
+    (``*args.py``: pydantic, never compiled), ``pwdsim.sim.model.mdp`` and ``pwdsim.vocab``,
+    in a stable order."""
     sim = Path(__file__).resolve().parent
     engine = sim / "engine"
+    learners = [p for p in sorted((sim / "learners").glob("*.py"))
+                if not p.name.endswith("args.py")]
     return [sim / "jit.py", engine / "kernel.py", engine / "q_kernel.py", engine / "pcg64.py",
-            engine / "tables.py", *sorted((sim / "learners").glob("*.py")),
-            sim / "model" / "mdp.py", sim.parent / "vocab.py"]
+            engine / "tables.py", *learners, sim / "model" / "mdp.py", sim.parent / "vocab.py"]
 
 
 def drop_stale_cache(cache_dirs: list[Path], sources: list[Path]) -> bool:

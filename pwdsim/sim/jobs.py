@@ -15,6 +15,7 @@ from pwdsim.errors import SettingsError
 from pwdsim.sim.engine.replicas import Job
 from pwdsim.sim.engine.tables import Scalars, Tables
 from pwdsim.sim.exact.solve import OPTIMAL_TOLERANCE, value_iteration
+from pwdsim.sim.learners import LEARNERS, names_for, names_text
 from pwdsim.sim.learners import load as load_learner
 from pwdsim.sim.model.mdp import DialogueModel, cumulative
 
@@ -67,11 +68,10 @@ def _session_job(session, settings, learner) -> Job:
     from pwdsim.sim.exact.oracle import references
 
     sessions = getattr(learner, "SESSIONS", False)  # it models sessions: given the whole model
-    if hasattr(learner, "memory") and not sessions:  # a prior over states it does not see here
+    if "sessions" not in LEARNERS[settings.agent].models:
         raise SettingsError(f"{settings.agent} models the paper's one-step dialogue, or states "
                             "it sees fully; in a session the person's engagement is hidden and "
-                            "episodes are many turns. Use q-learning, sarsa, expected-sarsa, "
-                            "epsilon-decay, ucb1, random, belief or psrl-belief "
+                            f"episodes are many turns. Use {names_text(names_for('sessions'))} "
                             "(docs/sessions.md, docs/hidden.md)")
     refs = references(session)
     params = learner.params(settings, session if sessions else session.model)

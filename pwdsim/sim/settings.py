@@ -10,18 +10,18 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictInt, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StrictInt, create_model, model_validator
 
 from pwdsim.sim.defaults import DEFAULTS
-from pwdsim.sim.learners import LEARNER_NAMES, NAMES_TEXT
+from pwdsim.sim.learners import LEARNER_NAMES, NAMES_TEXT, args_models
+from pwdsim.sim.learners.args import Number
 from pwdsim.vocab import DIFFICULTIES, Difficulty
 
 #: The learners a run can use: the names in ``pwdsim.sim.learners.LEARNERS``.
 Agent = Literal[LEARNER_NAMES]  # type: ignore[valid-type]
 AGENTS: tuple[str, ...] = LEARNER_NAMES
 
-#: A real number as a file writes it: strict, so that text or a boolean never becomes one.
-Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+__all__ = ["AGENTS", "Agent", "Number", "OutcomeReward", "Rewards", "Settings"]
 
 
 class _Strict(BaseModel):
@@ -57,9 +57,13 @@ class Rewards(_Strict):
     )
 
 
-class Settings(_Strict):
-    """Every setting of an experiment. Defaults are the paper's, except ``seeds`` (the paper
-    shows one run; pwdsim runs 100 replicas by default so that every result has an interval)."""
+class _Dialogue(_Strict):
+    """The settings of the dialogue and of who learns it: the first fields of ``Settings``.
+    It, ``_WithLearners`` and ``Settings`` build their validators when first used
+    (``defer_build``): only ``Settings`` is ever validated, and building the two steps to it
+    cost every command's start-up."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, defer_build=True)
 
     rates: tuple[Annotated[Number, Field(gt=0, le=1, allow_inf_nan=False)], ...] = Field(
         default=(0.1, 0.4, 0.7, 1.0),
@@ -88,63 +92,38 @@ class Settings(_Strict):
         "engagement hidden), or 'engagement', the turn and the engagement level (the "
         "visible-state reference)."
     )
-    epsilon: Annotated[Number, Field(ge=0, le=1)] = Field(
-        default=DEFAULTS["epsilon"], description="Exploration rate of epsilon-greedy: a uniform action with "
-        "this probability."
-    )
-    alpha: Annotated[Number, Field(gt=0, le=1)] = Field(
-        default=DEFAULTS["alpha"], description="Learning rate of the Q update."
-    )
-    epsilon_decay_scale: Annotated[Number, Field(gt=0)] = Field(
-        default=150.0, description="epsilon-decay: the t-th decision in a state explores with "
-        "probability min(1, epsilon_decay_scale / t); with 150, every action of the first epoch "
-        "is uniform and 1% of the last epoch's are."
-    )
-    ucb_c: Annotated[Number, Field(ge=0)] = Field(
-        default=2.0, description="ucb1: the bonus of an action tried n times after t decisions "
-        "is (reward range) x sqrt(ucb_c ln t / n); 2 is Auer et al.'s UCB1."
-    )
-    ucb_discount: Annotated[Number, Field(gt=0, lt=1)] = Field(
-        default=0.999, description="ucb-discounted: every decision in a state multiplies its "
-        "counts by this, so outcomes are forgotten over about 1 / (1 - ucb_discount) decisions."
-    )
-    thompson_prior: Annotated[Number, Field(gt=0)] = Field(
-        default=1.0, description="thompson, thompson-structured, thompson-ordered: the "
-        "Dirichlet prior's concentration on each outcome (1: uniform over the outcome "
-        "probabilities)."
-    )
-    thompson_exact_below: Annotated[Number, Field(ge=0)] = Field(
-        default=50.0, description="thompson, thompson-structured, thompson-ordered: a posterior "
-        "with fewer pseudo-counts (prior plus observations) is drawn exactly, by gamma variates; "
-        "from this many on, from the normal with its moments, which it approaches, for one or "
-        "two standard normals (0: always the normal; a huge value: always exact)."
-    )
-    psrl_prior_strength: Annotated[Number, Field(ge=0)] = Field(
-        default=DEFAULTS["psrl_prior_strength"], description="psrl-belief (docs/hidden.md): "
-        "each response row's prior is Dirichlet(1 + psrl_prior_strength x the built-in user "
-        "of the person's stated cognition), as many pseudo-answers as this; 0: flat (then the "
-        "hidden levels are alike and never told apart)."
-    )
-    psrl_resample: Annotated[Number, Field(ge=1)] = Field(
-        default=DEFAULTS["psrl_resample"], description="psrl-belief: it draws a new model at "
-        "a session's start once the turns seen have grown by this factor since its last draw "
-        "(2: the doubling schedule; 1: every session)."
-    )
-    psrl_count_resample: Annotated[Number, Field(ge=0)] = Field(
-        default=DEFAULTS["psrl_count_resample"], description="psrl-belief: it also draws a new "
-        "model at a session's start once the turns that asked some difficulty exceed this "
-        "factor times their number at its last draw (2: the count doubling of Ouyang et al. "
-        "2017's TSDE; 0: never)."
-    )
-    psrl_sweeps: Annotated[StrictInt, Field(ge=0, le=100)] = Field(
-        default=DEFAULTS["psrl_sweeps"], description="psrl-belief: before each draw, this many "
-        "sweeps of variational Bayes over the sessions so far re-count each one under the "
-        "current posterior (0: each session is counted once, as it ends)."
-    )
-    psrl_grid: Annotated[StrictInt, Field(ge=1, le=64)] = Field(
-        default=DEFAULTS["psrl_grid"], description="psrl-belief: the resolution of the grid of "
-        "beliefs its planner backs up at (points whose coordinates are multiples of 1 / this)."
-    )
+def _learner_fields() -> dict[str, tuple]:
+    """Every registered learner's hyperparameters (``LearnerSpec.args``), as ``create_model``
+    takes fields, in registry order. A field is defined by one model (and the models that
+    extend it): two unrelated models defining one name are refused here, at import."""
+    fields: dict[str, tuple] = {}
+    owner: dict[str, type] = {}
+    for model in args_models():
+        for name, info in model.model_fields.items():
+            if name in owner:
+                if not (issubclass(model, owner[name]) or issubclass(owner[name], model)):
+                    raise TypeError(f"the setting {name!r} is defined by both "
+                                    f"{owner[name].__name__} and {model.__name__}")
+                continue
+            if name in _Dialogue.model_fields:
+                raise TypeError(f"{model.__name__}'s {name!r} is already a setting")
+            owner[name] = model
+            fields[name] = (info.annotation, info)
+    return fields
+
+
+#: ``_Dialogue`` and every learner's hyperparameters.
+_WithLearners = create_model("_WithLearners", __base__=_Dialogue, __module__=__name__,
+                             **_learner_fields())
+
+
+class Settings(_WithLearners):
+    """Every setting of an experiment: the dialogue's and the learner's (``_Dialogue``), every
+    registered learner's hyperparameters (each defined beside its learner, in
+    ``pwdsim.sim.learners.*_args``, and taken in here), and the run's (below). Defaults are
+    the paper's, except ``seeds`` (the paper shows one run; pwdsim runs 100 replicas by
+    default so that every result has an interval)."""
+
     gamma: Annotated[Number, Field(ge=0, le=1)] = Field(
         default=DEFAULTS["gamma"], description="Discount factor (no effect on the paper's one-step episodes)."
     )

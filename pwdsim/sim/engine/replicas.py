@@ -15,6 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
+from pwdsim.sim.learners import LEARNERS
 from pwdsim.sim.engine.metrics import convergence_epoch, optimal_from_epoch
 from pwdsim.sim.engine.tables import Outcomes, Outputs, Scalars, Tables, empty_outputs
 from pwdsim.sim.engine.seeding import (
@@ -78,13 +79,13 @@ class ReplicaRun:
 def run_replica(job: Job, rng: np.random.Generator, general: bool = False) -> ReplicaRun:
     """Train one replica of ``job`` on ``rng`` (its state advances).
 
-    Q-learning on a PCG64 generator runs in its own kernel (``pwdsim.sim.engine.q_kernel``), every
-    other learner in the general one (``pwdsim.sim.engine.kernel``); ``general=True`` runs
-    Q-learning in the general one too. Both give the same numbers bit for bit, and leave
-    ``rng`` in the same state."""
+    A learner whose registry entry names Q-learning's kernel (Q-learning) runs, on a PCG64
+    generator, in that kernel (``pwdsim.sim.engine.q_kernel``), every other learner in the
+    general one (``pwdsim.sim.engine.kernel``); ``general=True`` runs it in the general one
+    too. Both give the same numbers bit for bit, and leave ``rng`` in the same state."""
     q, stats = job.q0.copy(), job.stats0.copy()
     out = empty_outputs(job.epochs)
-    state = None if general or job.learner != "q-learning" else pcg64_state(rng)
+    state = None if general or not _fast(job) else pcg64_state(rng)
     if state is not None:
         from pwdsim.sim.engine.q_kernel import run_q_learning
 
@@ -98,6 +99,12 @@ def run_replica(job: Job, rng: np.random.Generator, general: bool = False) -> Re
         _compiled_for(run_epochs, args)(*args)
     curves = {m: getattr(out, m) for m in KERNEL_METRICS}
     return ReplicaRun(curves, out.greedy, q, stats)
+
+
+def _fast(job: Job) -> bool:
+    """Whether ``job``'s learner runs in Q-learning's own kernel (its registry entry's
+    ``kernel``, ``pwdsim.sim.learners.LearnerSpec``), else in the general one."""
+    return LEARNERS[job.learner].kernel == "q-learning"
 
 
 #: The kernel compiled for each learner's argument types, in this process.
@@ -173,7 +180,7 @@ def run_replicas(
     n = stop - start
     out = empty_outputs(n, job.epochs)
     final_v = np.empty(n)
-    if job.learner == "q-learning":
+    if _fast(job):
         for a in range(0, n, BATCH):
             if cancelled is not None and cancelled():
                 raise Cancelled(f"replicas {start + a}..{stop - 1} not run: the run was "
