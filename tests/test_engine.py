@@ -15,7 +15,7 @@ from scipy import stats
 
 import pwdsim
 from pwdsim.profiles.model import Profile
-from pwdsim.sim.engine.kernel import count_outcomes
+from pwdsim.sim.engine.kernel import sample_row
 from pwdsim.sim.model.mdp import QUESTION, DialogueModel, check_model, compile_model
 from pwdsim.sim.engine.replicas import KERNEL_METRICS, run_chunk, run_replica
 from pwdsim.sim.jobs import make_job
@@ -38,15 +38,19 @@ def test_sampled_outcomes_match_the_profile():
     """Chi-square goodness of fit of 20,000 sampled outcomes per action (12 actions, outcomes
     NF/RR/IR/NR), against P[Q, a]. The sum of the 12 statistics is chi-square with sum of
     (cells with positive probability - 1) degrees of freedom under the null; it must stay
-    below that distribution's 1 - FALSE_ALARM quantile. Cells of probability 0 must get 0."""
+    below that distribution's 1 - FALSE_ALARM quantile. Cells of probability 0 must get 0.
+
+    The outcomes are drawn by the kernel's rule (``sample_row``: the first ``j`` with ``u <
+    cum[j]``) on the job's own rows; that its loop applies the same rule to the same draws is
+    what the bit-for-bit comparison with the scalar reference below checks."""
     model, _ = _model("mci", "low")
-    cum = make_job(model, Settings()).tables.cum  # (1, S, A, S): one slice, one-step
+    cum = make_job(model, Settings()).tables.cum[0]  # (S, A, S): one slice, one-step
     rng = np.random.default_rng(20240611)
     n = 20_000
     chi2, df = 0.0, 0
     for a in range(model.n_actions):
-        counts = np.zeros(model.n_states, dtype=np.int64)
-        count_outcomes(cum, 0, QUESTION, a, n, rng, counts)
+        draws = [sample_row(cum[QUESTION, a], u) for u in rng.random(n)]
+        counts = np.bincount(draws, minlength=model.n_states)
         p = model.transition[QUESTION, a]
         assert (counts[p == 0] == 0).all()
         expected = n * p[p > 0]

@@ -116,7 +116,7 @@ def load_dynamics(profile: Any, engagement: Any, settings: Any = None,
 def next_states(cum: np.ndarray, states, actions, u) -> np.ndarray:
     """The next states after ``actions`` in ``states``, for uniform draws ``u`` in [0, 1): for
     each, the first ``j`` with ``u < cum[s, a, j]``, the engine's rule (``pwdsim.sim.engine.kernel.
-    sample_next``). ``cum``: (S, A, S); ``states``, ``actions``, ``u``: one shape (N,) or ();
+    sample_row``). ``cum``: (S, A, S); ``states``, ``actions``, ``u``: one shape (N,) or ();
     returns int64 of that shape.
 
     Counting the entries ``<= u`` of a non-decreasing row that ends in exactly 1.0 gives that
