@@ -11,16 +11,48 @@ when they differ. Whichever module is imported first (the kernel, a learner, a h
 check has run before numba can load anything from that folder, since numba reads its cache
 when a function is first called, not when it is declared.
 
-This module imports numba; only the modules that compile import it.
+This module imports numba; only the modules that compile import it. It imports numba's
+array functions with scipy's BLAS hidden (``_import_numba``): pwdsim's compiled code uses
+no BLAS (no ``np.dot``, ``@`` or ``np.linalg``; keep it so), and hiding it saves the import
+of ``scipy.linalg``, a fifth of a second of every run's start-up.
 """
 
 from __future__ import annotations
 
 import hashlib
+import sys
 from pathlib import Path
 from typing import Any, Callable
 
-import numba
+#: The module whose import ``numba.np.arraymath`` tries at its own import.
+_BLAS = "scipy.linalg.cython_blas"
+
+
+def _import_numba() -> None:
+    """Import numba and its array functions without importing ``scipy.linalg``.
+
+    ``numba.np.arraymath``, which numba imports before it compiles or loads any function,
+    checks at import whether BLAS is there by importing ``scipy.linalg.cython_blas``, and
+    with it all of ``scipy.linalg`` (measured: 0.2 s of the 0.5 s numba takes to be ready,
+    on an idle machine). What it decides is only whether ``np.correlate`` and ``np.convolve``
+    use BLAS; pwdsim compiles neither. So the module is hidden during that import (an
+    ``ImportError``, which numba expects when scipy is absent) and shown again at once:
+    ``scipy.linalg`` imports as usual afterwards, and ``np.linalg`` in compiled code, which
+    asks for BLAS when it is compiled, still finds it. Nothing is hidden if it is already
+    imported."""
+    hide = _BLAS not in sys.modules
+    if hide:
+        sys.modules[_BLAS] = None  # type: ignore[assignment]  # import raises ImportError
+    try:
+        import numba.np.arraymath  # noqa: F401
+    finally:
+        if hide and sys.modules.get(_BLAS, 0) is None:
+            del sys.modules[_BLAS]
+
+
+_import_numba()
+
+import numba  # noqa: E402
 
 #: The file, in each cache folder, holding the fingerprint of the sources its code was built from.
 FINGERPRINT = "pwdsim-sources.sha256"
