@@ -129,29 +129,23 @@ def run_q_learning(params, tables, outcomes, scalars, q, state, out):
     (4,) uint64 (``pwdsim.sim.engine.seeding.pcg64_state``), advanced in place. Every other
     argument and every output as ``run_epochs``'s; the same draws, in the same order (one
     ``rng.random()`` each).
+
+    The loop (``_run``) takes the arrays one by one: reading them from the tuples inside it
+    cost the session path about 4% of its rate (paired timings); here they are read once
+    per replica.
     """
-    epsilon = params.epsilon
-    alpha = params.alpha
-    gamma_q = params.gamma
-    thresholds = outcomes.thresholds
-    following = outcomes.following
-    rewards = outcomes.rewards
-    terminal = tables.terminal
-    start = tables.start
-    start_cum = tables.start_cum
-    observe = tables.observe
-    gap = tables.gap
-    fixed_start = scalars.fixed_start
-    report_state = scalars.report_state
-    max_steps = scalars.max_steps
-    gamma = scalars.gamma
-    episodes = scalars.episodes
-    out_return = out.average_return
-    out_v = out.v_question
-    out_updates = out.sum_updates
-    out_abs = out.sum_abs_updates
-    out_choice_regret = out.choice_regret
-    out_greedy = out.greedy
+    _run(params.epsilon, params.alpha, params.gamma, outcomes.thresholds, outcomes.following,
+         outcomes.rewards, tables.terminal, tables.start, tables.start_cum, tables.observe,
+         tables.gap, scalars.fixed_start, scalars.report_state, scalars.max_steps,
+         scalars.gamma, scalars.episodes, q, state, out.average_return, out.v_question,
+         out.sum_updates, out.sum_abs_updates, out.choice_regret, out.greedy)
+
+
+@njit(cache=True, nogil=True)
+def _run(epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, start, start_cum,
+         observe, gap, fixed_start, report_state, max_steps, gamma, episodes, q, state,
+         out_return, out_v, out_updates, out_abs, out_choice_regret, out_greedy):
+    """``run_q_learning``'s loop, its arguments the fields of its tuples."""
     n_sessions = thresholds.shape[0]
     width = thresholds.shape[3]
     gap_sessions = gap.shape[0]
