@@ -340,6 +340,7 @@ SESSION = "pwdsim/sim/model/session.py"
 ORACLE = "pwdsim/sim/exact/oracle.py"
 BELIEF = "pwdsim/sim/exact/belief.py"
 MEMORYLESS = "pwdsim/sim/exact/memoryless.py"
+POMDP = "pwdsim/sim/model/pomdp.py"
 DYNAMICS = "pwdsim/profiles/sessions.py"
 SESSION_TESTS = ("tests/test_sessions.py",)
 HIDDEN_TESTS = ("tests/test_hidden.py",)
@@ -367,7 +368,7 @@ MUTANTS += [
            "                    if False:",
            "a row may lead to a level without responses", SESSION_TESTS),
     # --- hidden engagement: the belief, the certified bounds, the memoryless enumeration -----
-    Mutant("belief-update-unnormalised", BELIEF,
+    Mutant("belief-update-unnormalised", POMDP,
            "    return (joint / p if p > 0 else belief), p",
            "    return joint, p",
            "the belief is not renormalised after an outcome", HIDDEN_TESTS),
@@ -380,7 +381,7 @@ MUTANTS += [
            "        best = np.zeros(np.einsum(\"aoie,pe->paoi\", g, points).shape[:3], dtype=np.int64)",
            "the lower bound's plans ignore what follows each outcome", HIDDEN_TESTS),
     Mutant("memoryless-skips-last-block", MEMORYLESS,
-           "    for start in range(0, total, BLOCK):",
-           "    for start in range(0, total - BLOCK, BLOCK):",
+           "    for begin in range(0, n_a**rest, BLOCK):",
+           "    for begin in range(0, n_a**rest - BLOCK, BLOCK):",
            "the enumeration misses its last block of policies", HIDDEN_TESTS),
 ]
