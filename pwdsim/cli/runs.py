@@ -25,6 +25,8 @@ from pwdsim.cli.app import (
     SeedOption,
     SeedsOption,
     WorkersOption,
+    YesOption,
+    _confirmed,
     _default,
     _fail,
     _levels,
@@ -54,7 +56,8 @@ def solve(
     as_json: JsonOption = False,
 ) -> None:
     """The exact optimum: Q*(Question, a) of every action; for sessions, the oracle's plan,
-    the certified best plan with engagement hidden, and the best last-outcome robot."""
+    the certified best plan with engagement hidden, and the best last-outcome robot; with
+    sensors, what each sensor is worth."""
     from pwdsim.profiles.check import load_profile
     from pwdsim.report.runs import solution_json, solution_table
     from pwdsim.sim.exact.solve import solve as solve_profile
@@ -63,7 +66,7 @@ def solve(
     settings = load_settings(experiment)
     loaded = load_profile(profile)
     solutions = solve_profile(loaded, settings, _levels(loaded, engagement))
-    references = hidden = safety = None
+    references = hidden = worth = safety = None
     if loaded.dynamics is not None:
         from pwdsim.report.sessions import session_json, session_view
         from pwdsim.sim.exact.oracle import hidden_references, session_references
@@ -74,6 +77,10 @@ def solve(
             from pwdsim.sim.exact.safety import safety_references
 
             safety = safety_references(loaded, settings, session, hidden.solution)
+        if loaded.sensors:
+            from pwdsim.sim.exact.worth import profile_sensor_worth
+
+            worth = profile_sensor_worth(loaded, settings)
         if export_pomdp is not None:
             from pwdsim.results.atomic import write_atomic
             from pwdsim.sim.model.pomdp import cassandra_text
@@ -92,6 +99,10 @@ def solve(
             from pwdsim.report.caregiver import safety_json
 
             document["safety"] = safety_json(session, safety)
+        if worth is not None:
+            from pwdsim.report.sensing import worth_json
+
+            document["sensing"] = worth_json(worth)
         _print_json(document)
         return
     for solution in solutions:
@@ -102,6 +113,10 @@ def solve(
         from pwdsim.report.caregiver import safety_view
 
         stdout.print(safety_view(loaded, session, safety))
+    if worth is not None:
+        from pwdsim.report.sensing import worth_view
+
+        stdout.print(worth_view(loaded, worth))
 
 
 @app.command(short_help="Train a learner on a simulated user: policy, curves, convergence.")
@@ -127,6 +142,7 @@ def train(
     out: OutDirOption = None,
     force: ForceOption = False,
     quiet: QuietOption = False,
+    yes: YesOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """Train a learner against a simulated user: learned policy, curves, convergence."""
@@ -142,7 +158,8 @@ def train(
     source = profile_source(profile)
     if out is not None:
         check_results_folder(out, force=force)
-    run = _run("train", [source], settings, engagement, workers, quiet, keep_curves=out is not None)
+    run = _run("train", [source], settings, engagement, workers, quiet, keep_curves=out is not None,
+               confirm=_confirmed(yes, experiment))
     (result,) = run.results
     if as_json:
         _print_json(training_json(result))
@@ -169,6 +186,7 @@ def table(
     out: OutDirOption = None,
     force: ForceOption = False,
     quiet: QuietOption = False,
+    yes: YesOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """The paper's Table VI: the learned policy per user and engagement level."""
@@ -182,7 +200,8 @@ def table(
     loaded = [s.profile for s in sources]
     if out is not None:
         check_results_folder(out, force=force)
-    run = _run("table", sources, settings, "all", workers, quiet, keep_curves=out is not None)
+    run = _run("table", sources, settings, "all", workers, quiet, keep_curves=out is not None,
+               confirm=_confirmed(yes, experiment))
     results = list(run.results)
     if as_json:
         _print_json(policy_json(results, loaded))
@@ -223,6 +242,7 @@ def plot(
     workers: WorkersOption = None,
     force: ForceOption = False,
     quiet: QuietOption = False,
+    yes: YesOption = False,
     compare: Annotated[bool, typer.Option(
         "--compare", help="Draw learners side by side instead: cumulative regret and correct-policy "
         "rate over epochs, one line per learner (default: every learner).")] = False,
@@ -269,7 +289,7 @@ def plot(
     if to_folder:
         check_results_folder(out, force=force)
     run = _run("plot", sources, settings, engagement, workers, quiet, agents=chosen,
-               keep_curves=to_folder)
+               keep_curves=to_folder, confirm=_confirmed(yes, experiment))
     if compare:
         from pwdsim.report.figures_compare import compare_figure
         from pwdsim.sim.compare import comparison_of
@@ -357,6 +377,7 @@ def compare(
     out: OutDirOption = None,
     force: ForceOption = False,
     quiet: QuietOption = False,
+    yes: YesOption = False,
     as_json: JsonOption = False,
 ) -> None:
     """Compare learners on the same people: correct policy, regret, return, epoch optimal."""
@@ -373,7 +394,7 @@ def compare(
     if out is not None:
         check_results_folder(out, force=force)
     run = _run("compare", sources, settings, engagement, workers, quiet, agents=list(chosen),
-               keep_curves=out is not None)
+               keep_curves=out is not None, confirm=_confirmed(yes, experiment))
     comparison = comparison_of(run)
     document = compare_json(comparison)
     if as_json:

@@ -2,10 +2,21 @@
 
 Columns: ``person, session, turn, engagement, rate, difficulty, followed_up, response``.
 ``engagement`` is blank when it was not annotated; ``response`` (``relevant``, ``irrelevant``,
-``none``) is blank when the robot did not follow up. Extra columns are ignored and named in a
+``none``) is blank when the robot did not follow up. A log of a profile with sensors may have
+one more column per sensor, named as the sensor, holding the level it read at that turn
+(blank when it was not read); the reader reads the columns of the sensors it is given. Extra columns are ignored and named in a
 note. The reader is a generator: it holds one row whatever the file's length. A bad row is a
 ``LogError`` at ``FILE:LINE:COL``, where COL is the field's number in the row (a spreadsheet's
 column; for JSON Lines, 1).
+
+Bounds: a line is at most ``MAX_LINE_BYTES`` bytes and a JSON Lines object nests at most
+``MAX_DEPTH`` levels (``pwdsim.profiles.inputs``), so memory stays small whatever the file holds
+(a 200 MB file with no line break is refused at its first line, not read whole); a FIFO or a
+device (``/dev/zero``) is refused before a byte is read. Lines end as any spreadsheet ends
+them: ``\n``, ``\r\n`` or ``\r`` alone (Mac Excel's "CSV (Macintosh)"). A field cannot hold a
+line break: a quote left open is reported at its own line and column. Header names are read
+in any case (``Person``), and numbers as ``pwdsim.profiles.inputs.parse_number`` reads them,
+as in a profile (no ``0_1``, no ``١``).
 """
 
 from __future__ import annotations
@@ -21,17 +32,35 @@ from typing import NamedTuple
 
 from pwdsim.errors import PwdsimError
 from pwdsim.profiles.diagnostics import Diagnostic, clip, did_you_mean
+from pwdsim.profiles.inputs import (
+    MAX_JSON_DEPTH,
+    BadField,
+    NotRegular,
+    csv_fields,
+    json_depth,
+    open_regular,
+    parse_number,
+    parse_whole,
+)
 from pwdsim.vocab import DIFFICULTIES, ENGAGEMENT_LEVELS, OUTCOMES
 
 #: The columns of a log, in the order the writer writes them.
 COLUMNS = ("person", "session", "turn", "engagement", "rate", "difficulty", "followed_up",
            "response")
+#: The columns of a turn played under a policy file (``pwdsim.policy.format``): its ``ref``
+#: and the probability it gave the action taken. Optional; read when present.
+POLICY_COLUMNS = ("policy", "propensity")
 #: The columns a log must have (``engagement`` may be absent: nothing annotated).
 REQUIRED = tuple(c for c in COLUMNS if c != "engagement")
 TRUE_WORDS = ("true", "yes", "1")
 FALSE_WORDS = ("false", "no", "0")
 #: How far a rate in a log may be from one of the action set's (written as 0.30000000000000004).
 RATE_TOLERANCE = 1e-9
+#: The longest line read, in bytes: a row of a log is under 200; a file without line breaks
+#: (a binary file, a broken export) is refused at this many instead of read whole.
+MAX_LINE_BYTES = 64 << 10
+#: How much is read at a time.
+_CHUNK = 8 << 10
 
 
 class LogError(PwdsimError):
@@ -55,6 +84,9 @@ class LogRow(NamedTuple):
     followed_up: bool
     response: str | None
     line: int = 0
+    readings: tuple[str | None, ...] = ()
+    policy: str | None = None
+    propensity: float | None = None
 
 
 @dataclass
@@ -70,6 +102,7 @@ class LogReader:
     sha256: str = ""
     rows_read: int = 0
     turn_col: int = 1
+    sensors: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         self.path = Path(self.path)
@@ -82,12 +115,15 @@ class LogReader:
         """Every row, checked, in file order; ``LogError`` at the first bad one."""
         digest = hashlib.sha256()
         try:
-            handle = open(self.path, "rb")
+            handle = open_regular(self.path)
         except FileNotFoundError:
             raise self.error(0, 0, "", "no such file; give the path of a session log "
                              "(docs/logs.md)") from None
-        except IsADirectoryError:
-            raise self.error(0, 0, "", "is a folder, not a log file") from None
+        except NotRegular as exc:
+            raise self.error(0, 0, "", exc.reason) from None
+        except (OSError, ValueError) as exc:
+            raise self.error(0, 0, "", "cannot be read: "
+                             f"{getattr(exc, 'strerror', None) or exc}") from None
         with handle:
             lines = self._decoded(handle, digest)
             jsonl = self.path.suffix.lower() in (".jsonl", ".ndjson")
@@ -101,10 +137,13 @@ class LogReader:
         self.sha256 = digest.hexdigest()
 
     def _decoded(self, handle, digest) -> Iterator[str]:
-        """The file's lines as text, the BOM dropped; a non-UTF-8 byte is an error at its
-        line and column (the character's position)."""
-        for number, raw in enumerate(handle, start=1):
-            digest.update(raw)
+        """The file's lines as text, each without its line end (``\n``, ``\r\n`` or ``\r``),
+        the BOM dropped; a non-UTF-8 byte is an error at its line and column (the
+        character's position), a line over ``MAX_LINE_BYTES`` an error at its line."""
+        for number, raw in enumerate(_lines(handle, digest), start=1):
+            if raw is None:
+                raise self.error(number, 1, "", f"the line is longer than {MAX_LINE_BYTES:,} "
+                                 "bytes; a log has one short row per line (is this a log?)")
             try:
                 text = raw.decode("utf-8")
             except UnicodeDecodeError as exc:
@@ -115,6 +154,12 @@ class LogReader:
                 text = text[1:]
             yield text
 
+    def _fields(self, text: str, line: int, delimiter: str) -> list[str]:
+        try:
+            return csv_fields(text, delimiter)
+        except BadField as exc:
+            raise self.error(line, exc.col, "", exc.message) from None
+
     def _csv(self, lines: Iterator[str]) -> Iterator[tuple[dict, int, dict]]:
         first = next(lines, None)
         if first is None or not first.strip():
@@ -123,11 +168,10 @@ class LogReader:
         delimiter = ";" if first.count(";") > first.count(",") else ","
         if delimiter == ";":
             self.notes.append("columns separated by ';' (a spreadsheet's export)")
-        header = [h.strip() for h in next(csv.reader([first], delimiter=delimiter))]
+        header = [h.strip().lower() for h in self._fields(first, 1, delimiter)]
         cols = self._header(header, {name: i + 1 for i, name in enumerate(header)})
-        reader = csv.reader(lines, delimiter=delimiter)
-        for fields in reader:
-            line = reader.line_num + 1
+        for line, text in enumerate(lines, start=2):
+            fields = self._fields(text, line, delimiter)
             if not any(f.strip() for f in fields):
                 continue
             if len(fields) < len(header):
@@ -142,6 +186,9 @@ class LogReader:
         for line, text in enumerate(lines, start=1):
             if not text.strip():
                 continue
+            if json_depth(text.encode("utf-8", "surrogatepass")) > MAX_JSON_DEPTH:
+                raise self.error(line, 1, "", f"nested more than {MAX_JSON_DEPTH} levels deep; "
+                                 "a row is one flat object of the keys " + ", ".join(COLUMNS))
             try:
                 raw = json.loads(text)
             except ValueError as exc:
@@ -151,6 +198,7 @@ class LogReader:
             if not isinstance(raw, dict):
                 raise self.error(line, 1, "", "not a JSON object; write one object per line, "
                                  "with the keys " + ", ".join(COLUMNS))
+            raw = {k.strip().lower(): v for k, v in raw.items()}  # keys as a header's names
             if cols is None:
                 cols = self._header(list(raw), {name: 1 for name in COLUMNS}, line)
             for name in REQUIRED:
@@ -168,7 +216,8 @@ class LogReader:
                 raise self.error(line, 1, "", f"missing column '{name}'{hint}; a log has the "
                                  "columns " + ", ".join(COLUMNS) + " (engagement optional)")
         self.turn_col = cols.get("turn", 1)
-        extra = [clip(n) for n in names if n not in COLUMNS]
+        extra = [clip(n) for n in names
+                 if n not in COLUMNS + POLICY_COLUMNS and n not in self.sensors]
         if extra:
             self.notes.append("ignored the columns " + ", ".join(extra))
         return cols
@@ -181,11 +230,10 @@ class LogReader:
             return self.error(line, cols.get(name, 1), name, message)
 
         turn_text = cell("turn")
-        try:
-            turn = int(turn_text)
-        except ValueError:
+        turn = parse_whole(turn_text)
+        if turn is None:
             raise bad("turn", f"'{clip(turn_text)}' is not a turn number; number a session's "
-                      "turns 1, 2, 3, ...") from None
+                      "turns 1, 2, 3, ...")
         if turn < 1:
             raise bad("turn", f"turn {turn}: number a session's turns from 1")
         engagement = cell("engagement").lower() or None
@@ -194,11 +242,10 @@ class LogReader:
                       f"{did_you_mean(engagement, list(ENGAGEMENT_LEVELS))}; use "
                       f"{', '.join(ENGAGEMENT_LEVELS)}, or leave it blank when not annotated")
         rate_text = cell("rate")
-        try:
-            rate = float(rate_text.replace(",", "."))
-        except ValueError:
+        rate = parse_number(rate_text.replace(",", "."))
+        if rate is None:
             raise bad("rate", f"'{clip(rate_text)}' is not a follow-up rate; write a number "
-                      "such as 0.5") from None
+                      "such as 0.5")
         known = [r for r in self.rates if abs(r - rate) <= RATE_TOLERANCE]
         if not known:
             raise bad("rate", f"rate {clip(rate_text)} is not in the action set ("
@@ -225,8 +272,69 @@ class LogReader:
         if not followed and response is not None:
             raise bad("response", f"response '{response}' after no follow-up; leave it blank, "
                       "or set followed_up to true")
+        propensity_text = cell("propensity")
+        propensity = None
+        if propensity_text:
+            try:
+                propensity = float(propensity_text)
+            except ValueError:
+                propensity = -1.0
+            if not 0 < propensity <= 1:
+                raise bad("propensity", f"'{clip(propensity_text)}' is not a probability above "
+                          "0; it is the probability the policy gave the action taken")
+        readings = []
+        for sensor in self.sensors:
+            read = cell(sensor).lower() or None
+            if read is not None and read not in ENGAGEMENT_LEVELS:
+                raise bad(sensor, f"unknown reading '{clip(read)}' of sensor {sensor}"
+                          f"{did_you_mean(read, list(ENGAGEMENT_LEVELS))}; use "
+                          f"{', '.join(ENGAGEMENT_LEVELS)}, or leave it blank when not read")
+            readings.append(read)
         return LogRow(cell("person"), cell("session"), turn, engagement, known[0], difficulty,
-                      followed, response, line)
+                      followed, response, line, tuple(readings), cell("policy") or None,
+                      propensity)
+
+
+def _lines(handle, digest) -> Iterator[bytes | None]:
+    """The lines of a binary file without their ends (``\n``, ``\r\n``, ``\r``), read
+    ``_CHUNK`` bytes at a time; ``None`` for a line over ``MAX_LINE_BYTES`` (then stops), so
+    that memory is bounded by the longest line allowed. ``digest`` sees every byte read."""
+    pending = b""
+    while True:
+        chunk = handle.read(_CHUNK)
+        digest.update(chunk)
+        data = pending + chunk
+        start = 0
+        while True:
+            cut = _next_end(data, start)
+            if cut is None:
+                break
+            end, after = cut
+            if after > len(data) - 1 and data[end:end + 1] == b"\r" and chunk:
+                break  # a \r at the end of what is read: a \n may follow in the next chunk
+            if end - start > MAX_LINE_BYTES:
+                yield None
+                return
+            yield data[start:end]
+            start = after
+        pending = data[start:]
+        if len(pending) > MAX_LINE_BYTES + 1:
+            yield None
+            return
+        if not chunk:
+            if pending:
+                yield pending
+            return
+
+
+def _next_end(data: bytes, start: int) -> tuple[int, int] | None:
+    """(where the line starting at ``start`` ends, where the next starts), or None."""
+    n, r = data.find(b"\n", start), data.find(b"\r", start)
+    if n < 0 and r < 0:
+        return None
+    if r < 0 or (0 <= n < r):
+        return n, n + 1
+    return (r, r + 2) if data[r + 1:r + 2] == b"\n" else (r, r + 1)
 
 
 class _TurnOrder:
@@ -254,10 +362,13 @@ class _TurnOrder:
         self.last = row.turn
 
 
-def read_log(path: Path | str, rates: Iterable[float], display: str | None = None) -> LogReader:
+def read_log(path: Path | str, rates: Iterable[float], display: str | None = None,
+             sensors: Iterable[str] = ()) -> LogReader:
     """A ``LogReader`` for ``path`` (``.csv``, or ``.jsonl`` for JSON Lines); iterate its
-    ``rows()``."""
-    return LogReader(Path(path), tuple(float(r) for r in rates), display or str(path))
+    ``rows()``. ``sensors``: the sensor columns to read (a row's ``readings``, in this order;
+    a column absent from the log reads blank)."""
+    return LogReader(Path(path), tuple(float(r) for r in rates), display or str(path),
+                     sensors=tuple(sensors))
 
 
 def log_format(path: Path | str) -> str:
@@ -265,23 +376,40 @@ def log_format(path: Path | str) -> str:
     return "jsonl" if Path(path).suffix.lower() in (".jsonl", ".ndjson") else "csv"
 
 
-def log_text(rows: Iterable[LogRow], fmt: str = "csv") -> str:
-    """The text of a log of ``rows`` in ``fmt`` (``csv`` or ``jsonl``)."""
+def log_text(rows: Iterable[LogRow], fmt: str = "csv", sensors: tuple[str, ...] = ()) -> str:
+    """The text of a log of ``rows`` in ``fmt`` (``csv`` or ``jsonl``); ``sensors``: the
+    names of the sensor columns after the others, one per entry of each row's ``readings``."""
     out = io.StringIO()
+    rows = list(rows)
+    columns = (COLUMNS + tuple(sensors)
+               + (POLICY_COLUMNS if any(r.policy for r in rows) else ()))
     if fmt == "jsonl":
         for row in rows:
-            out.write(json.dumps(_as_record(row)) + "\n")
+            out.write(json.dumps(_as_record(row, columns, sensors)) + "\n")
         return out.getvalue()
     writer = csv.writer(out, lineterminator="\n")
-    writer.writerow(COLUMNS)
+    writer.writerow(columns)
     for row in rows:
-        record = _as_record(row)
-        writer.writerow(["" if record[c] is None else str(record[c]).lower()
-                         if isinstance(record[c], bool) else record[c] for c in COLUMNS])
+        writer.writerow(csv_fields(_as_record(row, columns, sensors), columns))
     return out.getvalue()
 
 
-def _as_record(row: LogRow) -> dict:
-    return {"person": row.person, "session": row.session, "turn": row.turn,
-            "engagement": row.engagement, "rate": float(row.rate), "difficulty": row.difficulty,
-            "followed_up": bool(row.followed_up), "response": row.response}
+def csv_fields(record: dict, columns: tuple[str, ...]) -> list:
+    """A record's CSV fields: None blank, booleans ``true``/``false``, numbers as Python
+    writes them."""
+    return ["" if record.get(c) is None else str(record[c]).lower()
+            if isinstance(record[c], bool) else record[c] for c in columns]
+
+
+def _as_record(row: LogRow, columns: tuple[str, ...] = COLUMNS,
+               sensors: tuple[str, ...] = ()) -> dict:
+    record = {"person": row.person, "session": row.session, "turn": row.turn,
+              "engagement": row.engagement, "rate": float(row.rate),
+              "difficulty": row.difficulty, "followed_up": bool(row.followed_up),
+              "response": row.response}
+    # A row from a source that read no sensor (a policy file's robot) has its readings blank.
+    for name, read in zip(sensors, row.readings or (None,) * len(sensors), strict=True):
+        record[name] = read
+    if "policy" in columns:
+        record["policy"], record["propensity"] = row.policy, row.propensity
+    return record

@@ -109,12 +109,11 @@ def _range_of(value: Any) -> Any:
     if isinstance(value, Range):
         return value
     if isinstance(value, str) and ".." in value:
+        from pwdsim.profiles.inputs import parse_number
+
         found = _RANGE.fullmatch(value)
-        try:
-            ends = [float(part) for part in found.groups()] if found else None
-        except ValueError:
-            ends = None
-        if ends is None or not all(math.isfinite(e) for e in ends):
+        ends = [parse_number(part) for part in found.groups()] if found else None
+        if ends is None or None in ends or not all(math.isfinite(e) for e in ends):
             raise ValueError("write a range as two numbers with two dots between them, low "
                              "first: 0.6..0.8" + _hint_of(value))
         if any(e < 0 for e in ends) or any(e > 1 for e in ends):
@@ -389,6 +388,43 @@ class Dynamics(_Strict):
     progression: Progression | None = None
 
 
+#: A sensor's name as a profile writes it: letters, digits and ``-``.
+SENSOR_NAME = r"^[A-Za-z0-9][A-Za-z0-9-]*$"
+
+#: When a sensor is read: at the start of every turn, or when the robot decides to look.
+SENSOR_WHEN = ("every-turn", "on-request")
+
+
+class SensorReads(_Strict):
+    """What a sensor reads when the person is at each engagement level: one distribution over
+    the levels per level (levels left out are 0)."""
+
+    high: LevelDistribution | None = None
+    medium: LevelDistribution | None = None
+    low: LevelDistribution | None = None
+
+
+class Sensor(_Strict):
+    """One sensor of engagement (a camera, a heart-rate band, an EEG headset): its reading's
+    distribution given the true level, what a reading costs, and when it is read
+    (docs/sensing.md)."""
+
+    source: str | None = Field(default=None, description="Where these numbers come from.")
+    reads: SensorReads = Field(
+        description="For each engagement level of the profile: what the sensor reads when the "
+        "person is at that level, a distribution over the levels (levels left out are 0).")
+    cost: Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)] = Field(
+        default=0, description="Reward points each reading costs (subtracted from that turn's "
+        "reward). Default 0.")
+    when: Literal["every-turn", "on-request"] = Field(
+        default="every-turn", description="every-turn: read at the start of every turn, before "
+        "the robot chooses; on-request: read only when the robot decides to look (after the "
+        "every-turn readings, one sensor at a time).")
+
+    def rows(self, levels: tuple[str, ...]) -> tuple[tuple[float, ...], ...]:
+        """The reading rows over ``levels``: (E, E), row e the reading's distribution when
+        the person is at level e (0 for a level left out)."""
+        return tuple(getattr(self.reads, lvl).vector(levels) for lvl in levels)
 #: A non-negative number of reward points, or of expected turns or calls: strict, finite.
 NonNegative = Annotated[StrictInt | StrictFloat, Field(ge=0, allow_inf_nan=False)]
 
@@ -440,6 +476,9 @@ class Provenance(_Strict):
     sessions: Annotated[StrictInt, Field(ge=1)] | None = Field(
         default=None, description="Optional: how many sessions the log holds (exchanges, for a "
         "one-step log), so that `pwdsim recommend` can say how many more would settle it.")
+    sensors: Annotated[str, Field(min_length=1)] | None = Field(
+        default=None, description="Optional: the profile whose sensors' rows the fit took the "
+        "log's readings with, as evidence of engagement (pwdsim fit --sensors).")
     counts: dict[Engagement, dict[Difficulty, dict[Outcome, Count]]] = Field(
         description="Observed responses per engagement level and difficulty (expected counts, "
         "possibly fractional, for a fit over hidden engagement).")
@@ -475,6 +514,10 @@ class Profile(_Strict):
     provenance: Provenance | None = Field(
         default=None, description="Optional: for a profile fitted from logs (pwdsim fit), where "
         "its numbers come from and the counts they were fitted to (docs/data.md).")
+    sensors: dict[str, Sensor] | None = Field(
+        default=None, description="Optional, with dynamics: sensors that read the person's "
+        "engagement, each noisy and each with a cost (docs/sensing.md). A sensor's name: "
+        "letters, digits and '-'.", json_schema_extra={"propertyNames": {"pattern": SENSOR_NAME}})
     _folder: Path | None = PrivateAttr(default=None)
     _target: Profile | None = PrivateAttr(default=None)
 

@@ -283,12 +283,13 @@ def _run(epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, star
 
 @njit(cache=True, nogil=True)
 def run_q_learning_replicas(params, tables, outcomes, scalars, q0, run_words, first, out,
-                            out_final_v):
+                            out_final_v, out_final_q):
     """``run_q_learning`` for replicas ``first..first+n-1`` in one call: replica ``first + i``
     from ``q0`` (O, A) on its own PCG64 (``replica_states`` of the root seed's ``run_words``),
-    its outputs in row i of ``out`` (``Outputs`` of (n, E) arrays), and ``out_final_v[i]`` the
-    highest value of ``q[observe[0, report_state]]`` at its end. Python is not entered
-    between replicas, so threads running other parts keep running."""
+    its outputs in row i of ``out`` (``Outputs`` of (n, E) arrays), ``out_final_v[i]`` the
+    highest value of ``q[observe[0, report_state]]`` at its end and ``out_final_q[i]`` (O, A)
+    its ``q``. Python is not entered between replicas, so threads running other parts keep
+    running."""
     states = np.empty((out_final_v.shape[0], 4), dtype=np.uint64)
     replica_states(run_words, first, states)
     q = np.empty_like(q0)
@@ -299,3 +300,4 @@ def run_q_learning_replicas(params, tables, outcomes, scalars, q0, run_words, fi
                       out.sum_abs_updates[i], out.choice_regret[i], out.greedy[i])
         run_q_learning(params, tables, outcomes, scalars, q, states[i], row)
         out_final_v[i] = q[o].max()
+        out_final_q[i] = q
