@@ -167,7 +167,7 @@ def train(
             job = make_job(model, settings)
             chunks = _run_chunks(job, n, chunk_size, pool)
             results.append(_aggregate(level, solution, chunks, n, job.epochs, keep_curves, report,
-                                      episodes=job.episodes,
+                                      episodes=job.scalars.episodes,
                                       greedy_value=_greedy_valuer(model, settings, level)))
     finally:
         if pool is not None:
