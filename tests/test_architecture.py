@@ -64,21 +64,23 @@ def test_imports_run_one_way():
     assert not wrong, "\n".join(wrong)
 
 
-#: The sub-stages of ``sim``; ``jit`` (how every compiled function is declared) is their
-#: common base, and the modules at ``sim``'s top are the orchestration.
-SIM_STAGES = ("jit", "model", "exact", "learners", "engine", "orchestration")
+#: The sub-stages of ``sim``; ``base`` (``jit``, how every compiled function is declared,
+#: and ``defaults``, the plain default values, a learner's included) is their common base,
+#: and the modules at ``sim``'s top are the orchestration.
+SIM_STAGES = ("base", "model", "exact", "learners", "engine", "orchestration")
+SIM_BASE = ("jit", "defaults")
 
 #: What each sub-stage may import besides itself: a partial order, not a chain. The engine
 #: runs learners on a model's arrays and is handed its exact references in the job
 #: (``pwdsim.sim.jobs``), so it never imports an exact solver; a learner may (the belief
 #: robot plays the certified solution).
 SIM_MAY_IMPORT = {
-    "jit": set(),
-    "model": {"jit"},
-    "exact": {"jit", "model"},
-    "learners": {"jit", "model", "exact"},
-    "engine": {"jit", "model", "learners"},
-    "orchestration": {"jit", "model", "exact", "learners", "engine"},
+    "base": set(),
+    "model": {"base"},
+    "exact": {"base", "model"},
+    "learners": {"base", "model", "exact"},
+    "engine": {"base", "model", "learners"},
+    "orchestration": {"base", "model", "exact", "learners", "engine"},
 }
 
 
@@ -89,6 +91,8 @@ def sim_stage(module: str) -> str | None:
         return None
     if len(parts) == 2:
         return "orchestration"
+    if parts[2] in SIM_BASE:
+        return "base"
     return parts[2] if parts[2] in SIM_STAGES else "orchestration"
 
 

@@ -31,11 +31,20 @@ def _share(share: float) -> str:
     return f"{share:.1%}" if share >= 0.995 or share < 0.01 else f"{share:.0%}"
 
 
+def action_words(action: tuple[float, str]) -> str:
+    """``(1.0, 'difficult')`` -> ``Ask a difficult question after every answer.``: a policy
+    as a caregiver is told it."""
+    rate, difficulty = action
+    if rate <= 0:
+        return "Ask no follow-up question."
+    return f"Ask {_WORDS[difficulty]} question {_how_often(rate)}."
+
+
 def advice(verdict: Any) -> str:
     """The recommendation at one level in plain words, as a caregiver is told it."""
     rate, difficulty = verdict.actions[verdict.best]
     best = verdict.share[verdict.best]
-    sentence = f"Ask {_WORDS[difficulty]} question {_how_often(rate)}."
+    sentence = action_words((rate, difficulty))
     if verdict.runner_up is None:
         return sentence + " This is best in every profile these numbers allow."
     other_rate, other = verdict.actions[verdict.runner_up]
@@ -61,7 +70,10 @@ def _what_settles(verdict: Any) -> str:
         first, value, share = top[0]
         known = (f"knowing it exactly is worth {value:.4f} points per question" if value > 0 else
                  f"it explains {share:.0%} of the uncertainty in the margin between the two")
-        rest = ", then ".join(name for name, *_ in top[1:])
+        from pwdsim.report.notation import number_phrase
+
+        first = number_phrase(first)
+        rest = ", then ".join(number_phrase(name) for name, *_ in top[1:])
         parts.append(f"The number that matters most is {first} ({known})"
                      + (f"; then {rest}." if rest else "."))
     if verdict.more_data:
@@ -124,3 +136,104 @@ def recommendation_json(rec: Any) -> dict[str, Any]:
             "source": rec.draws.source, "sampler": rec.draws.sampler,
             "acceptance": rec.draws.acceptance, "seed": rec.seed, "observed": rec.observed,
             "levels": levels}
+
+
+# ---- sessions ---------------------------------------------------------------------------------
+
+_AFTER_WORDS = {"Q": "first question of a session", "NF": "after no follow-up question",
+                "RR": "after a relevant answer", "IR": "after an irrelevant answer",
+                "NR": "after no response"}
+
+
+def _ranked(counter: Any, draws: int) -> list[tuple[int, float]]:
+    return sorted(((a, n / draws) for a, n in counter.items()), key=lambda x: (-x[1], x[0]))
+
+
+def session_recommendation_json(rec: Any) -> dict[str, Any]:
+    """``{"profile", "draws", "source", "sampler", "seed", "first_question": {level: [...]},
+    "rule_after": {observation: [...]}, "rules": [...], "oracle_value_mean",
+    "memoryless_value_mean", "oracle_minus_last_outcome_mean"}``; each list of ``{"action"|"policy",
+    "share"}``, most common first."""
+    from pwdsim.report.notation import label
+
+    n = rec.draws
+    names = [label(a) for a in rec.actions]
+    return {
+        "profile": rec.profile.name, "draws": n, "source": rec.source, "sampler": rec.sampler,
+        "seed": rec.seed,
+        "first_question": {lvl: [{"action": names[a], "share": s} for a, s in _ranked(c, n)]
+                           for lvl, c in rec.first.items()},
+        "rule_after": {o: [{"action": names[a], "share": s} for a, s in _ranked(c, n)]
+                       for o, c in rec.rule_after.items()},
+        "rules": [{"policy": {o: names[a] for o, a in zip(rec.observations, p, strict=True)},
+                   "share": s} for p, s in _ranked(rec.rules, n)],
+        "oracle_value_mean": float(rec.oracle_values.mean()),
+        "memoryless_value_mean": float(rec.memoryless_values.mean()),
+        "oracle_minus_last_outcome_mean": float((rec.oracle_values
+                                                 - rec.memoryless_values).mean()),
+        "hidden": None if rec.hidden is None else {
+            "first_question": names[rec.hidden["action"]], "lower": rec.hidden["lower"],
+            "upper": rec.hidden["upper"]},
+    }
+
+
+def session_recommendation_view(rec: Any, threshold: float = 0.9) -> Group:
+    """``session_recommendation_lines`` as rich text, for the terminal."""
+    return Group(*(Text(line) for line in session_recommendation_lines(rec, threshold)))
+
+
+def session_recommendation_lines(rec: Any, threshold: float = 0.9) -> list[str]:
+    """The session advice in plain words: the first question per start level (the oracle's)
+    and the rule after each outcome (the best last-outcome robot's), each with its share of
+    the draws and whether it is settled (best in at least ``threshold`` of them)."""
+    from pwdsim.report.notation import label
+
+    n = rec.draws
+
+    def line(counter: Any) -> str:
+        ranked = _ranked(counter, n)
+        (a, share), rest = ranked[0], ranked[1:]
+        word = "settled" if share >= threshold else "not settled"
+        text = (f"{action_words(rec.actions[a])[:-1]} ({label(rec.actions[a])}): best in "
+                f"{_share(share)} of the draws, {word}")
+        if rest:
+            text += "; otherwise " + ", ".join(f"{label(rec.actions[b])} ({_share(s)})"
+                                              for b, s in rest[:3])
+        return text + "."
+
+    drawn = ("its numbers are exact, so every draw is the profile itself" if rec.source == "point"
+             else f"{n:,} profiles drawn ({rec.sampler}; seed {rec.seed})")
+    parts = [
+        f"{rec.profile.name}: sessions of {rec.profile.dynamics.turns} turns; {drawn}, each "
+        "solved exactly: the robot that sees engagement (the oracle) and the best robot that "
+        "acts on the last outcome alone. The dynamics rows are taken as written.",
+        "The first question of a session, engagement seen:"]
+    for level, counter in rec.first.items():
+        parts.append(f"  at {level} engagement: {line(counter)}")
+    parts.append("The robot that acts on the last outcome alone:")
+    for o in rec.observations:
+        if o == "NF" and all(rec.actions[a][0] >= 1 for p in rec.rules for a, q in
+                             zip(p, rec.observations, strict=True) if q != "NF"):
+            # no follow-up is skipped when one is asked after every answer: never observed
+            parts.append(f"  {_AFTER_WORDS[o]}: never happens, since the robot asks a "
+                         "follow-up after every answer (any rule will do).")
+            continue
+        parts.append(f"  {_AFTER_WORDS[o]}: {line(rec.rule_after[o])}")
+    (policy, share), *_ = _ranked(rec.rules, n)
+    whole = ", ".join(f"{_AFTER_WORDS[o].replace('first question of a session', 'first')} "
+                      f"{label(rec.actions[a])}" for o, a in zip(rec.observations, policy,
+                                                                  strict=True))
+    parts.append(f"Its whole rule ({whole}) is the best in {_share(share)} of the draws.")
+    if rec.hidden is not None:
+        a = rec.hidden["action"]
+        parts.append(
+            f"Without seeing engagement, the best robot (exact, within "
+            f"{rec.hidden['upper'] - rec.hidden['lower']:.1e} points) starts with: "
+            f"{action_words(rec.actions[a])[:-1]} ({label(rec.actions[a])}); seeing engagement "
+            f"is worth {rec.oracle_values.mean() - rec.hidden['lower']:.3f} points per session "
+            "against it (the value of sensing).")
+    more = float((rec.oracle_values - rec.memoryless_values).mean())
+    parts.append(f"Seeing engagement earns {more:.3f} points per session more than acting on "
+                 f"the last outcome, on average over the draws (the oracle's "
+                 f"{rec.oracle_values.mean():.3f} against {rec.memoryless_values.mean():.3f}).")
+    return parts

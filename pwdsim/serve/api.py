@@ -33,6 +33,8 @@ TOP_FIELDS: tuple[tuple[tuple[str, ...], str, str], ...] = (
     (("clinical", "moca"), "number", "MoCA (0-30)"),
     (("clinical", "cdr"), "number", "CDR (0, 0.5, 1, 2 or 3)"),
     (("clinical", "notes"), "text", "Clinical notes"),
+    *((("waivers", rule), "text", f"Waiver of {rule}") for rule in (
+        "difficulty-order", "engagement-order", "cognition-relevant", "cognition-irrelevant")),
 )
 #: The outcomes a person types per cell; ``none`` is computed (and rewritten where written).
 TYPED_OUTCOMES = ("relevant", "irrelevant")
@@ -63,7 +65,37 @@ def field_kinds(levels: tuple[str, ...] = ENGAGEMENT_LEVELS) -> dict[tuple[str, 
     return kinds
 
 
-KINDS = field_kinds()
+#: The outcomes of a turn whose next engagement a session profile's ``dynamics:`` gives.
+TURN_OUTCOMES = ("no_follow_up", "relevant", "irrelevant", "none")
+
+
+def dynamics_kinds() -> dict[tuple[str, ...], str]:
+    """Every editable path of a ``dynamics:`` section: the turns, the start levels, and each
+    row's next levels (a row per outcome, or per outcome and difficulty)."""
+    kinds: dict[tuple[str, ...], str] = {("dynamics", "turns"): "number",
+                                         ("dynamics", "source"): "text"}
+    for nxt in ENGAGEMENT_LEVELS:
+        kinds[("dynamics", "start", nxt)] = "number"
+        for level in ENGAGEMENT_LEVELS:
+            for outcome in TURN_OUTCOMES:
+                kinds[("dynamics", "engagement", level, outcome, nxt)] = "number"
+                for difficulty in DIFFICULTIES:
+                    kinds[("dynamics", "engagement", level, outcome, difficulty, nxt)] = "number"
+    return kinds
+
+
+def caregiver_kinds() -> dict[tuple[str, ...], str]:
+    """Every editable path of the ``caregiver:`` and ``safety:`` sections (docs/caregiver.md)."""
+    kinds = {("caregiver", "source"): "text", ("caregiver", "cost"): "number",
+             ("caregiver", "comes"): "number", ("safety", "low_turns"): "number",
+             ("safety", "calls"): "number"}
+    for row in ("after", "otherwise"):
+        for level in ENGAGEMENT_LEVELS:
+            kinds[("caregiver", row, level)] = "number"
+    return kinds
+
+
+KINDS = {**field_kinds(), **dynamics_kinds(), **caregiver_kinds()}
 
 
 # ---- paths -----------------------------------------------------------------------------------
@@ -148,27 +180,61 @@ def profile_files(folder: Path) -> list[str]:
 
 
 def validation(text: str, display: str, folder: Path) -> tuple[dict[str, Any], Any]:
-    """``pwdsim validate --json``'s document for ``text`` as a file ``display`` in
-    ``folder``, and the ``Report`` (its profile is ``None`` when invalid)."""
+    """``pwdsim validate FOLDER --json``'s document for the file ``display`` of ``folder``
+    if it held ``text``, and the ``Report`` (its profile is ``None`` when invalid): the text
+    is checked together with the folder's other profiles as they are on disk, as the list of
+    the folder checks them (``listing``), so the form and the list always agree (the cohort's
+    warnings included)."""
     from pwdsim.profiles.check import check_text, check_together
     from pwdsim.report.profiles import validation_json
 
     report = check_text(text, display, folder)
-    check_together([report])
+    own, inside = Path(display).name, Path(display).parent
+    names = sorted({*profile_files(folder), own}) if folder.is_dir() else [own]
+    reports = [report if n == own else _disk_report(folder, n, str(inside / n)) for n in names]
+    check_together(reports)
     return validation_json([report]), report
+
+
+#: The folder's profiles as checked on disk, by (name, size, mtime): the form checks its text
+#: against them at every key, and a file is read again only when it changes.
+_DISK: dict[tuple[str, str, int, int], Any] = {}
+
+
+def _disk_report(folder: Path, name: str, display: str | None = None) -> Any:
+    """A fresh ``Report`` (before the across-profile rules) of the file ``name`` of
+    ``folder`` (shown as ``display``, its path in the served folder); ``check_together``
+    appends to it, so each call gets its own list."""
+    from pwdsim.profiles.check import Report, check_file
+
+    path = folder / name
+    try:
+        stat = path.stat()
+        key = (str(path), display or name, stat.st_size, stat.st_mtime_ns)
+    except OSError:
+        key = None
+    report = _DISK.get(key) if key else None
+    if report is None:
+        report = check_file(path, display=display or name)
+        if key:
+            if len(_DISK) > 512:
+                _DISK.clear()
+            _DISK[key] = report
+    return Report(report.file, report.profile, list(report.diagnostics), report.positions)
 
 
 def listing(folder: Path) -> dict[str, Any]:
     """The profiles of ``folder`` with their status as ``pwdsim validate FOLDER`` gives it,
     and the built-in profiles a new one can start from."""
     from pwdsim.profiles.builtin import builtin_profiles, session_profiles
-    from pwdsim.profiles.check import check_paths
+    from pwdsim.profiles.check import check_together
 
     names = profile_files(folder)
-    reports = check_paths([folder / n for n in names]) if names else []
+    reports = [_disk_report(folder, n) for n in names]
+    check_together(reports)
     files = [{"path": n, "profile": r.profile.name if r.profile is not None else None,
               "status": r.status(), "errors": len(r.errors), "warnings": len(r.warnings)}
-             for n, r in zip(names, reports)]
+             for n, r in zip(names, reports, strict=True)]
     return {"folder": str(folder), "files": files,
             "builtins": [*builtin_profiles(), *session_profiles()]}
 
@@ -177,6 +243,7 @@ def solutions(profile: Any) -> list[dict[str, Any]]:
     """Per engagement level, ``pwdsim solve --json``'s level with each action's label
     (``[1.0, D]``), whether it is optimal, and V*."""
     from pwdsim.report.notation import label
+    from pwdsim.report.recommend import action_words
     from pwdsim.report.runs import solution_json
     from pwdsim.sim.settings_file import load_settings
     from pwdsim.sim.exact.solve import solve
@@ -187,8 +254,10 @@ def solutions(profile: Any) -> list[dict[str, Any]]:
     for level, solution in zip(document["levels"], solved):
         for a, action in enumerate(level["actions"]):
             action["label"] = label(solution.actions[a])
+            action["words"] = action_words(solution.actions[a])
             action["optimal"] = a in solution.optimal
         level["optimal_labels"] = [label(solution.actions[a]) for a in solution.optimal]
+        level["optimal_words"] = [action_words(solution.actions[a]) for a in solution.optimal]
         level["v_star"] = solution.v_star
         if level["gap"] is not None and not math.isfinite(level["gap"]):
             level["gap"] = None  # every action optimal: no next best (JSON has no infinity)
@@ -227,6 +296,12 @@ def recommendation(folder: Path, body: Any) -> dict[str, Any]:
     if report.profile is None or report.errors:
         out["refused"] = "the profile has errors; fix them first"
         return out
+    if report.profile.dynamics is not None:
+        try:
+            return {**out, **_session_plan(report.profile, name)}
+        except PwdsimError as exc:  # a caregiver's calls: not drawn yet, and said so
+            out["refused"] = str(exc)
+            return out
     try:
         rec = recommend(report.profile, load_settings(None), draws=RECOMMEND_DRAWS,
                         seed=RECOMMEND_SEED)
@@ -235,6 +310,28 @@ def recommendation(folder: Path, body: Any) -> dict[str, Any]:
         return out
     out["recommendation"] = recommendation_json(rec)
     return out
+
+
+#: Profiles drawn for a session profile's plan on the page: each is solved exactly (its best
+#: last-outcome rule takes about 0.35 s), so 20, against ``recommend``'s 100.
+SESSION_PLAN_DRAWS = 20
+
+
+def _session_plan(profile: Any, name: str) -> dict[str, Any]:
+    """A session profile's plan in plain words: ``pwdsim recommend NAME --draws N --seed 0``'s
+    lines (one draw when its numbers are exact: every draw is the profile)."""
+    from pwdsim.data.recommend_sessions import recommend_sessions
+    from pwdsim.data.uncertain import counts_of
+    from pwdsim.profiles.ranges import has_ranges
+    from pwdsim.report.recommend import session_recommendation_json, session_recommendation_lines
+    from pwdsim.sim.settings_file import load_settings
+
+    exact = counts_of(profile) is None and not has_ranges(profile)
+    draws = 1 if exact else SESSION_PLAN_DRAWS
+    rec = recommend_sessions(profile, load_settings(None), draws=draws, seed=RECOMMEND_SEED)
+    return {"draws": draws, "command": f"pwdsim recommend {name} --draws {draws} --seed "
+            f"{RECOMMEND_SEED}", "session": session_recommendation_json(rec),
+            "session_lines": session_recommendation_lines(rec)}
 
 
 # ---- the form ----------------------------------------------------------------------------------
@@ -278,8 +375,37 @@ def form_of(text: str) -> dict[str, Any] | None:
     if dynamics is not None:  # shown read-only, as written
         lines = text.splitlines()
         dynamics_text = "\n".join(lines[dynamics[0].start_mark.line:dynamics[1].end_mark.line + 1])
+    from pwdsim.profiles.check import RULES
+
+    rows = []  # the dynamics rows as written: (path, outcome, difficulty or None)
+    engagement = at(root, ("dynamics", "engagement"))
+    if isinstance(engagement, yaml.MappingNode):
+        for level in ENGAGEMENT_LEVELS:
+            for outcome in TURN_OUTCOMES:
+                node = at(engagement, (level, outcome))
+                if not isinstance(node, yaml.MappingNode):
+                    continue
+                keys = [k.value for k, _ in node.value if isinstance(k, yaml.ScalarNode)]
+                if any(k in DIFFICULTIES for k in keys):
+                    rows += [{"path": f"dynamics.engagement.{level}.{outcome}.{d}", "level": level,
+                              "outcome": outcome, "difficulty": d} for d in DIFFICULTIES]
+                else:
+                    rows.append({"path": f"dynamics.engagement.{level}.{outcome}", "level": level,
+                                 "outcome": outcome, "difficulty": None})
+        for row in rows:
+            for nxt in ENGAGEMENT_LEVELS:
+                values[f"{row['path']}.{nxt}"] = value((*row["path"].split("."), nxt))
+    caregiver = at(root, ("caregiver",)) is not None or at(root, ("safety",)) is not None
+    if caregiver:
+        for path in caregiver_kinds():
+            values[".".join(path)] = value(path)
+    if dynamics is not None:
+        for path in (("dynamics", "turns"), ("dynamics", "source"),
+                     *(("dynamics", "start", nxt) for nxt in ENGAGEMENT_LEVELS)):
+            values[".".join(path)] = value(path)
     return {"levels": levels, "values": values, "dynamics": dynamics is not None,
-            "dynamics_text": dynamics_text, "cognitions": list(COGNITION_LEVELS)}
+            "dynamics_text": dynamics_text, "dynamics_rows": rows, "caregiver": caregiver,
+            "cognitions": list(COGNITION_LEVELS), "rules": dict(RULES)}
 
 
 def parse_edits(edits: Any) -> list[tuple[tuple[str, ...], str | None]]:
@@ -359,13 +485,22 @@ def view(text: str, display: str, folder: Path) -> dict[str, Any]:
     profile is valid the optimum per level (and ``none`` of each cell, computed)."""
     document, report = validation(text, display, folder)
     out: dict[str, Any] = {"text": text, "validation": document, "form": form_of(text),
-                           "solutions": None, "none": None}
+                           "solutions": None, "none": None, "places": places(document)}
     if report.profile is not None and not report.errors:
         profile = report.profile
         out["solutions"] = solutions(profile)
         out["none"] = {f"responses.{level}.{d}": row[2] for level in profile.levels
                        for d, row in zip(DIFFICULTIES, profile.table(level))}
     return out
+
+
+def places(document: dict[str, Any]) -> dict[str, str]:
+    """Each diagnostic's place (``responses.low.easy.relevant``) as a clinician names it
+    (``Low engagement, easy question, relevant answers``), for the page's messages."""
+    from pwdsim.report.notation import place_name
+
+    return {d["where"]: place_name(d["where"]) for f in document["files"]
+            for d in f["diagnostics"]}
 
 
 # ---- requests ----------------------------------------------------------------------------------
@@ -407,8 +542,9 @@ def open_profile(folder: Path, body: Any) -> dict[str, Any]:
 
         report = check_file(path, display=name)
         check_together([report])
-        return {**opened, "text": "", "validation": validation_json([report]), "form": None,
-                "solutions": None, "none": None}
+        document = validation_json([report])
+        return {**opened, "text": "", "validation": document, "form": None,
+                "solutions": None, "none": None, "places": places(document)}
     return {**opened, **view(text, name, path.parent)}
 
 
@@ -465,6 +601,34 @@ def new_profile(folder: Path, body: Any) -> dict[str, Any]:
         raise Conflict(f"{name}.yaml already exists in the served folder; choose another "
                        "name, or open it") from None
     return open_profile(folder, {"path": f"{name}.yaml"})
+
+
+def care_plan_page(folder: Path, body: Any) -> dict[str, Any]:
+    """``{"path", "text", "edits"}`` -> ``{"html"}``: ``pwdsim report``'s one-page plan of the
+    text with the edits applied (``pwdsim.report.care_plan``, 1,000 draws with seed 0, as the
+    page's recommendation); ``BadRequest`` when the profile has errors."""
+    from pwdsim.report.care_plan import care_plan, plan_html
+    from pwdsim.sim.settings_file import load_settings
+
+    name = _field(body, "path", str)
+    path = resolve(folder, name)
+    new, _ = edited_text(_field(body, "text", str), body.get("edits"))
+    _, report = validation(new, name, path.parent)
+    if report.profile is None or report.errors:
+        raise BadRequest("the profile has errors; fix them (each is shown beside its cell) "
+                         "before making its plan")
+    plan = care_plan(report.profile, load_settings(None), source_file=name,
+                     draws=RECOMMEND_DRAWS, seed=RECOMMEND_SEED)
+    return {"html": plan_html(plan)}
+
+
+def paste(folder: Path, body: Any) -> dict[str, Any]:
+    """``{"text"}``: a block copied from a spreadsheet -> ``{"rows", "notes"}``, each number
+    as ``pwdsim import`` reads it (``pwdsim.data.spreadsheet.pasted_block``)."""
+    from pwdsim.data.spreadsheet import pasted_block
+
+    rows, notes = pasted_block(_field(body, "text", str))
+    return {"rows": rows, "notes": notes}
 
 
 # ---- training ----------------------------------------------------------------------------------
