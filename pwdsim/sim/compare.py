@@ -169,11 +169,14 @@ def parse_agents(given: str | Sequence[str] | None,
 
 def default_agents(profiles: Sequence) -> tuple[str, ...]:
     """The learners ``compare`` runs when none is named: every registered learner that runs
-    on each of ``profiles`` (one-step ones, or ones with sessions; ``LearnerSpec.models``)."""
+    on each of ``profiles`` (one-step ones, or ones with sessions; ``LearnerSpec.models``),
+    a learner that keeps a safety limit (``needs_safety``) only when every profile has one."""
     from pwdsim.sim.learners import LEARNERS
 
     kinds = {"one-step" if p.dynamics is None else "sessions" for p in profiles}
-    return tuple(n for n, spec in LEARNERS.items() if kinds <= set(spec.models))
+    limited = all(getattr(p, "safety", None) is not None for p in profiles)
+    return tuple(n for n, spec in LEARNERS.items()
+                 if kinds <= set(spec.models) and (limited or not spec.needs_safety))
 
 
 def compare(

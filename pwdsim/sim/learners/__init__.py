@@ -85,6 +85,7 @@ class LearnerSpec:
     models: tuple[str, ...] = ("one-step", "sessions")
     args: str | None = None
     kernel: str = "general"
+    needs_safety: bool = False  # it keeps a profile's safety.low_turns, and needs one
 
     def args_model(self):
         """The class of its hyperparameters' model (``None`` if it has none)."""
@@ -185,8 +186,9 @@ LEARNERS: dict[str, LearnerSpec] = {
             "pwdsim.sim.learners.shielded",
             "Sessions with a safety limit: Q-learning inside a shield that tracks the hidden "
             "engagement and calls the caregiver before the low-turn limit could be broken.",
-            models=(),
+            models=("sessions",),
             args=_Q_ARGS,
+            needs_safety=True,
         ),
     )
 }
