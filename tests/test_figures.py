@@ -40,7 +40,7 @@ def test_the_figure_is_the_papers_3_by_3_grid_with_a_line_per_user_and_learner(g
     expected = sorted(f"curve:{u}:{a}" for u in USERS for a in ("q-learning", "random"))
     for row, level in enumerate(("high", "medium", "low")):
         assert axes[row, 0].get_ylabel().startswith(f"{level} engagement")
-        for col, metric in enumerate(FIG3_METRICS):
+        for col in range(len(FIG3_METRICS)):
             ax = axes[row, col]
             assert _gids(ax, "curve:") == expected
             assert _gids(ax, "band:") == sorted(g.replace("curve:", "band:") for g in expected)

@@ -68,7 +68,6 @@ class LogReader:
     display: str = ""
     notes: list[str] = field(default_factory=list)
     sha256: str = ""
-    rows_read: int = 0
     turn_col: int = 1
 
     def __post_init__(self) -> None:
@@ -96,7 +95,6 @@ class LogReader:
             for raw, line, cols in parsed:
                 row = self._row(raw, line, cols)
                 order.check(row)
-                self.rows_read += 1
                 yield row
         self.sha256 = digest.hexdigest()
 

@@ -58,9 +58,9 @@ def _read(path: Path, name: str) -> str:
         with open(path, "rb") as file:
             raw = file.read(MAX_BYTES + 1)
     except FileNotFoundError:
-        raise ProfileError([Diagnostic(name, 0, 0, "error", "", "no such file; check the path")])
+        raise ProfileError([Diagnostic(name, 0, 0, "error", "", "no such file; check the path")]) from None
     except IsADirectoryError:
-        raise ProfileError([Diagnostic(name, 0, 0, "error", "", "is a folder; give a .csv file")])
+        raise ProfileError([Diagnostic(name, 0, 0, "error", "", "is a folder; give a .csv file")]) from None
     if len(raw) > MAX_BYTES:
         raise ProfileError([Diagnostic(name, 0, 0, "error", "",
                                        "is over 1 MB; a response table is a few rows")])

@@ -316,7 +316,7 @@ def _allowed_range(model: type, loc: Path) -> str:
     current: Any = model
     info = None
     depth = 0
-    for depth, part in enumerate(loc, 1):
+    for depth, part in enumerate(loc, 1):  # noqa: B007 - read after the loop
         if not (isinstance(current, type) and issubclass(current, BaseModel)):
             return ""
         info = _keyed(current).get(str(part))

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
 
 from pwdsim.errors import ResultsError
 from pwdsim.report.sweeps import NUMERIC, axis_columns, number

@@ -12,7 +12,6 @@ the levels of ``engagement: all`` expand in place. That order is the order of ``
 from __future__ import annotations
 
 import hashlib
-import itertools
 import json
 from dataclasses import dataclass
 from pathlib import Path

@@ -82,7 +82,6 @@ class Store:
         self.rows: dict[int, dict[str, str]] = {}
         self.started = datetime.now(timezone.utc)
         self._last_flush = 0.0
-        self._dirty = False
 
     # ---- opening ------------------------------------------------------------------------
 
@@ -134,7 +133,6 @@ class Store:
     def add(self, cell, result: dict[str, Any]) -> None:
         """Keep a finished cell's row; rewrite ``cells.csv`` if the last rewrite is old."""
         self.rows[cell.index] = row_of(cell, result, self.columns)
-        self._dirty = True
         if time.monotonic() - self._last_flush >= FLUSH_SECONDS:
             self.flush()
 
@@ -144,7 +142,6 @@ class Store:
 
         write_atomic(self.folder / CELLS_FILE, self.csv_text(), overwrite=True)
         self._last_flush = time.monotonic()
-        self._dirty = False
 
     def csv_text(self) -> str:
         out = io.StringIO()

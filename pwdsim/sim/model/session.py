@@ -104,9 +104,6 @@ class SessionModel:
     def level_of(self, s: int) -> str:
         return self.levels[s // len(STATES)]
 
-    def outcome_of(self, s: int) -> str:
-        return STATES[s % len(STATES)]
-
 
 def state_index(e: int, outcome: int) -> int:
     """The true state of level index ``e`` with last outcome ``outcome``."""
