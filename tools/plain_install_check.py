@@ -68,14 +68,6 @@ axes:
   alpha: {from: 0.03, to: 0.1, steps: 2}
 """
 
-#: The README's table.csv, for ``pwdsim import``: one engagement level, filled in by hand.
-TABLE_CSV = """\
-engagement,difficulty,relevant,irrelevant,none
-high,easy,0.7,0.2,0.1
-high,moderate,0.6,0.25,0.15
-high,difficult,0.5,0.25,0.25
-"""
-
 SMALL = ["--seeds", "3", "--epochs", "3", "--quiet"]
 
 #: What ``import pwdsim.gym`` prints without gymnasium: the message of its ImportError.
@@ -92,9 +84,6 @@ class Step:
     extra: str | None = None
     stdout_to: str | None = None
     origin: str = ""
-    #: The README's commands are alternatives (``fit`` or ``import`` writes mrs-k.yaml): an
-    #: ``--out`` file an earlier one wrote is removed first.
-    fresh_out: bool = False
 
 
 def extra_step(words: list[str], extra: str, origin: str) -> Step:
@@ -151,11 +140,11 @@ def readme_steps(readme: str) -> tuple[list[Step], list[str]]:
         if kind not in ("sh", "console"):
             continue
         for line in body.splitlines():
-            line = line.split("  #")[0].strip()
-            line = re.sub(r"^pip install \S+ && ", "", line)
-            if line.startswith("pip install") or not line:
+            line = re.sub(r"^pip install \S+ && ", "", line.strip())
+            words = shlex.split(line, comments=True)  # as a shell reads it: '# ...' a comment
+            if not words or words[0] == "pip":
                 continue
-            words = shlex.split(line)
+            line = shlex.join(words)
             stdout_to = None
             if len(words) > 2 and words[-2] == ">":
                 words, stdout_to = words[:-2], words[-1]
@@ -180,8 +169,6 @@ def readme_step(words: list[str], line: str) -> Step:
         if option not in words and not (command == "plot" and "--sweep" in words):
             words += [option, value]
     origin = f"README: {line}"
-    if command == "import":  # the README's table.csv: a spreadsheet a clinician filled in
-        return Step(words, origin=origin, fresh_out=True)
     if command == "plot":
         return extra_step(words, "plot", origin)
     if command == "serve":
@@ -217,7 +204,6 @@ def scratch(work: Path, source: Path) -> None:
                                                                    "name: ranged")
     (work / "range.yaml").write_text(ranged, encoding="utf-8")
     (work / "sweep-small.yaml").write_text(SMALL_SWEEP, encoding="utf-8")
-    (work / "table.csv").write_text(TABLE_CSV, encoding="utf-8")
 
 
 def installed_commands(bin_dir: Path, env: dict[str, str]) -> list[str]:
@@ -231,10 +217,6 @@ def installed_commands(bin_dir: Path, env: dict[str, str]) -> list[str]:
 
 def run_step(step: Step, bin_dir: Path, work: Path, env: dict[str, str]) -> str | None:
     """Run one step; ``None`` if it behaved, else what was wrong (with its output's tail)."""
-    if step.fresh_out and "--out" in step.words:
-        target = work / step.words[step.words.index("--out") + 1]
-        if target.is_file():
-            target.unlink()
     if step.words[0] == "python":
         argv = [str(bin_dir / "python"), *step.words[1:]]
     else:

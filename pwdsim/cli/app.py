@@ -19,8 +19,6 @@ from pwdsim.errors import PwdsimError
 from pwdsim.sim.learners import NAMES_TEXT
 
 #: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
-
-
 _METAVARS = {"int": "N", "float": "X", "Path": "PATH", "str": "TEXT"}
 
 

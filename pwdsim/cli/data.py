@@ -7,7 +7,6 @@ from typing import Annotated, Optional
 
 import typer
 
-#: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
 from pwdsim.cli.app import (
     AgentOption,
     EngagementOption,
@@ -130,17 +129,12 @@ def fit(
     as_json: JsonOption = False,
 ) -> None:
     """Fit a profile to a session log, keeping the paper's rules; report what moved."""
-    import re
-
     from pwdsim.data.fit import DEFAULT_PRIOR
     from pwdsim.data.fitted import fit_log
     from pwdsim.report.fit import fit_json, fit_view
     from pwdsim.results.atomic import write_atomic
     from pwdsim.sim.settings_file import load_settings
 
-    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
-        raise typer.BadParameter(f"'{name[:40]}' is not a valid profile name; use letters, "
-                                 "digits, '-', '_' and '.'", param_hint="--name")
     if out.exists() and not force:
         raise typer.BadParameter(f"{out} already exists; choose another name, or pass --force",
                                  param_hint="--out")

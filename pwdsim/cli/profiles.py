@@ -8,7 +8,6 @@ from typing import Annotated, Optional
 
 import typer
 
-#: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
 from pwdsim.cli.app import (
     JsonOption,
     ProfileArgument,
@@ -147,18 +146,10 @@ def new(
         "has its section without this.")] = False,
 ) -> None:
     """Write a commented profile to start from; it validates as written."""
-    import re
-
-    from pwdsim.profiles.check import load_profile
-    from pwdsim.profiles.template import DEFAULT_BASE, profile_template
+    from pwdsim.profiles.template import new_profile
     from pwdsim.results.atomic import write_atomic
 
-    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
-        _fail(f"error: '{name[:40]}' is not a valid profile name; use letters, digits, '-', '_' "
-              "and '.', starting with a letter or digit")
-        raise typer.Exit(1)
+    text = new_profile(name, base, dynamics=True if dynamics else None)
     target = out or Path(f"{name}.yaml")
-    write_atomic(target, profile_template(name, load_profile(base or DEFAULT_BASE),
-                                             dynamics=True if dynamics else None),
-                 overwrite=force)
+    write_atomic(target, text, overwrite=force)
     _fail(f"wrote {target}; edit it, then run: pwdsim validate {target}")

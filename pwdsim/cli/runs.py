@@ -7,7 +7,6 @@ from typing import Annotated, Optional
 
 import typer
 
-#: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
 from pwdsim.cli.app import (
     AGENTS_GIVEN,
     PLOT_AGENTS,
@@ -39,6 +38,7 @@ from pwdsim.cli.app import (
     app,
     stdout,
 )
+from pwdsim.sim.learners import NAMES_TEXT
 
 
 @app.command(short_help="The exact optimum: Q*(Question, a) of every action.")
@@ -56,40 +56,26 @@ def solve(
     """The exact optimum: Q*(Question, a) of every action; for sessions, the oracle's plan,
     the certified best plan with engagement hidden, and the best last-outcome robot."""
     from pwdsim.profiles.check import load_profile
-    from pwdsim.report.runs import solution_json, solution_table
-    from pwdsim.sim.exact.solve import solve as solve_profile
+    from pwdsim.report.runs import optimum_json, optimum_view
+    from pwdsim.sim.exact.optimum import optimum
     from pwdsim.sim.settings_file import load_settings
 
     settings = load_settings(experiment)
     loaded = load_profile(profile)
-    solutions = solve_profile(loaded, settings, _levels(loaded, engagement))
-    references = hidden = None
-    if loaded.dynamics is not None:
-        from pwdsim.report.sessions import session_json, session_view
-        from pwdsim.sim.exact.oracle import hidden_references, session_references
-
-        session, references = session_references(loaded, settings)
-        hidden = hidden_references(session)
-        if export_pomdp is not None:
-            from pwdsim.results.atomic import write_atomic
-            from pwdsim.sim.model.pomdp import cassandra_text
-
-            write_atomic(export_pomdp, cassandra_text(session), overwrite=True)
-            _fail(f"wrote {export_pomdp}: the session model in Cassandra's .pomdp format "
-                  f"(horizon {session.turns}, in a comment)")
-    elif export_pomdp is not None:
+    if export_pomdp is not None and loaded.dynamics is None:
         raise typer.BadParameter("--export-pomdp needs a profile with dynamics (sessions)",
                                  param_hint="--export-pomdp")
+    solved = optimum(loaded, settings, _levels(loaded, engagement))
+    if export_pomdp is not None:
+        from pwdsim.results.atomic import write_atomic
+
+        write_atomic(export_pomdp, solved.cassandra_text(), overwrite=True)
+        _fail(f"wrote {export_pomdp}: the session model in Cassandra's .pomdp format "
+              f"(horizon {solved.session.turns}, in a comment)")
     if as_json:
-        document = solution_json(loaded, solutions)
-        if references is not None:
-            document["session"] = session_json(session, references, hidden)
-        _print_json(document)
-        return
-    for solution in solutions:
-        stdout.print(solution_table(loaded, solution, settings))
-    if references is not None:
-        stdout.print(session_view(loaded, session, references, hidden))
+        _print_json(optimum_json(solved))
+    else:
+        stdout.print(optimum_view(solved, settings))
 
 
 @app.command(short_help="Train a learner on a simulated user: policy, curves, convergence.")
@@ -229,26 +215,26 @@ def plot(
         "regret_mean, last_return, median_epoch_optimal, ...).")] = "correct_rate",
 ) -> None:
     """Draw the paper's Fig. 3: learning curves per engagement level, mean and 95% band."""
-    from pwdsim.report.figures import (
-        figure_bytes,
-        learning_curves,
-        plot_target,
-        require_matplotlib,
-    )
-    from pwdsim.results.folder import check_results_folder
-    from pwdsim.sim.settings_file import load_settings
+    from pwdsim.report.figures import require_matplotlib
 
     require_matplotlib()
     if sweep_dir is not None:
-        _plot_sweep(sweep_dir, out, x_axis, y_axis, metric, title, force, bool(profiles or
-                                                                             all_profiles))
+        if profiles or all_profiles:
+            raise typer.BadParameter("--sweep draws a sweep's results; give no profiles",
+                                     param_hint="--sweep")
+        if x_axis is None:
+            raise typer.BadParameter("--sweep needs --x AXIS (and --y AXIS for a heatmap)",
+                                     param_hint="--x")
+        _plot_sweep(sweep_dir, out, x_axis, y_axis, metric, title, force)
         return
     if x_axis is not None or y_axis is not None:
         raise typer.BadParameter("--x and --y draw a sweep: give --sweep DIR", param_hint="--x")
-    names = _profile_names(profiles, all_profiles)
+    from pwdsim.report.figures import figure_files, plot_target, run_figure
+    from pwdsim.results.folder import check_results_folder
     from pwdsim.sim.compare import default_agents, parse_agents
+    from pwdsim.sim.settings_file import load_settings
 
-    sources = _profile_sources(names)
+    sources = _profile_sources(_profile_names(profiles, all_profiles))
     everyone = default_agents([s.profile for s in sources])
     chosen = list(parse_agents(agents, default=everyone if compare else PLOT_AGENTS))
     settings = load_settings(experiment, agent=chosen[0], seeds=seeds, seed=seed, epochs=epochs,
@@ -258,42 +244,30 @@ def plot(
         check_results_folder(out, force=force)
     run = _run("plot", sources, settings, engagement, workers, quiet, agents=chosen,
                keep_curves=to_folder)
-    if compare:
-        from pwdsim.report.figures_compare import compare_figure
-        from pwdsim.sim.compare import comparison_of
-
-        figure = compare_figure(comparison_of(run), title=title)
-    else:
-        figure = learning_curves(run.results, title=title)
+    figure = run_figure(run, compare=compare, title=title)
     if to_folder:
         from pwdsim.report.runs import training_json
 
-        figures = {f"figure.{fmt}": figure_bytes(figure, fmt) for fmt in ("png", "pdf")}
-        _write_results(out, run, {"runs": [training_json(r) for r in run.results]}, force, figures)
+        _write_results(out, run, {"runs": [training_json(r) for r in run.results]}, force,
+                       figure_files(figure))
     else:
-        from pwdsim.report.figures import save_figure
-
-        save_figure(figure, out, overwrite=force)
-        _fail(f"wrote {out}")
+        _save_figure(figure, out, force)
 
 
-def _plot_sweep(folder: Path, out: Path, x: str | None, y: str | None, metric: str,
-                title: str | None, force: bool, profiles_given: bool) -> None:
+def _plot_sweep(folder: Path, out: Path, x: str, y: str | None, metric: str,
+                title: str | None, force: bool) -> None:
     """``pwdsim plot --sweep``: the sweep's figure, written to ``out`` (a figure file)."""
-    from pwdsim.report.figures import figure_format, save_figure
-    from pwdsim.report.figures_sweep import sweep_figure
-    from pwdsim.sweep import read_cells
+    from pwdsim.report.figures import figure_format
+    from pwdsim.sweep import cells_figure
 
-    if profiles_given:
-        raise typer.BadParameter("--sweep draws a sweep's results; give no profiles",
-                                 param_hint="--sweep")
-    if x is None:
-        raise typer.BadParameter("--sweep needs --x AXIS (and --y AXIS for a heatmap)",
-                                 param_hint="--x")
-    figure_format(out)
-    columns, rows = read_cells(folder)
-    save_figure(sweep_figure(rows, columns, x=x, y=y, metric=metric, title=title), out,
-                overwrite=force)
+    figure_format(out)  # a bad --out told before the folder is read
+    _save_figure(cells_figure(folder, x=x, y=y, metric=metric, title=title), out, force)
+
+
+def _save_figure(figure: object, out: Path, force: bool) -> None:
+    from pwdsim.report.figures import save_figure
+
+    save_figure(figure, out, overwrite=force)
     _fail(f"wrote {out}")
 
 
@@ -330,9 +304,9 @@ def compare(
     ] = None,
     all_profiles: Annotated[bool, typer.Option("--all", help="Every built-in profile.")] = False,
     agents: Annotated[Optional[list[str]], typer.Option(
-        "--agent", "--agents", metavar="NAME", help=f"The learners to compare: {AGENTS_GIVEN}, "
-        "e.g. --agent q-learning,thompson-structured. Default: every learner that runs on the "
-        "profiles given (docs/learners.md).",
+        "--agent", "--agents", metavar="NAME", help=f"The learners to compare, of {NAMES_TEXT}: "
+        f"{AGENTS_GIVEN}, e.g. --agent q-learning,thompson-structured. Default: every learner "
+        "that runs on the profiles given (docs/learners.md).",
         show_default=False)] = None,
     engagement: EngagementOption = "all",
     seeds: SeedsOption = None,

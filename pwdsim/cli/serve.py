@@ -6,7 +6,6 @@ from typing import Annotated, Optional
 
 import typer
 
-#: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
 from pwdsim.cli.app import (
     _fail,
     _reports_errors,

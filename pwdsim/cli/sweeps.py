@@ -9,7 +9,6 @@ from typing import Annotated, Callable, Optional
 
 import typer
 
-#: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
 from pwdsim.cli.app import (
     JsonOption,
     QuietOption,

@@ -44,9 +44,11 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
     ``LogError`` for a bad log."""
     from pwdsim import __version__
     from pwdsim.profiles.check import check_data
+    from pwdsim.profiles.model import check_name
     from pwdsim.profiles.yamlio import parse_yaml
     from pwdsim.sim.exact.solve import solve
 
+    check_name(name)
     if cognition not in COGNITION_LEVELS:
         raise SettingsError(f"--cognition {cognition!r} is not one of "
                             f"{', '.join(COGNITION_LEVELS)}")

@@ -228,12 +228,11 @@ def import_table(path: Path | str, name: str, cognition: str, *,
     ``cognition``, ``ProfileError`` for a bad table (at its rows and columns) or a profile that
     breaks the rules (at the cells that do)."""
     from pwdsim.profiles.check import check_data
+    from pwdsim.profiles.model import check_name
     from pwdsim.profiles.template import profile_template
     from pwdsim.profiles.yamlio import parse_yaml
 
-    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
-        raise SettingsError(f"--name: '{name[:40]}' is not a valid profile name; use letters, "
-                            "digits, '-', '_' and '.', starting with a letter or digit")
+    check_name(name)
     if cognition not in COGNITION_LEVELS:
         raise SettingsError(f"--cognition: '{cognition[:40]}' is not a cognition level"
                             f"{did_you_mean(cognition, list(COGNITION_LEVELS))}; use one of "

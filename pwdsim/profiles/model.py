@@ -413,10 +413,27 @@ class Provenance(_Strict):
         "possibly fractional, for a fit over hidden engagement).")
 
 
+#: A profile's name: what ``name:`` allows, and what ``pwdsim new``, ``fit`` and ``import``
+#: and the page accept (the name is also a file name, NAME.yaml).
+NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.-]*"
+NAME_RULE = "use letters, digits, '-', '_' and '.', starting with a letter or digit"
+
+
+def check_name(name: str, option: str | None = "--name") -> str:
+    """``name`` if it is a valid profile name; else ``SettingsError``, saying the rule
+    (after ``option``, the option that gave it, when there is one)."""
+    if not re.fullmatch(NAME_PATTERN, name):
+        from pwdsim.errors import SettingsError
+
+        where = f"{option}: " if option else ""
+        raise SettingsError(f"{where}'{name[:40]}' is not a valid profile name; {NAME_RULE}")
+    return name
+
+
 class Profile(_Strict):
     """One simulated user: who they are, and how they respond to follow-up questions."""
 
-    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")] = Field(
+    name: Annotated[str, Field(min_length=1, pattern=rf"^{NAME_PATTERN}$")] = Field(
         description="Short identifier: letters, digits, '-', '_' or '.'."
     )
     cognition: Cognition = Field(

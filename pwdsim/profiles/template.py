@@ -14,6 +14,17 @@ from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES
 DEFAULT_BASE = "moderate"
 
 
+def new_profile(name: str, base: str | None = None, *, dynamics: bool | None = None) -> str:
+    """``pwdsim new``: the text of a new profile called ``name`` (checked: ``SettingsError``
+    for a name a profile cannot have) from the profile ``base`` (a file or a built-in name;
+    default ``DEFAULT_BASE``), as ``profile_template`` writes it."""
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.profiles.model import check_name
+
+    check_name(name, option=None)
+    return profile_template(name, load_profile(base or DEFAULT_BASE), dynamics=dynamics)
+
+
 def profile_template(name: str, base: Any, *, dynamics: bool | None = None) -> str:
     """YAML text of a new profile called ``name`` with the numbers of the profile ``base``;
     with ``dynamics``, a commented ``dynamics`` section too (``base``'s when it has one, else

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from pwdsim.errors import PwdsimError
+from pwdsim.profiles.model import NAME_PATTERN, NAME_RULE
 from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
 
 #: The form's fields other than the response tables: path, kind, label.
@@ -38,7 +39,7 @@ TOP_FIELDS: tuple[tuple[tuple[str, ...], str, str], ...] = (
 TYPED_OUTCOMES = ("relevant", "irrelevant")
 #: Profile files the page lists and opens.
 SUFFIXES = (".yaml", ".yml")
-_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*")
+_NAME = re.compile(NAME_PATTERN)
 
 
 class BadRequest(PwdsimError):
@@ -400,8 +401,7 @@ def new_profile(folder: Path, body: Any) -> dict[str, Any]:
     name = _field(body, "name", str)
     base = _field(body, "from", str)
     if not _NAME.fullmatch(name):
-        raise BadRequest(f"'{name[:40]}' is not a valid profile name; use letters, digits, "
-                         "'-', '_' and '.', starting with a letter or digit")
+        raise BadRequest(f"'{name[:40]}' is not a valid profile name; {NAME_RULE}")
     from pwdsim.profiles.builtin import builtin_profiles, session_profiles
 
     if base not in {**builtin_profiles(), **session_profiles()}:

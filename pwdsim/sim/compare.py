@@ -147,7 +147,7 @@ def default_agents(profiles: Sequence) -> tuple[str, ...]:
 def compare(
     profiles: Sequence,
     settings,
-    agents: Sequence[str] = LEARNER_NAMES,
+    agents: Sequence[str] | None = None,
     engagement: str | None = None,
     *,
     workers: int | None = None,
@@ -155,7 +155,8 @@ def compare(
 ) -> Comparison:
     """Train each of ``agents`` on each profile at ``engagement`` (every level when ``None``)
     with ``settings`` (its ``agent`` replaced). ``profiles``: paths, built-in names or
-    ``Profile`` objects. ``progress(agent, done, total)`` follows each training run. Raises
+    ``Profile`` objects. ``agents`` None: every learner that runs on all the profiles
+    (``default_agents``), as ``pwdsim compare`` runs. ``progress(agent, done, total)`` follows each training run. Raises
     ``SettingsError`` as ``train`` does, and ``ProfileError`` naming both when two profiles
     share a name (their rows could not be told apart)."""
     from pwdsim.sim.run import profile_source, refuse_duplicate_names
@@ -163,6 +164,8 @@ def compare(
     sources = [profile_source(p) for p in profiles]
     refuse_duplicate_names(sources)
     profiles = [s.profile for s in sources]
+    if agents is None:
+        agents = default_agents(profiles)
     runs = {}
     for agent in agents:
         learner_settings = settings.model_copy(update={"agent": agent})

@@ -11,7 +11,7 @@ prints (``pwdsim.sim.compare.summarise``): nothing here computes a metric of its
 
 from __future__ import annotations
 
-__all__ = ["load_sweep", "run_sweep", "read_cells"]
+__all__ = ["load_sweep", "run_sweep", "read_cells", "cells_figure"]
 
 
 def __getattr__(name: str):
@@ -27,4 +27,8 @@ def __getattr__(name: str):
         from pwdsim.sweep.store import read_cells
 
         return read_cells
+    if name == "cells_figure":
+        from pwdsim.sweep.store import cells_figure
+
+        return cells_figure
     raise AttributeError(name)

@@ -250,6 +250,16 @@ def read_cells(folder: Path | str) -> tuple[list[str], list[dict[str, str]]]:
     return list(reader.fieldnames), list(reader)
 
 
+def cells_figure(folder: Path | str, *, x: str, y: str | None = None,
+                 metric: str = "correct_rate", title: str | None = None):
+    """The figure of a sweep's results folder (``pwdsim plot --sweep``): a heatmap of
+    ``metric`` over ``x`` and ``y``, or lines over ``x`` alone (``report.figures_sweep``)."""
+    from pwdsim.report.figures_sweep import sweep_figure
+
+    columns, rows = read_cells(folder)
+    return sweep_figure(rows, columns, x=x, y=y, metric=metric, title=title)
+
+
 def parquet_bytes(content: str) -> bytes | None:
     """``cells.csv``'s table as Parquet, or ``None`` without pyarrow."""
     try:
