@@ -11,10 +11,10 @@ set it). One table holds:
 - three plain-Python loops, one iteration per episode, drawing with ``random.random()``:
   the tight one (``a = Q.index(max(Q))``, ties to the first index), the one with random
   tie-breaking done well (``Q.count(m) == 1`` first, a list of the tied actions only when
-  several tie), and the benchmark's reference until issue 18 (a list of the tied actions at
+  several tie), and the benchmark's earlier reference (a list of the tied actions at
   every greedy step); each runs ``--reference-replicas`` replicas, scaled to episodes per
   second;
-- the engine before issue 18 (Q-learning through the general kernel,
+- the general kernel (every learner's but Q-learning's; Q-learning through it,
   ``run_replica(..., general=True)``, one core, no aggregation), for the speed-up;
 - the engine, ``train`` in this process: on one core (``workers=1``) and on every core (the
   default, threads), ``--replicas`` replicas;
@@ -130,7 +130,7 @@ def random_tie_replica(outcomes, rewards, settings, seed):
 
 
 def reference_replica(outcomes, rewards, settings, seed):
-    """The benchmark's reference until issue 18: a list of the tied actions at every greedy
+    """The benchmark's earlier reference: a list of the tied actions at every greedy
     step (3-4 times slower than either loop above, so ratios to it overstate the margin)."""
     rng = random.Random(seed)
     n_a = len(outcomes)
@@ -168,7 +168,7 @@ def plain_rate(loop, settings, replicas):
 
 def general_kernel_rate(settings, replicas):
     """Episodes per second of Q-learning through the general kernel, one replica per call
-    (the engine's inner loop before issue 18, without aggregation)."""
+    (every other learner's inner loop, without aggregation)."""
     job = make_job(compile_model(pwdsim.load_profile(USER), LEVEL, settings), settings)
     run_replica(job, replica_generator(0, 0), general=True)  # compile or load the cache
     start = time.perf_counter()
@@ -271,8 +271,8 @@ def engine_table(args, paper):
     labels = {
         "tight": f"plain Python, tight loop: Q.index(max(Q)) ({args.reference_replicas} replicas)",
         "random-tie": "plain Python, random ties: Q.count(m) == 1 fast path",
-        "reference": "plain Python, the reference before issue 18: tied list every step",
-        "general": f"engine before issue 18: general kernel, 1 core ({max(n // 4, 1)} replicas)",
+        "reference": "plain Python, the earlier reference: tied list every step",
+        "general": f"engine: general kernel (as every learner but Q-learning), 1 core ({max(n // 4, 1)} replicas)",
         "one": f"engine: train, 1 core ({n} replicas)",
         "threads": f"engine: train, {cores} threads (the default)",
         "sessions": f"engine: {SESSIONS}, 20 turns, 1 core, turns/s ({sessions.seeds} replicas)",
@@ -293,14 +293,14 @@ def engine_table(args, paper):
           f"{limit / 1e6:,.0f} M | {limit / rows['tight']:.0f} | "
           f"{limit / rows['random-tie']:.0f} | {limit / rows['reference']:.0f} |")
     print()
-    print("engine, 1 core, against the engine before issue 18: "
+    print("engine, 1 core, against the general kernel: "
           f"{rows['one'] / rows['general']:.2f}x")
     print(f"engine, {cores} threads against 1 core: {rows['threads'] / rows['one']:.2f}x; "
           f"the command's: {rows['command'] / rows['command-one']:.2f}x")
     print(f"engine's share of the generator's limit: 1 core {rows['one'] / limit:.1%}, "
           f"{cores} threads {rows['threads'] / limit:.1%}")
     print(f"sessions' turns/s against one-step episodes/s: {rows['sessions'] / rows['one']:.2f} "
-          f"(against the engine before issue 18: {rows['sessions'] / rows['general']:.2f})")
+          f"(against the general kernel's one-step rate: {rows['sessions'] / rows['general']:.2f})")
 
 
 def main():

@@ -45,3 +45,11 @@ def test_typer_is_imported_by_the_cli_only():
     offenders = [p.name for p in (ROOT / "pwdsim").rglob("*.py")
                  if cli not in p.parents and re.search(r"^\s*(import|from) typer", p.read_text(), re.M)]
     assert offenders == [] and typer
+
+
+def test_no_user_page_names_an_issue():
+    """Guides say what is true now; history, issue by issue, is CHANGELOG.md's."""
+    pages = [ROOT / "README.md", *(ROOT / "docs").glob("*.md")]
+    found = [f"{p.name}: {m.group(0)}" for p in pages
+             for m in re.finditer(r"\b[Ii]ssues? #?\d+|(?<![\w&])#\d{1,4}\b", p.read_text(encoding="utf-8"))]
+    assert not found, found
