@@ -56,7 +56,7 @@ def solve(
     """The exact optimum: Q*(Question, a) of every action; for sessions, the oracle's plan,
     the certified best plan with engagement hidden, and the best last-outcome robot."""
     from pwdsim.profiles.check import load_profile
-    from pwdsim.report.runs import optimum_json, optimum_view
+    from pwdsim.report.optimum import optimum_json, optimum_view
     from pwdsim.sim.exact.optimum import optimum
     from pwdsim.sim.settings_file import load_settings
 
@@ -229,7 +229,8 @@ def plot(
         return
     if x_axis is not None or y_axis is not None:
         raise typer.BadParameter("--x and --y draw a sweep: give --sweep DIR", param_hint="--x")
-    from pwdsim.report.figures import figure_files, plot_target, run_figure
+    from pwdsim.report.figures import figure_files, plot_target
+    from pwdsim.report.figures_run import run_figure
     from pwdsim.results.folder import check_results_folder
     from pwdsim.sim.compare import default_agents, parse_agents
     from pwdsim.sim.settings_file import load_settings

@@ -198,17 +198,6 @@ def learning_curves(
     return figure
 
 
-def run_figure(run: Any, *, compare: bool = False, title: str | None = None):
-    """The figure of a ``pwdsim.sim.run.Run``: the paper's Fig. 3 (``learning_curves``), or
-    with ``compare`` the learners side by side (``figures_compare.compare_figure``)."""
-    if not compare:
-        return learning_curves(run.results, title=title)
-    from pwdsim.report.figures_compare import compare_figure
-    from pwdsim.sim.compare import comparison_of
-
-    return compare_figure(comparison_of(run), title=title)
-
-
 def figure_files(figure) -> dict[str, bytes]:
     """A results folder's figure files: ``figure.png`` and ``figure.pdf``."""
     return {f"figure.{fmt}": figure_bytes(figure, fmt) for fmt in ("png", "pdf")}

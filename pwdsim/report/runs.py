@@ -105,28 +105,6 @@ def solution_json(profile: Any, solutions: Sequence[Any]) -> dict[str, Any]:
 # ---- train ---------------------------------------------------------------------------------
 
 
-def optimum_view(optimum: Any, settings: Any) -> Group:
-    """``pwdsim solve``'s tables: each level's ``Q*`` and, for sessions, the references
-    (``optimum``: a ``pwdsim.sim.exact.optimum.Optimum``)."""
-    parts: list[Any] = [solution_table(optimum.profile, s, settings) for s in optimum.solutions]
-    if optimum.session is not None:
-        from pwdsim.report.sessions import session_view
-
-        parts.append(session_view(optimum.profile, optimum.session, optimum.references,
-                                  optimum.hidden))
-    return Group(*parts)
-
-
-def optimum_json(optimum: Any) -> dict[str, Any]:
-    """``solution_json`` of the levels, with ``"session"`` (``session_json``) for sessions."""
-    document = solution_json(optimum.profile, optimum.solutions)
-    if optimum.session is not None:
-        from pwdsim.report.sessions import session_json
-
-        document["session"] = session_json(optimum.session, optimum.references, optimum.hidden)
-    return document
-
-
 def shares_text(level: Any, limit: int = 3, sep: str = " · ") -> str:
     """``[1.0, M] 74% · [1.0, D] 25%``: the learned policies, most common first."""
     shares = [(a, s) for a, s in level.policy_shares() if s >= SHARE_SHOWN][:limit]
