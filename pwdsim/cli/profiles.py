@@ -39,18 +39,10 @@ def validate(
     as_json: JsonOption = False,
 ) -> None:
     """Check user profiles: every problem, with its file, line and column."""
-    from pwdsim.profiles.builtin import builtin_profiles
-    from pwdsim.profiles.check import check_paths
+    from pwdsim.profiles.check import validate as check_given
     from pwdsim.report.profiles import validation_json, validation_summary
 
-    if all_profiles:
-        paths = [*(paths or []), *builtin_profiles().values()]
-    elif not paths:
-        paths = ["users"] if Path("users").is_dir() else list(builtin_profiles().values())
-    reports = check_paths(paths, cohort=cohort)
-    if not reports:
-        _fail(f"error: no *.yaml or *.yml files in {', '.join(map(str, paths))}")
-        raise typer.Exit(1)
+    reports = check_given(paths, all_profiles=all_profiles, cohort=cohort)
     for report in reports:
         for diagnostic in report.diagnostics:
             if diagnostic.severity != "waived" or not as_json:

@@ -264,6 +264,25 @@ def check_paths(paths: Iterable[str | Path], *, cohort: bool = False) -> list[Re
     return reports
 
 
+def validate(paths: Iterable[str | Path] | None = None, *, all_profiles: bool = False,
+             cohort: bool = False) -> list[Report]:
+    """``pwdsim validate``: ``check_paths`` of the files given, with every built-in profile
+    too when ``all_profiles``; with none given, ``./users`` if it exists, else the built-in
+    profiles. Raises ``PwdsimError`` when the paths hold no profile file at all."""
+    from pwdsim.errors import PwdsimError
+    from pwdsim.profiles.builtin import builtin_profiles
+
+    paths = list(paths or [])
+    if all_profiles:
+        paths += builtin_profiles().values()
+    elif not paths:
+        paths = ["users"] if Path("users").is_dir() else list(builtin_profiles().values())
+    reports = check_paths(paths, cohort=cohort)
+    if not reports:
+        raise PwdsimError(f"no *.yaml or *.yml files in {', '.join(map(str, paths))}")
+    return reports
+
+
 def load_profile(spec: Any):
     """A validated ``Profile`` from a path, a built-in name, or an already-loaded ``Profile``.
 
