@@ -136,12 +136,15 @@ def new(
         "--dynamics", help="Add a commented dynamics section: sessions of several turns in "
         "which engagement changes (docs/sessions.md). A profile made --from one with sessions "
         "has its section without this.")] = False,
+    caregiver: Annotated[bool, typer.Option(
+        "--caregiver", help="Add commented caregiver and safety sections (and dynamics): a "
+        "call the robot can make, and limits a session must keep (docs/caregiver.md).")] = False,
 ) -> None:
     """Write a commented profile to start from; it validates as written."""
     from pwdsim.profiles.template import new_profile
     from pwdsim.results.atomic import write_atomic
 
-    text = new_profile(name, base, dynamics=True if dynamics else None)
+    text = new_profile(name, base, dynamics=True if dynamics else None, caregiver=caregiver)
     target = out or Path(f"{name}.yaml")
     write_atomic(target, text, overwrite=force)
     _fail(f"wrote {target}; edit it, then run: pwdsim validate {target}")

@@ -1,5 +1,5 @@
 """``pwdsim solve``'s report: each level's ``Q*`` (``report.runs``) and, for a profile with
-sessions, its references (``report.sessions``), from a ``pwdsim.sim.exact.optimum.Optimum``."""
+sessions, its references (``report.sessions``) and safety limits (``report.caregiver``), from a ``pwdsim.sim.exact.optimum.Optimum``."""
 
 from __future__ import annotations
 
@@ -19,6 +19,10 @@ def optimum_view(optimum: Any, settings: Any) -> Group:
 
         parts.append(session_view(optimum.profile, optimum.session, optimum.references,
                                   optimum.hidden))
+    if optimum.safety is not None:
+        from pwdsim.report.caregiver import safety_view
+
+        parts.append(safety_view(optimum.profile, optimum.session, optimum.safety))
     return Group(*parts)
 
 
@@ -29,4 +33,8 @@ def optimum_json(optimum: Any) -> dict[str, Any]:
         from pwdsim.report.sessions import session_json
 
         document["session"] = session_json(optimum.session, optimum.references, optimum.hidden)
+    if optimum.safety is not None:
+        from pwdsim.report.caregiver import safety_json
+
+        document["safety"] = safety_json(optimum.session, optimum.safety)
     return document

@@ -1,7 +1,7 @@
 """Everything exact about one profile, as ``pwdsim solve`` shows it: the one-step optimum at
 each engagement level and, for a profile with dynamics (sessions), the session references
-(oracle, myopic, constant), the certified best plan with engagement hidden and the best
-last-outcome robot."""
+(oracle, myopic, constant), the certified best plan with engagement hidden, the best
+last-outcome robot and, with a ``safety`` section, the constrained optima."""
 
 from __future__ import annotations
 
@@ -15,13 +15,15 @@ from pwdsim.sim.exact.solve import Solution, solve
 class Optimum:
     """``solutions``: one per engagement level asked for, most engaged first. For a profile
     with dynamics, ``session`` is its compiled ``SessionModel``, ``references`` its
-    ``SessionReferences`` and ``hidden`` its ``HiddenReferences``; else all three are None."""
+    ``SessionReferences`` and ``hidden`` its ``HiddenReferences``, and ``safety`` its
+    ``SafetyReferences`` when it has a ``safety`` section; else they are None."""
 
     profile: Any
     solutions: list[Solution]
     session: Any = None
     references: Any = None
     hidden: Any = None
+    safety: Any = None
 
     def cassandra_text(self) -> str:
         """The session model in Cassandra's ``.pomdp`` format (a profile with dynamics only),
@@ -42,4 +44,10 @@ def optimum(profile: Any, settings: Any, engagement: str | None = None) -> Optim
     from pwdsim.sim.exact.oracle import hidden_references, session_references
 
     session, references = session_references(profile, settings)
-    return Optimum(profile, solutions, session, references, hidden_references(session))
+    hidden = hidden_references(session)
+    safety = None
+    if profile.safety is not None:
+        from pwdsim.sim.exact.safety import safety_references
+
+        safety = safety_references(profile, settings, session, hidden.solution)
+    return Optimum(profile, solutions, session, references, hidden, safety)
