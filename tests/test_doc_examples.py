@@ -65,6 +65,8 @@ SKIPPED = {
     "the prose describes; the file itself is not given",
     ("data.md", "pwdsim import mrs-k.csv"): "mrs-k.csv is a spreadsheet's export, shown in "
     "part below it",
+    ("caregiver.md", "pwdsim validate mrs-k.yaml"): "the shipped moderate-caregiver with "
+    "low_turns: 0.1, a change the prose describes",
     ("sweeps.md", "# sweep_on_slurm.py"): "needs a Slurm cluster and dask-jobqueue",
     ("README.md", "pwdsim serve"): "serves the page until Ctrl-C; tests/test_serve_api.py and "
     "test_serve_browser.py drive it",
