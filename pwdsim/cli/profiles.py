@@ -10,7 +10,6 @@ import typer
 
 from pwdsim.cli.app import (
     JsonOption,
-    ProfileArgument,
     _fail,
     _print_json,
     _reports_errors,
@@ -40,13 +39,21 @@ def validate(
 ) -> None:
     """Check user profiles: every problem, with its file, line and column."""
     from pwdsim.profiles.check import validate as check_given
+    from pwdsim.profiles.inputs import capped
     from pwdsim.report.profiles import validation_json, validation_summary
 
+    if any(_is_policy(p) for p in paths or []):  # policy files: checked as policies
+        from pwdsim.cli.robot import validate_policies
+
+        failed = validate_policies([p for p in paths if _is_policy(p)], as_json)
+        paths = [p for p in paths if not _is_policy(p)]
+        if not paths:
+            raise typer.Exit(1 if failed else 0)
     reports = check_given(paths, all_profiles=all_profiles, cohort=cohort)
-    for report in reports:
-        for diagnostic in report.diagnostics:
-            if diagnostic.severity != "waived" or not as_json:
-                _fail(diagnostic.format())
+    for report in reports:  # at most MAX_MESSAGES lines a file, then a count of the rest
+        for line in capped([d.format() for d in report.diagnostics
+                            if d.severity != "waived" or not as_json]):
+            _fail(line)
     if as_json:
         _print_json(validation_json(reports, strict))
     else:
@@ -55,15 +62,23 @@ def validate(
         raise typer.Exit(1)
 
 
-@app.command()
+@app.command(short_help="Show a profile's response probabilities, or a policy file.")
 @_reports_errors
 def show(
-    profile: ProfileArgument,
+    profile: Annotated[str, typer.Argument(metavar="PROFILE", help="A profile file or a built-in "
+                                           "name; or a policy file (NAME.policy.json).")],
     as_json: JsonOption = False,
+    on: Annotated[Optional[str], typer.Option(
+        "--profile", metavar="PROFILE", help="With a policy file: its exact expected session "
+        "return on this profile.", show_default=False)] = None,
     as_csv: Annotated[bool, typer.Option(
         "--csv", help="Print the response table as CSV, as pwdsim import reads it.")] = False,
 ) -> None:
-    """Show a profile's response probabilities as the paper prints them."""
+    """Show a profile's response probabilities as the paper prints them (or a policy file)."""
+    if _is_policy(profile):
+        from pwdsim.cli.robot import show_policy
+
+        return show_policy(profile, on, as_json)
     from pwdsim.profiles.check import load_profile
     from pwdsim.report.profiles import profile_json, profile_tables
 
@@ -108,11 +123,24 @@ def import_(
 
 @app.command(short_help="Print the JSON Schema of the profile format, for editors.")
 @_reports_errors
-def schema() -> None:
+def schema(
+    policy: Annotated[bool, typer.Option("--policy", help="The policy file's schema instead "
+                                         "(docs/robot.md).")] = False,
+) -> None:
     """Print the JSON Schema (draft-07) of the profile format, for editors."""
+    if policy:
+        from pwdsim.policy.schema import policy_schema_text
+
+        sys.stdout.write(policy_schema_text())
+        return
     from pwdsim.profiles.schema import profile_schema_text
 
     sys.stdout.write(profile_schema_text())
+
+
+def _is_policy(path) -> bool:
+    """A policy file (``*.json``) given where a profile is expected."""
+    return str(path).lower().endswith(".json")
 
 
 @app.command()
@@ -136,6 +164,9 @@ def new(
         "--dynamics", help="Add a commented dynamics section: sessions of several turns in "
         "which engagement changes (docs/sessions.md). A profile made --from one with sessions "
         "has its section without this.")] = False,
+    sensors: Annotated[bool, typer.Option(
+        "--sensors", help="Add a commented sensors section: a camera that reads engagement at "
+        "every turn (docs/sensing.md); it brings a dynamics section with it.")] = False,
     caregiver: Annotated[bool, typer.Option(
         "--caregiver", help="Add commented caregiver and safety sections (and dynamics): a "
         "call the robot can make, and limits a session must keep (docs/caregiver.md).")] = False,
@@ -144,7 +175,8 @@ def new(
     from pwdsim.profiles.template import new_profile
     from pwdsim.results.atomic import write_atomic
 
-    text = new_profile(name, base, dynamics=True if dynamics else None, caregiver=caregiver)
+    text = new_profile(name, base, dynamics=True if dynamics else None,
+                       sensors=True if sensors else None, caregiver=caregiver)
     target = out or Path(f"{name}.yaml")
     write_atomic(target, text, overwrite=force)
     _fail(f"wrote {target}; edit it, then run: pwdsim validate {target}")

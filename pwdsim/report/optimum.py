@@ -23,6 +23,10 @@ def optimum_view(optimum: Any, settings: Any) -> Group:
         from pwdsim.report.caregiver import safety_view
 
         parts.append(safety_view(optimum.profile, optimum.session, optimum.safety))
+    if optimum.worth is not None:
+        from pwdsim.report.sensing import worth_view
+
+        parts.append(worth_view(optimum.profile, optimum.worth))
     return Group(*parts)
 
 
@@ -37,4 +41,8 @@ def optimum_json(optimum: Any) -> dict[str, Any]:
         from pwdsim.report.caregiver import safety_json
 
         document["safety"] = safety_json(optimum.session, optimum.safety)
+    if optimum.worth is not None:
+        from pwdsim.report.sensing import worth_json
+
+        document["sensing"] = worth_json(optimum.worth)
     return document

@@ -16,7 +16,8 @@ class Optimum:
     """``solutions``: one per engagement level asked for, most engaged first. For a profile
     with dynamics, ``session`` is its compiled ``SessionModel``, ``references`` its
     ``SessionReferences`` and ``hidden`` its ``HiddenReferences``, and ``safety`` its
-    ``SafetyReferences`` when it has a ``safety`` section; else they are None."""
+    ``SafetyReferences`` when it has a ``safety`` section, and ``worth`` its sensors'
+    ``SensingWorth`` when it has sensors; else they are None."""
 
     profile: Any
     solutions: list[Solution]
@@ -24,6 +25,7 @@ class Optimum:
     references: Any = None
     hidden: Any = None
     safety: Any = None
+    worth: Any = None
 
     def cassandra_text(self) -> str:
         """The session model in Cassandra's ``.pomdp`` format (a profile with dynamics only),
@@ -50,4 +52,9 @@ def optimum(profile: Any, settings: Any, engagement: str | None = None) -> Optim
         from pwdsim.sim.exact.safety import safety_references
 
         safety = safety_references(profile, settings, session, hidden.solution)
-    return Optimum(profile, solutions, session, references, hidden, safety)
+    worth = None
+    if profile.sensors:
+        from pwdsim.sim.exact.worth import profile_sensor_worth
+
+        worth = profile_sensor_worth(profile, settings)
+    return Optimum(profile, solutions, session, references, hidden, safety, worth)
