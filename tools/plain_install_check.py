@@ -130,6 +130,21 @@ COMMANDS: dict[str, list[Step]] = {
               extra_step(["sweep", "sweep-small.yaml", "--out", "sweep-dask", "--executor",
                           "dask"], "dask", "sweep")],
     "serve": [extra_step(["serve", "users", "--no-browser"], "serve", "serve")],
+    "sensors": [Step(["sensors", "moderate-sessions", "--steps", "3"]),
+                Step(["solve", "moderate-camera", "--json"])],
+    "export": [Step(["export", "moderate-sessions", "--policy", "myopic", "--explore", "0.1",
+                     "--out", "myopic.policy.json"]),
+               Step(["export", "moderate-sessions", "--policy", "belief",
+                     "--out", "belief.policy.json"]),
+               Step(["show", "myopic.policy.json"])],
+    "robot": [Step(["robot", "myopic.policy.json"])],  # stdin at its end: no session, exit 0
+    "talk": [Step(["talk", "myopic.policy.json"])],
+    "evaluate": [Step(["simulate", "moderate-sessions", "--policy", "myopic.policy.json",
+                       "--sessions", "60", "--seed", "1", "--out", "deployment.csv"]),
+                 Step(["evaluate", "deployment.csv", "--policy", "belief.policy.json",
+                       "--logged", "myopic.policy.json"])],
+    "improve": [Step(["improve", "deployment.csv", "--baseline", "myopic.policy.json",
+                      "--out", "improved.policy.json"])],
 }
 
 
