@@ -67,6 +67,8 @@ SKIPPED = {
     "part below it",
     ("caregiver.md", "pwdsim validate mrs-k.yaml"): "the shipped moderate-caregiver with "
     "low_turns: 0.1, a change the prose describes",
+    ("robot.md", "pwdsim validate bad2.policy.json"): "a policy file with a mistake the prose "
+    "describes, not given whole",
     ("sweeps.md", "# sweep_on_slurm.py"): "needs a Slurm cluster and dask-jobqueue",
     ("README.md", "pwdsim serve"): "serves the page until Ctrl-C; tests/test_serve_api.py and "
     "test_serve_browser.py drive it",
@@ -121,9 +123,9 @@ def commands(body: str, line: int, tag: str) -> list[Example]:
             if found and found[-1].shown_error is None and re.search(r"\berror: ", raw):
                 found[-1].shown_error = raw.strip()
             continue
-        words = shlex.split(command, comments=True)  # as a shell reads it: '# ...' a comment
-        if words[:1] != ["pwdsim"]:
+        if not command.startswith("pwdsim "):  # another program's line (printf ... | pwdsim)
             continue
+        words = shlex.split(command, comments=True)  # as a shell reads it: '# ...' a comment
         stdout_to = None
         if len(words) > 2 and words[-2] == ">":
             words, stdout_to = words[:-2], words[-1]
