@@ -50,18 +50,6 @@ from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
 #: Rates are compared with this slack, so that 0.3 written as 0.1 + 0.2 is not a violation.
 ORDER_TOLERANCE = 1e-9
 
-RULES = {
-    "difficulty-order": "harder questions never raise the relevant-response rate nor lower the "
-    "no-response rate (the paper's third rule)",
-    "engagement-order": "lower engagement never raises the response rate, relevant + irrelevant "
-    "(the paper's second rule)",
-    "cognition-relevant": "lower cognition never has a higher relevant-response rate at the same "
-    "engagement and difficulty (the paper's first rule; an error within a cohort)",
-    "cognition-irrelevant": "irrelevant responses rise as cognition falls, except for the most "
-    "severe level (the paper's expectation, which its own tables break)",
-}
-
-
 @dataclass
 class Report:
     """What checking one file found: the profile (if it could be built) and every diagnostic."""
@@ -277,6 +265,25 @@ def check_paths(paths: Iterable[str | Path], *, cohort: bool = False) -> list[Re
     with ``cohort``, see ``check_together``). Only the files named are compared."""
     reports = [check_file(path, display=name) for path, name in expand(paths)]
     check_together(reports, cohort=cohort)
+    return reports
+
+
+def validate(paths: Iterable[str | Path] | None = None, *, all_profiles: bool = False,
+             cohort: bool = False) -> list[Report]:
+    """``pwdsim validate``: ``check_paths`` of the files given, with every built-in profile
+    too when ``all_profiles``; with none given, ``./users`` if it exists, else the built-in
+    profiles. Raises ``PwdsimError`` when the paths hold no profile file at all."""
+    from pwdsim.errors import PwdsimError
+    from pwdsim.profiles.builtin import builtin_profiles
+
+    paths = list(paths or [])
+    if all_profiles:
+        paths += builtin_profiles().values()
+    elif not paths:
+        paths = ["users"] if Path("users").is_dir() else list(builtin_profiles().values())
+    reports = check_paths(paths, cohort=cohort)
+    if not reports:
+        raise PwdsimError(f"no *.yaml or *.yml files in {', '.join(map(str, paths))}")
     return reports
 
 

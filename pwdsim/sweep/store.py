@@ -82,7 +82,6 @@ class Store:
         self.rows: dict[int, dict[str, str]] = {}
         self.started = datetime.now(timezone.utc)
         self._last_flush = 0.0
-        self._dirty = False
 
     # ---- opening ------------------------------------------------------------------------
 
@@ -136,7 +135,6 @@ class Store:
     def add(self, cell, result: dict[str, Any]) -> None:
         """Keep a finished cell's row; rewrite ``cells.csv`` if the last rewrite is old."""
         self.rows[cell.index] = row_of(cell, result, self.columns)
-        self._dirty = True
         if time.monotonic() - self._last_flush >= FLUSH_SECONDS:
             self.flush()
 
@@ -146,7 +144,6 @@ class Store:
 
         write_atomic(self.folder / CELLS_FILE, self.csv_text(), overwrite=True)
         self._last_flush = time.monotonic()
-        self._dirty = False
 
     def csv_text(self) -> str:
         out = io.StringIO()
@@ -253,6 +250,16 @@ def read_cells(folder: Path | str) -> tuple[list[str], list[dict[str, str]]]:
         raise ResultsError(f"{path}:1: error: not a sweep's cells.csv (no cell, key and status "
                            "columns)")
     return list(reader.fieldnames), list(reader)
+
+
+def cells_figure(folder: Path | str, *, x: str, y: str | None = None,
+                 metric: str = "correct_rate", title: str | None = None):
+    """The figure of a sweep's results folder (``pwdsim plot --sweep``): a heatmap of
+    ``metric`` over ``x`` and ``y``, or lines over ``x`` alone (``report.figures_sweep``)."""
+    from pwdsim.report.figures_sweep import sweep_figure
+
+    columns, rows = read_cells(folder)
+    return sweep_figure(rows, columns, x=x, y=y, metric=metric, title=title)
 
 
 def parquet_bytes(content: str) -> bytes | None:
