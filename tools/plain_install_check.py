@@ -143,6 +143,9 @@ COMMANDS: dict[str, list[Step]] = {
                        "--sessions", "60", "--seed", "1", "--out", "deployment.csv"]),
                  Step(["evaluate", "deployment.csv", "--policy", "belief.policy.json",
                        "--logged", "myopic.policy.json"])],
+    "report": [Step(["report", "moderate", "--out", "moderate-plan.html"]),
+               Step(["report", "range.yaml", "--out", "range-plan.html"]),
+               Step(["report", "moderate-sessions", "--out", "sessions-plan.html"])],
     "improve": [Step(["improve", "deployment.csv", "--baseline", "myopic.policy.json",
                       "--out", "improved.policy.json"])],
 }

@@ -50,6 +50,18 @@ from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES, ENGAGEMENT_LEVELS
 #: Rates are compared with this slack, so that 0.3 written as 0.1 + 0.2 is not a violation.
 ORDER_TOLERANCE = 1e-9
 
+#: The rules a profile may waive, and what each says (a waiver names one, with its reason).
+RULES = {
+    "difficulty-order": "harder questions never raise the relevant-response rate nor lower the "
+    "no-response rate (the paper's third rule)",
+    "engagement-order": "lower engagement never raises the response rate, relevant + irrelevant "
+    "(the paper's second rule)",
+    "cognition-relevant": "lower cognition never has a higher relevant-response rate at the same "
+    "engagement and difficulty (the paper's first rule; an error within a cohort)",
+    "cognition-irrelevant": "irrelevant responses rise as cognition falls, except for the most "
+    "severe level (the paper's expectation, which its own tables break)",
+}
+
 @dataclass
 class Report:
     """What checking one file found: the profile (if it could be built) and every diagnostic."""
