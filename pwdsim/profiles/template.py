@@ -15,6 +15,19 @@ from pwdsim.vocab import COGNITION_LEVELS, DIFFICULTIES
 DEFAULT_BASE = "moderate"
 
 
+def new_profile(name: str, base: str | None = None, *, dynamics: bool | None = None,
+                caregiver: bool = False, sensors: bool | None = None) -> str:
+    """``pwdsim new``: the text of a new profile called ``name`` (checked: ``SettingsError``
+    for a name a profile cannot have) from the profile ``base`` (a file or a built-in name;
+    default ``DEFAULT_BASE``), as ``profile_template`` writes it."""
+    from pwdsim.profiles.check import load_profile
+    from pwdsim.profiles.model import check_name
+
+    check_name(name, option=None)
+    return profile_template(name, load_profile(base or DEFAULT_BASE), dynamics=dynamics,
+                            caregiver=caregiver, sensors=sensors)
+
+
 def profile_template(name: str, base: Any, *, dynamics: bool | None = None,
                      caregiver: bool = False, sensors: bool | None = None) -> str:
     """YAML text of a new profile called ``name`` with the numbers of the profile ``base``;

@@ -198,6 +198,11 @@ def learning_curves(
     return figure
 
 
+def figure_files(figure) -> dict[str, bytes]:
+    """A results folder's figure files: ``figure.png`` and ``figure.pdf``."""
+    return {f"figure.{fmt}": figure_bytes(figure, fmt) for fmt in ("png", "pdf")}
+
+
 def figure_format(path: Path) -> str:
     """The format of a figure file from its extension; ``ResultsError`` for another one."""
     fmt = FIGURE_FORMATS.get(Path(path).suffix.lower())
