@@ -128,7 +128,8 @@ def run_q_learning(params, tables, outcomes, scalars, q, state, out):
     instead of ``tables.cum`` and ``tables.reward``, and the generator as its PCG64 ``state``
     (4,) uint64 (``pwdsim.sim.engine.seeding.pcg64_state``), advanced in place. Every other
     argument and every output as ``run_epochs``'s; the same draws, in the same order (one
-    ``rng.random()`` each).
+    ``rng.random()`` each). It takes no advice (``scalars.advice_rate`` must be 0: a run
+    with advice runs in the general kernel, ``pwdsim.sim.engine.replicas``).
 
     The loop (``_run``) takes the arrays one by one: reading them from the tuples inside it
     cost the session path about 4% of its rate (paired timings); here they are read once
@@ -138,13 +139,14 @@ def run_q_learning(params, tables, outcomes, scalars, q, state, out):
          outcomes.rewards, tables.terminal, tables.start, tables.start_cum, tables.observe,
          tables.gap, scalars.fixed_start, scalars.report_state, scalars.max_steps,
          scalars.gamma, scalars.episodes, q, state, out.average_return, out.v_question,
-         out.sum_updates, out.sum_abs_updates, out.choice_regret, out.greedy)
+         out.sum_updates, out.sum_abs_updates, out.choice_regret, out.greedy, tables.low,
+         out.low_turns)
 
 
 @njit(cache=True, nogil=True)
 def _run(epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, start, start_cum,
          observe, gap, fixed_start, report_state, max_steps, gamma, episodes, q, state,
-         out_return, out_v, out_updates, out_abs, out_choice_regret, out_greedy):
+         out_return, out_v, out_updates, out_abs, out_choice_regret, out_greedy, low, out_low):
     """``run_q_learning``'s loop, its arguments the fields of its tuples."""
     n_sessions = thresholds.shape[0]
     width = thresholds.shape[3]
@@ -172,6 +174,7 @@ def _run(epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, star
         updates = 0.0
         absolute = 0.0
         forgone = 0.0
+        lows = 0.0
         if one_step:  # the paper's model: one step from a certain start, then the end
             s = fixed_start
             o = observe[0, s]
@@ -212,6 +215,7 @@ def _run(epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, star
                 absolute += abs(change)
                 total += target
                 forgone += gap[min(n_done, gap_sessions - 1), 0, s, a]
+                lows += low[s]
                 n_done += 1
         else:
             for _ in range(episodes):
@@ -267,6 +271,7 @@ def _run(epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, star
                     absolute += abs(change)
                     ret += discount * r
                     forgone += discount * gap[kg, min(steps, gap_steps - 1), s, a]
+                    lows += low[s]
                     discount *= gamma
                     s = s2
                     steps += 1
@@ -276,6 +281,7 @@ def _run(epsilon, alpha, gamma_q, thresholds, following, rewards, terminal, star
         out_updates[e] = updates
         out_abs[e] = absolute
         out_choice_regret[e] = forgone / episodes
+        out_low[e] = lows / episodes
         out_greedy[e] = first[observe[0, report_state]]
     state[0] = hi
     state[1] = lo
@@ -297,7 +303,8 @@ def run_q_learning_replicas(params, tables, outcomes, scalars, q0, run_words, fi
     for i in range(states.shape[0]):
         q[:, :] = q0
         row = Outputs(out.average_return[i], out.v_question[i], out.sum_updates[i],
-                      out.sum_abs_updates[i], out.choice_regret[i], out.greedy[i])
+                      out.sum_abs_updates[i], out.choice_regret[i], out.low_turns[i],
+                      out.greedy[i])
         run_q_learning(params, tables, outcomes, scalars, q, states[i], row)
         out_final_v[i] = q[o].max()
         out_final_q[i] = q

@@ -80,7 +80,8 @@ def run_replica(job: Job, rng: np.random.Generator, general: bool = False) -> Re
     """Train one replica of ``job`` on ``rng`` (its state advances).
 
     A learner whose registry entry names Q-learning's kernel (Q-learning) runs, on a PCG64
-    generator, in that kernel (``pwdsim.sim.engine.q_kernel``), every other learner in the
+    generator and without advice, in that kernel (``pwdsim.sim.engine.q_kernel``), every
+    other learner in the
     general one (``pwdsim.sim.engine.kernel``); ``general=True`` runs it in the general one
     too. Both give the same numbers bit for bit, and leave ``rng`` in the same state."""
     q, stats = job.q0.copy(), job.stats0.copy()
@@ -103,8 +104,9 @@ def run_replica(job: Job, rng: np.random.Generator, general: bool = False) -> Re
 
 def _fast(job: Job) -> bool:
     """Whether ``job``'s learner runs in Q-learning's own kernel (its registry entry's
-    ``kernel``, ``pwdsim.sim.learners.LearnerSpec``), else in the general one."""
-    return LEARNERS[job.learner].kernel == "q-learning"
+    ``kernel``, ``pwdsim.sim.learners.LearnerSpec``), else in the general one; a run with
+    advice runs in the general one, which draws the caregiver's suggestions."""
+    return LEARNERS[job.learner].kernel == "q-learning" and job.scalars.advice_rate == 0.0
 
 
 #: The kernel compiled for each learner's argument types, in this process.

@@ -46,6 +46,12 @@ A learner is a ``LearnerSpec`` below and two modules (see ``q_learning`` and
     ``q`` and ``stats`` in place and returns the change it made to ``q[s, a]`` (the paper's
     "Q-value update"). Every random draw comes from ``rng``.
 
+  - a learner that can use a caregiver's advice (docs/caregiver.md) sets ``ADVICE = True``
+    and defines ``select_advised(q, stats, s, suggestion, consistency, params, rng) -> int``,
+    compiled like ``select``: the action it takes when the caregiver suggests ``suggestion``,
+    which it trusts to be the best action with probability ``consistency`` (policy shaping:
+    ``pwdsim.sim.learners.tabular.shaped_epsilon_greedy``).
+
 Adding a learner: write its two modules and add a ``LearnerSpec`` below; ``pwdsim.sim.
 learners.dispatch`` finds its code from here, ``Settings`` its hyperparameters. (The kernel
 cannot take the functions as arguments: numba does not cache a function that takes
@@ -79,6 +85,7 @@ class LearnerSpec:
     models: tuple[str, ...] = ("one-step", "sessions")
     args: str | None = None
     kernel: str = "general"
+    needs_safety: bool = False  # it keeps a profile's safety.low_turns, and needs one
 
     def args_model(self):
         """The class of its hyperparameters' model (``None`` if it has none)."""
@@ -173,6 +180,15 @@ LEARNERS: dict[str, LearnerSpec] = {
             "hidden, planned on each sampled model's beliefs.",
             models=("sessions",),
             args=_ARGS + "psrl_belief_args:PSRLBeliefArgs",
+        ),
+        LearnerSpec(
+            "shielded",
+            "pwdsim.sim.learners.shielded",
+            "Sessions with a safety limit: Q-learning inside a shield that tracks the hidden "
+            "engagement and calls the caregiver before the low-turn limit could be broken.",
+            models=("sessions",),
+            args=_Q_ARGS,
+            needs_safety=True,
         ),
     )
 }
