@@ -53,6 +53,10 @@ def export_policy(source, settings, policy: str | None = None, *, agent: str | N
     src = profile_source(source)
     profile = src.profile
     check_playable(profile)
+    if agent is not None or policy == "belief":
+        from pwdsim.sim.sensors import refuse_sensors
+
+        refuse_sensors(profile, agent if agent is not None else "the belief robot")
     observe = settings.observe if agent is not None else "outcome"
     session, refs = session_references(profile, settings, observe)
     body: dict[str, Any]

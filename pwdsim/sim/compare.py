@@ -102,9 +102,13 @@ def hidden_value(profile, settings) -> float | None:
     """The belief-space optimum under ``settings`` of ``profile``'s session as the person is
     at the end of training (the last session's, for a person who declines: what the last
     epoch's return is compared with, as the oracle's is); None for a profile without
-    sessions."""
+    sessions. With sensors, the optimum WITH them (``pwdsim.sim.sensors.sensing_value``)."""
     if profile.dynamics is None:
         return None
+    if profile.sensors:
+        from pwdsim.sim.sensors import sensing_value
+
+        return sensing_value(profile, settings)
     from pwdsim.sim.exact.oracle import hidden_solution, session_references
     from pwdsim.sim.model.session import final_session
 

@@ -197,7 +197,9 @@ def session_model(profile, settings):
     from pwdsim.sim.exact.oracle import session_references
     from pwdsim.sim.model.session import final_session
     from pwdsim.sim.exact.solve import solution_from
+    from pwdsim.sim.sensors import refuse_sensors
 
+    refuse_sensors(profile, settings.agent)
     session, refs = session_references(profile, settings, settings.observe)
     last = final_session(session, settings)
     q = refs.oracle_level_q(last, session.model.start_state)

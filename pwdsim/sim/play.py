@@ -148,6 +148,10 @@ def play_session(profile, settings, policy: str | None = None, *,
         raise SettingsError(f"profile {profile.name!r} has no dynamics: its episodes are the "
                             "paper's single exchange; `pwdsim session` needs a profile with "
                             "sessions (docs/sessions.md)")
+    if policy is None or policy == "belief":
+        from pwdsim.sim.sensors import refuse_sensors
+
+        refuse_sensors(profile, settings.agent if policy is None else "the belief robot")
     if policy is None:  # the learner trains first: one replica, settings.epochs epochs
         from pwdsim.sim.work import check_work, training_work
 
