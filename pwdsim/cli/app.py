@@ -244,8 +244,10 @@ EpisodesOption = Annotated[
 ObserveOption = Annotated[
     Optional[str],
     typer.Option("--observe", metavar="WHAT", help="Sessions only: what the learner sees, "
-                 "'outcome' (the last outcome, engagement hidden) or 'engagement' (the turn and "
-                 "the level). " + _default("observe"), show_default=False),
+                 "'outcome' (the last outcome, engagement hidden), 'engagement' (the turn and "
+                 "the level) or 'readings' (the last outcome and the latest every-turn sensor "
+                 "readings: the default on a profile with sensors; 'outcome' there ignores "
+                 "them). " + _default("observe"), show_default=False),
 ]
 
 

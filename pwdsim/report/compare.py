@@ -55,7 +55,10 @@ def compare_table(row: Any, seeds: int) -> Table:
     regret (mean and 95% interval), last epoch's average return and median epoch at which
     its policy became optimal; the best of each column in bold and marked ``*``."""
     hidden = getattr(row, "hidden", None)
-    blind = "" if hidden is None else f", hidden (belief-space) optimum {hidden:.3f}"
+    sensors = getattr(row, "sensors", ())
+    blind = "" if hidden is None else (
+        f", hidden (belief-space) optimum {hidden:.3f}" if not sensors else
+        f", optimum with {' + '.join(sensors)} (engagement hidden) {hidden:.3f}")
     table = Table(
         title=PolicyText(
             f"{row.profile_name}, {where(row.engagement)}: {optimum_text(row.solution)}"
@@ -124,7 +127,8 @@ def _summary_json(s: Any) -> dict[str, Any]:
 def compare_json(comparison: Any, *, curves: bool = False) -> dict[str, Any]:
     """``{"seeds", "rows": [{"profile", "engagement", "optimal", "learners": [{"agent",
     "correct_rate", "regret_mean", "regret_ci", "last_return", "median_epoch_optimal"}]}]}``;
-    a session row also has ``"hidden"`` (the belief-space optimum) and each of its learners
+    a session row also has ``"hidden"`` (the belief-space optimum; on a profile with sensors,
+    the optimum with them, named in ``"sensors"``) and each of its learners
     ``"hidden_gap"`` (that minus ``last_return``) and ``"hidden_gap_ci"``, and, for a learner
     acting greedily on its ``q``, ``"greedy_value"``: the exact expected session return of each
     replica's final greedy policy (``per_replica``) with their ``mean``, ``min`` and ``max``.
@@ -157,6 +161,7 @@ def compare_json(comparison: Any, *, curves: bool = False) -> dict[str, Any]:
                          "value": float(row.solution.q[a])} for a in row.solution.optimal],
             "learners": learners,
             **({} if getattr(row, "hidden", None) is None else {"hidden": row.hidden}),
+            **({"sensors": list(row.sensors)} if getattr(row, "sensors", ()) else {}),
         })
     document: dict[str, Any] = {"seeds": int(comparison.settings.seeds), "rows": rows}
     if curves:

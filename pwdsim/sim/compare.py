@@ -49,13 +49,15 @@ class CompareRow:
     """One profile at one engagement level: each learner's ``LevelResult``, in the order
     asked for; ``hidden``, for a profile with sessions, the belief-space optimum of its
     session as the person is at the end of training (``hidden_value``: the certified lower
-    bound, the value of a policy a blind robot can play), else None."""
+    bound, the value of a policy a blind robot can play; on a profile with sensors, the
+    optimum with all of them, named in ``sensors``), else None."""
 
     profile_name: str
     cognition: str
     engagement: str
     results: dict[str, LevelResult]
     hidden: float | None = None
+    sensors: tuple[str, ...] = ()
 
     @property
     def solution(self):
@@ -179,7 +181,8 @@ def compare(
         hidden = hidden_value(profile, settings)
         for i, level in enumerate(runs[agents[0], j].levels):
             rows.append(CompareRow(profile.name, profile.cognition, level.engagement,
-                                   {a: runs[a, j].levels[i] for a in agents}, hidden))
+                                   {a: runs[a, j].levels[i] for a in agents}, hidden,
+                                   tuple(profile.sensors or ())))
     return Comparison(settings, tuple(agents), rows)
 
 
@@ -193,5 +196,6 @@ def comparison_of(run) -> Comparison:
         hidden = hidden_value(source.profile, run.settings)
         for i, level in enumerate(first.levels):
             rows.append(CompareRow(source.name, source.profile.cognition, level.engagement,
-                                   {a: per_agent[a].levels[i] for a in run.agents}, hidden))
+                                   {a: per_agent[a].levels[i] for a in run.agents}, hidden,
+                                   tuple(source.profile.sensors or ())))
     return Comparison(run.settings, tuple(run.agents), rows)

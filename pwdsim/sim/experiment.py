@@ -197,10 +197,10 @@ def session_model(profile, settings):
     from pwdsim.sim.exact.oracle import session_references
     from pwdsim.sim.model.session import final_session
     from pwdsim.sim.exact.solve import solution_from
-    from pwdsim.sim.sensors import refuse_sensors
+    from pwdsim.sim.sensors import learner_observation
 
-    refuse_sensors(profile, settings.agent)
-    session, refs = session_references(profile, settings, settings.observe)
+    observation = learner_observation(profile, settings)
+    session, refs = session_references(profile, settings, observation)
     last = final_session(session, settings)
     q = refs.oracle_level_q(last, session.model.start_state)
     epoch_values = None

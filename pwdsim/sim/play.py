@@ -148,15 +148,16 @@ def play_session(profile, settings, policy: str | None = None, *,
         raise SettingsError(f"profile {profile.name!r} has no dynamics: its episodes are the "
                             "paper's single exchange; `pwdsim session` needs a profile with "
                             "sessions (docs/sessions.md)")
-    if policy is None or policy == "belief":
-        from pwdsim.sim.sensors import refuse_sensors
+    from pwdsim.sim.sensors import learner_observation, refuse_sensors
 
-        refuse_sensors(profile, settings.agent if policy is None else "the belief robot")
+    if policy == "belief":
+        refuse_sensors(profile, "the belief robot")
+    observation = learner_observation(profile, settings) if policy is None else settings.observe
     if policy is None:  # the learner trains first: one replica, settings.epochs epochs
         from pwdsim.sim.work import check_work, training_work
 
         check_work(training_work([profile], settings, replicas=1), confirm)
-    session, refs = session_references(profile, settings, settings.observe)
+    session, refs = session_references(profile, settings, observation)
     robot = None
     if policy == "belief":
         from pwdsim.sim.model.pomdp import from_session

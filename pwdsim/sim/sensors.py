@@ -1,23 +1,58 @@
 """What a learner may do on a profile with sensors, said before any training.
 
-No learner reads a sensor yet: every learner observes the last outcome (or, with
-``--observe engagement``, the true level), never a reading, and none can decide to look. Run
-on a profile with sensors, a learner would learn as if the sensors were not there, while the
-profile says the robot has them: its numbers would answer a question nobody asked, and
-silently. So training on such a profile is refused here, with the reason and what to do
-instead; ``compare``'s reference on such a profile is the optimum WITH its sensors
-(``sensing_value``), so the day a learner uses readings it is measured against the right
-robot.
+Model-free learners (``q-learning``, ``sarsa``, ...) on a profile with every-turn sensors
+observe the last outcome and the latest readings (``pwdsim.sim.model.readings``: observation
+``o * R + r``), unless ``--observe outcome`` is given: then the readings are drawn and their
+costs paid but not seen. What cannot be done yet is refused here, with the reason, rather
+than run as if the sensors were not there: on-request sensors (no learner can decide to
+look), ``belief`` and ``psrl-belief`` (their filters do not take readings yet), and
+``--observe engagement`` (the visible-state reference has nothing to read). ``compare``'s
+reference on such a profile is the optimum WITH its sensors (``sensing_value``).
 """
 
 from __future__ import annotations
 
 from pwdsim.errors import SettingsError
+from pwdsim.sim.model.readings import IGNORED, READINGS
+
+__all__ = ["IGNORED", "READINGS", "learner_observation", "refuse_sensors", "sensing_value"]
+
+
+def learner_observation(profile, settings, what: str | None = None) -> str:
+    """The observation to compile ``profile``'s session with for learner ``what`` (default
+    ``settings.agent``): ``settings.observe`` without sensors; with every-turn sensors,
+    ``READINGS`` unless ``observe`` was given as ``outcome`` (then ``IGNORED``). Raises
+    ``SettingsError``, saying why, for what cannot use the profile's sensors."""
+    sensors = getattr(profile, "sensors", None) or {}
+    if not sensors or profile.dynamics is None:
+        return settings.observe
+    what = settings.agent if what is None else what
+    looks = [n for n, s in sensors.items() if s.when == "on-request"]
+    every = [n for n, s in sensors.items() if s.when == "every-turn"]
+    given = "observe" in settings.model_fields_set
+    reasons = []
+    if looks:
+        reasons.append(f"{_named(looks)} read on request, and {what} cannot decide to look "
+                       "(no learner can yet)")
+    if given and settings.observe == "engagement":
+        reasons.append("--observe engagement sees the level itself: it has nothing to read")
+    elif _models_sessions(what):
+        reasons.append(f"{_named(every)} read every turn, and {what} does not use readings "
+                       "yet (its filter would run as if the sensor were not there, and be "
+                       "measured against a robot that has it)")
+    if reasons:
+        raise SettingsError(
+            f"profile {profile.name!r} has sensors: {'; '.join(reasons)}. `pwdsim solve "
+            f"{profile.name}` gives the optimum with the sensors and what each is worth; "
+            "model-free learners (q-learning, sarsa, ...) train on every-turn sensors; to "
+            "train otherwise, use the profile without its `sensors` section (docs/sensing.md)")
+    return IGNORED if given and settings.observe == "outcome" else READINGS
 
 
 def refuse_sensors(profile, what: str) -> None:
-    """Raise ``SettingsError`` when ``profile`` has sensors: ``what`` (e.g. ``"q-learning"``,
-    ``"the belief robot"``) cannot use them. Nothing for a profile without sensors."""
+    """Raise ``SettingsError`` when ``profile`` has sensors that ``what`` (e.g. ``"the
+    belief robot"``, a policy that reads no sensor) would run as if absent. Nothing for a
+    profile without sensors."""
     sensors = getattr(profile, "sensors", None) or {}
     if not sensors:
         return
@@ -25,16 +60,19 @@ def refuse_sensors(profile, what: str) -> None:
     every = [n for n, s in sensors.items() if s.when == "every-turn"]
     reasons = []
     if looks:
-        reasons.append(f"{_named(looks)} read on request, and {what} cannot decide to look "
-                       "(no learner can yet)")
+        reasons.append(f"{_named(looks)} read on request, and {what} cannot decide to look")
     if every:
-        reasons.append(f"{_named(every)} read every turn, and {what} does not use readings "
-                       "yet (it would learn as if the sensor were not there, and be measured "
-                       "against a robot that has it)")
+        reasons.append(f"{_named(every)} read every turn, and {what} does not use readings yet")
     raise SettingsError(
         f"profile {profile.name!r} has sensors: {'; '.join(reasons)}. `pwdsim solve "
-        f"{profile.name}` gives the optimum with the sensors and what each is worth; to train, "
-        "use the profile without its `sensors` section (docs/sensing.md)")
+        f"{profile.name}` gives the optimum with the sensors and what each is worth; to run "
+        f"{what}, use the profile without its `sensors` section (docs/sensing.md)")
+
+
+def _models_sessions(name: str) -> bool:
+    from pwdsim.sim.learners import load as load_learner
+
+    return bool(getattr(load_learner(name), "SESSIONS", False))
 
 
 def _named(names: list[str]) -> str:

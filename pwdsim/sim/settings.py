@@ -82,11 +82,12 @@ class Settings(_Strict):
         description=f"The learner (docs/learners.md): {NAMES_TEXT}; q-learning is the paper's "
         "(epsilon-greedy), random its baseline (uniform actions, same Q update).",
     )
-    observe: Literal["outcome", "engagement"] = Field(
+    observe: Literal["outcome", "engagement", "readings"] = Field(
         default=DEFAULTS["observe"], description="Sessions only (docs/sessions.md): what the "
         "learner sees at each turn: 'outcome', the last outcome (the paper's five states; "
         "engagement hidden), or 'engagement', the turn and the engagement level (the "
-        "visible-state reference)."
+        "visible-state reference), or 'readings', the last outcome and the latest every-turn "
+        "sensor readings (the default on a profile with every-turn sensors; docs/sensing.md)."
     )
     epsilon: Annotated[Number, Field(ge=0, le=1)] = Field(
         default=DEFAULTS["epsilon"], description="Exploration rate of epsilon-greedy: a uniform action with "

@@ -44,6 +44,7 @@ from pwdsim.sim.model.mdp import (
     action_pairs,
     check_model,
 )
+from pwdsim.sim.model.readings import IGNORED, READINGS, with_readings
 from pwdsim.vocab import DIFFICULTIES
 
 #: The observations a session learner may be given.
@@ -143,6 +144,9 @@ def compile_session(profile, settings, *, observation: str = "outcome",
     if dynamics is None:
         raise SettingsError(f"profile {profile.name!r} has no dynamics section: it describes the "
                             "paper's single exchange, not sessions (see docs/sessions.md)")
+    if observation in (READINGS, IGNORED):
+        return _with_readings(profile, compile_session(profile, settings, target=target),
+                              see=observation == READINGS)
     if observation not in OBSERVATIONS:
         raise SettingsError(f"unknown observation {observation!r}; use one of "
                             f"{', '.join(OBSERVATIONS)}")
@@ -220,6 +224,22 @@ def compile_session(profile, settings, *, observation: str = "outcome",
 
         return with_caregiver(compiled, profile, settings)
     return compiled
+
+
+def _with_readings(profile, session: SessionModel, see: bool) -> SessionModel:
+    """``session`` whose learners also see the profile's every-turn readings
+    (``pwdsim.sim.model.readings``)."""
+    from pwdsim.sim.model.pomdp import from_session
+    from pwdsim.sim.model.sensing import EVERY_TURN, sensor_specs, with_sensors
+
+    specs = [s for s in sensor_specs(profile) if s.when == EVERY_TURN]
+    if not specs or profile.caregiver is not None:
+        raise SettingsError(f"profile {profile.name!r}: observing readings needs every-turn "
+                            "sensors and no caregiver; observe 'outcome' instead "
+                            "(docs/sensing.md)")
+    sensing = with_sensors(from_session(session), specs)
+    return with_readings(session, sensing.every, sensing.every_cost, sensing.every_readings,
+                         see=see)
 
 
 def _observations(observation: str, levels: tuple[str, ...], turns: int):
