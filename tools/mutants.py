@@ -262,8 +262,8 @@ MUTANTS: list[Mutant] = [
 
     # --- replicas -----------------------------------------------------------------------------
     Mutant("replicas-start-state-zero", JOBS,
-           "start_cum=cumulative(model.start),\n        fixed_start=int(certain[0]) if certain.size else -1,",
-           "start_cum=cumulative(model.start),\n        fixed_start=int(certain[0]) if certain.size else 0,",
+           "fixed_start=int(certain[0]) if certain.size else -1,",
+           "fixed_start=int(certain[0]) if certain.size else 0,",
            "a random start distribution replaced by state 0", REPLICA_TESTS),
     Mutant("replicas-chunk-offset", REPLICAS,
            "run_replica(job, replica_generator(job.seed, start + i))",
@@ -274,8 +274,8 @@ MUTANTS: list[Mutant] = [
            "greedy[:, 0].copy()",
            "the final action read from the first epoch", REPLICA_TESTS),
     Mutant("replicas-final-v-mean", REPLICAS,
-           "final_v[i] = run.q[job.observe[0, job.report_state]].max()",
-           "final_v[i] = run.q[job.observe[0, job.report_state]].mean()",
+           "final_v[i] = job.final_value(run.q)",
+           "final_v[i] = run.q[job.tables.observe[0, job.scalars.report_state]].mean()",
            "final V the mean of Q, not its maximum", REPLICA_TESTS),
     Mutant("replicas-prior-ignored", JOBS,
            '    if hasattr(learner, "memory"):\n        q, stats = learner.memory',
