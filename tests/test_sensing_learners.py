@@ -172,3 +172,17 @@ def test_compare_on_the_camera_names_the_optimum_with_it(run):
                  "--epochs", "2", "--json")
     row = json.loads(result.stdout)["rows"][0]
     assert row["sensors"] == ["camera"] and row["hidden"] == pytest.approx(14.620, abs=5e-4)
+
+
+def test_the_command_line_default_sees_the_readings_and_observe_outcome_does_not(run):
+    """Through the CLI's settings (rebuilt per learner): default = readings, given outcome =
+    ignored; the two trainings differ (a fault where the default was lost made them equal)."""
+    import json
+
+    outs = []
+    for extra in ([], ["--observe", "outcome"]):
+        result = run("compare", "moderate-camera", "--agent", "q-learning", "--seeds", "2",
+                     "--epochs", "3", "--json", *extra)
+        assert result.exit_code == 0, result.stderr
+        outs.append(json.loads(result.stdout)["rows"][0]["learners"][0]["regret_mean"])
+    assert outs[0] != outs[1]

@@ -159,10 +159,13 @@ def refuse_duplicate_names(sources: Sequence[ProfileSource]) -> None:
 
 
 def settings_for(settings: Any, agent: str):
-    """``settings`` with ``agent`` as the learner, validated."""
+    """``settings`` with ``agent`` as the learner, validated. The fields given stay the
+    only ones given (``model_fields_set``): a default ``observe`` is not a chosen one
+    (``pwdsim.sim.sensors.learner_observation`` tells them apart)."""
     from pwdsim.sim.settings_file import settings_from
 
-    return settings_from({**settings.model_dump(), "agent": agent}, cli={"agent"})
+    return settings_from({**settings.model_dump(exclude_unset=True), "agent": agent},
+                         cli={"agent"})
 
 
 def run_experiment(
