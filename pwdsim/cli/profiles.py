@@ -8,7 +8,6 @@ from typing import Annotated, Optional
 
 import typer
 
-#: What ``_PlainHelp`` shows for a value whose option names none, by the value's type.
 from pwdsim.cli.app import (
     JsonOption,
     _fail,
@@ -39,8 +38,7 @@ def validate(
     as_json: JsonOption = False,
 ) -> None:
     """Check user profiles: every problem, with its file, line and column."""
-    from pwdsim.profiles.builtin import builtin_profiles
-    from pwdsim.profiles.check import check_paths
+    from pwdsim.profiles.check import validate as check_given
     from pwdsim.profiles.inputs import capped
     from pwdsim.report.profiles import validation_json, validation_summary
 
@@ -51,14 +49,7 @@ def validate(
         paths = [p for p in paths if not _is_policy(p)]
         if not paths:
             raise typer.Exit(1 if failed else 0)
-    if all_profiles:
-        paths = [*(paths or []), *builtin_profiles().values()]
-    elif not paths:
-        paths = ["users"] if Path("users").is_dir() else list(builtin_profiles().values())
-    reports = check_paths(paths, cohort=cohort)
-    if not reports:
-        _fail(f"error: no *.yaml or *.yml files in {', '.join(map(str, paths))}")
-        raise typer.Exit(1)
+    reports = check_given(paths, all_profiles=all_profiles, cohort=cohort)
     for report in reports:  # at most MAX_MESSAGES lines a file, then a count of the rest
         for line in capped([d.format() for d in report.diagnostics
                             if d.severity != "waived" or not as_json]):
@@ -186,20 +177,11 @@ def new(
         "call the robot can make, and limits a session must keep (docs/caregiver.md).")] = False,
 ) -> None:
     """Write a commented profile to start from; it validates as written."""
-    import re
-
-    from pwdsim.profiles.check import load_profile
-    from pwdsim.profiles.template import DEFAULT_BASE, profile_template
+    from pwdsim.profiles.template import new_profile
     from pwdsim.results.atomic import write_atomic
 
-    if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
-        _fail(f"error: '{name[:40]}' is not a valid profile name; use letters, digits, '-', '_' "
-              "and '.', starting with a letter or digit")
-        raise typer.Exit(1)
+    text = new_profile(name, base, dynamics=True if dynamics else None,
+                       sensors=True if sensors else None, caregiver=caregiver)
     target = out or Path(f"{name}.yaml")
-    write_atomic(target, profile_template(name, load_profile(base or DEFAULT_BASE),
-                                             dynamics=True if dynamics else None,
-                                             sensors=True if sensors else None,
-                                             caregiver=caregiver),
-                 overwrite=force)
+    write_atomic(target, text, overwrite=force)
     _fail(f"wrote {target}; edit it, then run: pwdsim validate {target}")
