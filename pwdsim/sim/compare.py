@@ -59,7 +59,8 @@ class CompareRow:
     """One profile at one engagement level: each learner's ``LevelResult``, in the order
     asked for; ``hidden``, for a profile with sessions, the belief-space optimum of its
     session as the person is at the end of training (``hidden_value``: the certified lower
-    bound, the value of a policy a blind robot can play), else None."""
+    bound, the value of a policy a blind robot can play; on a profile with sensors, the
+    optimum with all of them, named in ``sensors``), else None."""
 
     profile_name: str
     cognition: str
@@ -67,6 +68,7 @@ class CompareRow:
     results: dict[str, LevelResult]
     hidden: float | None = None
     limit: float | None = None
+    sensors: tuple[str, ...] = ()
 
     @property
     def solution(self):
@@ -134,9 +136,13 @@ def hidden_value(profile, settings) -> float | None:
     """The belief-space optimum under ``settings`` of ``profile``'s session as the person is
     at the end of training (the last session's, for a person who declines: what the last
     epoch's return is compared with, as the oracle's is); None for a profile without
-    sessions."""
+    sessions. With sensors, the optimum WITH them (``pwdsim.sim.sensors.sensing_value``)."""
     if profile.dynamics is None:
         return None
+    if profile.sensors:
+        from pwdsim.sim.sensors import sensing_value
+
+        return sensing_value(profile, settings)
     from pwdsim.sim.exact.oracle import hidden_solution, session_references
     from pwdsim.sim.model.session import final_session
 
@@ -214,7 +220,8 @@ def compare(
         for i, level in enumerate(runs[agents[0], j].levels):
             rows.append(CompareRow(profile.name, profile.cognition, level.engagement,
                                    {a: runs[a, j].levels[i] for a in agents}, hidden,
-                                   low_turn_limit(profile)))
+                                   low_turn_limit(profile),
+                                   tuple(profile.sensors or ())))
     return Comparison(settings, tuple(agents), rows)
 
 
@@ -229,5 +236,6 @@ def comparison_of(run) -> Comparison:
         for i, level in enumerate(first.levels):
             rows.append(CompareRow(source.name, source.profile.cognition, level.engagement,
                                    {a: per_agent[a].levels[i] for a in run.agents}, hidden,
-                                   low_turn_limit(source.profile)))
+                                   low_turn_limit(source.profile),
+                                   tuple(source.profile.sensors or ())))
     return Comparison(run.settings, tuple(run.agents), rows)
