@@ -128,10 +128,18 @@ def reference_replica(model, settings, rng):
     return out, greedy, q
 
 
-@pytest.mark.parametrize("agent", ["q-learning", "random"])
-def test_kernel_equals_scalar_reference_bit_for_bit(agent):
+#: The learners the scalar reference knows, each with the kernel it runs in: Q-learning in its
+#: own (``q_kernel``) and, forced, in the general one, where every other learner runs, so that
+#: the general kernel is held to the reference with a learner that learns.
+REFERENCE_CASES = pytest.mark.parametrize(
+    ("agent", "general"), [("q-learning", False), ("q-learning", True), ("random", False)],
+    ids=["q-learning", "q-learning-general", "random"])
+
+
+@REFERENCE_CASES
+def test_kernel_equals_scalar_reference_bit_for_bit(agent, general):
     model, settings = _model("moderate", "high", agent=agent, epochs=6, episodes_per_epoch=40)
-    run = run_replica(make_job(model, settings), replica_generator(7, 3))
+    run = run_replica(make_job(model, settings), replica_generator(7, 3), general=general)
     out, greedy, q = reference_replica(model, settings, replica_generator(7, 3))
     for m in KERNEL_METRICS:
         assert run.curves[m].tolist() == out[m], m
@@ -174,11 +182,11 @@ def test_a_random_start_state_is_drawn_with_the_start_probabilities():
     assert abs(share - p) < Z * math.sqrt(p * (1 - p) / n)
 
 
-@pytest.mark.parametrize("agent", ["q-learning", "random"])
-def test_kernel_with_a_random_start_equals_the_scalar_reference_bit_for_bit(agent):
+@REFERENCE_CASES
+def test_kernel_with_a_random_start_equals_the_scalar_reference_bit_for_bit(agent, general):
     model = two_start_model(0.3)
     settings = Settings(agent=agent, epochs=5, episodes_per_epoch=30)
-    run = run_replica(make_job(model, settings), replica_generator(5, 2))
+    run = run_replica(make_job(model, settings), replica_generator(5, 2), general=general)
     out, greedy, q = reference_replica(model, settings, replica_generator(5, 2))
     for m in KERNEL_METRICS:
         assert run.curves[m].tolist() == out[m], m

@@ -1,5 +1,6 @@
-"""The kernel's general loop on episodes longer than the paper's one step: the return it
-reports is discounted, and the regret its choices forgo adds up with it to V*.
+"""The kernels' loops on episodes longer than the paper's one step, Q-learning's own and the
+general one (which every other learner runs in, and Q-learning when forced): the return they
+report is discounted, and the regret their choices forgo adds up with it to V*.
 
 (A start state drawn at random each episode is tested in ``test_engine.py``.) The model is
 small enough that the numbers the kernel reports follow by hand.
@@ -28,8 +29,9 @@ def _model(transition, reward, terminal, start, max_steps) -> DialogueModel:
     )
 
 
+@pytest.mark.parametrize("general", [False, True], ids=["q-kernel", "general-kernel"])
 @pytest.mark.parametrize(("gamma", "expected"), [(1.0, 3.0), (0.5, 2.0), (0.0, 1.0)])
-def test_a_two_step_return_is_discounted(gamma, expected):
+def test_a_two_step_return_is_discounted(gamma, expected, general):
     """s0 -> s1 with reward 1 (either action), then s1 -> end with reward 2 for the first
     action and 0 for the second. V*(s0) = 1 + 2 gamma. An episode that takes the second action
     in s1 returns 1 and forgoes 2 gamma, and the kernel's choice regret counts exactly that
@@ -42,9 +44,10 @@ def test_a_two_step_return_is_discounted(gamma, expected):
     r[0, :, 1] = 1.0
     r[1, 0, 2] = 2.0
     model = _model(p, r, [False, False, True], [1.0, 0.0, 0.0], 2)
-    # Q-learning exploring always (epsilon 1) chooses uniformly, as the paper's agent compiled.
+    # Q-learning exploring always (epsilon 1) chooses uniformly, as the paper's agent compiled;
+    # in its own kernel and in the general one that every other learner runs in.
     settings = Settings(epsilon=1.0, gamma=gamma, epochs=4, episodes_per_epoch=50)
-    run = run_replica(make_job(model, settings), replica_generator(3, 1))
+    run = run_replica(make_job(model, settings), replica_generator(3, 1), general=general)
     v_star = 1 + gamma * 2
     assert v_star == expected
     np.testing.assert_allclose(run.curves["average_return"] + run.curves["choice_regret"],

@@ -435,15 +435,19 @@ def _reference(agent, model, settings, rng, episodes):
     return np.array(q)
 
 
-@pytest.mark.parametrize("agent", ["sarsa", "expected-sarsa", "q-learning"])
-def test_on_two_steps_each_learner_is_its_textbook_self(agent):
+@pytest.mark.parametrize(("agent", "general"), [
+    ("sarsa", False), ("expected-sarsa", False), ("q-learning", False), ("q-learning", True)],
+    ids=["sarsa", "expected-sarsa", "q-learning", "q-learning-general"])
+def test_on_two_steps_each_learner_is_its_textbook_self(agent, general):
     """The engine's run equals a plain-Python textbook implementation drawing the same stream,
     to rounding (SARSA chooses a' before updating, as Sutton and Barto's box does); and the
-    three learners end with different values, so each really runs its own update."""
+    three learners end with different values, so each really runs its own update. Q-learning
+    also in the general kernel, where its update is ``tabular.q_update`` (its own kernel has
+    the update written out)."""
     model = _two_step_model()
     settings = Settings(agent=agent, epsilon=0.3, alpha=0.2, gamma=0.9, epochs=4,
                         episodes_per_epoch=50)
-    run = run_replica(make_job(model, settings), replica_generator(1, 0))
+    run = run_replica(make_job(model, settings), replica_generator(1, 0), general=general)
     expected = _reference(agent, model, settings, replica_generator(1, 0), 200)
     np.testing.assert_allclose(run.q, expected, rtol=0, atol=1e-12)
     others = [a for a in ("sarsa", "expected-sarsa", "q-learning") if a != agent]

@@ -51,11 +51,18 @@ MDP_TESTS = ("tests/test_mdp.py", "tests/test_solve.py")
 REPLICA_TESTS = ("tests/test_replicas.py", "tests/test_engine.py", "tests/test_episodes.py")
 SEED_TESTS = ("tests/test_replicas.py", "tests/test_seeding.py")
 ATOMIC_TESTS = ("tests/test_results.py",)
-#: One learner (q-learning) only, so that each kernel mutant is compiled once.
-KERNEL_TESTS = ("tests/test_episodes.py",
-                "tests/test_engine.py::test_kernel_equals_scalar_reference_bit_for_bit[q-learning]",
-                ("tests/test_engine.py::test_kernel_with_a_random_start_equals_the_scalar_reference_"
-                 "bit_for_bit[q-learning]"))
+#: The general kernel (``engine/kernel.py``) with a learner that learns: Q-learning forced onto
+#: it (``run_replica(..., general=True)``; in a plain run Q-learning has its own kernel), held
+#: to the scalar reference and to the hand-computed two-step return. One learner, so that each
+#: kernel mutant is compiled once.
+_ENGINE = "tests/test_engine.py::"
+KERNEL_TESTS = (
+    "tests/test_episodes.py::test_a_two_step_return_is_discounted[1.0-3.0-general-kernel]",
+    "tests/test_episodes.py::test_a_two_step_return_is_discounted[0.5-2.0-general-kernel]",
+    _ENGINE + "test_kernel_equals_scalar_reference_bit_for_bit[q-learning-general]",
+    _ENGINE + "test_kernel_with_a_random_start_equals_the_scalar_reference_bit_for_bit"
+    "[q-learning-general]",
+)
 
 MUTANTS: list[Mutant] = [
     # --- the profile checker: the paper's single-profile rules -------------------------------
@@ -384,4 +391,372 @@ MUTANTS += [
            "    for begin in range(0, n_a**rest, BLOCK):",
            "    for begin in range(0, n_a**rest - BLOCK, BLOCK):",
            "the enumeration misses its last block of policies", HIDDEN_TESTS),
+]
+
+# ---- the engine's other parts, the learners, the data readers, serve, sweeps ----------------
+# (Each compiled mutant, of q_kernel, pcg64 or a learner, costs a compilation of what its
+# tests call: their tests are few.)
+
+Q_KERNEL = "pwdsim/sim/engine/q_kernel.py"
+PCG64 = "pwdsim/sim/engine/pcg64.py"
+THREADS = "pwdsim/sim/engine/threads.py"
+SARSA = "pwdsim/sim/learners/sarsa.py"
+EXPECTED_SARSA = "pwdsim/sim/learners/expected_sarsa.py"
+EPSILON_DECAY = "pwdsim/sim/learners/epsilon_decay.py"
+UCB1 = "pwdsim/sim/learners/ucb1.py"
+TABULAR = "pwdsim/sim/learners/tabular.py"
+FIT = "pwdsim/data/fit.py"
+HIDDEN_FIT = "pwdsim/data/hidden.py"
+LOGS = "pwdsim/data/logs.py"
+TABLE = "pwdsim/data/spreadsheet.py"
+SERVE = "pwdsim/serve/app.py"
+SERVE_API = "pwdsim/serve/api.py"
+PERTURB = "pwdsim/sweep/perturb.py"
+SPEC = "pwdsim/sweep/spec.py"
+STORE = "pwdsim/sweep/store.py"
+
+_QK = "tests/test_q_kernel.py::"
+#: Q-learning's kernel against the general one: one-step models with ties, two steps with
+#: random starts, sessions, and the batched replicas.
+Q_KERNEL_TESTS = (
+    _QK + "test_longer_episodes_and_random_starts_equal_the_general_kernel",
+    _QK + "test_sessions_equal_the_general_kernel",
+    _QK + "test_any_one_step_model_equals_the_general_kernel",
+    _QK + "test_batched_replicas_equal_each_replica_on_its_own_generator",
+    "tests/test_episodes.py::test_a_two_step_return_is_discounted[0.5-2.0-q-kernel]",
+)
+PCG64_TESTS = (_QK + "test_the_inlined_pcg64_draws_numpys_doubles_and_leaves_the_same_state",
+               _QK + "test_compiled_seeding_is_numpys_seed_sequence_and_pcg64")
+_REPLICAS = "tests/test_replicas.py::"
+THREAD_TESTS = (_REPLICAS + "test_threads_agree_exactly_with_one_thread",
+                _REPLICAS + "test_a_thread_pool_stops_before_the_next_batch_once_closed")
+_LEARNERS = "tests/test_learners.py::"
+SARSA_TESTS = (_LEARNERS + "test_sarsa_update_waits_for_the_next_action_then_completes",
+               _LEARNERS + "test_on_two_steps_each_learner_is_its_textbook_self[sarsa]")
+EXPECTED_SARSA_TESTS = (
+    _LEARNERS + "test_expected_sarsa_update_uses_the_policy_expectation",
+    _LEARNERS + "test_on_two_steps_each_learner_is_its_textbook_self[expected-sarsa]")
+SAMPLE_AVERAGE_TESTS = (_LEARNERS + "test_sample_average_update",
+                        _LEARNERS + "test_epsilon_decay_explores_with_probability_min_1_c_over_t",
+                        _LEARNERS + "test_ucb1_tries_each_action_then_maximises_the_bound")
+TABULAR_TESTS = (KERNEL_TESTS[2],
+                 _LEARNERS + "test_on_two_steps_each_learner_is_its_textbook_self"
+                 "[q-learning-general]")
+FIT_TESTS = ("tests/test_fit.py",)
+LOG_TESTS = ("tests/test_logs.py",)
+TABLE_TESTS = ("tests/test_import.py",)
+_SERVE = "tests/test_serve_api.py::"
+SERVE_GUARD_TESTS = (_SERVE + "test_no_token_or_a_wrong_one_is_refused",
+                     _SERVE + "test_another_host_is_refused_even_with_the_token",
+                     _SERVE + "test_the_loopback_host_is_accepted",
+                     _SERVE + "test_host_name_of_a_header")
+SERVE_SIZE_TESTS = (_SERVE + "test_an_oversized_body_is_refused_before_it_is_read",
+                    _SERVE + "test_a_body_just_under_the_limit_is_read")
+SERVE_PATH_TESTS = (_SERVE + "test_paths_outside_the_folder_are_refused",
+                    _SERVE + "test_a_link_out_of_the_folder_is_refused",
+                    _SERVE + "test_a_subfolder_file_inside_is_allowed")
+_SWEEP = "tests/test_sweep.py::"
+PERTURB_TESTS = (_SWEEP + "test_perturbed_copies_are_valid_seeded_and_within_the_spread",)
+SPEC_TESTS = (_SWEEP + "test_the_cells_are_the_grid_in_file_order_with_stable_keys",
+              _SWEEP + "test_bad_sweep_files_get_line_numbered_errors",
+              _SWEEP + "test_a_sweep_of_too_many_cells_needs_yes")
+STORE_TESTS = (_SWEEP + "test_an_interrupted_sweep_resumed_equals_an_uninterrupted_one",
+               _SWEEP + "test_a_failing_cell_is_recorded_and_the_rest_goes_on",
+               _SWEEP + "test_a_resumed_folder_must_hold_the_same_sweep")
+
+MUTANTS += [
+    # --- Q-learning's own kernel (compiled) ----------------------------------------------------
+    Mutant("q-kernel-no-discount", Q_KERNEL,
+           "                    discount *= gamma\n",
+           "",
+           "Q-learning's kernel reports an undiscounted return", Q_KERNEL_TESTS, timeout=900),
+    Mutant("q-kernel-bootstraps-at-the-last-turn", Q_KERNEL,
+           "if not (terminal[s2] or steps + 1 >= max_steps):",
+           "if not terminal[s2]:",
+           "Q-learning's kernel bootstraps past a session's last turn", Q_KERNEL_TESTS,
+           timeout=900),
+    Mutant("q-kernel-one-step-ties-to-first", Q_KERNEL,
+           "                elif second[o] < best[o]:\n                    a = first[o]",
+           "                elif second[o] <= best[o]:\n                    a = first[o]",
+           "on one step, tied greedy actions go to the first without a draw", Q_KERNEL_TESTS,
+           timeout=900),
+    Mutant("q-kernel-runner-up-not-rescanned", Q_KERNEL,
+           "                    elif new == best[o] or (old == second[o] and new < old):",
+           "                    elif new == best[o]:",
+           "on longer episodes, a runner-up that loses value is not looked for again",
+           Q_KERNEL_TESTS, timeout=900),
+    Mutant("q-kernel-v-start-unweighted", Q_KERNEL,
+           "seen += start[s0] * best[observe[0, s0]]",
+           "seen += best[observe[0, s0]]",
+           "V(start) sums the start states' values without their probabilities",
+           Q_KERNEL_TESTS, timeout=900),
+    Mutant("q-kernel-batch-from-replica-0", Q_KERNEL,
+           "replica_states(run_words, first, states)",
+           "replica_states(run_words, 0, states)",
+           "every batch of replicas seeded from replica 0", Q_KERNEL_TESTS, timeout=900),
+
+    # --- the inlined generator (compiled) ------------------------------------------------------
+    Mutant("pcg64-rotation-by-59", PCG64,
+           "rot = hi >> np.uint64(58)",
+           "rot = hi >> np.uint64(59)",
+           "the XSL-RR rotation read from the wrong bits", PCG64_TESTS, timeout=600),
+    Mutant("pcg64-52-bit-doubles", PCG64,
+           "np.float64(out >> np.uint64(11))",
+           "np.float64(out >> np.uint64(12))",
+           "a double from the top 52 bits, not 53", PCG64_TESTS, timeout=600),
+    Mutant("pcg64-seeding-carry-dropped", PCG64,
+           "hi = inc_hi + init_hi + np.uint64(1 if lo < inc_lo else 0)",
+           "hi = inc_hi + init_hi",
+           "the 128-bit seeding addition loses its carry", PCG64_TESTS, timeout=600),
+    Mutant("pcg64-replica-high-word-dropped", PCG64,
+           "        if k >> np.uint64(32):\n",
+           "        if False:\n",
+           "a replica index of 2**32 or more seeded as its low 32 bits", PCG64_TESTS,
+           timeout=600),
+
+    # --- threads --------------------------------------------------------------------------------
+    Mutant("threads-floor-split", THREADS,
+           "per = -(-n // self.n_workers)",
+           "per = n // self.n_workers",
+           "a chunk split into parts of floor(n / threads) replicas", THREAD_TESTS),
+    Mutant("threads-last-part-dropped", THREADS,
+           "for a in range(start, stop, per)]",
+           "for a in range(start, stop - per, per)]",
+           "the chunk's last part is never run", THREAD_TESTS),
+    Mutant("threads-parts-reversed", THREADS,
+           "[part.result() for part in self._parts]",
+           "[part.result() for part in reversed(self._parts)]",
+           "a chunk's parts joined in reverse order", THREAD_TESTS),
+    Mutant("threads-never-told-to-stop", THREADS,
+           "        self._stop.set()\n",
+           "",
+           "close waits for the running parts to finish instead of stopping them",
+           THREAD_TESTS),
+
+    # --- the learners (compiled) ----------------------------------------------------------------
+    Mutant("sarsa-bootstraps-on-the-waiting-action", SARSA,
+           "params.gamma * q[s, a] - q[ps, pa]",
+           "params.gamma * q[ps, pa] - q[ps, pa]",
+           "SARSA bootstraps on the waiting action's value, not the next one's", SARSA_TESTS,
+           timeout=600),
+    Mutant("sarsa-waiting-never-cleared", SARSA,
+           "        stats[s, 0, 0] = 0.0\n",
+           "",
+           "a completed SARSA transition stays waiting", SARSA_TESTS, timeout=600),
+    Mutant("expected-sarsa-greedy-target", EXPECTED_SARSA,
+           "return epsilon * total / n_actions + (1.0 - epsilon) * best",
+           "return best",
+           "Expected SARSA bootstraps on the greedy value (Q-learning's target)",
+           EXPECTED_SARSA_TESTS, timeout=600),
+    Mutant("epsilon-decay-explores-all-but-the-last", EPSILON_DECAY,
+           "        return uniform_index(rng, n_actions)\n    return greedy_uniform_ties",
+           "        return uniform_index(rng, n_actions - 1)\n    return greedy_uniform_ties",
+           "epsilon-decay's exploration never picks the last action", SAMPLE_AVERAGE_TESTS,
+           timeout=600),
+    Mutant("epsilon-decay-constant-step", EPSILON_DECAY,
+           "change = (target - q[s, a]) / stats[s, a, 0]",
+           "change = (target - q[s, a]) / 2.0",
+           "epsilon-decay's update a constant step, not the sample average",
+           SAMPLE_AVERAGE_TESTS, timeout=600),
+    Mutant("ucb1-untried-not-first", UCB1,
+           "        if stats[s, a, 0] == 0.0:\n            return a\n",
+           "",
+           "UCB1 does not try each action once first", SAMPLE_AVERAGE_TESTS, timeout=600),
+    Mutant("ucb1-bonus-unscaled", UCB1,
+           "scale = params.width * math.sqrt(params.c * math.log(t))",
+           "scale = math.sqrt(params.c * math.log(t))",
+           "UCB1's bonus not scaled to the rewards' range", SAMPLE_AVERAGE_TESTS, timeout=600),
+    Mutant("tabular-ties-to-first", TABULAR,
+           "    k = uniform_index(rng, count)\n",
+           "    k = 0\n",
+           "greedy ties always go to the first tied action, without a draw", TABULAR_TESTS,
+           timeout=600),
+    Mutant("tabular-q-update-undiscounted", TABULAR,
+           "        target += gamma * best\n    change = alpha * (target - q[s, a])",
+           "        target += best\n    change = alpha * (target - q[s, a])",
+           "the general kernel's Q-learning update ignores gamma", TABULAR_TESTS, timeout=600),
+
+    # --- sessions -------------------------------------------------------------------------------
+    Mutant("session-no-follow-up-rate", SESSION,
+           "outcome[..., 0] = 1.0 - rates",
+           "outcome[..., 0] = 1.0 - rates * 0.5",
+           "a session's no-follow-up probability from half the rate", SESSION_TESTS),
+    Mutant("session-engagement-observed-without-turn", SESSION,
+           "observe = (np.arange(turns)[:, None] * n_e + s[None, :] // n_o)",
+           "observe = (np.arange(turns)[:, None] * 0 + s[None, :] // n_o)",
+           "a learner seeing engagement does not see the turn", SESSION_TESTS),
+    Mutant("session-start-at-the-last-level", SESSION,
+           "start_state=int(np.argmax(start)),",
+           "start_state=int(len(start) - 1 - np.argmax(start[::-1])),",
+           "the reported start state is the last most likely one, not the first",
+           SESSION_TESTS),
+
+    # --- the belief bounds ----------------------------------------------------------------------
+    Mutant("belief-upper-undiscounted", BELIEF,
+           "values = (immediate + pomdp.gamma * (p * future).sum(axis=2)).max(axis=1)",
+           "values = (immediate + (p * future).sum(axis=2)).max(axis=1)",
+           "the upper bound's backups ignore gamma", HIDDEN_TESTS),
+    Mutant("belief-upper-one-turn-too-many", BELIEF,
+           "future = (self.turn_values[pomdp.horizon - 1][vertices] * weights).sum(axis=1)",
+           "future = (self.turn_values[pomdp.horizon][vertices] * weights).sum(axis=1)",
+           "the upper bound at the start backs up the whole horizon's values again",
+           HIDDEN_TESTS),
+    Mutant("belief-lower-without-reward", BELIEF,
+           "vectors = pomdp.reward.T[None] + g[a_idx[None], o_idx[None], best].sum(axis=2)",
+           "vectors = g[a_idx[None], o_idx[None], best].sum(axis=2)",
+           "the lower bound's plans are worth their future only", HIDDEN_TESTS),
+    Mutant("belief-action-of-worst-alpha", BELIEF,
+           "return int(self.alpha_actions[turn][int(np.argmax(values))])",
+           "return int(self.alpha_actions[turn][int(np.argmin(values))])",
+           "the belief robot follows the worst alpha-vector", HIDDEN_TESTS),
+
+    # --- the fit --------------------------------------------------------------------------------
+    Mutant("fit-none-order-reversed", FIT,
+           "out.append(Constraint(harder, easier, NONE, \"difficulty-order\"))",
+           "out.append(Constraint(easier, harder, NONE, \"difficulty-order\"))",
+           "the fit makes no-response fall as questions get harder", FIT_TESTS),
+    Mutant("fit-last-level-pair-unconstrained", FIT,
+           "    for e in range(n_levels - 1):\n        for d in range(len(DIFFICULTIES)):",
+           "    for e in range(n_levels - 2):\n        for d in range(len(DIFFICULTIES)):",
+           "engagement-order not imposed between the last two levels", FIT_TESTS),
+    Mutant("fit-one-sided-interval", FIT,
+           "tail = (1 - level) / 2",
+           "tail = 1 - level",
+           "the 95% interval's tails of 5% each", FIT_TESTS),
+    Mutant("fit-interval-beta-b", FIT,
+           "b = a.sum(axis=-1, keepdims=True) - a",
+           "b = a.sum(axis=-1, keepdims=True)",
+           "the Beta marginal's second parameter counts the response itself", FIT_TESTS),
+    Mutant("fit-no-follow-up-row-of-easy", FIT,
+           "rows[lvl][name] = _distribution(t[e, o].sum(axis=0), levels, prior)",
+           "rows[lvl][name] = _distribution(t[e, o, 0], levels, prior)",
+           "the no-follow-up dynamics row from the turns after an easy question only",
+           FIT_TESTS),
+    Mutant("fit-rounding-keeps-levels-unordered", FIT,
+           "n = np.maximum.accumulate(np.maximum.accumulate(n, axis=1), axis=0)",
+           "n = np.maximum.accumulate(n, axis=1)",
+           "rounding may break engagement-order", FIT_TESTS),
+    Mutant("hidden-annotations-ignored", HIDDEN_FIT,
+           "        emit = emit * mask\n",
+           "",
+           "EM ignores the annotated levels", FIT_TESTS),
+    Mutant("hidden-start-without-prior", HIDDEN_FIT,
+           "pi = (start + prior) / (start + prior).sum()",
+           "pi = start / start.sum()",
+           "EM's start distribution without its prior", FIT_TESTS),
+    Mutant("hidden-no-follow-up-not-pooled", HIDDEN_FIT,
+           "    t[:, 0] = t[:, 0].sum(axis=1, keepdims=True)  # no_follow_up: one row for all "
+           "difficulties\n",
+           "",
+           "EM's no-follow-up row kept per difficulty", FIT_TESTS),
+
+    # --- log and spreadsheet reading ------------------------------------------------------------
+    Mutant("logs-turn-zero-accepted", LOGS,
+           "        if turn < 1:\n",
+           "        if turn < 0:\n",
+           "a turn numbered 0 is read", LOG_TESTS),
+    Mutant("logs-rate-tolerance-wide", LOGS,
+           "known = [r for r in self.rates if abs(r - rate) <= RATE_TOLERANCE]",
+           "known = [r for r in self.rates if abs(r - rate) <= 0.1]",
+           "a rate near one of the action set's is taken for it", LOG_TESTS),
+    Mutant("logs-follow-up-without-response", LOGS,
+           "        if followed and response is None:\n",
+           "        if False:\n",
+           "a follow-up without a response is read", LOG_TESTS),
+    Mutant("logs-response-without-follow-up", LOGS,
+           "        if not followed and response is not None:\n",
+           "        if False:\n",
+           "a response after no follow-up is read", LOG_TESTS),
+    Mutant("logs-turn-gap-accepted", LOGS,
+           "if row.turn != self.last + 1:",
+           "if row.turn <= self.last:",
+           "a session may skip a turn", LOG_TESTS),
+    Mutant("logs-comma-always", LOGS,
+           "delimiter = \";\" if first.count(\";\") > first.count(\",\") else \",\"",
+           "delimiter = \",\"",
+           "a ';' export read as one column", LOG_TESTS),
+    Mutant("logs-short-row-accepted", LOGS,
+           "if len(fields) < len(header):",
+           "if len(fields) < len(header) - 1:",
+           "a row one field short is read", LOG_TESTS),
+    Mutant("table-duplicate-cell-accepted", TABLE,
+           "if ok and key in seen:",
+           "if False:",
+           "a table may give a cell twice", TABLE_TESTS),
+    Mutant("table-long-row-accepted", TABLE,
+           "if len(row) > len(rows[header_line]):",
+           "if len(row) > len(rows[header_line]) + 1:",
+           "a row one cell longer than the header is read", TABLE_TESTS),
+    Mutant("table-missing-difficulty-unreported", TABLE,
+           "            if lacking:\n",
+           "            if False:\n",
+           "a level without all three difficulties is not told at its row", TABLE_TESTS),
+    Mutant("table-percent-kept", TABLE,
+           "ends = [round(e / 100, 12) for e in ends]",
+           "ends = [round(e, 12) for e in ends]",
+           "percentages not divided by 100", TABLE_TESTS),
+    Mutant("table-range-reversed", TABLE,
+           "f\"{ends[0]!r}..{ends[1]!r}\"",
+           "f\"{ends[1]!r}..{ends[0]!r}\"",
+           "a range's ends swapped", TABLE_TESTS),
+
+    # --- serve's safety checks ------------------------------------------------------------------
+    Mutant("serve-any-host", SERVE,
+           "if host_name(headers.get(\"host\", \"\")) not in LOOPBACK_HOSTS:",
+           "if False:",
+           "any Host header accepted (DNS rebinding)", SERVE_GUARD_TESTS),
+    Mutant("serve-token-prefix", SERVE,
+           "if hmac.compare_digest(given.encode(), self.token):",
+           "if self.token.startswith(given.encode()):",
+           "a prefix of the token (the empty one too) accepted", SERVE_GUARD_TESTS),
+    Mutant("serve-host-port-kept", SERVE,
+           "return host.rsplit(\":\", 1)[0] if host.count(\":\") == 1 else host",
+           "return host",
+           "a Host with its port is not the loopback name", SERVE_GUARD_TESTS),
+    Mutant("serve-stream-uncounted", SERVE,
+           "            if size > MAX_BODY:\n",
+           "            if False:\n",
+           "a body without Content-Length is read whatever its size", SERVE_SIZE_TESTS),
+    Mutant("serve-limit-off-by-one", SERVE,
+           "int(length) > MAX_BODY",
+           "int(length) >= MAX_BODY",
+           "a body of exactly the limit refused", SERVE_SIZE_TESTS),
+    Mutant("serve-link-out-followed", SERVE_API,
+           "    if not target.is_relative_to(root):\n",
+           "    if False:\n",
+           "a link out of the served folder is followed", SERVE_PATH_TESTS),
+    Mutant("serve-absolute-path-joined", SERVE_API,
+           "if relative.is_absolute() or name.startswith(\"/\") or \"..\" in relative.parts:",
+           "if \"..\" in relative.parts:",
+           "an absolute path is taken as given", SERVE_PATH_TESTS),
+
+    # --- sweeps ---------------------------------------------------------------------------------
+    Mutant("perturb-every-copy-alike", PERTURB,
+           "    rng = copy_generator(seed, i)\n",
+           "    rng = copy_generator(seed, 0)\n",
+           "every perturbed copy draws from copy 0's generator", PERTURB_TESTS),
+    Mutant("perturb-spread-doubled", PERTURB,
+           "moves = rng.uniform(-spread, spread,",
+           "moves = rng.uniform(-2 * spread, 2 * spread,",
+           "copies move twice the spread", PERTURB_TESTS),
+    Mutant("spec-log-scale-linear", SPEC,
+           "space = np.geomspace if self.scale == \"log\" else np.linspace",
+           "space = np.linspace",
+           "a log-scale range spaced evenly", SPEC_TESTS),
+    Mutant("spec-too-many-cells-allowed", "pwdsim/sweep/cells.py",
+           "if count > max_cells and not confirm:",
+           "if count > max_cells + 1000 and not confirm:",
+           "a sweep over the cell limit runs without --yes", SPEC_TESTS),
+    Mutant("store-failed-cells-kept", STORE,
+           "                     if row[\"status\"] == \"ok\"}",
+           "}",
+           "a resumed sweep keeps its failed cells instead of trying them again", STORE_TESTS),
+    Mutant("store-other-sweep-resumed", STORE,
+           "        if old != self.sweep.spec.text:\n",
+           "        if False:\n",
+           "a folder of another sweep is resumed", STORE_TESTS),
+    Mutant("store-rows-in-finishing-order", STORE,
+           "        for index in sorted(self.rows):\n",
+           "        for index in self.rows:\n",
+           "cells.csv rows in the order cells finished, not cell order", STORE_TESTS),
 ]

@@ -9,7 +9,8 @@ file back. A mutant is *killed* when the tests fail (or hang past the timeout), 
 cannot change what the code does; ``tools/mutants.py`` says why).
 
     python tools/mutate.py                 # every mutant; exit 1 if one survives unexplained
-    python tools/mutate.py --list          # the mutants, and whether each still applies
+    python tools/mutate.py --list          # the mutants, whether each still applies; exit 2
+                                           # if one is stale (CI runs this: it only reads)
     python tools/mutate.py --only ID ...   # some of them
     python tools/mutate.py --report FILE   # also write the results as a Markdown table
 
@@ -32,24 +33,22 @@ from __future__ import annotations
 
 import argparse
 import os
+import queue
 import shutil
 import signal
 import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from datetime import datetime, timezone
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 from mutants import MUTANTS, Mutant
-
-#: Files numba compiles, or freezes constants from (``pwdsim.sim.jit.compiled_sources``): a
-#: mutant of one of them needs a fresh numba cache.
-COMPILED = ("pwdsim/sim/jit.py", "pwdsim/sim/engine/kernel.py", "pwdsim/sim/learners/",
-            "pwdsim/sim/model/mdp.py", "pwdsim/vocab.py")
 
 #: Left out of the copy: version control, caches, virtual environments, build output.
 SKIPPED = {".git", ".hypothesis", ".pytest_cache", ".ruff_cache", ".benchmarks", ".ci-venv",
@@ -107,8 +106,6 @@ def copy_tree(source: Path, target: Path) -> None:
     shutil.copytree(source, target, ignore=ignore, symlinks=True)
 
 
-def is_compiled(path: str) -> bool:
-    return any(path == c or (c.endswith("/") and path.startswith(c)) for c in COMPILED)
 
 
 def environment(copy: Path, plugin_dir: Path, cache: Path | None) -> dict[str, str]:
@@ -126,7 +123,7 @@ def environment(copy: Path, plugin_dir: Path, cache: Path | None) -> dict[str, s
 def run_tests(copy: Path, plugin_dir: Path, tests: tuple[str, ...], timeout: float,
               cache: Path | None = None) -> tuple[str, float, str]:
     """Run ``tests`` in ``copy``: ("passed" | "failed" | "timeout", seconds, last lines)."""
-    command = [sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
+    command = [sys.executable, "-m", "pytest", "-q", "-x", "-n", "0", "-p", "no:cacheprovider",
                "-p", "mutation_guard", *tests]
     started = time.monotonic()
     process = subprocess.Popen(command, cwd=copy, env=environment(copy, plugin_dir, cache),
@@ -149,25 +146,40 @@ def run_tests(copy: Path, plugin_dir: Path, tests: tuple[str, ...], timeout: flo
     return "failed", seconds, failed[0] if failed else "\n".join(lines[-3:])
 
 
-def check_pwdsim_is_the_copy(copy: Path, plugin_dir: Path) -> None:
-    out = subprocess.run([sys.executable, "-c", "import pwdsim; print(pwdsim.__file__)"],
-                         cwd=copy, env=environment(copy, plugin_dir, None), capture_output=True,
-                         text=True, timeout=60, check=False)
+#: Run in the copy: where pwdsim is imported from, then the files numba compiles or freezes
+#: constants from, one a line. Asked of ``pwdsim.sim.jit`` itself (so the list is never a
+#: hand copy of it), in a child process: this script never imports numba.
+WHERE_AND_COMPILED = (
+    "import pwdsim, pwdsim.sim.jit as jit; print(pwdsim.__file__); "
+    "print(*jit.compiled_sources(), sep=chr(10))"
+)
+
+
+def compiled_sources_of(copy: Path, plugin_dir: Path) -> frozenset[str]:
+    """The copy's compiled sources (``pwdsim.sim.jit.compiled_sources``), as paths relative
+    to it, after checking that ``pwdsim`` is imported from the copy: a mutant of one of them
+    needs a fresh numba cache."""
+    out = subprocess.run([sys.executable, "-c", WHERE_AND_COMPILED], cwd=copy,
+                         env=environment(copy, plugin_dir, None), capture_output=True,
+                         text=True, timeout=300, check=False)
     if out.returncode != 0:
         sys.exit(f"pwdsim cannot be imported from the copy {copy}:\n{out.stderr}")
-    where = Path(out.stdout.strip()).resolve()
-    if copy.resolve() not in where.parents:
+    where, *sources = out.stdout.strip().splitlines()
+    if copy.resolve() not in Path(where).resolve().parents:
         sys.exit(f"pwdsim is imported from {where}, not from the copy {copy}")
+    return frozenset(Path(s).resolve().relative_to(copy.resolve()).as_posix() for s in sources)
 
 
-def run_mutant(mutant: Mutant, copy: Path, plugin_dir: Path, timeout: float) -> Outcome:
+def run_mutant(mutant: Mutant, copy: Path, plugin_dir: Path, timeout: float,
+               compiled: frozenset[str]) -> Outcome:
     """Apply ``mutant`` to the copy, run its tests, and put the pristine file back (its bytes
-    and its time stamp, which numba's cache checks)."""
+    and its time stamp, which numba's cache checks). A mutant of a file in ``compiled`` runs
+    with a fresh numba cache."""
     path = copy / mutant.file
     pristine = path.read_bytes()
     stamp = path.stat()
     mutated = pristine.replace(mutant.original.encode(), mutant.replacement.encode(), 1)
-    cache = Path(tempfile.mkdtemp(prefix="pwdsim-numba-")) if is_compiled(mutant.file) else None
+    cache = Path(tempfile.mkdtemp(prefix="pwdsim-numba-")) if mutant.file in compiled else None
     try:
         path.write_bytes(mutated)
         result, seconds, tail = run_tests(copy, plugin_dir, mutant.tests,
@@ -211,7 +223,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT,
                         help=f"seconds per mutant (default {DEFAULT_TIMEOUT})")
     parser.add_argument("--report", type=Path, help="write the results as a Markdown table")
-    parser.add_argument("--keep", action="store_true", help="keep the copy and say where")
+    parser.add_argument("--keep", action="store_true", help="keep the copies and say where")
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="mutants run at a time, each in a copy of its own (default 1)")
     args = parser.parse_args(argv)
 
     ids = [m.id for m in MUTANTS]
@@ -221,25 +235,30 @@ def main(argv: list[str] | None = None) -> int:
     if args.only and len(chosen) != len(set(args.only)):
         sys.exit(f"unknown mutant: {', '.join(sorted(set(args.only) - set(ids)))}")
     if args.list:
+        stale = [m for m in chosen if not applies(m, args.source)]
         for m in chosen:
-            state = "" if applies(m, args.source) else "  [STALE: original text not found once]"
+            state = "  [STALE: original text not found once]" if m in stale else ""
             print(f"{m.id:34} {m.file:28} {m.description}{state}")
-        return 0
+        print(f"{len(chosen)} mutants, {len(stale)} stale")
+        return 2 if stale else 0
 
     work = Path(tempfile.mkdtemp(prefix="pwdsim-mutation-"))
-    copy, plugin_dir = work / "pwdsim", work / "plugin"
+    copies, plugin_dir = [work / f"pwdsim-{i}" for i in range(args.jobs)], work / "plugin"
     plugin_dir.mkdir()
     (plugin_dir / "mutation_guard.py").write_text(PLUGIN, encoding="utf-8")
+    started, clock = datetime.now(timezone.utc), time.monotonic()
     try:
-        copy_tree(args.source, copy)
-        check_pwdsim_is_the_copy(copy, plugin_dir)
-        print(f"copied {args.source} to {copy}", flush=True)
-        outcomes = run_all(chosen, copy, plugin_dir, args.timeout)
+        for copy in copies:
+            copy_tree(args.source, copy)
+            compiled = compiled_sources_of(copy, plugin_dir)
+            print(f"copied {args.source} to {copy}", flush=True)
+        outcomes = run_all(chosen, copies, plugin_dir, args.timeout, compiled)
     finally:
         if args.keep:
-            print(f"the copy is kept in {work}")
+            print(f"the copies are kept in {work}")
         else:
             shutil.rmtree(work, ignore_errors=True)
+    minutes = (time.monotonic() - clock) / 60
 
     counts = {s: sum(o.status == s for o in outcomes)
               for s in ("killed", "equivalent", "survived", "stale", "untested", "error")}
@@ -248,36 +267,58 @@ def main(argv: list[str] | None = None) -> int:
         if o.status not in ("killed", "equivalent"):
             print(f"  {o.status}: {o.mutant.id} ({o.mutant.file}): {o.mutant.description}"
                   + (f"\n    {o.detail}" if o.detail else ""))
+    print(f"{minutes:.0f} minutes, {args.jobs} at a time")
     if args.report:
-        args.report.write_text(markdown(outcomes), encoding="utf-8")
+        args.report.write_text(f"Run {started:%Y-%m-%d %H:%M} UTC: {len(outcomes)} mutants in "
+                               f"{minutes:.0f} minutes, {args.jobs} at a time.\n\n"
+                               + markdown(outcomes), encoding="utf-8")
     if counts["stale"] or counts["untested"] or counts["error"]:
         return 2
     return 1 if counts["survived"] else 0
 
 
-def run_all(chosen: list[Mutant], copy: Path, plugin_dir: Path, timeout: float) -> list[Outcome]:
+def run_all(chosen: list[Mutant], copies: list[Path], plugin_dir: Path, timeout: float,
+            compiled: frozenset[str]) -> list[Outcome]:
     """Run the mutants' test lists once unmutated (a list that fails then proves nothing),
-    then every mutant; printing each result as it comes."""
-    outcomes: list[Outcome] = []
-    baseline: dict[tuple[str, ...], str] = {}
-    for tests in dict.fromkeys(m.tests for m in chosen):
+    then every mutant; printing each result as it comes. ``len(copies)`` run at a time, each
+    in a copy no other is using."""
+    free: queue.Queue[Path] = queue.Queue()
+    for copy in copies:
+        free.put(copy)
+
+    def in_a_copy(work, *args):
+        copy = free.get()
+        try:
+            return work(copy, *args)
+        finally:
+            free.put(copy)
+
+    def baseline_of(copy: Path, tests: tuple[str, ...]) -> str:
         result, seconds, tail = run_tests(copy, plugin_dir, tests, timeout)
-        baseline[tests] = result
         print(f"baseline  {result:8} {seconds:5.0f}s  {' '.join(tests)}"
               + ("" if result == "passed" else f"\n{tail}"), flush=True)
-    for n, mutant in enumerate(chosen, 1):
+        return result
+
+    def outcome_of(copy: Path, mutant: Mutant) -> Outcome:
         if not applies(mutant, copy):
             outcome = Outcome(mutant, "stale", detail="its original text is not in the file once")
         elif baseline[mutant.tests] != "passed":
             outcome = Outcome(mutant, "untested", detail="its tests fail without the mutant")
         else:
-            outcome = run_mutant(mutant, copy, plugin_dir, timeout)
-        outcomes.append(outcome)
-        print(f"[{n:2}/{len(chosen)}] {outcome.status:10} {outcome.seconds:5.0f}s  "
+            outcome = run_mutant(mutant, copy, plugin_dir, timeout, compiled)
+        done.append(outcome)
+        print(f"[{len(done):3}/{len(chosen)}] {outcome.status:10} {outcome.seconds:5.0f}s  "
               f"{mutant.id}: {mutant.description}"
-              + (f"\n{'':19}by {outcome.detail}" if outcome.status == "killed" else ""),
+              + (f"\n{'':20}by {outcome.detail}" if outcome.status == "killed" else ""),
               flush=True)
-    return outcomes
+        return outcome
+
+    done: list[Outcome] = []
+    with ThreadPoolExecutor(max_workers=len(copies)) as pool:
+        lists = list(dict.fromkeys(m.tests for m in chosen))
+        baseline = dict(zip(lists, pool.map(lambda tests: in_a_copy(baseline_of, tests), lists),
+                            strict=True))
+        return list(pool.map(lambda mutant: in_a_copy(outcome_of, mutant), chosen))
 
 
 if __name__ == "__main__":
