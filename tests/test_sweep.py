@@ -353,3 +353,17 @@ def test_plot_sweep_of_a_folder_that_is_not_a_sweep_is_one_clear_line(run, tmp_p
     other = run("plot", "--sweep", tmp_path, "--x", "alpha", "--metric", "correct_rate",
                 "--out", tmp_path / "f.png")
     assert other.exit_code == 1 and "not a sweep's cells.csv" in other.stderr
+
+
+def test_a_range_is_spaced_as_its_scale_says():
+    """Three values from 0.01 to 1: evenly spaced in logarithm they are the decades 0.01, 0.1
+    and 1 exactly; evenly spaced they are 0.01, 0.505 and 1 (the midpoint), each rounded to 6
+    significant digits."""
+    from pwdsim.sweep.spec import Range
+
+    assert Range.model_validate({"from": 0.01, "to": 1, "steps": 3, "scale": "log"}).values() == [
+        0.01, 0.1, 1.0]
+    assert Range.model_validate({"from": 0.01, "to": 1, "steps": 3}).values() == [
+        0.01, 0.505, 1.0]
+    assert Range.model_validate({"from": 1, "to": 1000, "steps": 4, "scale": "log"}).values() == [
+        1.0, 10.0, 100.0, 1000.0]

@@ -240,6 +240,9 @@ def main(argv: list[str] | None = None) -> int:
             state = "  [STALE: original text not found once]" if m in stale else ""
             print(f"{m.id:34} {m.file:28} {m.description}{state}")
         print(f"{len(chosen)} mutants, {len(stale)} stale")
+        for m in stale:  # on stderr too, so that `--list >/dev/null` (CI) still names them
+            print(f"tools/mutants.py: {m.id}: its original text is not in {m.file} exactly once; "
+                  "update it to the file's text", file=sys.stderr)
         return 2 if stale else 0
 
     work = Path(tempfile.mkdtemp(prefix="pwdsim-mutation-"))
