@@ -120,6 +120,12 @@ def test_ucb1_tries_each_action_then_maximises_the_bound():
     assert ucb1.select(q, memory, 0, p, None) == 0
     memory[0, :, 0] = (40, 4)  # 0.5 + 2 sqrt(2 ln 44 / 40) = 1.37 < 0.6 + 1.95
     assert ucb1.select(q, memory, 0, p, None) == 1
+    # counts (2, 8), t = 10, means (0.5, 1.3): 0.5 + 2 sqrt(2 ln 10 / 2) = 3.535 > 1.3 + 2 sqrt(2
+    # ln 10 / 8) = 2.817: action 0; without the width the bonuses 1.517 and 0.759 give 2.017 <
+    # 2.059, action 1
+    memory[0, :, 0] = (2, 8)
+    q[0] = (0.5, 1.3)
+    assert ucb1.select(q, memory, 0, p, None) == 0
 
 
 def test_ucb1_width_is_the_reward_range():

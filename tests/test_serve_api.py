@@ -338,6 +338,15 @@ def test_a_link_out_of_the_folder_is_refused(client, folder, tmp_path_factory):
     assert "outside" in response.json()["error"]
 
 
+def test_an_absolute_path_is_refused_even_inside_the_folder(client, folder):
+    """The page names files relative to the folder; an absolute name is refused as such, not
+    joined (``folder / "/x"`` is ``/x``) and let through because it happens to lead inside."""
+    for route in ("/api/open", "/api/check"):
+        response = client.post(route, json={"path": str(folder / "mci.yaml"), "text": "name: x\n"})
+        assert response.status_code == 400
+        assert "outside the served folder" in response.json()["error"]
+
+
 def test_a_missing_file_is_404(client):
     assert client.post("/api/open", json={"path": "nobody.yaml"}).status_code == 404
 

@@ -204,6 +204,22 @@ def test_a_failing_cell_is_recorded_and_the_rest_goes_on(run, tmp_path):
     assert "1 run now, 1 kept from before" in table.stdout  # a failed cell is tried again
 
 
+def test_a_failed_cell_run_again_takes_its_place_in_cell_order(tmp_path):
+    """Cell 0 fails (thompson refuses sessions) and cell 1 succeeds; resumed, cell 0 is run
+    again after cell 1 was kept, and ``cells.csv`` still lists cell 0 first: rows are in cell
+    order, not in the order they finished."""
+    path = write(tmp_path, "settings: {seeds: 4, epochs: 3}\naxes:\n"
+                 "  profiles: [unimpaired-sessions]\n  learners: [thompson, q-learning]\n")
+    sweep = load_sweep(path)
+    first = run_sweep(sweep, tmp_path / "out", workers=1)
+    assert first.counts == {"cells": 2, "done": 2, "ok": 1, "failed": 1}
+    again = run_sweep(sweep, tmp_path / "out", resume=True, workers=1)
+    assert (again.kept, again.ran) == (1, 1)
+    rows = (tmp_path / "out" / "cells.csv").read_text().splitlines()[1:]
+    assert [row.split(",")[0] for row in rows] == ["0", "1"]
+    assert "thompson" in rows[0] and "q-learning" in rows[1]
+
+
 def test_a_resumed_folder_must_hold_the_same_sweep(run, tmp_path, reference):
     folder, _ = reference
     path = write(tmp_path, SMALL.replace("0.1]", "0.2]"))
