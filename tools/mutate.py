@@ -2,9 +2,10 @@
 
 Each mutant in ``tools/mutants.py`` is one small, realistic edit (a flipped comparison, an
 off-by-one, a dropped branch, a wrong constant, swapped arguments) of one core module. This
-script copies the working tree once into a temporary folder, then, one mutant at a time,
-writes the edit into the copy, runs the mutant's test files there with a timeout, and puts the
-file back. A mutant is *killed* when the tests fail (or hang past the timeout), and
+script copies the working tree into a temporary folder (one copy per job, ``--jobs``), then,
+one mutant at a time in each copy, writes the edit into it, runs the mutant's tests there in one
+process (``-n 0``: a kernel mutant is compiled once, not once per xdist worker) with a timeout,
+and puts the file back. A mutant is *killed* when the tests fail (or hang past the timeout), and
 *survives* when they pass: then either a test is missing, or the mutant is equivalent (it
 cannot change what the code does; ``tools/mutants.py`` says why).
 
@@ -13,12 +14,14 @@ cannot change what the code does; ``tools/mutants.py`` says why).
                                            # if one is stale (CI runs this: it only reads)
     python tools/mutate.py --only ID ...   # some of them
     python tools/mutate.py --report FILE   # also write the results as a Markdown table
+    python tools/mutate.py --jobs 3        # three mutants at a time, each in its own copy
 
 The working tree is never edited. The copy leaves out ``.git`` and every ``__pycache__``
 except numba's cached machine code (``*.nbi``, ``*.nbc`` and pwdsim's fingerprint of the
 compiled sources), which numba checks against each source file's time stamp and pwdsim
 against the sources' bytes, so an unchanged kernel is not compiled again. A mutant of a
-compiled source (``pwdsim.sim.jit.compiled_sources``) runs with a fresh, empty
+compiled source (``pwdsim.sim.jit.compiled_sources``, asked of the copy's own ``jit`` in a
+child process, so that this script never imports numba) runs with a fresh, empty
 ``NUMBA_CACHE_DIR`` and costs a compilation of its own (seconds for one learner, a minute
 for all of them: give such mutants few tests). The tests run with
 the copy as the working folder and first on ``PYTHONPATH``; a small pytest plugin stops the
