@@ -158,3 +158,23 @@ def test_missing_level_is_a_settings_error():
     )
     with pytest.raises(SettingsError, match="has no 'low' engagement level"):
         train(profile, Settings(seeds=2, **SMALL), "low")
+
+
+def test_a_general_kernel_learners_final_v_is_its_greedy_value_at_the_start():
+    """For a learner of the general kernel (SARSA; Q-learning's own kernel reports its final V
+    itself, held to the general kernel in test_q_kernel.py), each replica's final V in a chunk
+    is max_a Q(start, a) of that replica trained alone on its own generator, exactly; the
+    values differ across actions, so the mean (or any other summary) would not pass."""
+    from pwdsim.sim.engine.replicas import run_replica, run_replicas
+    from pwdsim.sim.engine.seeding import replica_generator
+    from pwdsim.sim.jobs import make_job
+    from pwdsim.sim.model.mdp import compile_model
+
+    settings = Settings(agent="sarsa", seeds=5, epochs=3, episodes_per_epoch=40)
+    model = compile_model(pwdsim.load_profile("moderate"), "high", settings)
+    job = make_job(model, settings)
+    chunk = run_replicas(job, 2, 5)
+    for i, k in enumerate(range(2, 5)):
+        q = run_replica(job, replica_generator(settings.seed, k)).q[model.start_state]
+        assert q.max() > q.mean()
+        assert chunk.final_v[i] == q.max()
