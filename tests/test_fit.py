@@ -22,6 +22,7 @@ from pwdsim.data.fit import (
     constraints,
     credible,
     fit_counts,
+    fit_dynamics,
     isotonic,
     restricted_mle,
     rounded_rates,
@@ -175,6 +176,35 @@ def test_rounding_does_not_turn_a_solvers_1e_10_into_a_broken_rule():
     r = rounded_rates(fitted)
     assert not violated(r.reshape(-1, 3), constraints(1), tol=1e-12)
     assert np.allclose(r.sum(axis=-1), 1)
+
+
+def test_rounding_keeps_engagement_order_across_a_solvers_1e_10():
+    """The same across levels: the lower level's no-response rate 2e-10 below the higher's,
+    across a rounding boundary (0.50005 + 1e-10 rounds up, - 1e-10 down), still no lower
+    once rounded."""
+    level = [[0.5, 0.2, 0.3], [0.4, 0.3, 0.3], [0.3, 0.19995 - 1e-10, 0.50005 + 1e-10]]
+    lower = [[0.5, 0.2, 0.3], [0.4, 0.3, 0.3], [0.3, 0.19995 + 1e-10, 0.50005 - 1e-10]]
+    fitted = np.array([level, lower])
+    assert np.round(fitted[:, 2, 2], 4).tolist() == [0.5001, 0.5]  # what naive rounding gives
+    r = rounded_rates(fitted)
+    assert not violated(r.reshape(-1, 3), constraints(2), tol=1e-12)
+    assert np.allclose(r.sum(axis=-1), 1)
+
+
+def test_the_dynamics_rows_are_posterior_means_and_no_follow_up_pools_difficulties():
+    """Two levels, prior 0.5 per next level. High, after no follow-up asked at moderate, went
+    to low 4 times: the no-follow-up row, one for every difficulty (none was asked), is (0.5,
+    4.5) / 5 = (0.1, 0.9). After a relevant answer to a difficult question high stayed 3
+    times: (3.5, 0.5) / 4 = (0.875, 0.125) for difficult, and the prior alone, (0.5, 0.5),
+    for easy. The start: high 2, low 0 -> (2.5, 0.5) / 3."""
+    t = np.zeros((2, 4, 3, 2))
+    t[0, 0, 1, 1] = 4
+    t[0, 1, 2, 0] = 3
+    rows = fit_dynamics(t, np.array([2.0, 0.0]), ("high", "low"), 0.5, 2)
+    assert rows["engagement"]["high"]["no_follow_up"] == {"high": 0.1, "low": 0.9}
+    assert rows["engagement"]["high"]["relevant"]["difficult"] == {"high": 0.875, "low": 0.125}
+    assert rows["engagement"]["high"]["relevant"]["easy"] == {"high": 0.5, "low": 0.5}
+    assert rows["start"] == {"high": 0.8333, "low": 0.1667}
 
 
 def test_the_intervals_are_the_dirichlet_marginals():
@@ -358,6 +388,16 @@ def test_em_on_an_annotated_log_is_the_counting_fit():
     assert np.allclose(result.start, counts.start)
     assert np.allclose(result.transitions, counts.transitions)
     assert np.allclose(result.p, fit_counts(counts).fitted, atol=1e-5)
+    # the start and the dynamics rows are the posterior means of the counts (prior 0.5 each),
+    # the no-follow-up row pooled over the difficulties (nothing was asked)
+    index = [ENGAGEMENT_LEVELS.index(lvl) for lvl in counts.levels]
+    start = counts.start[index]
+    assert np.allclose(result.pi, (start + 0.5) / (start + 0.5).sum(), rtol=0, atol=1e-12)
+    pooled = counts.transitions[np.ix_(index, [0], range(3), index)][:, 0].sum(axis=1)
+    for j in range(3):
+        assert np.allclose(result.dynamics[:, 0, j],
+                           (pooled + 0.5) / (pooled + 0.5).sum(axis=-1, keepdims=True),
+                           rtol=0, atol=1e-12)
 
 
 def test_em_never_lowers_the_objective():

@@ -58,6 +58,8 @@ def test_a_good_log_is_read_row_by_row(tmp_path):
     ("ann,1,x,high,1.0,easy,true,none", ":4:3:", "not a turn number"),
     ("ann,1,3,high,fast,easy,true,none", ":4:5:", "not a follow-up rate"),
     ("ann,1,3,high", ":4:5:", "the row has 4 fields"),
+    ("ann,1,3,high,1.0,easy,true", ":4:8:", "the row has 7 fields, the header 8"),
+    ("ann,2,0,high,1.0,easy,true,none", ":4:3:", "turn 0: number a session's turns from 1"),
     ("ann,2,2,high,1.0,easy,true,none", ":4:3:", "turn 1 was expected at a session's first"),
 ])
 def test_every_bad_row_names_its_line_and_column(tmp_path, row, line_col, words):

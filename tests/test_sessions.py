@@ -221,6 +221,12 @@ def test_the_session_model_is_a_distribution_per_row_and_matches_the_profile(wri
         assert (rows == rows[0]).all()
     assert session.start[state_index(0, QUESTION)] == 0.6
     assert session.start[state_index(1, QUESTION)] == 0.4
+    # The state whose greedy action is reported: the most likely start, and of two equally
+    # likely ones the more engaged (the first).
+    assert session.model.start_state == state_index(0, QUESTION)
+    even = pwdsim.load_profile(write(TWO_LEVELS.replace("TURNS", "2").replace(
+        "start: {high: 0.6, low: 0.4}", "start: {high: 0.5, low: 0.5}"), "even.yaml"))
+    assert compile_session(even, pwdsim.Settings()).model.start_state == state_index(0, QUESTION)
 
 
 # ---- exact references -----------------------------------------------------------------------

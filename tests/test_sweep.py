@@ -291,6 +291,9 @@ def test_perturbed_copies_are_valid_seeded_and_within_the_spread(tmp_path):
     assert [c.key for c in five.cells[:3]] == [c.key for c in three.cells]
     assert len({c.key for c in five.cells}) == 5
     severe = load_profile("severe")
+    # each copy draws its own rates: no two of the five have the same table
+    assert len({tuple(tuple(c.profile.table(lvl)) for lvl in severe.levels)
+                for c in five.cells}) == 5
     for cell in five.cells:
         assert cell.base_profile == severe
         for level in severe.levels:
