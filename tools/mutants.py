@@ -454,12 +454,14 @@ SERVE_SIZE_TESTS = (_SERVE + "test_an_oversized_body_is_refused_before_it_is_rea
                     _SERVE + "test_a_body_just_under_the_limit_is_read")
 SERVE_PATH_TESTS = (_SERVE + "test_paths_outside_the_folder_are_refused",
                     _SERVE + "test_a_link_out_of_the_folder_is_refused",
-                    _SERVE + "test_a_subfolder_file_inside_is_allowed")
+                    _SERVE + "test_a_subfolder_file_inside_is_allowed",
+                    _SERVE + "test_an_absolute_path_is_refused_even_inside_the_folder")
 _SWEEP = "tests/test_sweep.py::"
 PERTURB_TESTS = (_SWEEP + "test_perturbed_copies_are_valid_seeded_and_within_the_spread",)
 SPEC_TESTS = (_SWEEP + "test_the_cells_are_the_grid_in_file_order_with_stable_keys",
               _SWEEP + "test_bad_sweep_files_get_line_numbered_errors",
-              _SWEEP + "test_a_sweep_of_too_many_cells_needs_yes")
+              _SWEEP + "test_a_sweep_of_too_many_cells_needs_yes",
+              _SWEEP + "test_a_range_is_spaced_as_its_scale_says")
 STORE_TESTS = (_SWEEP + "test_an_interrupted_sweep_resumed_equals_an_uninterrupted_one",
                _SWEEP + "test_a_failing_cell_is_recorded_and_the_rest_goes_on",
                _SWEEP + "test_a_resumed_folder_must_hold_the_same_sweep")
