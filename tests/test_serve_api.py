@@ -69,11 +69,13 @@ def opened(client, path="mci.yaml"):
 
 
 def validate_json(run, monkeypatch, folder, name, text):
-    """`pwdsim validate NAME --json` in ``folder`` on a file holding ``text``."""
+    """`pwdsim validate FOLDER --json`'s document for the file NAME of ``folder`` holding
+    ``text``: the page checks a file with the folder's other profiles, as its list does."""
     (folder / name).write_bytes(text.encode("utf-8", "surrogatepass"))
     monkeypatch.chdir(folder)
-    result = run("validate", name, "--json")
-    return json.loads(result.stdout)
+    document = json.loads(run("validate", ".", "--json").stdout)
+    files = [f for f in document["files"] if f["file"] == name]
+    return {**document, "files": files, "ok": all(f["status"] != "error" for f in files)}
 
 
 # ---- the checker is validate's ---------------------------------------------------------------
@@ -149,7 +151,9 @@ def test_the_optimum_is_solves_and_follows_the_numbers(client):
 FITTED = Path(__file__).resolve().parent / "data" / "fitted-moderate.yaml"
 #: mci with its low/difficult relevant 0.5 widened to 0.45..0.55 (and none then left out):
 #: [1.0, D] is best at low engagement in about 74% of the drawn profiles, not settled.
-RANGED = MCI.read_text().replace(ROW, "    difficult: {relevant: 0.45..0.55, irrelevant: 0.18}")
+RANGED = MCI.read_text().replace(ROW, "    difficult: {relevant: 0.45..0.55, irrelevant: 0.18}"
+                                 ).replace("name: mci\n", "name: mci-ranged\n")  # its own name:
+# the page checks it with the folder's mci.yaml, and a name given twice is an error
 
 
 def recommended(client, name, text, edits=None):
@@ -192,13 +196,25 @@ def test_a_range_typed_into_a_cell_unsettles_the_recommendation(client):
     assert low["advice"].startswith("Not settled:")
 
 
-@pytest.mark.parametrize("text, says", [
-    (MCI.read_text().replace("relevant: 0.9,", "relevant: 1.5,"), "fix them first"),
-    ((MCI.parent / "sessions" / "mci-sessions.yaml").read_text(), "dynamics (sessions)"),
-])
-def test_no_recommendation_for_errors_or_sessions_and_the_answer_says_why(client, text, says):
-    answer = recommended(client, "x.yaml", text)
-    assert answer["recommendation"] is None and says in answer["refused"]
+def test_no_recommendation_for_errors_and_the_answer_says_why(client):
+    answer = recommended(client, "x.yaml", MCI.read_text().replace("relevant: 0.9,",
+                                                                   "relevant: 1.5,"))
+    assert answer["recommendation"] is None and "fix them first" in answer["refused"]
+
+
+def test_a_session_profile_gets_recommends_session_plan(client, folder, run, monkeypatch):
+    """The page's session plan is `pwdsim recommend NAME --draws 1 --seed 0 --json`'s (exact
+    numbers: one draw, the profile), and its lines the command's words."""
+    text = (MCI.parent / "sessions" / "mci-sessions.yaml").read_text()
+    answer = recommended(client, "s.yaml", text)
+    assert answer["recommendation"] is None and answer["draws"] == 1
+    (folder / "s.yaml").write_text(text)
+    monkeypatch.chdir(folder)
+    result = run(*answer["command"].split()[1:], "--json")
+    assert result.exit_code == 0, result.output
+    assert answer["session"] == json.loads(result.stdout)
+    words = " ".join(run(*answer["command"].split()[1:]).stdout.split())
+    assert " ".join(" ".join(answer["session_lines"]).split()) == words
 
 
 def test_the_list_gives_each_files_status_as_validate_does(client, folder):
@@ -563,8 +579,9 @@ def test_any_edits_of_the_top_fields_read_back_as_made_and_keep_every_comment(ed
             section.pop(path[-1], None)
         else:
             section[path[-1]] = int(value) if KINDS[path] == "number" else value
-        if expected.get("clinical") == {}:
-            del expected["clinical"]
+        for name in ("clinical", "waivers"):
+            if expected.get(name) == {}:
+                del expected[name]
         text = apply_edits(text, [(path, value)], KINDS)
     assert parse_yaml(text, "t")[0] == expected
     comments = [line for line in profile_template("alice", load_profile("mci")).splitlines()
