@@ -100,7 +100,6 @@ class LogReader:
     display: str = ""
     notes: list[str] = field(default_factory=list)
     sha256: str = ""
-    rows_read: int = 0
     turn_col: int = 1
     sensors: tuple[str, ...] = ()
 
@@ -132,7 +131,6 @@ class LogReader:
             for raw, line, cols in parsed:
                 row = self._row(raw, line, cols)
                 order.check(row)
-                self.rows_read += 1
                 yield row
         self.sha256 = digest.hexdigest()
 
