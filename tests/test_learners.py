@@ -120,6 +120,12 @@ def test_ucb1_tries_each_action_then_maximises_the_bound():
     assert ucb1.select(q, memory, 0, p, None) == 0
     memory[0, :, 0] = (40, 4)  # 0.5 + 2 sqrt(2 ln 44 / 40) = 1.37 < 0.6 + 1.95
     assert ucb1.select(q, memory, 0, p, None) == 1
+    # counts (2, 8), t = 10, means (0.5, 1.3): 0.5 + 2 sqrt(2 ln 10 / 2) = 3.535 > 1.3 + 2 sqrt(2
+    # ln 10 / 8) = 2.817: action 0; without the width the bonuses 1.517 and 0.759 give 2.017 <
+    # 2.059, action 1
+    memory[0, :, 0] = (2, 8)
+    q[0] = (0.5, 1.3)
+    assert ucb1.select(q, memory, 0, p, None) == 0
 
 
 def test_ucb1_width_is_the_reward_range():
@@ -435,15 +441,19 @@ def _reference(agent, model, settings, rng, episodes):
     return np.array(q)
 
 
-@pytest.mark.parametrize("agent", ["sarsa", "expected-sarsa", "q-learning"])
-def test_on_two_steps_each_learner_is_its_textbook_self(agent):
+@pytest.mark.parametrize(("agent", "general"), [
+    ("sarsa", False), ("expected-sarsa", False), ("q-learning", False), ("q-learning", True)],
+    ids=["sarsa", "expected-sarsa", "q-learning", "q-learning-general"])
+def test_on_two_steps_each_learner_is_its_textbook_self(agent, general):
     """The engine's run equals a plain-Python textbook implementation drawing the same stream,
     to rounding (SARSA chooses a' before updating, as Sutton and Barto's box does); and the
-    three learners end with different values, so each really runs its own update."""
+    three learners end with different values, so each really runs its own update. Q-learning
+    also in the general kernel, where its update is ``tabular.q_update`` (its own kernel has
+    the update written out)."""
     model = _two_step_model()
     settings = Settings(agent=agent, epsilon=0.3, alpha=0.2, gamma=0.9, epochs=4,
                         episodes_per_epoch=50)
-    run = run_replica(make_job(model, settings), replica_generator(1, 0))
+    run = run_replica(make_job(model, settings), replica_generator(1, 0), general=general)
     expected = _reference(agent, model, settings, replica_generator(1, 0), 200)
     np.testing.assert_allclose(run.q, expected, rtol=0, atol=1e-12)
     others = [a for a in ("sarsa", "expected-sarsa", "q-learning") if a != agent]

@@ -204,6 +204,22 @@ def test_a_failing_cell_is_recorded_and_the_rest_goes_on(run, tmp_path):
     assert "1 run now, 1 kept from before" in table.stdout  # a failed cell is tried again
 
 
+def test_a_failed_cell_run_again_takes_its_place_in_cell_order(tmp_path):
+    """Cell 0 fails (thompson refuses sessions) and cell 1 succeeds; resumed, cell 0 is run
+    again after cell 1 was kept, and ``cells.csv`` still lists cell 0 first: rows are in cell
+    order, not in the order they finished."""
+    path = write(tmp_path, "settings: {seeds: 4, epochs: 3}\naxes:\n"
+                 "  profiles: [unimpaired-sessions]\n  learners: [thompson, q-learning]\n")
+    sweep = load_sweep(path)
+    first = run_sweep(sweep, tmp_path / "out", workers=1)
+    assert first.counts == {"cells": 2, "done": 2, "ok": 1, "failed": 1}
+    again = run_sweep(sweep, tmp_path / "out", resume=True, workers=1)
+    assert (again.kept, again.ran) == (1, 1)
+    rows = (tmp_path / "out" / "cells.csv").read_text().splitlines()[1:]
+    assert [row.split(",")[0] for row in rows] == ["0", "1"]
+    assert "thompson" in rows[0] and "q-learning" in rows[1]
+
+
 def test_a_resumed_folder_must_hold_the_same_sweep(run, tmp_path, reference):
     folder, _ = reference
     path = write(tmp_path, SMALL.replace("0.1]", "0.2]"))
@@ -275,6 +291,9 @@ def test_perturbed_copies_are_valid_seeded_and_within_the_spread(tmp_path):
     assert [c.key for c in five.cells[:3]] == [c.key for c in three.cells]
     assert len({c.key for c in five.cells}) == 5
     severe = load_profile("severe")
+    # each copy draws its own rates: no two of the five have the same table
+    assert len({tuple(tuple(c.profile.table(lvl)) for lvl in severe.levels)
+                for c in five.cells}) == 5
     for cell in five.cells:
         assert cell.base_profile == severe
         for level in severe.levels:
@@ -353,3 +372,17 @@ def test_plot_sweep_of_a_folder_that_is_not_a_sweep_is_one_clear_line(run, tmp_p
     other = run("plot", "--sweep", tmp_path, "--x", "alpha", "--metric", "correct_rate",
                 "--out", tmp_path / "f.png")
     assert other.exit_code == 1 and "not a sweep's cells.csv" in other.stderr
+
+
+def test_a_range_is_spaced_as_its_scale_says():
+    """Three values from 0.01 to 1: evenly spaced in logarithm they are the decades 0.01, 0.1
+    and 1 exactly; evenly spaced they are 0.01, 0.505 and 1 (the midpoint), each rounded to 6
+    significant digits."""
+    from pwdsim.sweep.spec import Range
+
+    assert Range.model_validate({"from": 0.01, "to": 1, "steps": 3, "scale": "log"}).values() == [
+        0.01, 0.1, 1.0]
+    assert Range.model_validate({"from": 0.01, "to": 1, "steps": 3}).values() == [
+        0.01, 0.505, 1.0]
+    assert Range.model_validate({"from": 1, "to": 1000, "steps": 4, "scale": "log"}).values() == [
+        1.0, 10.0, 100.0, 1000.0]
