@@ -182,7 +182,9 @@ def same_error(shown: str, printed: str | None) -> bool:
 
 def run_command(example: Example, runner: CliRunner, folder: Path) -> str | None:
     """Run one command example; what went wrong, or None."""
-    words = smaller(shlex.split(example.text)[1:])
+    words = shlex.split(example.text)[1:]
+    if not example.shown_error:  # an example of an error runs as written: it stops at once
+        words = smaller(words)
     result = runner.invoke(app, words, catch_exceptions=True)
     if example.stdout_to:
         (folder / example.stdout_to).write_text(result.stdout, encoding="utf-8")
