@@ -69,14 +69,29 @@ def settings_record(root: Path) -> dict:
     return out
 
 
+#: Settings added after the fixture was written, with the value that means "as before".
+ADDED_SINCE = {"advice": None}
+
+
+def _without_added(record):
+    """``record`` without the settings of ``ADDED_SINCE`` where they hold their "as before"
+    value (anywhere in it); one that holds another value stays, and fails the comparison."""
+    if isinstance(record, dict):
+        return {k: _without_added(v) for k, v in record.items()
+                if not (k in ADDED_SINCE and v == ADDED_SINCE[k])}
+    if isinstance(record, list):
+        return [_without_added(v) for v in record]
+    return record
+
+
 def test_todays_files_options_and_mistakes_mean_what_they_meant():
     """Every experiment and sweep file shipped, ``--alpha``/``--epsilon``/``--agent``, the
     ``Settings(...)`` keywords of every learner and five mistakes in learners' fields give
     the same settings, in the same order, and the same error lines as before."""
     before = json.loads((BEFORE / "settings.json").read_text())
     now = settings_record(ROOT)
-    assert now == before
     assert list(now["defaults"]) == list(Settings.model_fields)
+    assert _without_added(now) == before
     assert len(now["errors"]["bad-experiment.yaml"]) == 5
 
 

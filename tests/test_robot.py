@@ -151,8 +151,9 @@ def test_fit_reads_the_runtimes_log(tmp_path):
         live.close()
     robot.close()
     reader = read_log(log, settings.rates)
-    counts = count_rows(reader.rows())
-    assert reader.rows_read == 100 and not reader.notes
+    rows = list(reader.rows())
+    counts = count_rows(rows)
+    assert len(rows) == 100 and not reader.notes
     assert counts is not None
 
 

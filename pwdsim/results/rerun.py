@@ -96,8 +96,12 @@ def compare_metrics(recorded: str, replayed: str) -> tuple[int, int, list[Differ
     (profile, engagement, agent, replica, epoch) differ, or that one text lacks, counts all its
     numbers as different, once; otherwise each metric cell is compared as text (the numbers
     are written repr-exact, so equal text is equal bits). A different header makes the columns
-    incomparable: every number counts as different."""
+    incomparable: every number counts as different, except that a replay by a newer pwdsim
+    that writes more columns (``low_turns``, say) is compared on the recorded columns alone
+    (``_on_columns``): every number the record holds must come back the same."""
     old, new = recorded.splitlines(), replayed.splitlines()
+    if old and new and old[0] != new[0]:
+        new = _on_columns(new, old[0].split(","))
     header = new[0].split(",") if new else []
     n_keys = len(METRICS_KEYS)
     n_numbers = max(len(header) - n_keys, 0)
@@ -126,6 +130,17 @@ def compare_metrics(recorded: str, replayed: str) -> tuple[int, int, list[Differ
                 if len(kept) < DIFFERENCES_KEPT:
                     kept.append(Difference(i + 1, tuple(b[:n_keys]), column, x, y))
     return compared, different, kept
+
+
+def _on_columns(lines: list[str], columns: list[str]) -> list[str]:
+    """``lines`` of a CSV text (header first; metrics cells hold no commas) with only
+    ``columns``, in their order, when the header has every one of them; else unchanged."""
+    header = lines[0].split(",")
+    if not set(columns) <= set(header):
+        return lines
+    where = [header.index(c) for c in columns]
+    return [",".join(cells[i] if i < len(cells) else "" for i in where)
+            for cells in (line.split(",") for line in lines)]
 
 
 def rerun(folder: Path, *, workers: int | None = None,
