@@ -289,52 +289,6 @@ def _fold_lower(x, labels, widths, delta) -> float:
 
 
 def _max_ratio(logged, pi, mu, rho, pool_no_follow_up) -> np.ndarray:
-    """(T,) the largest ratio each turn allows: over everything the person could meet at the
-    logged turns when ``mu`` is known (fixed by the two policies, not by what happened),
-    else the largest ratio seen (then an assumption: docs/evaluate.md says so)."""
-    if mu is None:
-        return np.where(logged.mask, rho, 0.0).max(axis=0)
-    num = est.effective_all(pi, logged.rates, logged.difficulty, pool_no_follow_up)
-    den = est.effective_all(mu, logged.rates, logged.difficulty, pool_no_follow_up)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.where(num > 0, num / den, 0.0)
-    r = np.where(logged.mask[..., None], r, 0.0)
-    return r.max(axis=(0, 2))
-
-
-def _dr_widths(max_ratio, g, r_lo, r_hi) -> tuple[float, float]:
-    """General widths of a session's DR value and DR gain, from the largest weights and the
-    rewards' range alone: each turn's ``w_t (r_t - q_t) + w_{t-1} v_t`` with ``w`` up to the
-    product of the largest ratios and ``q``, ``v`` within the remaining turns' range; the
-    logging policy's own DR (all ratios 1) likewise."""
-    t_ = len(g)
-    to_go = np.array([g[t:].sum() / g[t] for t in range(t_)])
-
-    def width(cap):
-        before = np.concatenate([[1.0], cap[:-1]])
-        lo = np.minimum(0, cap * (r_lo - to_go * r_hi)) + np.minimum(0, before * to_go * r_lo)
-        hi = np.maximum(0, cap * (r_hi - to_go * r_lo)) + np.maximum(0, before * to_go * r_hi)
-        return float((g * (hi - lo)).sum())
-
-    w_pi = width(np.cumprod(np.maximum(max_ratio, 1.0)))
-    w_mu = width(np.ones(t_))
-    return w_pi, w_pi + w_mu
-
-
-def _fold_lower(x, labels, widths, delta) -> float:
-    """A (1 - delta) lower bound of the mean of ``x`` (N,) whose sessions in each fold are
-    i.i.d. given that fold's model: the empirical Bernstein bound in each fold at delta / K
-    (all K hold together with probability 1 - delta), averaged with the folds' sizes; each
-    fold's mean is the candidate's value, DR being unbiased for any model."""
-    folds = np.unique(labels)
-    total = 0.0
-    for f, w in zip(folds, widths, strict=True):
-        part = x[labels == f]
-        total += len(part) * bernstein_lower(part, w, delta / len(folds))
-    return total / len(x)
-
-
-def _max_ratio(logged, pi, mu, rho, pool_no_follow_up) -> np.ndarray:
     """(T,) the largest ratio each turn allows: over every outcome the person could meet at
     the logged turns when ``mu`` is known (fixed by the two policies, not by what happened),
     else the largest ratio seen (then an assumption: say so in the docs)."""
