@@ -42,6 +42,15 @@ class LoggedFile:
     notes: list[str] = field(default_factory=list)
 
 
+
+def _blank(n: int, t_: int) -> tuple[np.ndarray, ...]:
+    """N sessions x T turns of a log before its rows are placed, each (N, T): the action
+    (0), the outcome (1, no follow-up), the reward (0), the propensity (NaN: not logged), the
+    engagement level (-1: not annotated) and the mask (False: no turn there)."""
+    return (np.zeros((n, t_), dtype=np.int64), np.ones((n, t_), dtype=np.int64),
+            np.zeros((n, t_)), np.full((n, t_), math.nan), np.full((n, t_), -1, dtype=np.int64),
+            np.zeros((n, t_), dtype=bool))
+
 def read_logged(path, settings, levels: tuple[str, ...], display: str | None = None
                 ) -> LoggedFile:
     """The log at ``path`` as arrays; ``levels`` name the level indices (engagement not among
@@ -74,12 +83,7 @@ def read_logged(path, settings, levels: tuple[str, ...], display: str | None = N
     if not sessions:
         raise EvaluationError(f"{reader.display}: the log has no rows; nothing to evaluate")
     n, t_ = len(sessions), max(len(s) for s in sessions)
-    action = np.zeros((n, t_), dtype=np.int64)
-    outcome = np.ones((n, t_), dtype=np.int64)
-    reward = np.zeros((n, t_))
-    propensity = np.full((n, t_), math.nan)
-    level = np.full((n, t_), -1, dtype=np.int64)
-    mask = np.zeros((n, t_), dtype=bool)
+    action, outcome, reward, propensity, level, mask = _blank(n, t_)
     rw = settings.rewards
     outcome_rewards = {1: rw.no_follow_up, 2: rw.relevant, 3: rw.irrelevant, 4: rw.none}
     refs = []
@@ -128,12 +132,7 @@ def _from_columns(fast, settings, levels, display) -> LoggedFile | None:
                        dtype=np.int64)
     group, pos, combo = columns["group"], columns["position"], columns["combo"]
     n, t_ = int(group[-1]) + 1, int(pos.max()) + 1
-    action = np.zeros((n, t_), dtype=np.int64)
-    outcome = np.ones((n, t_), dtype=np.int64)
-    reward = np.zeros((n, t_))
-    propensity = np.full((n, t_), math.nan)
-    level = np.full((n, t_), -1, dtype=np.int64)
-    mask = np.zeros((n, t_), dtype=bool)
+    action, outcome, reward, propensity, level, mask = _blank(n, t_)
     action[group, pos], outcome[group, pos] = c_action[combo], c_outcome[combo]
     reward[group, pos], propensity[group, pos] = c_reward[combo], c_prop[combo]
     level[group, pos], mask[group, pos] = c_level[combo], True

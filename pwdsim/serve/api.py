@@ -286,10 +286,7 @@ def recommendation(folder: Path, body: Any) -> dict[str, Any]:
     from pwdsim.report.recommend import recommendation_json
     from pwdsim.sim.settings_file import load_settings
 
-    name = _field(body, "path", str)
-    path = resolve(folder, name)
-    new, _ = edited_text(_field(body, "text", str), body.get("edits"))
-    _, report = validation(new, name, path.parent)
+    name, report = _edited_report(folder, body)
     out: dict[str, Any] = {"draws": RECOMMEND_DRAWS, "seed": RECOMMEND_SEED,
                            "command": f"pwdsim recommend {name} --draws {RECOMMEND_DRAWS} "
                                       f"--seed {RECOMMEND_SEED}",
@@ -610,10 +607,7 @@ def care_plan_page(folder: Path, body: Any) -> dict[str, Any]:
     from pwdsim.report.care_plan import care_plan, plan_html
     from pwdsim.sim.settings_file import load_settings
 
-    name = _field(body, "path", str)
-    path = resolve(folder, name)
-    new, _ = edited_text(_field(body, "text", str), body.get("edits"))
-    _, report = validation(new, name, path.parent)
+    name, report = _edited_report(folder, body)
     if report.profile is None or report.errors:
         raise BadRequest("the profile has errors; fix them (each is shown beside its cell) "
                          "before making its plan")
@@ -650,14 +644,20 @@ class TrainJob:
                 "result": self.result, "error": self.error}
 
 
+def _edited_report(folder: Path, body: Any) -> tuple[str, Any]:
+    """``{"path", "text", "edits"}`` -> the path as given and the check of the text with its
+    edits applied, beside the folder's other profiles (as the page's form is checked)."""
+    name = _field(body, "path", str)
+    path = resolve(folder, name)
+    new, _ = edited_text(_field(body, "text", str), body.get("edits"))
+    return name, validation(new, name, path.parent)[1]
+
+
 def train_job(folder: Path, body: Any, settings: Any) -> tuple[TrainJob, Any]:
     """``{"path", "text", "edits"}`` -> a ``TrainJob`` and the function that runs it (in a
     thread the app starts). ``BadRequest`` when the profile has errors: the page says to fix
     them first."""
-    name = _field(body, "path", str)
-    path = resolve(folder, name)
-    new, _ = edited_text(_field(body, "text", str), body.get("edits"))
-    _, report = validation(new, name, path.parent)
+    name, report = _edited_report(folder, body)
     if report.profile is None or report.errors:
         raise BadRequest("the profile has errors; fix them (each is shown beside its cell) "
                          "before training")
