@@ -407,6 +407,21 @@ def test_evaluate_and_improve_through_the_command_line(run, tmp_path, one_step):
     result = run("evaluate", bare, "--policy", cand)
     assert result.exit_code == 1
     assert "no propensities" in result.stderr
+    # engagement not recorded: an engagement policy and --model fit are refused, exit 1
+    import csv
+
+    with open(log, newline="", encoding="utf-8") as handle:
+        rows = list(csv.DictReader(handle))
+    for row in rows:
+        row["engagement"] = ""
+    blind = tmp_path / "blind.csv"
+    with open(blind, "w", newline="", encoding="utf-8") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+    result = run("evaluate", blind, "--policy", cand)
+    assert result.exit_code == 1
+    assert "acts on the engagement level" in result.stderr and "has none recorded" in result.stderr
 
 
 def test_the_fast_reader_gives_the_readers_arrays_and_defers_bad_logs_to_it(tmp_path, one_step):
