@@ -1,4 +1,5 @@
-"""What a command imports: numba only when it simulates, and scipy.linalg never for a run.
+"""What a command imports: numba only when it simulates, scipy.linalg never for a run, and
+numba's compiler set-up only when it compiles.
 
 Each case runs the command in a new interpreter (``runpy``, as ``python -m pwdsim``) and reads
 ``sys.modules`` at its end: an import made by any module on the way counts. The times
@@ -7,6 +8,7 @@ themselves are measured by ``benchmarks/bench_startup.py``, not asserted here.
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 
@@ -62,3 +64,63 @@ def test_scipy_linalg_imports_as_usual_after_numba_is_ready():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=600)
     assert out.stdout.strip() == "True", out.stderr
+
+
+#: Modules numba imports only to set up its compiler (its typing and lowering registries,
+#: cffi's C parser among them), never to load cached machine code.
+COMPILER_ONLY = ("cffi", "numba.typed.dictimpl", "numba.np.polynomial.polynomial_functions")
+
+_LOADED = """
+import contextlib, io, json, runpy, sys
+import pwdsim.sim.jit as jit
+if {numba_way!r}:
+    jit.load_without_compiler = lambda dispatcher: None  # numba's own load, registries first
+sys.argv = ["pwdsim", *{args!r}]
+out = io.StringIO()
+with contextlib.redirect_stdout(out):
+    try:
+        runpy.run_module("pwdsim", run_name="__main__", alter_sys=True)
+    except SystemExit as exc:
+        assert not exc.code, exc.code
+from pwdsim.sim.engine import kernel, q_kernel
+hits = sum(sum(d.stats.cache_hits.values())
+           for d in (kernel.run_epochs, q_kernel.run_q_learning_replicas))
+print()
+print(json.dumps([out.getvalue(), hits, [m for m in {modules!r} if m in sys.modules]]))
+"""
+
+
+def loaded(args: list[str], numba_way: bool) -> tuple[str, int, set[str]]:
+    """``pwdsim *args``'s stdout in a new interpreter, how many kernels it loaded from numba's
+    cache, and which of ``COMPILER_ONLY`` it imported; ``numba_way``: with numba's own cache
+    load (``pwdsim.sim.jit.load_without_compiler`` switched off)."""
+    code = _LOADED.format(args=list(args), numba_way=numba_way, modules=COMPILER_ONLY)
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=900)
+    assert run.returncode == 0, run.stderr
+    out, hits, found = json.loads(run.stdout.strip().splitlines()[-1])
+    return out, hits, set(found)
+
+
+#: A Q-learning run (its own kernel) and a Thompson-sampling run (the general kernel, with
+#: numpy's Generator and helpers called from Python), small, as JSON.
+RUNS = [["train", "moderate", "-e", "medium", "--seeds", "3", "--epochs", "2",
+         "--episodes-per-epoch", "40", "--quiet", "--workers", "1", "--json", *agent]
+        for agent in ([], ["--agent", "thompson"])]
+
+
+@pytest.mark.parametrize("args", RUNS, ids=["q-learning", "thompson"])
+def test_a_cached_kernel_loads_without_the_compiler_and_computes_the_same(args):
+    """A run whose kernel is in numba's cache loads it without numba's compiler set-up
+    (none of ``COMPILER_ONLY`` imported), and its numbers are those of the same run loaded
+    numba's own way, digit for digit. The first run fills the cache if it is empty (a new
+    worktree compiles here), so that the second surely loads from it; the probe counts the
+    cache's hits, so that the check cannot pass by compiling."""
+    loaded(args, numba_way=True)
+    lean, hits, found = loaded(args, numba_way=False)
+    assert hits == 1
+    assert found == set()
+    full, hits, found = loaded(args, numba_way=True)
+    assert hits == 1
+    assert found == set(COMPILER_ONLY)  # the probe sees them when numba does set up
+    assert json.loads(lean) == json.loads(full)

@@ -14,7 +14,12 @@ when a function is first called, not when it is declared.
 This module imports numba; only the modules that compile import it. It imports numba's
 array functions with scipy's BLAS hidden (``_import_numba``): pwdsim's compiled code uses
 no BLAS (no ``np.dot``, ``@`` or ``np.linalg``; keep it so), and hiding it saves the import
-of ``scipy.linalg``, a fifth of a second of every run's start-up.
+of ``scipy.linalg``, a fifth of a second of every run's start-up. And it has numba load
+each function's cached machine code without first setting up numba's compiler
+(``load_without_compiler``): a run that finds its kernels in the cache needs numba's import
+and its runtime, not the typing and lowering registries numba otherwise loads before its
+first load from the cache (a quarter of a second of every run's start-up, measured in
+docs/performance.md).
 """
 
 from __future__ import annotations
@@ -114,9 +119,48 @@ def cache_dir_of(dispatcher: Any) -> Path | None:
         return None
 
 
+def _runtime_only(target_context: Any) -> None:
+    """What cached machine code needs of numba before it runs: its runtime (NRT: memory
+    management of arrays), set up once per process."""
+    from numba.core.runtime import rtsys
+
+    rtsys.initialize(target_context)
+
+
+def load_without_compiler(dispatcher: Any) -> None:
+    """Have numba load ``dispatcher``'s cached machine code without setting up its compiler.
+
+    Before numba loads a function from its cache, it "refreshes" its target context: it
+    imports and installs every typing and lowering registry it has (arrays, dictionaries,
+    random numbers, linear algebra with ``scipy.linalg``, ...), which only compiling needs;
+    loading needs numba's runtime (``_runtime_only``) and the code's own library. So while
+    this dispatcher's cache loads, the context's ``refresh`` is that alone (an attribute on
+    the context, set and removed within numba's load, which holds numba's compiler lock). On
+    a cache miss numba compiles as usual, and its compiler refreshes the context itself, in
+    full; if the lean load fails for any reason, the cache is loaded numba's own way.
+    numba's cache object is not public API: where it is not there, nothing changes."""
+    cache = getattr(dispatcher, "_cache", None)
+    load = getattr(cache, "load_overload", None)
+    if load is None:  # pragma: no cover - a numba that keeps its cache elsewhere
+        return
+
+    def load_overload(signature: Any, target_context: Any) -> Any:
+        target_context.refresh = lambda: _runtime_only(target_context)
+        try:
+            return load(signature, target_context)
+        except Exception:  # whatever it was, numba's own way (below) is tried instead
+            pass
+        finally:
+            del target_context.refresh
+        return load(signature, target_context)
+
+    cache.load_overload = load_overload
+
+
 def njit(*args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Any]:
     """``numba.njit(*args, **kwargs)`` as a decorator factory (``@njit(cache=True, ...)``),
-    checking the new function's cache folder once per process (``drop_stale_cache``)."""
+    checking the new function's cache folder once per process (``drop_stale_cache``), and
+    loading its cached code without numba's compiler (``load_without_compiler``)."""
     decorate = numba.njit(*args, **kwargs)
 
     def declare(function: Callable[..., Any]) -> Any:
@@ -125,6 +169,7 @@ def njit(*args: Any, **kwargs: Any) -> Callable[[Callable[..., Any]], Any]:
         if folder is not None and folder not in _checked:
             drop_stale_cache([folder], compiled_sources())
             _checked.add(folder)
+        load_without_compiler(dispatcher)
         return dispatcher
 
     return declare
