@@ -47,12 +47,14 @@ def test_help_and_validate_do_not_import_numba(args):
 
 def test_a_run_imports_numba_without_scipy_linalg():
     """``pwdsim train`` loads its kernel without ``scipy.linalg`` (``pwdsim.sim.jit``
-    hides BLAS while numba's array functions import), and the probe sees numba itself, so
-    that the check above cannot pass by never importing anything."""
+    hides BLAS while numba's array functions import), nor, without ``--out``, the results
+    stage's record models; and the probe sees numba itself, so that the check above cannot
+    pass by never importing anything."""
     status, found = imported(
         ["train", "moderate", "-e", "medium", "--seeds", "1", "--epochs", "1",
          "--episodes-per-epoch", "1", "--quiet", "--workers", "1"],
-        ("numba", "numba.np.arraymath", "scipy.linalg", "scipy.linalg.cython_blas"))
+        ("numba", "numba.np.arraymath", "scipy.linalg", "scipy.linalg.cython_blas",
+         "pwdsim.results.record"))
     assert status == 0
     assert found == {"numba", "numba.np.arraymath"}
 
@@ -124,3 +126,40 @@ def test_a_cached_kernel_loads_without_the_compiler_and_computes_the_same(args):
     assert hits == 1
     assert found == set(COMPILER_ONLY)  # the probe sees them when numba does set up
     assert json.loads(lean) == json.loads(full)
+
+
+def _command_names() -> list[str]:
+    from typer.main import get_command_name
+
+    from pwdsim.cli import app
+
+    return [c.name or get_command_name(c.callback.__name__) for c in app.registered_commands]
+
+
+def test_the_command_line_builds_the_called_command_alone():
+    """``pwdsim COMMAND`` builds COMMAND's parser only, and ``pwdsim`` without one, or with
+    an unknown one, every parser (the full help, typer's "did you mean")."""
+    from pwdsim.cli import _only, app
+
+    names = _command_names()
+    assert len(names) > 20 and "train" in names
+    for name in ("train", "validate", names[-1]):
+        (only,) = _only(name).registered_commands
+        assert only in app.registered_commands
+        assert (only.name or only.callback.__name__.replace("_", "-")) == name
+    assert _only("trian") is app and _only("-h") is app
+
+
+@pytest.mark.parametrize("name", _command_names())
+def test_a_command_built_alone_reads_its_line_as_with_every_command(name):
+    """The help of each command, and a usage error, are the same from the app of that
+    command alone (what ``pwdsim COMMAND`` runs) as from the whole app, word for word."""
+    from typer.testing import CliRunner
+
+    from pwdsim.cli import _only, app
+
+    for args in ([name, "--help"], [name, "--no-such-option"]):
+        alone = CliRunner().invoke(_only(name), args, prog_name="pwdsim")
+        whole = CliRunner().invoke(app, args, prog_name="pwdsim")
+        assert (alone.exit_code, alone.output) == (whole.exit_code, whole.output)
+        assert whole.exit_code in (0, 2) and name in whole.output

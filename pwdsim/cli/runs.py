@@ -111,7 +111,6 @@ def train(
 ) -> None:
     """Train a learner against a simulated user: learned policy, curves, convergence."""
     from pwdsim.report.runs import training_json, training_view
-    from pwdsim.results.folder import check_results_folder
     from pwdsim.sim.run import profile_source
     from pwdsim.sim.settings_file import load_settings, parse_advice
 
@@ -122,6 +121,8 @@ def train(
     )
     source = profile_source(profile)
     if out is not None:
+        from pwdsim.results.folder import check_results_folder  # only with --out: start-up
+
         check_results_folder(out, force=force)
     run = _run("train", [source], settings, engagement, workers, quiet, keep_curves=out is not None,
                confirm=_confirmed(yes, experiment))
@@ -156,7 +157,6 @@ def table(
 ) -> None:
     """The paper's Table VI: the learned policy per user and engagement level."""
     from pwdsim.report.runs import policy_json, policy_table
-    from pwdsim.results.folder import check_results_folder
     from pwdsim.sim.settings_file import load_settings
 
     names = _profile_names(profiles, all_profiles)
@@ -164,6 +164,8 @@ def table(
     sources = _profile_sources(names)
     loaded = [s.profile for s in sources]
     if out is not None:
+        from pwdsim.results.folder import check_results_folder  # only with --out: start-up
+
         check_results_folder(out, force=force)
     run = _run("table", sources, settings, "all", workers, quiet, keep_curves=out is not None,
                confirm=_confirmed(yes, experiment))
@@ -337,7 +339,6 @@ def compare(
 ) -> None:
     """Compare learners on the same people: correct policy, regret, return, epoch optimal."""
     from pwdsim.report.compare import compare_json, compare_view
-    from pwdsim.results.folder import check_results_folder
     from pwdsim.sim.compare import comparison_of, default_agents, parse_agents
     from pwdsim.sim.settings_file import load_settings, parse_advice
 
@@ -348,6 +349,8 @@ def compare(
                              episodes_per_epoch=episodes_per_epoch, observe=observe,
                              advice=parse_advice(advice))
     if out is not None:
+        from pwdsim.results.folder import check_results_folder  # only with --out: start-up
+
         check_results_folder(out, force=force)
     run = _run("compare", sources, settings, engagement, workers, quiet, agents=list(chosen),
                keep_curves=out is not None, confirm=_confirmed(yes, experiment))
