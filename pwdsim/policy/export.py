@@ -56,7 +56,9 @@ def export_policy(source, settings, policy: str | None = None, *, agent: str | N
     if agent is not None or policy == "belief":
         from pwdsim.sim.sensors import refuse_sensors
 
-        refuse_sensors(profile, agent if agent is not None else "the belief robot")
+        refuse_sensors(profile, agent if agent is not None else "the belief robot",
+                       "a policy file has no readings yet (its belief kind filters on the "
+                       "outcome alone; `pwdsim session` plays it with the readings)")
     observe = settings.observe if agent is not None else "outcome"
     session, refs = session_references(profile, settings, observe)
     body: dict[str, Any]

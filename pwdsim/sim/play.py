@@ -16,6 +16,7 @@ import numpy as np
 from pwdsim.errors import SettingsError
 from pwdsim.sim.learners import load as load_learner
 from pwdsim.sim.model.mdp import cumulative
+from pwdsim.sim.model.readings import seen_readings
 from pwdsim.vocab import CAREGIVER_OUTCOME
 from pwdsim.sim.engine.seeding import check_seed, replica_generator
 
@@ -46,6 +47,8 @@ def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
     by ``act``, drawing the start and every outcome from ``rng``. With ``robot`` (a
     ``pwdsim.sim.exact.belief.BeliefRobot``) the robot chooses from its belief instead, is told each
     outcome, and each turn records the belief it chose from."""
+    from pwdsim.sim.model.readings import robot_observation
+
     if robot is not None:
         robot.reset()
         act = lambda t, s: robot.act(t)  # noqa: E731  (the robot sees no state)
@@ -53,6 +56,9 @@ def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
     cum = cumulative(session.transition[k])
     start = cumulative(session.start)
     s = int(np.searchsorted(start, rng.random(), side="right"))
+    n_r = seen_readings(session)
+    if robot is not None and n_r > 1:
+        robot.read(s % n_r)  # the first turn's reading (true state e * 5R + o * R + r)
     turns = []
     for t in range(session.turns):
         belief = None if robot is None else tuple(float(x) for x in robot.belief)
@@ -65,7 +71,7 @@ def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
                           outcome not in ("NF", CAREGIVER_OUTCOME), outcome,
                           float(session.reward[s, a, s2]), session.level_of(s2), belief))
         if robot is not None:
-            robot.observe(a, s2 % session.n_outcomes - 1)
+            robot.observe(a, robot_observation(session, s2))
         s = s2
     return turns
 
@@ -152,7 +158,8 @@ def play_session(profile, settings, policy: str | None = None, *,
 
     if policy == "belief":
         refuse_sensors(profile, "the belief robot")
-    observation = learner_observation(profile, settings) if policy is None else settings.observe
+    observation = learner_observation(profile, settings) \
+        if policy is None or policy == "belief" else settings.observe
     if policy is None:  # the learner trains first: one replica, settings.epochs epochs
         from pwdsim.sim.work import check_work, training_work
 
@@ -160,15 +167,13 @@ def play_session(profile, settings, policy: str | None = None, *,
     session, refs = session_references(profile, settings, observation)
     robot = None
     if policy == "belief":
-        from pwdsim.sim.model.pomdp import from_session
-        from pwdsim.sim.exact.belief import BeliefRobot, solve_pomdp
+        from pwdsim.sim.learners import belief
 
-        pomdp = from_session(session)
-        solution = solve_pomdp(pomdp)
-        robot = BeliefRobot(pomdp, solution)
+        robot, value = belief.robot(None, None, None, session)
         turns = play(session, None, play_generator(settings.seed), robot=robot)
-        name = "belief (the best plan on its belief; engagement hidden)"
-        return ShownSession(profile.name, name, int(settings.seed), turns, solution.lower)
+        name = "belief (the best plan on its belief; engagement hidden"
+        name += "; with the readings)" if seen_readings(session) > 1 else ")"
+        return ShownSession(profile.name, name, int(settings.seed), turns, value)
     if policy is None and getattr(load_learner(settings.agent), "SESSIONS", False):
         if not hasattr(load_learner(settings.agent), "robot"):
             raise SettingsError(f"{settings.agent} is trained and compared (pwdsim train, "

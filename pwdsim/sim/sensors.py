@@ -1,11 +1,13 @@
 """What a learner may do on a profile with sensors, said before any training.
 
-Model-free learners (``q-learning``, ``sarsa``, ...) on a profile with every-turn sensors
-observe the last outcome and the latest readings (``pwdsim.sim.model.readings``: observation
-``o * R + r``), unless ``--observe outcome`` is given: then the readings are drawn and their
-costs paid but not seen. What cannot be done yet is refused here, with the reason, rather
-than run as if the sensors were not there: on-request sensors (no learner can decide to
-look), ``belief`` and ``psrl-belief`` (their filters do not take readings yet), and
+Every learner of sessions on a profile with every-turn sensors observes the last outcome and
+the latest readings (``pwdsim.sim.model.readings``: observation ``o * R + r``), unless
+``--observe outcome`` is given: then the readings are drawn and their costs paid but not
+seen. Model-free learners (``q-learning``, ``sarsa``, ...) keep a table over those
+observations; ``belief`` and ``psrl-belief`` take each reading as evidence in their belief
+filter and plan with the readings. What cannot be done yet is refused here, with the
+reason, rather than run as if the sensors were not there: on-request sensors (no learner
+decides to look yet: it would need the solver's look decisions in its own planner), and
 ``--observe engagement`` (the visible-state reference has nothing to read). ``compare``'s
 reference on such a profile is the optimum WITH its sensors (``sensing_value``).
 """
@@ -16,6 +18,10 @@ from pwdsim.errors import SettingsError
 from pwdsim.sim.model.readings import IGNORED, READINGS
 
 __all__ = ["IGNORED", "READINGS", "learner_observation", "refuse_sensors", "sensing_value"]
+
+#: Why no learner reads an on-request sensor yet.
+NO_LOOKS = ("no learner can yet: its planner would need the solver's look decisions, "
+            "`pwdsim solve` has them")
 
 
 def learner_observation(profile, settings, what: str | None = None) -> str:
@@ -28,51 +34,41 @@ def learner_observation(profile, settings, what: str | None = None) -> str:
         return settings.observe
     what = settings.agent if what is None else what
     looks = [n for n, s in sensors.items() if s.when == "on-request"]
-    every = [n for n, s in sensors.items() if s.when == "every-turn"]
     given = "observe" in settings.model_fields_set
     reasons = []
     if looks:
         reasons.append(f"{_named(looks)} read on request, and {what} cannot decide to look "
-                       "(no learner can yet)")
+                       f"({NO_LOOKS})")
     if given and settings.observe == "engagement":
         reasons.append("--observe engagement sees the level itself: it has nothing to read")
-    elif _models_sessions(what):
-        reasons.append(f"{_named(every)} read every turn, and {what} does not use readings "
-                       "yet (its filter would run as if the sensor were not there, and be "
-                       "measured against a robot that has it)")
     if reasons:
         raise SettingsError(
             f"profile {profile.name!r} has sensors: {'; '.join(reasons)}. `pwdsim solve "
             f"{profile.name}` gives the optimum with the sensors and what each is worth; "
-            "model-free learners (q-learning, sarsa, ...) train on every-turn sensors; to "
-            "train otherwise, use the profile without its `sensors` section (docs/sensing.md)")
+            "every learner of sessions trains on every-turn sensors; to train otherwise, use "
+            "the profile without its on-request sensors (docs/sensing.md)")
     return IGNORED if given and settings.observe == "outcome" else READINGS
 
 
-def refuse_sensors(profile, what: str) -> None:
+def refuse_sensors(profile, what: str, every_turn: str | None = None) -> None:
     """Raise ``SettingsError`` when ``profile`` has sensors that ``what`` (e.g. ``"the
-    belief robot"``, a policy that reads no sensor) would run as if absent. Nothing for a
-    profile without sensors."""
+    belief robot"``) would run as if absent: on-request sensors always (it cannot decide to
+    look); every-turn sensors only when ``every_turn`` says why ``what`` cannot use them
+    (None: it reads them). Nothing for a profile without sensors."""
     sensors = getattr(profile, "sensors", None) or {}
-    if not sensors:
-        return
     looks = [n for n, s in sensors.items() if s.when == "on-request"]
     every = [n for n, s in sensors.items() if s.when == "every-turn"]
     reasons = []
     if looks:
         reasons.append(f"{_named(looks)} read on request, and {what} cannot decide to look")
-    if every:
-        reasons.append(f"{_named(every)} read every turn, and {what} does not use readings yet")
+    if every and every_turn is not None:
+        reasons.append(f"{_named(every)} read every turn, and {every_turn}")
+    if not reasons:
+        return
     raise SettingsError(
         f"profile {profile.name!r} has sensors: {'; '.join(reasons)}. `pwdsim solve "
         f"{profile.name}` gives the optimum with the sensors and what each is worth; to run "
-        f"{what}, use the profile without its `sensors` section (docs/sensing.md)")
-
-
-def _models_sessions(name: str) -> bool:
-    from pwdsim.sim.learners import load as load_learner
-
-    return bool(getattr(load_learner(name), "SESSIONS", False))
+        f"{what}, use the profile without those sensors (docs/sensing.md)")
 
 
 def _named(names: list[str]) -> str:

@@ -23,6 +23,7 @@ carry over, layer by layer:
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -336,3 +337,79 @@ def solve_sensing(sensing: Sensing, resolution: int = 12,
     # Both bounds are exact computations in floating point: where they meet, rounding can put
     # the upper a few ulps below the lower; the interval is then the point.
     return SensingSolution(lower, max(upper, lower), reads, layers, points, sensing)
+
+
+@functools.lru_cache(maxsize=4)
+def readings_solution(session) -> tuple[Sensing, SensingSolution]:
+    """The sensing POMDP of a session model with every-turn readings (``session.sensed``,
+    ``pwdsim.sim.model.readings``) and its certified solution, first session (kept for the
+    last four, by identity: a learner's ``params``, ``memory`` and robot ask for it)."""
+    from pwdsim.sim.model.pomdp import from_session
+
+    sensed = session.sensed
+    sensing = Sensing(from_session(sensed.base), np.ascontiguousarray(sensed.every),
+                      float(sensed.cost), (), tuple(sensed.names), ())
+    return sensing, solve_sensing(sensing)
+
+
+def observed_belief(sensing: Sensing, solution: SensingSolution):
+    """The every-turn part of ``solution`` (``SettingsError`` with on-request sensors: their
+    looks are decisions a belief policy over actions cannot make) as the blind robot's
+    objects: a ``Pomdp`` whose observation is the outcome and the next turn's joint reading
+    (kernel (E, A, O * R, E), observation ``o * R + r``, ``Sensing.observed``) and a
+    ``BeliefSolution`` of each turn's first layer (the vectors at a turn's start, after its
+    readings; ``lower`` the value with the costs paid). Played from the start belief split
+    by the first reading, it is the solver's policy."""
+    from pwdsim.errors import SettingsError
+    from pwdsim.sim.exact.belief import BeliefSolution
+    from pwdsim.sim.model.pomdp import Pomdp
+
+    if sensing.looks:
+        raise SettingsError("a belief policy over questions cannot decide to look at an "
+                            "on-request sensor (docs/sensing.md)")
+    base = sensing.base
+    names = tuple(f"{o}/{r}" for o in base.observations for r in sensing.every_readings)
+    pomdp = Pomdp(sensing.observed(), base.reward, base.start, base.horizon, base.gamma,
+                  base.states, base.actions, names)
+    layers = [turn[0] for turn in solution.layers]
+    return pomdp, BeliefSolution(solution.lower, solution.upper,
+                                 [layer.alphas for layer in layers],
+                                 [layer.tags for layer in layers], solution.points)
+
+
+class ReadingRobot:
+    """The blind robot with every-turn readings: ``pwdsim.sim.exact.belief.BeliefRobot``'s
+    interface (``reset``, ``act``, ``observe``, ``belief``) plus ``read(r)``, the first turn's
+    joint reading, which splits the start belief by Bayes' rule; each later reading comes
+    with the outcome (``observe(action, o * R + r)``). It plays ``observed_belief``'s policy,
+    whose expected session return is the solver's ``lower``."""
+
+    def __init__(self, sensing: Sensing, solution: SensingSolution) -> None:
+        from pwdsim.sim.exact.belief import BeliefRobot
+
+        self.sensing = sensing
+        self.pomdp, self.solution = observed_belief(sensing, solution)
+        self._robot = BeliefRobot(self.pomdp, self.solution)
+        self.reset()
+
+    @property
+    def belief(self) -> np.ndarray:
+        return self._robot.belief
+
+    def reset(self) -> None:
+        """A new session: the start belief (before the first reading), turn 0."""
+        self._robot.reset()
+
+    def read(self, reading: int) -> None:
+        """The first turn's joint every-turn reading ``reading`` (an index of R)."""
+        joint = self._robot.belief * self.sensing.every[:, reading]
+        total = float(joint.sum())
+        if total > 0:
+            self._robot.belief = joint / total
+
+    def act(self, turn: int) -> int:
+        return self._robot.act(turn)
+
+    def observe(self, action: int, outcome: int) -> None:
+        """Bayes' rule on observation ``outcome`` = o * R + r (the outcome, the next reading)."""
+        self._robot.observe(action, outcome)

@@ -14,7 +14,9 @@ turn's reward pays the every-turn readings' cost. A learner observes ``o * R + r
 outcome and the latest reading (names ``"RR/high"``: outcome, then the reading; joint
 readings of several sensors joined by ``+``). The true states' ``outcomes`` are the
 (outcome, reading) pairs, so ``level_of`` and the oracle's references work as before (the
-oracle sees the level; the readings change nothing for it but the cost).
+oracle sees the level; the readings change nothing for it but the cost). The model keeps
+what it was built from (``Sensed``: the session without readings and the reading rows), for
+the learners that filter a belief on the readings (``belief``, ``psrl-belief``).
 """
 
 from __future__ import annotations
@@ -28,6 +30,21 @@ from pwdsim.sim.model.mdp import DialogueModel, check_model
 #: The observations of a session model with every-turn sensors: the last outcome and the
 #: latest reading, or the last outcome alone (the readings drawn and paid for, not seen).
 READINGS, IGNORED = "readings", "outcome, readings ignored"
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Sensed:
+    """What a session model with every-turn readings was built from: ``base`` the session
+    model without them (observing the last outcome), ``every`` (E, R) the joint reading's
+    rows, ``cost`` what one turn's readings cost together, ``names`` (R,) the joint
+    readings' names (the sensors' readings joined by ``+``), ``see`` whether the learner sees
+    them (``READINGS``) or not (``IGNORED``)."""
+
+    base: object
+    every: np.ndarray
+    cost: float
+    names: tuple[str, ...]
+    see: bool
 
 
 def with_readings(session, every: np.ndarray, cost: float,
@@ -69,4 +86,24 @@ def with_readings(session, every: np.ndarray, cost: float,
     return dataclasses.replace(session, transition=transition, reward=reward, start=start,
                                observation=READINGS if see else IGNORED, observe=observe,
                                observations=names,
-                               model=model, outcomes=outcomes)
+                               model=model, outcomes=outcomes,
+                               sensed=Sensed(session, every, float(cost), tuple(readings), see))
+
+
+def seen_readings(session) -> int:
+    """R, the joint every-turn readings a learner of ``session`` sees (1 when it sees none)."""
+    sensed = getattr(session, "sensed", None)
+    return len(sensed.names) if sensed is not None and sensed.see else 1
+
+
+def robot_observation(session, s2: int) -> int:
+    """What a blind robot's filter is told after a turn that ended in true state ``s2``: the
+    index of its POMDP's observation, ``o - 1`` (NF, RR, IR, NR; the caregiver's call
+    after them), or with readings seen ``o * R + r - R`` (the outcome and the next reading;
+    ``pwdsim.sim.model.sensing.Sensing.observed``)."""
+    sensed = getattr(session, "sensed", None)
+    if sensed is None:
+        return s2 % session.n_outcomes - 1
+    n_r = len(sensed.names)
+    seen = s2 % session.n_outcomes  # o * R + r
+    return seen - n_r if sensed.see else seen // n_r - 1

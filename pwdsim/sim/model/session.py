@@ -70,7 +70,8 @@ class SessionModel:
     the rewards or the actions), ``profile_name``, ``cognition`` the profile's stated one (a
     Bayesian learner's prior may be centred on the built-in user of it); ``limits`` the
     profile's safety limits ({"low_turns": L[, "calls": C]}, None without a ``safety``
-    section), which a safe learner keeps.
+    section), which a safe learner keeps; ``sensed`` (``pwdsim.sim.model.readings.Sensed``)
+    what a model with every-turn readings was built from, None without them.
     """
 
     levels: tuple[str, ...]
@@ -88,6 +89,7 @@ class SessionModel:
     cognition: str = ""
     outcomes: tuple[str, ...] = STATES
     limits: dict | None = None
+    sensed: object = None
 
     @property
     def n_outcomes(self) -> int:
