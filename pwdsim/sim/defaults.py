@@ -23,6 +23,8 @@ DEFAULTS = {
     "psrl_count_resample": 2.0,  # psrl-belief: ... or a difficulty's turns have (TSDE)
     "psrl_sweeps": 2,  # psrl-belief: sweeps over the sessions so far before each draw
     "psrl_grid": 8,  # psrl-belief: the planner's belief grid, 1/8 apart (45 points, 3 levels)
+    "psrl_readings": "given",  # psrl-belief: every-turn sensors' rows as the profile gives them
+    "psrl_reading_strength": 10.0,  # psrl-belief, learned rows: pseudo-readings of the level
 }
 
 #: The most turns (learner decisions: replicas x epochs x episodes x turns a session x levels x

@@ -381,16 +381,21 @@ class ReadingRobot:
     """The blind robot with every-turn readings: ``pwdsim.sim.exact.belief.BeliefRobot``'s
     interface (``reset``, ``act``, ``observe``, ``belief``) plus ``read(r)``, the first turn's
     joint reading, which splits the start belief by Bayes' rule; each later reading comes
-    with the outcome (``observe(action, o * R + r)``). It plays ``observed_belief``'s policy,
-    whose expected session return is the solver's ``lower``."""
+    with the outcome (``observe(action, o * R + r)``). ``pomdp`` and ``solution`` as
+    ``observed_belief`` gives them, ``every`` (E, R) the joint reading's rows. With the
+    solver's (``from_solution``) its expected session return is the solver's ``lower``."""
 
-    def __init__(self, sensing: Sensing, solution: SensingSolution) -> None:
+    def __init__(self, pomdp, solution, every: np.ndarray) -> None:
         from pwdsim.sim.exact.belief import BeliefRobot
 
-        self.sensing = sensing
-        self.pomdp, self.solution = observed_belief(sensing, solution)
-        self._robot = BeliefRobot(self.pomdp, self.solution)
+        self.pomdp, self.solution, self.every = pomdp, solution, np.asarray(every)
+        self._robot = BeliefRobot(pomdp, solution)
         self.reset()
+
+    @classmethod
+    def from_solution(cls, sensing: Sensing, solution: SensingSolution) -> ReadingRobot:
+        """The robot that plays the certified solver's policy with the readings."""
+        return cls(*observed_belief(sensing, solution), sensing.every)
 
     @property
     def belief(self) -> np.ndarray:
@@ -402,7 +407,7 @@ class ReadingRobot:
 
     def read(self, reading: int) -> None:
         """The first turn's joint every-turn reading ``reading`` (an index of R)."""
-        joint = self._robot.belief * self.sensing.every[:, reading]
+        joint = self._robot.belief * self.every[:, reading]
         total = float(joint.sum())
         if total > 0:
             self._robot.belief = joint / total

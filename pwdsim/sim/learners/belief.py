@@ -262,7 +262,7 @@ def robot(params: Params, q, stats, session):
         from pwdsim.sim.exact.sensing import ReadingRobot, readings_solution
 
         sensing, solution = readings_solution(session)
-        return ReadingRobot(sensing, solution), solution.lower
+        return ReadingRobot.from_solution(sensing, solution), solution.lower
     pomdp, solution = solved(session)
     paid = 0.0 if sensed is None else sensed.cost * sum(
         pomdp.gamma ** k for k in range(pomdp.horizon))

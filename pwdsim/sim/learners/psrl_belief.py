@@ -73,6 +73,7 @@ import numpy as np
 from pwdsim.sim.jit import njit
 from pwdsim.sim.learners.belief import check_session
 from pwdsim.sim.learners.posterior import gamma_variate
+from pwdsim.sim.learners import psrl_readings as readings
 
 #: A session model's learner: ``params`` and ``memory`` are given the ``SessionModel``.
 SESSIONS = True
@@ -137,6 +138,17 @@ class Params(NamedTuple):
     size: int
     posterior: int
     capacity: int
+    n_readings: int
+    learn_readings: bool
+    r_every: int
+    r_dir: int
+    r_prior: int
+    r_fresh: int
+    r_extra: int
+    r_g: int
+    r_hist: int
+    r_sessions: int
+    reading_strength: float
 
 
 def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
@@ -186,6 +198,7 @@ def params(settings, model=None) -> Params:
 
     check_session("psrl-belief", settings, model)
     from pwdsim.errors import SettingsError
+    from pwdsim.sim.learners.belief import reading_rows
     from pwdsim.sim.model.caregiver import has_call
 
     if has_call(model):
@@ -193,14 +206,19 @@ def params(settings, model=None) -> Params:
                             "train belief, q-learning or another learner on a profile with a "
                             "caregiver section (docs/caregiver.md)")
     e = len(model.levels)
-    p = len(simplex_grid(e, int(settings.psrl_grid))) + 1
+    n_r = reading_rows(model).shape[1]
+    p = len(simplex_grid(e, int(settings.psrl_grid))) + 1 + (n_r if n_r > 1 else 0)
     capacity = min(int(settings.epochs) * int(settings.episodes_per_epoch), CAPACITY)
-    offsets = layout(e, model.n_actions, len(DIFFICULTIES), model.turns, p,
-                     capacity if settings.psrl_sweeps > 0 else 0)
+    kept = capacity if settings.psrl_sweeps > 0 else 0
+    offsets = layout(e, model.n_actions, len(DIFFICULTIES), model.turns, p, kept)
+    offsets.update(readings.readings_layout(offsets["size"], e, model.n_actions, p,
+                                            model.turns, n_r, kept))
     return Params(e, model.n_actions, len(DIFFICULTIES), model.turns, p, float(settings.gamma),
                   float(settings.psrl_resample), float(settings.psrl_count_resample),
                   float(settings.psrl_prior_strength),
-                  int(settings.psrl_sweeps), **offsets)
+                  int(settings.psrl_sweeps), **offsets, n_readings=n_r,
+                  learn_readings=settings.psrl_readings == "learned",
+                  reading_strength=float(settings.psrl_reading_strength))
 
 
 def prior_centre(model) -> np.ndarray | None:
@@ -229,7 +247,8 @@ def memory(params: Params, model) -> tuple[np.ndarray, np.ndarray]:
     flat = np.zeros(n_obs * n_a * per_row)
     flat[p.rate:p.rate + n_a] = [rate for rate, _ in model.actions]
     flat[p.difficulty:p.difficulty + n_a] = [DIFFICULTIES.index(d) for _, d in model.actions]
-    flat[p.reward:p.reward + n_a * N_OUTCOMES] = model.reward[0, :, 1:1 + N_OUTCOMES].ravel()
+    own = model if getattr(model, "sensed", None) is None else model.sensed.base
+    flat[p.reward:p.reward + n_a * N_OUTCOMES] = own.reward[0, :, 1:1 + N_OUTCOMES].ravel()
     resp = np.ones((p.n_levels, p.n_difficulties, N_RESPONSES))
     centre = prior_centre(model)
     if centre is not None and strength > 0:
@@ -240,7 +259,26 @@ def memory(params: Params, model) -> tuple[np.ndarray, np.ndarray]:
     flat[p.prior:p.prior + p.posterior] = flat[p.resp:p.resp + p.posterior]
     grid = _grid_of(p)
     flat[p.grid:p.grid + grid.size] = grid.ravel()
+    if p.n_readings > 1:
+        _readings_memory(flat, p, model)
     return np.zeros((n_obs, n_a)), flat.reshape(n_obs, n_a, per_row)
+
+
+def _readings_memory(flat: np.ndarray, p: Params, model) -> None:
+    """The reading blocks (``psrl_readings``): the given rows, or the learned rows' prior
+    (and its mean as the rows in use until the first draw)."""
+    from pwdsim.sim.learners.belief import reading_rows
+    from pwdsim.sim.model.readings import seen_readings
+
+    size = p.n_levels * seen_readings(model)
+    prior = readings.reading_prior(model.sensed.names, model.levels, p.reading_strength)
+    if p.learn_readings:
+        flat[p.r_dir:p.r_dir + size] = prior.ravel()
+        flat[p.r_prior:p.r_prior + size] = prior.ravel()
+        rows = prior / prior.sum(axis=1, keepdims=True)
+    else:
+        rows = reading_rows(model)
+    flat[p.r_every:p.r_every + size] = rows.ravel()
 
 
 def _grid_of(params: Params) -> np.ndarray:
@@ -251,10 +289,11 @@ def _grid_of(params: Params) -> np.ndarray:
     from pwdsim.sim.exact.belief import simplex_grid
 
     e = params.n_levels
+    slots = params.n_readings if params.n_readings > 1 else 0  # the start's posteriors
     r = 0
-    while comb(r + e - 1, e - 1) < params.n_points - 1:
+    while comb(r + e - 1, e - 1) < params.n_points - 1 - slots:
         r += 1
-    return np.vstack([simplex_grid(e, r), np.full((1, e), 1.0 / e)])
+    return np.vstack([simplex_grid(e, r), np.full((1 + slots, e), 1.0 / e)])
 
 
 @njit(cache=True, inline="always")
@@ -395,7 +434,11 @@ def _start_session(q, flat, p, rng):
         for _ in range(p.sweeps if flat[STORED] > 0 else 0):
             sweep(flat, p)
         draw_model(flat, p, rng)
-        plan(flat, p, q)
+        if p.n_readings > 1:
+            readings.draw_readings(flat, p, rng)
+            readings.plan_readings(flat, p, q)
+        else:
+            plan(flat, p, q)
         flat[DRAWN_AT] = flat[SEEN]
         flat[DRAWS] += 1.0
         for d in range(p.n_difficulties):
@@ -411,8 +454,11 @@ def select(q, stats, s, params, rng):
     0`` (Q) starts a session. ``q``: (5, A), ``stats``: the flat memory."""
     p = params
     flat = stats.reshape(stats.size)
-    if s == 0:
+    if s < p.n_readings:  # a session's first turn: Q (with the first reading s)
         _start_session(q, flat, p, rng)
+        if p.n_readings > 1:
+            readings.read(flat, p, p.acting, s)
+            flat[p.r_hist] = s
     t = min(int(flat[TURN]), p.n_turns - 1)
     e_n = p.n_levels
     best = -np.inf
@@ -455,6 +501,7 @@ def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_
     difficulty_t) the pair ``P(e_t, e_t+1 | session)``."""
     e_n, d_n, o_n = p.n_levels, p.n_difficulties, N_OUTCOMES
     fw, bw = p.forward, p.backward
+    rhist = readings.history_of(p, hist)
     total = 0.0
     for e in range(e_n):
         total += flat[src_start + e]
@@ -466,7 +513,8 @@ def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_
         d = int(flat[p.difficulty + a])
         norm = 0.0
         for e in range(e_n):
-            x = flat[p.vec + e] * response_probability(flat, p, src_resp, e, a, o)
+            x = flat[p.vec + e] * (response_probability(flat, p, src_resp, e, a, o)
+                                   * readings.likelihood(flat, p, rhist, t, e))
             flat[fw + t * e_n + e] = x
             norm += x
         for e in range(e_n):
@@ -490,6 +538,7 @@ def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_
         d = int(flat[p.difficulty + a])
         for f in range(e_n):
             flat[p.best + f] = (response_probability(flat, p, src_resp, f, a2, o2)
+                                * readings.likelihood(flat, p, rhist, t + 1, f)
                                 * flat[bw + (t + 1) * e_n + f])
         norm = 0.0
         for e in range(e_n):
@@ -512,6 +561,7 @@ def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_
         d = int(flat[p.difficulty + a])
         for f in range(e_n):
             flat[p.best + f] = (response_probability(flat, p, src_resp, f, a2, o2)
+                                * readings.likelihood(flat, p, rhist, t + 1, f)
                                 * flat[bw + (t + 1) * e_n + f])
         norm = 0.0
         for e in range(e_n):
@@ -545,6 +595,7 @@ def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_
                 dyn = dst_dyn + ((e * o_n + o) * d_n + d) * e_n
                 for f in range(e_n):
                     flat[dyn + f] += flat[xi + (t * e_n + e) * e_n + f]
+    readings.count(flat, p, rhist, n, readings.counts_of(p, dst_resp))
 
 
 @njit(cache=True)
@@ -556,6 +607,7 @@ def end_session(flat, p, n):
         kept = p.sessions + int(flat[STORED]) * 2 * p.n_turns
         for k in range(2 * n):
             flat[kept + k] = flat[p.history + k]
+        readings.keep(flat, p, int(flat[STORED]))
         flat[STORED] += 1.0
     elif p.sweeps > 0:
         learn_session(flat, p, p.history, n, p.resp, p.dyn, p.start, p.extra,
@@ -573,11 +625,13 @@ def sweep(flat, p):
         flat[p.fresh + k] = flat[p.prior + k] + flat[p.extra + k]
     dyn = p.fresh + (p.dyn - p.resp)
     start = p.fresh + (p.start - p.resp)
+    readings.sweep_start(flat, p)
     for i in range(int(flat[STORED])):
         learn_session(flat, p, p.sessions + i * 2 * p.n_turns, p.n_turns, p.resp, p.dyn,
                       p.start, p.fresh, dyn, start)
     for k in range(m):
         flat[p.resp + k] = flat[p.fresh + k]
+    readings.sweep_end(flat, p)
 
 
 @njit(cache=True, inline="always")
@@ -586,7 +640,7 @@ def update(q, stats, s, a, r, s2, done, params):
     sampled model, count the turn; returns 0 (``q`` changes only when it plans)."""
     p = params
     flat = stats.reshape(stats.size)
-    o = s2 - 1
+    o = s2 // p.n_readings - 1  # with readings s2 = (o + 1) R + r
     t = min(int(flat[TURN]), p.n_turns - 1)
     flat[p.history + 2 * t] = a
     flat[p.history + 2 * t + 1] = o
@@ -604,6 +658,10 @@ def update(q, stats, s, a, r, s2, done, params):
     if total > 0.0:
         for f in range(e_n):
             flat[p.acting + f] = flat[p.vec + f] / total
+    if p.n_readings > 1:  # the next turn's reading
+        readings.read(flat, p, p.acting, s2 % p.n_readings)
+        if t + 1 < p.n_turns:
+            flat[p.r_hist + t + 1] = s2 % p.n_readings
     flat[TURN] += 1.0
     flat[SEEN] += 1.0
     flat[p.asked + int(flat[p.difficulty + a])] += 1.0
@@ -639,8 +697,23 @@ def sampled_pomdp(params: Params, stats, session):
 
 def robot(params: Params, q, stats, session):
     """The robot this learner is after training: its last drawn model's belief and policy
-    (``pwdsim.sim.exact.belief.BeliefRobot``), for ``pwdsim session``; its expected return on the
-    person is not known exactly (None)."""
+    (``pwdsim.sim.exact.belief.BeliefRobot``; with readings,
+    ``pwdsim.sim.exact.sensing.ReadingRobot`` on the drawn model and rows), for ``pwdsim
+    session``; its expected return on the person is not known exactly (None)."""
     from pwdsim.sim.exact.belief import BeliefRobot
 
-    return BeliefRobot(*sampled_pomdp(params, stats, session)), None
+    pomdp, solution = sampled_pomdp(params, stats, session)
+    if params.n_readings <= 1:
+        return BeliefRobot(pomdp, solution), None
+    from pwdsim.sim.exact.sensing import ReadingRobot
+    from pwdsim.sim.model.pomdp import Pomdp
+
+    p = params
+    flat = np.asarray(stats).reshape(-1)
+    every = flat[p.r_every:p.r_every + p.n_levels * p.n_readings].reshape(p.n_levels, -1)
+    kernel = (pomdp.kernel[:, :, :, None, :] * every.T[None, None, None, :, :])
+    names = tuple(f"{o}/{r}" for o in pomdp.observations for r in session.sensed.names)
+    observed = Pomdp(np.ascontiguousarray(kernel.reshape(*kernel.shape[:2], -1, p.n_levels)),
+                     pomdp.reward, pomdp.start, pomdp.horizon, pomdp.gamma, pomdp.states,
+                     pomdp.actions, names)
+    return ReadingRobot(observed, solution, every.copy()), None

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, StrictInt
 
@@ -11,7 +11,8 @@ from pwdsim.sim.learners.args import Args, Number
 
 
 class PSRLBeliefArgs(Args):
-    """The prior, when to draw a new model, the variational sweeps and the planner's grid."""
+    """The prior, when to draw a new model, the variational sweeps, the planner's grid and
+    the every-turn sensors' rows."""
 
     psrl_prior_strength: Annotated[Number, Field(ge=0)] = Field(
         default=DEFAULTS["psrl_prior_strength"], description="psrl-belief (docs/hidden.md): "
@@ -38,4 +39,17 @@ class PSRLBeliefArgs(Args):
     psrl_grid: Annotated[StrictInt, Field(ge=1, le=64)] = Field(
         default=DEFAULTS["psrl_grid"], description="psrl-belief: the resolution of the grid of "
         "beliefs its planner backs up at (points whose coordinates are multiples of 1 / this)."
+    )
+    psrl_readings: Literal["given", "learned"] = Field(
+        default=DEFAULTS["psrl_readings"], description="psrl-belief on a profile with every-turn "
+        "sensors (docs/sensing.md): given: it knows the sensors' rows (what each reads at each "
+        "level) as the profile states them, as it knows its own questions' rates (a sensor "
+        "is the robot's own instrument, calibrated before use); learned: it learns them with "
+        "the person, from a Dirichlet prior (psrl_reading_strength)."
+    )
+    psrl_reading_strength: Annotated[Number, Field(ge=0)] = Field(
+        default=DEFAULTS["psrl_reading_strength"], description="psrl-belief, psrl_readings: "
+        "learned: each level's row of the joint reading has the prior Dirichlet(1 + this at "
+        "the reading that names the level, 1 elsewhere): as many pseudo-readings of a sensor "
+        "that reads the level right (0: flat)."
     )
