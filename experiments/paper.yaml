@@ -33,6 +33,8 @@ psrl_resample: 2.0           # psrl-belief: a new model once the turns seen have
 psrl_count_resample: 2.0     # psrl-belief: ... or the turns asking some difficulty have (TSDE)
 psrl_sweeps: 2               # psrl-belief: two sweeps over the sessions so far before each draw
 psrl_grid: 8                 # psrl-belief: its planner's belief grid, 1/8 apart
+psrl_readings: given         # psrl-belief: every-turn sensors' rows as the profile gives them
+psrl_reading_strength: 10.0  # psrl-belief, rows learned: 10 pseudo-readings of the level read right
 # Section II.A: one-step episodic tasks; the paper gives no discount, and with one step
 # it has no effect (1.0 is undiscounted).
 gamma: 1.0

@@ -18,12 +18,10 @@ from pwdsim.sim.settings import Settings
 
 
 @pytest.mark.parametrize("agent", ["belief", "psrl-belief"])
-def test_train_refuses_the_belief_learners_on_an_every_turn_sensor(run, agent):
+def test_train_runs_the_belief_learners_on_an_every_turn_sensor(run, agent):
+    """They filter on the readings now (tests/test_sensing_belief.py): no refusal."""
     result = run("train", "moderate-camera", "--agent", agent, "--seeds", "1", "--epochs", "1")
-    assert result.exit_code == 1
-    assert "sensor 'camera' read every turn" in result.stderr
-    assert f"{agent} does not use readings yet" in result.stderr
-    assert "Traceback" not in result.stderr + result.stdout
+    assert result.exit_code == 0, result.stderr
 
 
 def test_train_refuses_observing_engagement_on_a_profile_with_sensors(run):
@@ -49,8 +47,16 @@ def test_a_profile_without_sensors_is_not_refused():
 
 
 def test_the_library_refusal_names_both_kinds():
-    with pytest.raises(SettingsError, match="read on request.*read every turn"):
+    """On-request sensors always; every-turn ones only with the reason the caller gives (a
+    policy file); none for the camera alone when every-turn readings are used."""
+    with pytest.raises(SettingsError, match="read on request.*read every turn, and no file"):
+        refuse_sensors(pwdsim.load_profile("moderate-camera-eeg"), "export", "no file")
+    with pytest.raises(SettingsError, match="read on request") as caught:
         refuse_sensors(pwdsim.load_profile("moderate-camera-eeg"), "the belief robot")
+    assert "read every turn" not in str(caught.value)
+    refuse_sensors(pwdsim.load_profile("moderate-camera"), "the belief robot")  # reads it
+    with pytest.raises(SettingsError, match="sensor 'camera' read every turn"):
+        refuse_sensors(pwdsim.load_profile("moderate-camera"), "export", "no file")
 
 
 def test_compares_reference_with_sensors_is_the_sensing_optimum():

@@ -119,8 +119,11 @@ def play_table(shown: Any) -> Group:
     beliefs = shown.turns and shown.turns[0].belief is not None
     columns = [("turn", "right"), ("engagement", "left"), ("robot", "left"),
                ("response", "left"), ("reward", "right"), ("then", "left")]
+    readings = shown.turns and shown.turns[0].reading is not None
     if beliefs:
         columns.insert(2, ("belief", "left"))
+    if readings:
+        columns.insert(2, ("reading", "left"))
     for column, justify in columns:
         table.add_column(column, justify=justify, no_wrap=True)
     for t in shown.turns:
@@ -128,6 +131,8 @@ def play_table(shown: Any) -> Group:
                  RESPONSE_WORDS[t.outcome], f"{t.reward:+.1f}", t.engagement_after]
         if beliefs:
             cells.insert(2, " ".join(f"{p:.2f}".lstrip("0") for p in t.belief))
+        if readings:
+            cells.insert(2, t.reading)
         table.add_row(*cells)
     summary = Text(f"'robot' is the rate and difficulty chosen, 'not asked' a turn its rate did "
                    f"not follow up; a learner does not see the engagement (the oracle and the "
@@ -145,7 +150,7 @@ RESPONSE_WORDS = {"NF": "not asked", "RR": "relevant", "IR": "irrelevant", "NR":
 def play_json(shown: Any) -> dict[str, Any]:
     """``{"profile", "policy", "seed", "return", "expected_return", "turns": [{"turn",
     "engagement", "rate", "difficulty", "followed_up", "response", "reward",
-    "engagement_after"}]}``; ``response`` is relevant, irrelevant, none, caregiver (a call the
+    "engagement_after"[, "belief"][, "reading"]}]}``; ``response`` is relevant, irrelevant, none, caregiver (a call the
     caregiver answered), or null without a follow-up."""
     words = {"NF": None, "RR": "relevant", "IR": "irrelevant", "NR": "none", "CG": "caregiver"}
     return {
@@ -155,6 +160,7 @@ def play_json(shown: Any) -> dict[str, Any]:
                    "difficulty": t.difficulty, "followed_up": t.followed_up,
                    "response": words[t.outcome], "reward": t.reward,
                    "engagement_after": t.engagement_after,
-                   **({} if t.belief is None else {"belief": list(t.belief)})}
+                   **({} if t.belief is None else {"belief": list(t.belief)}),
+                   **({} if t.reading is None else {"reading": t.reading})}
                   for t in shown.turns],
     }

@@ -28,7 +28,8 @@ PLAY_KEY = (2**32 - 1,)
 class Turn:
     """One turn: the engagement before it (hidden from the robot), the action (the rate and
     difficulty chosen, and whether the rate's draw made the robot follow up), the outcome
-    (``NF``, ``RR``, ``IR``, ``NR``), the reward and the engagement after."""
+    (``NF``, ``RR``, ``IR``, ``NR``), the reward and the engagement after; with every-turn
+    sensors, ``reading`` what they read at the turn's start (the joint reading's name)."""
 
     turn: int
     engagement: str
@@ -39,6 +40,7 @@ class Turn:
     reward: float
     engagement_after: str
     belief: tuple[float, ...] | None = None
+    reading: str | None = None
 
 
 def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
@@ -65,15 +67,26 @@ def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
         a = int(act(t, s))
         u = rng.random()
         s2 = int(np.searchsorted(cum[s, a], u, side="right"))
-        outcome = session.outcome_of(s2)
+        outcome, _ = _outcome_reading(session, s2)
         rate, difficulty = session.actions[a]
         turns.append(Turn(t + 1, session.level_of(s), rate, difficulty,
                           outcome not in ("NF", CAREGIVER_OUTCOME), outcome,
-                          float(session.reward[s, a, s2]), session.level_of(s2), belief))
+                          float(session.reward[s, a, s2]), session.level_of(s2), belief,
+                          _outcome_reading(session, s)[1]))
         if robot is not None:
             robot.observe(a, robot_observation(session, s2))
         s = s2
     return turns
+
+
+def _outcome_reading(session, s: int) -> tuple[str, str | None]:
+    """The last outcome of true state ``s`` and, with every-turn sensors, the reading that
+    came with it (``"RR/high"``: RR, high); None without sensors."""
+    name = session.outcome_of(s)
+    if getattr(session, "sensed", None) is None:
+        return name, None
+    outcome, reading = name.split("/", 1)
+    return outcome, reading
 
 
 def constant_policy(session, text: str) -> Callable[[int, int], int]:
