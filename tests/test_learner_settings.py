@@ -70,7 +70,7 @@ def settings_record(root: Path) -> dict:
 
 
 #: Settings added after the fixture was written, with the value that means "as before".
-ADDED_SINCE = {"advice": None}
+ADDED_SINCE = {"advice": None, "psrl_readings": "given", "psrl_reading_strength": 10.0}
 
 
 def _without_added(record):

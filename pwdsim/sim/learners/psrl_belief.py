@@ -62,6 +62,11 @@ reported action is its first question); the other rows 0. ``stats`` is one flat 
 through ``stats.reshape(-1)``), laid out by ``layout``: the counters, the action tables, the
 Dirichlet parameters, the belief, the sampled model, the grid, the vectors, the sessions
 kept and scratch.
+
+Readings: on a profile with every-turn sensors (``observe: readings``) it sees ``o * R + r``
+and takes each reading as evidence of the level, with the profile's rows or rows it learns
+(``psrl_readings``); what that adds (blocks after the others, a planner over the
+readings, a factor in the forward-backward pass) is in ``psrl_readings``.
 """
 
 from __future__ import annotations
