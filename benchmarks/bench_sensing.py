@@ -6,8 +6,9 @@ that loads or compiles the compiled inner loop: the hidden solver (no sensor, th
 then ``solve_sensing`` with one every-turn sensor (the camera, 3 readings), with two
 every-turn sensors (the camera and a second one, 9 reading pairs), with the camera and the
 on-request EEG, and the accuracy curve of ``pwdsim sensors`` at 15 points (30 solves). Each
-figure is the best of ``--repeat`` timings, printed with its ratio to the hidden solver's and
-the machine's load average (the figure on a shared machine is not the idle one).
+figure is the best of ``--repeat`` timings in CPU seconds of this process (user + system,
+``time.process_time``: on a shared machine wall time counts the others' work too), printed
+with its ratio to the hidden solver's and the machine's load average.
 """
 
 from __future__ import annotations
@@ -35,11 +36,14 @@ from pwdsim.sim.model.sensing import (  # noqa: E402
 
 
 def best(repeat: int, work) -> tuple[float, object]:
+    """The least CPU time (``time.process_time``: this process's user + system seconds, which
+    other work on a shared machine does not inflate as it does wall time) of ``repeat`` runs
+    of ``work``, and its result."""
     times, out = [], None
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = time.process_time()
         out = work()
-        times.append(time.perf_counter() - start)
+        times.append(time.process_time() - start)
     return min(times), out
 
 
@@ -68,12 +72,12 @@ def main() -> None:
         seconds, solution = best(args.repeat, work)
         reference = reference or seconds
         gap = 100 * (solution.upper - solution.lower) / abs(solution.lower)
-        print(f"{name:38s} {seconds:6.2f} s  x{seconds / reference:5.1f}  "
+        print(f"{name:38s} {seconds:6.2f} s CPU  x{seconds / reference:5.1f}  "
               f"[{solution.lower:.4f}, {solution.upper:.4f}] gap {gap:.4f}%")
     hidden = solve_pomdp(pomdp).lower
     seconds, curve = best(1, lambda: accuracy_curve(pomdp, hidden, refs.oracle_value,
                                                      accuracies_between(0.34, 1.0, 15), 0.02))
-    print(f"{'accuracy curve, 15 points (30 solves)':38s} {seconds:6.2f} s  "
+    print(f"{'accuracy curve, 15 points (30 solves)':38s} {seconds:6.2f} s CPU  "
           f"x{seconds / reference:5.1f}")
     print(f"load average after: {os.getloadavg()[0]:.1f}")
 

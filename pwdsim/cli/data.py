@@ -148,6 +148,11 @@ def fit(
         "--sensors", metavar="PROFILE", help="A profile with a sensors section: the log's "
         "columns named as its sensors are read, and each reading is evidence of engagement "
         "(its rows given) in the fit over hidden engagement.", show_default=False)] = None,
+    estimate_sensors: Annotated[Optional[str], typer.Option(
+        "--estimate-sensors", metavar="NAMES", help="The log's columns (comma-separated) that "
+        "hold a sensor's readings whose rows are not known: estimated with the rest, from the "
+        "annotated turns and the readings, and written in the fitted profile's sensors "
+        "section.", show_default=False)] = None,
     experiment: ExperimentOption = None,
     force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
     as_json: JsonOption = False,
@@ -167,7 +172,9 @@ def fit(
 
     result = fit_log(log, name=name, cognition=cognition, settings=settings,
                      prior=DEFAULT_PRIOR if prior is None else prior, display=str(log),
-                     sensors=load_profile(sensors) if sensors is not None else None)
+                     sensors=load_profile(sensors) if sensors is not None else None,
+                     estimate=tuple(n.strip() for n in (estimate_sensors or "").split(",")
+                                    if n.strip()))
     write_atomic(out, result.text, overwrite=force)
     if as_json:
         _print_json(fit_json(result, str(out)))

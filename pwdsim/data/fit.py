@@ -208,7 +208,8 @@ class Fit:
     data); ``smoothed`` the unconstrained posterior means; ``fitted`` the constrained
     estimate; ``interval`` (L, 3, 3, 2) the credible intervals; ``broken``: the rules the raw
     proportions break, as ``(Constraint, by how much)``; ``dynamics``: the fitted session
-    rows, or None for one-step logs; ``solver``: which solved the program."""
+    rows, or None for one-step logs; ``solver``: which solved the program; ``sensors``: the
+    reading rows the fit used, given or estimated (``pwdsim.data.readings.SensorFit``)."""
 
     levels: tuple[str, ...]
     prior: float
@@ -221,6 +222,7 @@ class Fit:
     solver: str
     dynamics: dict | None = None
     notes: list[str] = field(default_factory=list)
+    sensors: list = field(default_factory=list)
 
     @property
     def answered(self) -> np.ndarray:

@@ -36,15 +36,20 @@ class FittedLog:
 def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: float = DEFAULT_PRIOR,
             solver: str = "auto", display: str | None = None,
             date: datetime.date | None = None,
-            levels: tuple[str, ...] | None = None, sensors=None) -> FittedLog:
+            levels: tuple[str, ...] | None = None, sensors=None,
+            estimate: tuple[str, ...] = ()) -> FittedLog:
     """Fit a profile called ``name`` of ``cognition`` to the log at ``path`` (its rates checked
     against ``settings.rates``). A log whose engagement is blank on some rows is fitted by EM
     over the hidden level (``pwdsim.data.hidden``), over the levels annotated, or ``levels``
     (default: all three, or ``sensors``' levels) when none is. ``sensors``: a loaded profile
     whose sensors' columns the log holds, their rows given: EM takes each reading as evidence
-    of the level (``pwdsim.data.hidden``). ``SettingsError`` for a bad cognition or prior, or
-    a sensors profile without sensors; ``LogError`` for a bad log."""
+    of the level (``pwdsim.data.hidden``). ``estimate``: the log's sensor columns whose rows
+    are not known: estimated with the rest, from the annotated turns and the readings
+    (``pwdsim.data.readings``). ``SettingsError`` for a bad cognition, prior or sensor name,
+    a sensors profile without sensors, or rows to estimate with nothing to name the levels
+    (no annotated turn and no rows given); ``LogError`` for a bad log."""
     from pwdsim import __version__
+    from pwdsim.data.readings import check_estimated_names
     from pwdsim.profiles.check import check_data
     from pwdsim.profiles.model import check_name
     from pwdsim.profiles.yamlio import parse_yaml
@@ -57,16 +62,22 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
     if sensors is not None and not sensors.sensors:
         raise SettingsError(f"--sensors {sensors.name!r} has no sensors section: give the "
                             "profile whose sensors wrote the log's sensor columns")
-    reader = read_log(path, settings.rates, display,
-                      sensors=tuple(sensors.sensors) if sensors is not None else ())
+    given = tuple(sensors.sensors) if sensors is not None else ()
+    estimate = tuple(estimate)
+    check_estimated_names(estimate, given)
+    reader = read_log(path, settings.rates, display, sensors=given + estimate)
     counts = count_rows(reader.rows())
     notes = list(reader.notes)
     if counts.rows == 0:
         raise SettingsError(f"{reader.display}: the log has a header and no rows; nothing to fit")
     if counts.annotated_rows == counts.rows:
         fit = fit_counts(counts, prior, solver)
+        fit.sensors = _annotated_sensors(reader, fit.levels, prior, sensors, estimate, notes)
     else:
-        fit = _fit_hidden(reader, counts, prior, solver, levels, notes, sensors)
+        fit = _fit_hidden(reader, counts, prior, solver, levels, notes, sensors, estimate)
+    if estimate and fit.dynamics is None:
+        notes.append("a profile without sessions has no sensors section: the estimated rows "
+                     "of " + ", ".join(estimate) + " are in this report only")
     text = profile_text(fit, name=name, cognition=cognition, log=Path(str(path)).name,
                         sha256=reader.sha256,
                         date=date or datetime.datetime.now(datetime.UTC).date(),
@@ -81,11 +92,39 @@ def fit_log(path: Path | str, *, name: str, cognition: str, settings, prior: flo
                      solve(report.profile, settings))
 
 
+def _annotated_sensors(reader, levels: tuple[str, ...], prior: float, sensors,
+                       estimate: tuple[str, ...], notes: list[str]) -> list:
+    """The sensors of a fully annotated log: the given ones' rows, and each estimated one's
+    counting estimate (its readings counted at the annotated levels, with the prior)."""
+    from pwdsim.data.fit import check_prior
+    from pwdsim.data.hidden import annotated_readings, turns_of
+    from pwdsim.data.readings import check_readings_levels, estimated_fit, every_turn, given_fits
+
+    out = given_fits(sensors, levels) if sensors is not None else []
+    if not estimate:
+        return out
+    check_prior(prior)
+    turns = turns_of(reader.rows())
+    names = tuple(sensors.sensors if sensors is not None else ()) + estimate
+    check_readings_levels(turns, levels, names, reader.display)
+    counted = annotated_readings(turns, levels)
+    first = len(names) - len(estimate)
+    out += [estimated_fit(n, counted[first + j], prior, every_turn(turns, first + j))
+            for j, n in enumerate(estimate)]
+    notes.append("the rows of " + ", ".join(estimate) + " counted from the annotated turns "
+                 f"(every turn is annotated), with a prior of {prior:g} per reading")
+    return out
+
+
 def _fit_hidden(reader, counts: Counts, prior: float, solver: str,
-                levels: tuple[str, ...] | None, notes: list[str], sensors=None) -> Fit:
+                levels: tuple[str, ...] | None, notes: list[str], sensors=None,
+                estimate: tuple[str, ...] = ()) -> Fit:
     """EM over the hidden engagement (a second pass over the log, held as 3 bytes a turn)."""
+    import numpy as np
+
     from pwdsim.data.fit import check_prior, fit_dynamics, fit_table
     from pwdsim.data.hidden import em, turns_of
+    from pwdsim.data.readings import check_readings_levels, estimated_fit, every_turn, given_fits
     from pwdsim.vocab import ENGAGEMENT_LEVELS
 
     check_prior(prior)
@@ -93,20 +132,35 @@ def _fit_hidden(reader, counts: Counts, prior: float, solver: str,
         raise SettingsError("the fit over hidden engagement needs a positive --prior (a level "
                             "no turn is assigned to would have no numbers)")
     turns = turns_of(reader.rows())
+    if estimate and not turns.annotated and sensors is None:
+        raise SettingsError(
+            f"{reader.display}: engagement is blank on every row, so the rows of "
+            f"{', '.join(estimate)} cannot be estimated: nothing says which level the fit finds "
+            "is the one a reading calls high, medium or low; annotate the engagement of some "
+            "turns (a few dozen at each level), or give the rows with --sensors PROFILE")
     fallback = sensors.levels if sensors is not None else ENGAGEMENT_LEVELS
     chosen = turns.annotated or tuple(levels or fallback)
-    rows = None
+    given = tuple(sensors.sensors) if sensors is not None else ()
+    rows = estimated = None
     if sensors is not None:
-        import numpy as np
-
         missing = [lvl for lvl in chosen if lvl not in sensors.levels]
         if missing:
             raise SettingsError(f"the sensors of {sensors.name!r} have no rows for the "
                                 f"{', '.join(missing)} level(s) the log is fitted over")
-        rows = np.array([s.rows(chosen) for s in sensors.sensors.values()])
         notes.append(f"sensor readings taken as evidence of engagement, with the rows of "
                      f"{sensors.name!r}: " + ", ".join(sensors.sensors))
-    result = em(turns, chosen, prior, rows)
+    if given or estimate:
+        check_readings_levels(turns, chosen, given + estimate, reader.display)
+        n = len(chosen)
+        rows = np.array([s.rows(chosen) for s in (sensors.sensors.values() if given else ())]
+                        + [np.full((n, n), 1 / n)] * len(estimate))
+        estimated = np.array([False] * len(given) + [True] * len(estimate))
+    if estimate:
+        notes.append("the rows of " + ", ".join(estimate) + " estimated with the rest, from "
+                     f"the {counts.annotated_rows:,} annotated rows and the readings, with a "
+                     f"prior of {prior:g} per reading; their intervals, like the responses', "
+                     "take expected counts as observed")
+    result = em(turns, chosen, prior, rows, estimated)
     blank = counts.rows - counts.annotated_rows
     notes.append(
         f"engagement is blank on {blank:,} of {counts.rows:,} rows: fitted by EM over the hidden "
@@ -121,6 +175,10 @@ def _fit_hidden(reader, counts: Counts, prior: float, solver: str,
     if counts.is_sessions:
         fit.dynamics = fit_dynamics(result.transitions, result.start, chosen, prior,
                                     counts.turns)
+    fit.sensors = given_fits(sensors, chosen) if sensors is not None else []
+    fit.sensors += [estimated_fit(name, result.readings[len(given) + j], prior,
+                                  every_turn(turns, len(given) + j))
+                    for j, name in enumerate(estimate)]
     fit.notes.append("hidden")
     return fit
 
@@ -168,11 +226,7 @@ def profile_text(fit: Fit, *, name: str, cognition: str, log: str, sha256: str,
                          f"none: {float(none)!r}}}  # n={_count(n)}; 95% {ci}{thin}")
     if fit.dynamics is not None:
         lines += _dynamics_lines(fit, log)
-        if sensors is not None and tuple(fit.levels) == tuple(sensors.levels):
-            from pwdsim.profiles.template import sensors_template
-
-            lines += [f"# The sensors whose readings the fit used, as {sensors.name} gives "
-                      "them (not fitted)."] + sensors_template(sensors)[7:]
+        lines += _sensors_lines(fit, sensors, log)
     lines += [
         "# Where these numbers come from: the log, its checksum, the prior and the counts.",
         "provenance:",
@@ -192,7 +246,56 @@ def profile_text(fit: Fit, *, name: str, cognition: str, log: str, sha256: str,
             pad = " " * (len("difficult") - len(difficulty))
             cells = ", ".join(f"{o}: {_count(fit.counts[e, j, k])}" for k, o in enumerate(OUTCOMES))
             lines.append(f"      {difficulty}:{pad} {{{cells}}}")
+    estimated = [f for f in fit.sensors if f.estimated]
+    if estimated and fit.dynamics is not None:
+        lines.append("  readings:      # each estimated sensor's readings per level (expected "
+                     "counts where engagement was blank)")
+        for f in estimated:
+            lines.append(f"    {f.name}:")
+            for e, level in enumerate(fit.levels):
+                pad = " " * (len("medium") - len(level))
+                cells = ", ".join(f"{r}: {_count(f.counts[e, k])}"
+                                  for k, r in enumerate(fit.levels))
+                lines.append(f"      {level}:{pad} {{{cells}}}")
     return "\n".join(lines) + "\n"
+
+
+def _sensors_lines(fit: Fit, sensors, log: str) -> list[str]:
+    """The fitted profile's ``sensors`` section: the given sensors as their profile has them
+    (when it has the fit's levels), each estimated one's rows with its counts and intervals in
+    a comment as the responses have them; nothing without sensors."""
+    from pwdsim.data.fit import _rounded_simplex
+
+    given = sensors is not None and tuple(fit.levels) == tuple(sensors.levels)
+    estimated = [f for f in fit.sensors if f.estimated]
+    if not given and not estimated:
+        return []
+    lines = ["# The sensors whose readings the fit used: "
+             + "; ".join(([f"{', '.join(sensors.sensors)} as {sensors.name} gives them (not "
+                           "fitted)"] if given else [])
+                         + ([f"{', '.join(f.name for f in estimated)} estimated from {log}: each "
+                             "row the posterior mean of its readings (the same prior per "
+                             "reading), n the readings at that level and each probability's "
+                             "95% interval"] if estimated else [])) + ".",
+             "sensors:"]
+    if given:
+        from pwdsim.profiles.template import sensors_template
+
+        lines += sensors_template(sensors)[8:]
+    for f in estimated:
+        lines += [f"  {f.name}:", f"    source: estimated by pwdsim fit from {log}", "    reads:"]
+        for e, level in enumerate(fit.levels):
+            row = dict(zip(fit.levels, _rounded_simplex(f.rows[e]), strict=True))
+            pad = " " * (len("medium") - len(level))
+            ci = ", ".join(f"{r[:3]} {f.interval[e, k, 0]:.2f}-{f.interval[e, k, 1]:.2f}"
+                           for k, r in enumerate(fit.levels))
+            lines.append(f"      {level}:{pad} {_flow(row)}  # n={_count(f.counts[e].sum())}; "
+                         f"95% {ci}")
+        lines += ["    cost: 0.0            # not in the log: the reward points a reading costs",
+                  f"    when: {f.when}   # "
+                  + ("read on every turn of the log" if f.when == "every-turn"
+                     else "blank on some turns of the log: read when the robot decided to")]
+    return lines
 
 
 def _quoted(text: str) -> str:

@@ -10,7 +10,14 @@ Model
     turn fixes its level. A sensor's reading (a log's sensor column, with its rows given:
     ``fit --sensors PROFILE``) is evidence of the level: the turn's emission is multiplied by
     the reading's probability at each level, independently for each sensor given the level,
-    as the sensors' semantics say (docs/sensing.md); a blank reading tells nothing.
+    as the sensors' semantics say (docs/sensing.md); a blank reading tells nothing. A
+    sensor's rows not given (``fit --estimate-sensors NAMES``) are parameters of the same EM:
+    the E-step's level posteriors give each (level, reading) pair's expected count, the M-step
+    their posterior mean under a Dirichlet prior of ``prior`` per reading (the same prior as
+    the responses': Jeffreys' by default), as for the dynamics rows. Such rows are estimable
+    only when the levels are named by something other than the responses: some annotated
+    turns (each fixes its level, so its reading counts as in a fully annotated log) or
+    another sensor's rows given; ``pwdsim.data.fitted`` refuses the fit otherwise.
 EM
     The E-step is the forward-backward pass (scaled), vectorised over the sessions of each
     length; it gives the expected counts of each (level, difficulty, response), start level
@@ -110,7 +117,9 @@ class HiddenFit:
     """EM's result over L levels: ``responses`` (L, 3, 3) expected counts, ``start`` (L,),
     ``transitions`` (L, 4, 3, L) expected counts; ``p`` (L, 3, 3) the fitted responses,
     ``pi`` (L,) the start, ``dynamics`` (L, 4, 3, L) the fitted rows; ``objective`` per
-    iteration (the prior-smoothed log likelihood); ``converged``."""
+    iteration (the prior-smoothed log likelihood); ``converged``; with m sensors,
+    ``readings`` (m, L, L) the expected counts of (level, reading) and ``sensor_rows``
+    (m, L, L) the rows used (given, or estimated where ``estimated`` (m,) says so)."""
 
     levels: tuple[str, ...]
     responses: np.ndarray
@@ -121,6 +130,9 @@ class HiddenFit:
     dynamics: np.ndarray
     objective: list[float]
     converged: bool
+    readings: np.ndarray | None = None
+    sensor_rows: np.ndarray | None = None
+    estimated: np.ndarray | None = None
 
 
 def _initial(turns: Turns, n_levels: int):
@@ -145,13 +157,15 @@ def _initial(turns: Turns, n_levels: int):
 def _e_step(turns: Turns, levels_index: np.ndarray, p, pi, dyn, sensor_rows=None):
     """Expected counts and the log likelihood of the data under (p, pi, dyn); with
     ``sensor_rows`` (m, L, L), the readings' likelihoods too (rows and readings in the
-    fitted levels' order)."""
+    fitted levels' order), and the expected counts (m, L, L) of each sensor's (level,
+    reading) pairs (None without sensors)."""
     n_l = len(levels_index)
     lookup = np.full(len(ENGAGEMENT_LEVELS), -1)
     lookup[levels_index] = np.arange(n_l)
     responses = np.zeros((n_l, 3, 3))
     start = np.zeros(n_l)
     transitions = np.zeros((n_l, len(ROWS), 3, n_l))
+    readings = None if sensor_rows is None else np.zeros(sensor_rows.shape)
     loglik = 0.0
     for length, (d, o, a) in turns.groups.items():
         s, t_len = d.shape
@@ -182,6 +196,11 @@ def _e_step(turns: Turns, levels_index: np.ndarray, p, pi, dyn, sensor_rows=None
             gamma = alpha[:, t] * beta
             asked = o[:, t] > 0
             np.add.at(responses, (slice(None), d[asked, t], o[asked, t] - 1), gamma[asked].T)
+            if readings is not None:
+                for j in range(readings.shape[0]):
+                    r = turns.readings[length][:, t, j]
+                    read = r >= 0
+                    np.add.at(readings[j], (slice(None), lookup[r[read]]), gamma[read].T)
             if t == 0:
                 start += gamma.sum(axis=0)
                 break
@@ -191,7 +210,7 @@ def _e_step(turns: Turns, levels_index: np.ndarray, p, pi, dyn, sensor_rows=None
             np.add.at(transitions, (slice(None), o[:, t - 1], d[:, t - 1]),
                       xi.transpose(1, 0, 2))
             beta = np.einsum("szw,sw->sz", move, after)
-    return responses, start, transitions, loglik
+    return responses, start, transitions, loglik, readings
 
 
 def _reading_likelihood(readings: np.ndarray, lookup: np.ndarray,
@@ -223,32 +242,76 @@ def _m_step(responses, start, transitions, prior, sessions: bool):
     return p, pi, dyn
 
 
-def _objective(loglik, p, pi, dyn, prior, sessions: bool) -> float:
+def _objective(loglik, p, pi, dyn, prior, sessions: bool, estimated_rows=None) -> float:
     """The log likelihood plus the log prior densities (Dirichlet pseudo-counts ``prior``
-    on every response row, the start, and each dynamics row as fitted), up to a constant."""
+    on every response row, the start, each dynamics row as fitted, and each estimated
+    sensor row, ``estimated_rows`` (k, L, L)), up to a constant."""
     value = loglik + prior * float(np.log(p).sum()) + prior * float(np.log(pi).sum())
     if sessions:
         value += prior * float(np.log(dyn[:, 1:]).sum() + np.log(dyn[:, 0, 0]).sum())
+    if estimated_rows is not None and len(estimated_rows):
+        value += prior * float(np.log(estimated_rows).sum())
     return value
 
 
+def annotated_readings(turns: Turns, levels: tuple[str, ...]) -> np.ndarray:
+    """(m, L, L): each sensor's count of (annotated level, reading) pairs over ``levels``,
+    from the annotated turns with a reading (the counting estimate's counts)."""
+    index = np.array([ENGAGEMENT_LEVELS.index(lvl) for lvl in levels])
+    lookup = np.full(len(ENGAGEMENT_LEVELS), -1)
+    lookup[index] = np.arange(len(levels))
+    m = next(iter(turns.readings.values())).shape[-1]
+    out = np.zeros((m, len(levels), len(levels)))
+    for length, (_, _, a) in turns.groups.items():
+        r = turns.readings[length]
+        for j in range(m):
+            both = (a >= 0) & (r[..., j] >= 0)
+            np.add.at(out[j], (lookup[a[both]], lookup[r[..., j][both]]), 1.0)
+    return out
+
+
+def posterior_rows(counts: np.ndarray, prior: float) -> np.ndarray:
+    """The posterior mean (..., L) of reading rows with ``counts`` (..., L) under a Dirichlet
+    ``prior`` per reading (the M-step of an estimated sensor's rows)."""
+    w = counts + prior
+    return w / w.sum(axis=-1, keepdims=True)
+
+
 def em(turns: Turns, levels: tuple[str, ...], prior: float,
-       sensor_rows: np.ndarray | None = None) -> HiddenFit:
+       sensor_rows: np.ndarray | None = None,
+       estimated: np.ndarray | None = None) -> HiddenFit:
     """The EM fit of ``turns`` over ``levels`` (most engaged first) with a Dirichlet ``prior``
-    per response and per next level; ``sensor_rows`` (m, L, L): the rows of the sensors whose
-    readings ``turns`` holds, over ``levels`` (given, not fitted). ``prior`` must be positive
-    (a level never seen would otherwise have no numbers)."""
+    per response, per next level and per reading; ``sensor_rows`` (m, L, L): the rows of the
+    sensors whose readings ``turns`` holds, over ``levels``, given; ``estimated`` (m,) bool:
+    the sensors whose rows are estimated instead (their ``sensor_rows`` are ignored, and may
+    be None when every sensor is estimated), started from the counting estimate of the
+    annotated turns (``annotated_readings``). ``prior`` must be positive (a level never seen
+    would otherwise have no numbers, and a reading row with a 0 could never leave it)."""
     index = np.array([ENGAGEMENT_LEVELS.index(lvl) for lvl in levels])
     sessions = any(t > 1 for t in turns.groups)
     p, pi, dyn = _initial(turns, len(levels))
+    if estimated is not None and np.any(estimated):
+        estimated = np.asarray(estimated, dtype=bool)
+        start_rows = posterior_rows(annotated_readings(turns, levels), prior)
+        sensor_rows = (start_rows if sensor_rows is None
+                       else np.where(estimated[:, None, None], start_rows, sensor_rows))
+    else:
+        estimated = None if sensor_rows is None else np.zeros(len(sensor_rows), dtype=bool)
     objective: list[float] = []
     converged = False
+    readings = None
     for _ in range(MAX_ITERATIONS):
-        responses, start, transitions, loglik = _e_step(turns, index, p, pi, dyn, sensor_rows)
-        objective.append(_objective(loglik, p, pi, dyn, prior, sessions))
+        responses, start, transitions, loglik, readings = _e_step(turns, index, p, pi, dyn,
+                                                                  sensor_rows)
+        objective.append(_objective(loglik, p, pi, dyn, prior, sessions,
+                                    None if estimated is None else sensor_rows[estimated]))
         if len(objective) > 1 and objective[-1] - objective[-2] < TOLERANCE * abs(objective[-1]):
             converged = True
             break
         p, pi, dyn = _m_step(responses, start, transitions, prior, sessions)
-    return HiddenFit(levels, responses, start, transitions, p, pi, dyn, objective, converged)
+        if estimated is not None and estimated.any():
+            sensor_rows = np.where(estimated[:, None, None], posterior_rows(readings, prior),
+                                   sensor_rows)
+    return HiddenFit(levels, responses, start, transitions, p, pi, dyn, objective, converged,
+                     readings, sensor_rows, estimated)
 

@@ -168,6 +168,11 @@ class LogReader:
             self.notes.append("columns separated by ';' (a spreadsheet's export)")
         header = [h.strip().lower() for h in self._fields(first, 1, delimiter)]
         cols = self._header(header, {name: i + 1 for i, name in enumerate(header)})
+        for sensor in self.sensors:  # a JSONL row may leave out a blank key; a CSV header not
+            if sensor.lower() not in header:
+                raise self.error(1, 1, "", f"missing column '{sensor}', the sensor whose "
+                                 "readings were asked for; a sensor's readings are in a column "
+                                 "named as the sensor (docs/logs.md)")
         for line, text in enumerate(lines, start=2):
             fields = self._fields(text, line, delimiter)
             if not any(f.strip() for f in fields):

@@ -482,6 +482,12 @@ class Provenance(_Strict):
     counts: dict[Engagement, dict[Difficulty, dict[Outcome, Count]]] = Field(
         description="Observed responses per engagement level and difficulty (expected counts, "
         "possibly fractional, for a fit over hidden engagement).")
+    readings: dict[Annotated[str, Field(pattern=SENSOR_NAME)],
+                   dict[Engagement, dict[Engagement, Count]]] | None = Field(
+        default=None, description="Optional: for each sensor whose rows the fit estimated "
+        "(pwdsim fit --estimate-sensors), the count of each reading at each engagement level "
+        "(expected counts where engagement was blank); its rows are their posterior means "
+        "with the prior.")
 
 
 #: A profile's name: what ``name:`` allows, and what ``pwdsim new``, ``fit`` and ``import``

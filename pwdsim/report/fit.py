@@ -87,6 +87,9 @@ def fit_view(result: Any) -> Group:
             "thin cells (fewer than 10 observations; their numbers come mostly from the prior "
             "and the rules): " + "; ".join(f"{lvl} {d}" for lvl, d in sorted(
                 thin, key=lambda c: (fit.levels.index(c[0]), DIFFICULTIES.index(c[1]))))))
+    for f in fit.sensors:
+        if f.estimated:
+            parts.append(_sensor_table(f, fit.levels))
     broken = broken_lines(fit)
     raw = "the expected counts' proportions" if "hidden" in fit.notes else "the raw proportions"
     if broken:
@@ -104,9 +107,42 @@ def fit_view(result: Any) -> Group:
     return Group(*parts)
 
 
+def _sensor_table(f: Any, levels: tuple[str, ...]) -> Table:
+    """An estimated sensor's rows: per true level, its readings (n) and each reading's
+    probability with its 95% interval."""
+    table = Table(title=f"sensor {f.name}: estimated rows, what it reads at each level (95% "
+                  "interval)", title_justify="left", box=box.SIMPLE_HEAD, show_edge=False,
+                  pad_edge=False)
+    table.add_column("level")
+    table.add_column("n", justify="right")
+    for level in levels:
+        table.add_column(f"reads {level}", justify="right")
+    for e, level in enumerate(levels):
+        table.add_row(level, str(_count(round(float(f.counts[e].sum()), 1))),
+                      *(f"{f.rows[e, k]:.3f} ({_short(f.interval[e, k, 0])}-"
+                        f"{_short(f.interval[e, k, 1])})" for k in range(len(levels))))
+    return table
+
+
+def _sensor_json(f: Any, levels: tuple[str, ...]) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "estimated": f.estimated, "when": f.when,
+        "rows": {lvl: {r: float(f.rows[e, k]) for k, r in enumerate(levels)}
+                 for e, lvl in enumerate(levels)}}
+    if f.estimated:
+        out["counts"] = {lvl: {r: _count(f.counts[e, k]) for k, r in enumerate(levels)}
+                         for e, lvl in enumerate(levels)}
+        out["interval"] = {lvl: {r: [float(x) for x in f.interval[e, k]]
+                                 for k, r in enumerate(levels)} for e, lvl in enumerate(levels)}
+    else:
+        out["from"] = f.source
+    return out
+
+
 def fit_json(result: Any, out: str | None = None) -> dict[str, Any]:
     """The fit as a JSON document (no markup): every cell's counts, raw, unconstrained and
-    fitted numbers with intervals; the broken rules; the moves; the optimum per level."""
+    fitted numbers with intervals; the broken rules; the moves; the optimum per level; the
+    sensors' rows (with counts and intervals for the estimated ones)."""
     fit = result.fit
     thin = set(fit.thin())
     cells = []
@@ -137,6 +173,7 @@ def fit_json(result: Any, out: str | None = None) -> dict[str, Any]:
         "hidden_engagement": "hidden" in fit.notes,
         "dynamics": None if fit.dynamics is None else {
             k: v for k, v in fit.dynamics.items() if k != "transitions"},
+        "sensors": {f.name: _sensor_json(f, fit.levels) for f in fit.sensors},
     }
 
 
