@@ -101,6 +101,10 @@ def simulate(
     blank_engagement: Annotated[bool, typer.Option(
         "--blank-engagement", help="Leave the engagement column blank: an unannotated log, as "
         "a robot in a care home would keep.")] = False,
+    annotated: Annotated[Optional[float], typer.Option(
+        "--annotated", metavar="SHARE", help="Keep each turn's engagement with this "
+        "probability (0.1: about one turn in ten), blank on the others: a log annotated in "
+        "part.", show_default=False)] = None,
     experiment: ExperimentOption = None,
     force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
 ) -> None:
@@ -115,6 +119,10 @@ def simulate(
 
     if agent is not None and policy is not None:
         raise typer.BadParameter("give --agent or --policy, not both", param_hint="--policy")
+    if blank_engagement and annotated is not None:
+        raise typer.BadParameter("give --blank-engagement or --annotated, not both "
+                                 "(--blank-engagement is --annotated 0)",
+                                 param_hint="--annotated")
     settings = load_settings(experiment, agent=_one_agent(agent, "simulate"), seed=seed,
                              epochs=trained_for)
     loaded = load_profile(profile)
@@ -122,7 +130,8 @@ def simulate(
         raise typer.BadParameter(f"{out} already exists; choose another name, or pass --force",
                                  param_hint="--out")
     text, rows = simulated_log(loaded, settings, sessions, policy, agent is not None,
-                               log_format(out), engagement=not blank_engagement)
+                               log_format(out), engagement=not blank_engagement,
+                               annotated=annotated)
     write_atomic(out, text, overwrite=force)
     who = f"{settings.agent} (trained)" if agent is not None else (policy or DEFAULT_POLICY)
     _fail(simulate_text(out, rows, sessions, loaded.name, who))

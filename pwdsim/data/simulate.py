@@ -33,10 +33,13 @@ RESPONSES = {"NF": (False, None), "RR": (True, "relevant"), "IR": (True, "irrele
 
 
 def simulate_log(profile, settings, sessions: int, policy: str | None = None,
-                 agent: bool = False, engagement: bool = True) -> Iterator[LogRow]:
+                 agent: bool = False, engagement: bool = True,
+                 annotated: float | None = None) -> Iterator[LogRow]:
     """The rows of ``sessions`` simulated sessions of ``profile`` under ``policy`` (or, with
     ``agent``, ``settings.agent`` trained and acting greedily), drawn from ``settings.seed``;
-    without ``engagement``, its column blank (an unannotated log). With sensors, each row's
+    without ``engagement``, its column blank (an unannotated log); with ``annotated`` (a
+    share from 0 to 1), each turn's engagement kept with that probability, independently, and
+    blank otherwise (``annotate``). With sensors, each row's
     ``readings`` are those of the profile's sensors in order (``sensor_columns``): every-turn
     ones drawn from their row at the true level, on another stream than the session's (so the
     sessions are those of the profile without sensors), on-request ones blank (these
@@ -44,6 +47,9 @@ def simulate_log(profile, settings, sessions: int, policy: str | None = None,
     kind does not have."""
     if sessions < 1:
         raise SettingsError(f"--sessions must be at least 1, not {sessions}")
+    if annotated is not None and not 0 <= annotated <= 1:
+        raise SettingsError(f"--annotated must be a share from 0 to 1 (0.1: one turn in ten), "
+                            f"not {annotated}")
     policy = None if agent else (policy or DEFAULT_POLICY)
     if policy is not None and is_policy_file(policy):
         from pwdsim.policy.format import load_policy
@@ -55,7 +61,27 @@ def simulate_log(profile, settings, sessions: int, policy: str | None = None,
         rows = _sessions(profile, settings, sessions, policy)
     if not engagement:
         rows = (row._replace(engagement=None) for row in rows)
+    elif annotated is not None:
+        rows = annotate(rows, int(settings.seed), annotated)
     return rows
+
+
+#: The child of session k's seed sequence that draws which of its turns keep their engagement.
+ANNOTATION_STREAM = 2
+
+
+def annotate(rows: Iterator[LogRow], seed: int, share: float) -> Iterator[LogRow]:
+    """``rows`` with each turn's engagement kept with probability ``share`` and blank
+    otherwise: session k's (k counted from 0, in the rows' order) from its own stream of
+    ``seed`` (child ``ANNOTATION_STREAM``), so which turns are annotated depends only on k,
+    the turn and the seed."""
+    key, k, rng = None, -1, None
+    for row in rows:
+        if (row.person, row.session) != key:
+            key, k = (row.person, row.session), k + 1
+            rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(
+                entropy=seed, spawn_key=(k, ANNOTATION_STREAM))))
+        yield row if rng.random() < share else row._replace(engagement=None)
 
 
 def sensor_columns(profile) -> tuple[str, ...]:
@@ -216,10 +242,10 @@ def _sessions(profile, settings, n: int, policy: str | None) -> Iterator[LogRow]
 
 def simulated_log(profile, settings, sessions: int, policy: str | None = None,
                   agent: bool = False, fmt: str = "csv",
-                  engagement: bool = True) -> tuple[str, int]:
+                  engagement: bool = True, annotated: float | None = None) -> tuple[str, int]:
     """The text of a simulated log in ``fmt`` (``csv`` or ``jsonl``) and its number of rows
     (a column per sensor after the others, for a profile with sensors)."""
     from pwdsim.data.logs import log_text
 
-    rows = list(simulate_log(profile, settings, sessions, policy, agent, engagement))
+    rows = list(simulate_log(profile, settings, sessions, policy, agent, engagement, annotated))
     return log_text(rows, fmt, sensor_columns(profile)), len(rows)

@@ -56,5 +56,5 @@ def optimum(profile: Any, settings: Any, engagement: str | None = None) -> Optim
     if profile.sensors:
         from pwdsim.sim.exact.worth import profile_sensor_worth
 
-        worth = profile_sensor_worth(profile, settings)
+        worth = profile_sensor_worth(profile, settings, session, references)
     return Optimum(profile, solutions, session, references, hidden, safety, worth)

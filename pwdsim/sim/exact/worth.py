@@ -171,12 +171,15 @@ def accuracy_curve(pomdp, hidden: float, perfect: float, accuracies: Sequence[fl
     return AccuracyCurve(points, hidden, perfect, float(cost), pomdp.horizon, needed)
 
 
-def profile_sensor_worth(profile, settings) -> SensingWorth:
+def profile_sensor_worth(profile, settings, session=None, refs=None) -> SensingWorth:
     """``sensor_worth`` of a profile with dynamics and sensors under ``settings`` (its first
-    session's POMDP, under progression)."""
+    session's POMDP, under progression). ``session`` and ``refs``: the profile's
+    ``session_references`` when the caller has them already (``pwdsim solve``: the hidden
+    solution is then the one it solved, not solved again)."""
     from pwdsim.sim.exact.oracle import hidden_solution, session_references
 
-    session, refs = session_references(profile, settings)
+    if session is None or refs is None:
+        session, refs = session_references(profile, settings)
     pomdp, hidden = hidden_solution(session)
     return sensor_worth(profile, pomdp, hidden, refs.oracle_value)
 
