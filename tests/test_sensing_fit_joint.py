@@ -184,3 +184,32 @@ def test_a_missing_column_and_a_reading_of_a_level_not_annotated_are_refused(run
     assert result.exit_code == 1
     assert ("sensor camera reads low, a level the fit does not have (it fits high, medium, the "
             "levels annotated)") in " ".join(result.stderr.split())
+
+
+def test_simulate_annotated_keeps_a_share_of_the_turns_from_its_own_stream(tmp_path, run):
+    """``--annotated 0.3`` on 100 sessions (2,000 turns): the sessions are those of the full
+    log, only engagement blanked; the share kept is within 4 binomial standard errors
+    (sqrt(0.3 * 0.7 / 2000) = 0.010) of 0.3; the same seed keeps the same turns, and session
+    k's choice does not depend on how many sessions follow it."""
+    from pwdsim.data.simulate import simulated_log
+
+    profile, settings = pwdsim.load_profile(CAMERA), pwdsim.Settings(seed=4)
+    full = list(simulate_log(profile, settings, 100))
+    part = list(simulate_log(profile, settings, 100, annotated=0.3))
+    assert [r._replace(engagement=None) for r in full] == [
+        r._replace(engagement=None) for r in part]
+    assert all(p.engagement in (None, f.engagement) for f, p in zip(full, part, strict=True))
+    share = sum(p.engagement is not None for p in part) / len(part)
+    assert abs(share - 0.3) <= 4 * math.sqrt(0.3 * 0.7 / len(part))
+    fewer = list(simulate_log(profile, settings, 10, annotated=0.3))
+    assert fewer == part[:len(fewer)]
+    assert simulated_log(profile, settings, 5, annotated=0.3) == simulated_log(
+        profile, settings, 5, annotated=0.3)
+    out = tmp_path / "x.csv"
+    both = run("simulate", CAMERA, "--sessions", "2", "--out", out, "--annotated", "0.5",
+               "--blank-engagement")
+    assert both.exit_code == 2 and "give --blank-engagement or --annotated, not both" in " ".join(
+        both.stderr.split())
+    bad = run("simulate", CAMERA, "--sessions", "2", "--out", out, "--annotated", "1.5")
+    assert bad.exit_code == 1 and "--annotated must be a share from 0 to 1" in bad.stderr
+    assert not out.exists()
