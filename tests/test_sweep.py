@@ -118,8 +118,92 @@ def test_a_dask_worker_killed_mid_sweep_does_not_change_the_results(tmp_path, re
 
         run = run_sweep(sweep, tmp_path / "out", executor="dask",
                         scheduler=cluster.scheduler_address, progress=kill_one)
-    assert killed and run.counts["failed"] == 0
+    assert killed and run.counts["failed"] == 0, _errors(tmp_path / "out")
     assert (tmp_path / "out" / "cells.csv").read_text() == expected
+
+
+def _errors(folder: Path) -> list[str]:
+    """The ``error`` column of each failed cell of ``folder``'s ``cells.csv`` (what a failed
+    assertion shows)."""
+    import csv
+
+    with open(folder / "cells.csv", newline="", encoding="utf-8") as f:
+        return [row["error"] for row in csv.DictReader(f) if row["status"] != "ok"]
+
+
+class _Future:
+    """A stand-in for a Dask future whose ``result`` raises ``outcome`` when it is an
+    exception, and returns it otherwise."""
+
+    def __init__(self, outcome):
+        self.outcome = outcome
+
+    def result(self):
+        if isinstance(self.outcome, BaseException):
+            raise self.outcome
+        return self.outcome
+
+
+class _Client:
+    """A stand-in for a Dask client: ``submit`` hands out the next outcome of the cell's
+    script (each cell's key names it) and records the keys submitted."""
+
+    def __init__(self, script):
+        self.script, self.keys = script, []
+
+    def submit(self, fn, cell, *, key, pure):
+        self.keys.append(key)
+        return _Future(self.script[cell.key].pop(0))
+
+
+class _AsCompleted:
+    """``distributed.as_completed`` without a cluster: the futures in the order given, and
+    those added while iterating after them."""
+
+    def __init__(self, futures):
+        self.queue = list(futures)
+
+    def __iter__(self):
+        while self.queue:
+            yield self.queue.pop(0)
+
+    def add(self, future):
+        self.queue.append(future)
+
+
+def test_a_dask_result_lost_on_its_way_is_sent_again_and_a_cells_own_fault_is_named(
+        monkeypatch):
+    """The cases a killed worker's timing decides, forced: a lost result (cancelled, or a
+    connection closed) is submitted again under a new key, up to ``MAX_ATTEMPTS`` times;
+    ``KilledWorker`` fails the cell at once; an exception from the cell itself is recorded
+    with its type, not blamed on the worker."""
+    distributed = pytest.importorskip("distributed")
+    from types import SimpleNamespace
+
+    from distributed.client import FutureCancelledError
+
+    from pwdsim.sweep import execute
+
+    monkeypatch.setattr(distributed, "as_completed", _AsCompleted)
+    ok = {"status": "ok"}
+    lost = FutureCancelledError("k", reason="lost")
+    script = {
+        "once": [lost, ok],
+        "closed": [OSError("connection closed"), OSError("again"), ok],
+        "always": [lost] * execute.MAX_ATTEMPTS,
+        "killed": [distributed.KilledWorker("k", "w", 3)],
+        "bug": [ZeroDivisionError("division by zero")],
+    }
+    cells = [SimpleNamespace(index=i, key=k) for i, k in enumerate(script)]
+    client, rows = _Client({k: list(v) for k, v in script.items()}), {}
+    execute._gather_dask(client, cells, rows.__setitem__)
+    assert rows[0] == ok and rows[1] == ok
+    assert rows[2]["status"] == "failed" and "lost this cell's result 3 times" in rows[2]["error"]
+    assert rows[3]["status"] == "failed" and "KilledWorker" in rows[3]["error"]
+    assert "raised ZeroDivisionError: division by zero" in rows[4]["error"]
+    # a resubmission never reuses a key: Dask would hand back the lost task again
+    assert len(client.keys) == len(set(client.keys)) == 2 + 3 + 3 + 1 + 1
+    assert not any(client.script.values())  # every scripted outcome was asked for
 
 
 def test_a_local_worker_killed_mid_sweep_has_its_cells_rerun(tmp_path, reference, monkeypatch):

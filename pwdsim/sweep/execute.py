@@ -15,7 +15,8 @@ Executors:
 - ``dask``: Dask distributed (the ``dask`` extra): a ``LocalCluster`` of ``workers``
   processes of one thread each, or the scheduler at ``scheduler``. Dask itself reruns the
   task of a worker that dies (its ``allowed-failures``, 3 by default); a task that exhausts
-  them (``KilledWorker``) is recorded as failed.
+  them (``KilledWorker``) is recorded as failed. A result lost on its way here (a worker
+  killed just as it finished) is submitted again, up to ``MAX_ATTEMPTS`` times.
 
 Each worker process loads numba's compiled kernel once, from the on-disk cache
 (``pwdsim.sim.jit``), and keeps it for every task it runs.
@@ -211,8 +212,7 @@ def run_dask(cells: Iterable, on_result: OnResult, *, workers: int | None = None
     require_dask()
     import logging
 
-    from distributed import Client, LocalCluster, as_completed
-    from distributed.client import FutureCancelledError
+    from distributed import Client, LocalCluster
 
     todo = list(cells)
     for name in ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler"):
@@ -233,25 +233,54 @@ def run_dask(cells: Iterable, on_result: OnResult, *, workers: int | None = None
                                        dashboard_address=":0", silence_logs=logging.ERROR)
                 client = Client(cluster)
         try:
-            futures = {}
-            run = uuid.uuid4().hex[:12]  # a cluster that outlives this sweep never hands back
-            for cell in todo:            # another run's result (another pwdsim's, say)
-                future = client.submit(compute_cell, cell, key=f"pwdsim-cell-{cell.key}-{run}",
-                                       pure=False)
-                futures[future] = cell
-            for future in as_completed(futures):
-                cell = futures[future]
-                try:
-                    row = future.result()
-                except FutureCancelledError:
-                    row = failed("the Dask task was cancelled")
-                except Exception as exc:  # KilledWorker: its worker died allowed-failures times
-                    row = failed(f"the Dask worker running this cell died too often "
-                                 f"({type(exc).__name__}); is it out of memory?")
-                on_result(cell.index, row)
+            _gather_dask(client, todo, on_result)
         finally:
             client.close()
     finally:
         if cluster is not None:
             cluster.close()
+
+
+def _gather_dask(client, todo: list, on_result: OnResult) -> None:
+    """Submit every cell of ``todo`` to ``client`` and hand each row to ``on_result`` as it
+    finishes. A task whose worker died too often (Dask's ``KilledWorker``) is
+    recorded as failed. A task lost between the cluster and here (cancelled, or a
+    connection closed while its result was fetched: a worker that died just as it finished
+    can leave its result unreachable) is submitted again under a new key, up to
+    ``MAX_ATTEMPTS`` times, since the cell's numbers do not depend on where it runs. Any
+    other exception is the cell's own (``compute_cell`` turns pwdsim's errors into rows), so
+    it is recorded with its type and message rather than blamed on the worker."""
+    from distributed import KilledWorker, as_completed
+    from distributed.client import FutureCancelledError
+
+    run = uuid.uuid4().hex[:12]  # a cluster that outlives this sweep never hands back
+    attempts = dict.fromkeys(range(len(todo)), 0)  # another run's result (another pwdsim's)
+
+    def submit(i: int):
+        attempts[i] += 1
+        cell = todo[i]
+        return client.submit(compute_cell, cell, pure=False,
+                             key=f"pwdsim-cell-{cell.key}-{run}-{attempts[i]}")
+
+    futures = {submit(i): i for i in range(len(todo))}
+    pending = as_completed(list(futures))
+    for future in pending:
+        i = futures.pop(future)
+        try:
+            row = future.result()
+        except KilledWorker:
+            row = failed("the Dask worker running this cell died too often (KilledWorker); "
+                         "is it out of memory?")
+        except (FutureCancelledError, OSError) as exc:
+            if attempts[i] < MAX_ATTEMPTS:
+                again = submit(i)
+                futures[again] = i
+                pending.add(again)
+                continue
+            row = failed(f"the Dask cluster lost this cell's result {MAX_ATTEMPTS} times "
+                         f"({type(exc).__name__}: {exc}); is the cluster stable?")
+        except Exception as exc:
+            row = failed(f"the cell raised {type(exc).__name__}: {exc} (a fault in pwdsim: "
+                         "please report it with the sweep file)")
+        on_result(todo[i].index, row)
 
