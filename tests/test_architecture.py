@@ -15,7 +15,7 @@ PACKAGE = Path(pwdsim.__file__).parent
 
 #: The stages, in the order the data goes through them; the faces come last.
 STAGES = ("base", "profiles", "sim", "policy", "data", "offline", "results", "report", "faces")
-STAGE_OF_TOP = {"errors": "base", "vocab": "base", "cli": "faces", "gym": "faces",
+STAGE_OF_TOP = {"errors": "base", "vocab": "base", "locks": "base", "cli": "faces", "gym": "faces",
                 "serve": "faces", "sweep": "faces", "robot": "faces", "console": "faces",
                 "__main__": "faces"}
 

@@ -1,7 +1,8 @@
 """No orphans: SIGTERM or SIGKILL to the main process of a local sweep or of `train --workers 2`
 (that process alone, as a service manager or `kill` sends it) leaves no worker and no resource
 tracker alive 5 seconds later; after SIGTERM the sweep's run.json says "interrupted" and the
-command ends with one line, no traceback (docs/results.md)."""
+command ends with one line, no traceback; after SIGKILL it says "interrupted" from the next
+open of the folder on (docs/results.md)."""
 
 from __future__ import annotations
 
@@ -97,6 +98,13 @@ def test_killing_a_local_sweep_leaves_no_worker(tmp_path, signum):
         assert record["status"] == "interrupted"
     else:
         assert status == -signal.SIGKILL
+        # nothing could write the record; the next open, by any command, says what happened
+        assert record["status"] == "running"
+        from pwdsim.sweep.store import settle
+
+        settle(tmp_path / "out")
+        record = json.loads((tmp_path / "out" / "run.json").read_text())
+        assert record["status"] == "interrupted" and "--resume" in record["interrupted"]
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])

@@ -160,6 +160,29 @@ def test_a_cut_line_is_dropped_when_the_log_is_opened_again(tmp_path):
     assert len(list(read_log(log, (0.1, 0.4, 0.7, 1.0)).rows())) == 3
 
 
+def test_a_second_runtime_on_the_same_log_is_refused_and_the_first_loses_nothing(tmp_path):
+    """A second runtime opening a log that a live one writes would cut the live one's line in
+    flight as "incomplete" and mix two robots' turns: it is refused with one line, and the
+    first one's turns are all kept; once the first closes, the log opens again."""
+    from pwdsim.errors import PolicyError
+    from pwdsim.robot import Robot
+
+    log = tmp_path / "log.csv"
+    path = policy_file(tmp_path, "[1.0, M]")
+    first = Robot.load(path, log=log)
+    s = first.start_session("a", "1")
+    s.next()
+    s.record("relevant")
+    with pytest.raises(PolicyError, match="another robot runtime is writing this log"):
+        Robot.load(path, log=log)
+    s.next()
+    s.record("irrelevant")
+    first.close()
+    again = Robot.load(path, log=log)
+    again.close()
+    assert len(list(read_log(log, (0.1, 0.4, 0.7, 1.0)).rows())) == 2
+
+
 def test_talk_from_a_pipe(tmp_path):
     path = policy_file(tmp_path, "belief")
     keys = "r\ni\nn\nx\n\nr\nq\n"

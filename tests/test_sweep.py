@@ -470,3 +470,37 @@ def test_a_range_is_spaced_as_its_scale_says():
         0.01, 0.505, 1.0]
     assert Range.model_validate({"from": 1, "to": 1000, "steps": 4, "scale": "log"}).values() == [
         1.0, 10.0, 100.0, 1000.0]
+
+
+def test_a_sweep_folder_in_use_is_refused_and_a_dead_sweeps_record_is_settled(
+        tmp_path, monkeypatch):
+    """While one sweep holds its folder, a second (a resume started twice) is refused with one
+    line instead of overwriting its rows and deleting its temporary files; a record a killed
+    sweep left saying "running" says "interrupted" at the next open, and never while the
+    folder's sweep is alive."""
+    from pwdsim.errors import ResultsError
+    from pwdsim.sweep import store as store_module
+
+    monkeypatch.setattr(store_module, "HOLD_TRIES", 2)
+    sweep = load_sweep(write(tmp_path, SMALL))
+    first = store_module.Store(tmp_path / "out", sweep, argv=[], executor="local")
+    first.open(resume=False)
+    live = tmp_path / "out" / ".cells.csv.abcdefgh.tmp"  # as a live sweep's write_atomic has it
+    live.write_text("")
+    second = store_module.Store(tmp_path / "out", sweep, argv=[], executor="local")
+    with pytest.raises(ResultsError, match="in use by another pwdsim sweep"):
+        second.open(resume=True)
+    assert live.exists()
+    store_module.settle(tmp_path / "out")  # the sweep is alive: its record stays "running"
+    record = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert record["status"] == "running"
+    first._release()  # as the death of its process releases it
+    store_module.settle(tmp_path / "out")
+    record = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert record["status"] == "interrupted"
+    # resuming now holds it, and says "running" again until it closes
+    assert second.open(resume=True) == 0 and not live.exists()
+    assert json.loads((tmp_path / "out" / "run.json").read_text())["status"] == "running"
+    second.close("finished")
+    store_module.settle(tmp_path / "out")  # only a "running" record is a dead sweep's
+    assert json.loads((tmp_path / "out" / "run.json").read_text())["status"] == "finished"

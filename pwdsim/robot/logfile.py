@@ -36,8 +36,33 @@ class TurnLog:
         self.jsonl = self.path.suffix.lower() in (".jsonl", ".ndjson")
         self.columns = (*COLUMNS, *[s for s in sensors if s not in COLUMNS], *POLICY_COLUMNS)
         self.notes: list[str] = []
-        self._prepare()
-        self.handle = open(self.path, "ab", buffering=0)
+        self.handle = self._open_held()
+        try:
+            self._prepare()
+        except BaseException:
+            self.close()
+            raise
+
+    def _open_held(self):
+        """The log opened for appending and held (``pwdsim.results.atomic.hold``) until
+        ``close``: a second runtime on the same log is refused, since its opening would cut
+        the first one's line in flight as "incomplete", and two headers or two robots' turns
+        would mix in one file."""
+        from pwdsim.locks import hold
+
+        try:
+            handle = open(self.path, "ab", buffering=0)
+        except OSError as exc:
+            raise PolicyError(f"{self.path}: cannot open the log: {exc.strerror or exc}") from None
+        try:
+            self._hold = hold(self.path)
+        except BlockingIOError:
+            handle.close()
+            raise PolicyError(f"{self.path}: another robot runtime is writing this log now; "
+                              "give each robot its own log file (--log)") from None
+        except OSError:
+            self._hold = None  # no flock here: as before, unguarded
+        return handle
 
     def _prepare(self) -> None:
         try:
@@ -88,4 +113,8 @@ class TurnLog:
             os.fsync(self.handle.fileno())
 
     def close(self) -> None:
+        from pwdsim.locks import release
+
         self.handle.close()
+        release(self._hold)
+        self._hold = None

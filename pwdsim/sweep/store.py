@@ -40,6 +40,9 @@ RECORD_VERSION = 1
 #: Seconds between rewrites of ``cells.csv`` while cells finish.
 FLUSH_SECONDS = 1.0
 
+#: Tries, 0.1 s apart, to hold a folder that another process holds, before refusing it.
+HOLD_TRIES = 20
+
 
 def columns_of(sweep) -> list[str]:
     """The columns of ``cells.csv``: the cell's number and key, its axes, its status, the
@@ -82,15 +85,28 @@ class Store:
         self.rows: dict[int, dict[str, str]] = {}
         self.started = datetime.now(timezone.utc)
         self._last_flush = 0.0
+        self._handle: int | None = None  # the folder's hold (``hold``), open to close
 
     # ---- opening ------------------------------------------------------------------------
 
     def open(self, *, resume: bool) -> int:
         """Create the folder (sweep file and record first), or with ``resume`` check that it
-        holds this sweep and read its finished rows. Returns how many cells are done."""
+        holds this sweep and read its finished rows. Returns how many cells are done. From
+        here to ``close`` this process holds the folder (``hold`` on its sweep file): a second
+        sweep into it is refused, not left to overwrite this one's rows (and, resuming, to
+        delete this one's temporary files as a killed run's)."""
+        try:
+            return self._open(resume)
+        except BaseException:
+            self._release()
+            raise
+
+    def _open(self, resume: bool) -> int:
         from pwdsim.results.atomic import check_folder, recover, write_folder
 
         folder = self.folder
+        if (folder / SWEEP_FILE).is_file():
+            self._hold()  # first: what a live sweep leaves in the folder is not leftovers
         if folder.is_dir():
             recover(folder, RECORD_FILE, temporaries=True)  # a killed run's leftovers
         held = folder.is_dir() and any(folder.iterdir())
@@ -105,11 +121,41 @@ class Store:
                 write_folder(folder, files, overwrite=True, last=RECORD_FILE)
             else:
                 write_folder(folder, files, last=RECORD_FILE)
+            self._hold()
             return 0
         self._check_same_sweep()
         self.rows = {i: row for i, row in read_rows(folder / CELLS_FILE, self.sweep).items()
                      if row["status"] == "ok"}
+        from pwdsim.results.atomic import write_atomic
+
+        write_atomic(folder / RECORD_FILE, self._record("running"), overwrite=True)
         return len(self.rows)
+
+    def _hold(self) -> None:
+        """Hold the folder for this process, or ``ResultsError`` when a live sweep holds it
+        (waiting a moment first: ``settle`` holds it for the few milliseconds it reads)."""
+        from pwdsim.locks import hold
+
+        if self._handle is not None:
+            return
+        for _ in range(HOLD_TRIES):
+            try:
+                self._handle = hold(self.folder / SWEEP_FILE)
+                return
+            except BlockingIOError:
+                time.sleep(0.1)
+            except OSError as exc:
+                raise ResultsError(f"{self.folder}: cannot open {SWEEP_FILE}: "
+                                   f"{exc.strerror or exc}") from None
+        raise ResultsError(f"{self.folder} is in use by another pwdsim sweep, running now; "
+                           "wait for it to finish (then --resume, if cells remain), or choose "
+                           "another --out")
+
+    def _release(self) -> None:
+        from pwdsim.locks import release
+
+        release(self._handle)
+        self._handle = None
 
     def _check_same_sweep(self) -> None:
         kept = self.folder / SWEEP_FILE
@@ -175,7 +221,11 @@ class Store:
 
             write_atomic(self.folder / PARQUET_FILE, parquet, overwrite=True)
             hashes[PARQUET_FILE] = hashlib.sha256(parquet).hexdigest()
-        write_atomic(self.folder / RECORD_FILE, self._record(status, hashes), overwrite=True)
+        try:
+            write_atomic(self.folder / RECORD_FILE, self._record(status, hashes),
+                         overwrite=True)
+        finally:
+            self._release()
 
     def _record(self, status: str, files: dict[str, str] | None = None) -> str:
         from pwdsim.results.record import utc_text, versions
@@ -205,6 +255,38 @@ class Store:
             "files": dict(sorted((files or {}).items())),
         }
         return json.dumps(document, indent=2) + "\n"
+
+
+def settle(folder: Path | str) -> None:
+    """Rewrite a record left saying ``running`` to say ``interrupted``, when no live sweep
+    holds the folder: a sweep killed with SIGKILL, or a machine that stopped, could not write
+    it (every other end of a sweep does, in ``Store.close``), so the next open says it, as
+    SQLite rolls back a hot journal at the next open. Nothing where the record is another
+    status, unreadable, or where there is no ``flock`` to tell a live sweep from a dead one."""
+    from pwdsim.locks import hold, release
+    from pwdsim.results.atomic import write_atomic
+
+    folder = Path(folder)
+    try:
+        handle = hold(folder / SWEEP_FILE)
+    except OSError:  # BlockingIOError: a live sweep; else no sweep file to hold
+        return
+    if handle is None:
+        return
+    try:
+        path = folder / RECORD_FILE
+        record = json.loads(path.read_text(encoding="utf-8"))
+        if record.get("status") != "running":
+            return
+        record["status"] = "interrupted"
+        record["interrupted"] = ("the process running this sweep ended without closing it "
+                                 "(killed, or the machine stopped); `pwdsim sweep FILE --out "
+                                 "DIR --resume` finishes it")
+        write_atomic(path, json.dumps(record, indent=2) + "\n", overwrite=True)
+    except (OSError, ValueError, AttributeError, ResultsError):
+        pass
+    finally:
+        release(handle)
 
 
 def read_rows(path: Path, sweep) -> dict[int, dict[str, str]]:
@@ -241,6 +323,7 @@ def read_cells(folder: Path | str) -> tuple[list[str], list[dict[str, str]]]:
     cell order; ``ResultsError`` if the folder holds none."""
     from pwdsim.results.reading import folder_text
 
+    settle(folder)
     path = Path(folder) / CELLS_FILE
     content = folder_text(folder, CELLS_FILE, give="a folder written by `pwdsim sweep`",
                           not_one=f"{folder} is not a sweep's results folder (or no cell has "
