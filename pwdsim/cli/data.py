@@ -101,6 +101,10 @@ def simulate(
     blank_engagement: Annotated[bool, typer.Option(
         "--blank-engagement", help="Leave the engagement column blank: an unannotated log, as "
         "a robot in a care home would keep.")] = False,
+    annotated: Annotated[Optional[float], typer.Option(
+        "--annotated", metavar="SHARE", help="Keep each turn's engagement with this "
+        "probability (0.1: about one turn in ten), blank on the others: a log annotated in "
+        "part.", show_default=False)] = None,
     experiment: ExperimentOption = None,
     force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
 ) -> None:
@@ -115,6 +119,10 @@ def simulate(
 
     if agent is not None and policy is not None:
         raise typer.BadParameter("give --agent or --policy, not both", param_hint="--policy")
+    if blank_engagement and annotated is not None:
+        raise typer.BadParameter("give --blank-engagement or --annotated, not both "
+                                 "(--blank-engagement is --annotated 0)",
+                                 param_hint="--annotated")
     settings = load_settings(experiment, agent=_one_agent(agent, "simulate"), seed=seed,
                              epochs=trained_for)
     loaded = load_profile(profile)
@@ -122,7 +130,8 @@ def simulate(
         raise typer.BadParameter(f"{out} already exists; choose another name, or pass --force",
                                  param_hint="--out")
     text, rows = simulated_log(loaded, settings, sessions, policy, agent is not None,
-                               log_format(out), engagement=not blank_engagement)
+                               log_format(out), engagement=not blank_engagement,
+                               annotated=annotated)
     write_atomic(out, text, overwrite=force)
     who = f"{settings.agent} (trained)" if agent is not None else (policy or DEFAULT_POLICY)
     _fail(simulate_text(out, rows, sessions, loaded.name, who))
@@ -148,6 +157,11 @@ def fit(
         "--sensors", metavar="PROFILE", help="A profile with a sensors section: the log's "
         "columns named as its sensors are read, and each reading is evidence of engagement "
         "(its rows given) in the fit over hidden engagement.", show_default=False)] = None,
+    estimate_sensors: Annotated[Optional[str], typer.Option(
+        "--estimate-sensors", metavar="NAMES", help="The log's columns (comma-separated) that "
+        "hold a sensor's readings whose rows are not known: estimated with the rest, from the "
+        "annotated turns and the readings, and written in the fitted profile's sensors "
+        "section.", show_default=False)] = None,
     experiment: ExperimentOption = None,
     force: Annotated[bool, typer.Option("--force", help="Replace the file if it exists.")] = False,
     as_json: JsonOption = False,
@@ -167,7 +181,9 @@ def fit(
 
     result = fit_log(log, name=name, cognition=cognition, settings=settings,
                      prior=DEFAULT_PRIOR if prior is None else prior, display=str(log),
-                     sensors=load_profile(sensors) if sensors is not None else None)
+                     sensors=load_profile(sensors) if sensors is not None else None,
+                     estimate=tuple(n.strip() for n in (estimate_sensors or "").split(",")
+                                    if n.strip()))
     write_atomic(out, result.text, overwrite=force)
     if as_json:
         _print_json(fit_json(result, str(out)))
