@@ -292,13 +292,73 @@ def test_session_plays_the_belief_robot_with_the_readings(run):
     assert result.exit_code == 0, result.stderr
 
 
-def test_a_policy_file_refuses_the_readings_saying_why(run, tmp_path):
+def test_a_last_outcome_policy_file_refuses_the_readings_saying_why(run, tmp_path):
     out = tmp_path / "camera.policy.json"
-    result = run("export", "moderate-camera", "--policy", "belief", "--out", out)
+    result = run("export", "moderate-camera", "--agent", "q-learning", "--out", out)
     assert result.exit_code == 1
-    assert "a policy file has no readings yet" in result.stderr
+    assert "a policy file of q-learning has no readings" in result.stderr
     assert "Traceback" not in result.stderr + result.stdout
     assert not out.exists()
+
+
+def test_the_exported_belief_policy_reads_the_camera_as_the_solvers_robot(run, tmp_path):
+    """The file's filter lists the camera's rows; along random readings and outcomes its
+    tracker (the robot runtime's code) chooses as the ReadingRobot of the solver, turn for
+    turn, with the same belief."""
+    from pwdsim.policy.format import TURN_OUTCOMES, load_policy
+
+    out = tmp_path / "camera.policy.json"
+    result = run("export", "moderate-camera", "--policy", "belief", "--out", out)
+    assert result.exit_code == 0, result.stderr
+    policy = load_policy(out)
+    np.testing.assert_array_equal(policy.filter.sensors["camera"], CAMERA_ROWS)
+    _, session = _job("belief")
+    robot = ReadingRobot.from_solution(*readings_solution(session))
+    base = from_session(session.sensed.base)
+    rng = np.random.default_rng(4)
+    levels = session.levels
+    for _ in range(5):
+        tracker = policy.tracker()
+        robot.reset()
+        r = int(rng.integers(3))
+        robot.read(r)
+        tracker.see({"camera": levels[r]})
+        for t in range(session.turns):
+            np.testing.assert_allclose(tracker.belief, robot.belief, atol=1e-12)
+            a = robot.act(t)
+            assert tracker.choice() == policy._belief_choice(t + 1, tracker.belief)
+            assert max(range(policy.n_actions), key=lambda x: tracker.probabilities()[x]) == a
+            o, r = _outcome(rng, base.kernel, a), int(rng.integers(3))
+            robot.observe(a, o * 3 + r)
+            tracker.advance(a, TURN_OUTCOMES[o])
+            tracker.see({"camera": levels[r]})
+
+
+def test_simulating_the_exported_policy_earns_the_optimum_with_the_camera(run, tmp_path):
+    """`pwdsim simulate --policy FILE` gives the policy each turn's camera reading before it
+    chooses: 2,000 sessions' mean return is the solver's 14.620 within 4.4 standard errors
+    (the sessions are independent; the sample's own spread; a false alarm about 1e-5), and
+    the log's camera column holds the readings. Blind, the same file earned 13.52 (8 standard
+    errors below)."""
+    import csv
+
+    out, log = tmp_path / "camera.policy.json", tmp_path / "log.csv"
+    assert run("export", "moderate-camera", "--policy", "belief", "--out", out).exit_code == 0
+    result = run("simulate", "moderate-camera", "--sessions", "2000", "--policy", out,
+                 "--out", log)
+    assert result.exit_code == 0, result.stderr
+    with log.open() as handle:
+        rows = list(csv.DictReader(handle))
+    values = {"easy": 1, "moderate": 2, "difficult": 3}
+    totals: dict[str, float] = {}
+    for row in rows:
+        d = values[row["difficulty"]]
+        reward = {"relevant": d, "irrelevant": 0.5, "none": -0.2 * d, "": 0.0}[row["response"]]
+        totals[row["session"]] = totals.get(row["session"], 0.0) + reward
+        assert row["camera"] in ("high", "medium", "low")
+    returns = np.array(list(totals.values()))
+    se = returns.std(ddof=1) / np.sqrt(returns.size)
+    assert abs(returns.mean() - 14.620) <= 4.4 * se, (returns.mean(), se)
 
 
 def test_compare_reports_both_belief_learners_against_the_optimum_with_the_camera(run):

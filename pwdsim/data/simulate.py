@@ -145,11 +145,13 @@ def simulate_policy(policy, profile, settings, sessions: int) -> Iterator[LogRow
         raise SettingsError(f"policy {policy.id!r} has the levels {', '.join(policy.levels)}; "
                             f"profile {profile.name!r} has {', '.join(session.levels)}")
     for k in range(sessions):
-        for pt in play_policy(policy, session, replica_generator(seed, k), k, seed, number=k):
+        read = _reader(profile, seed, k)  # readings before each choice: a filter may use them
+        for pt in play_policy(policy, session, replica_generator(seed, k), k, seed, number=k,
+                              read=read, sensors=sensor_columns(profile)):
             t = pt.turn
             followed, response = RESPONSES[t.outcome]
             yield LogRow(profile.name, str(k + 1), t.turn, t.engagement, t.rate, t.difficulty,
-                         followed, response, 0, (), policy.ref, pt.propensity)
+                         followed, response, 0, pt.readings, policy.ref, pt.propensity)
 
 
 def _one_step(profile, settings, n: int, policy: str | None) -> Iterator[LogRow]:

@@ -25,32 +25,46 @@ class PolicyTurn:
 
     turn: object
     propensity: float
+    readings: tuple = ()
 
 
-def play_policy(policy: Policy, session, rng, k: int, seed: int, number: int = 0):
+def play_policy(policy: Policy, session, rng, k: int, seed: int, number: int = 0,
+                read=None, sensors: tuple[str, ...] = ()):
     """The turns (``PolicyTurn``) of one session of ``session`` (a ``SessionModel``) played by
-    ``policy``; ``rng`` is the person's generator, ``k`` the robot's session index."""
+    ``policy``; ``rng`` is the person's generator, ``k`` the robot's session index. With
+    ``read`` (``read(level) -> readings``, one per name of ``sensors``, None for a sensor not
+    read), each turn's readings are drawn at the turn's true level before the robot chooses
+    and given to it (a belief policy's filter folds in those of its sensors); they are
+    returned in each ``PolicyTurn.readings``."""
     from pwdsim.sim.model.mdp import STATES
     from pwdsim.sim.play import play
 
     tracker = policy.tracker()
     choices = robot_generator(seed, k, CHOICE_STREAM)
     taken: list[tuple[int, float]] = []
+    seen: list[tuple] = []
     n_o = len(STATES)
     engagement_kind = bool(policy.requires)
 
     def act(t: int, s: int) -> int:
         if t > 0:
             tracker.advance(taken[-1][0], STATES[s % n_o])
-        readings = {policy.engagement_from: session.levels[s // n_o]} if engagement_kind else None
-        tracker.see(readings)
+        readings = {policy.engagement_from: session.levels[s // n_o]} if engagement_kind else {}
+        if read is not None:
+            values = read(session.levels[s // n_o])
+            seen.append(values)
+            readings = {**{n: v for n, v in zip(sensors, values, strict=True) if v is not None},
+                        **readings}
+        tracker.see(readings or None)
         probs = tracker.probabilities()
         a = draw_action(probs, choices)
         taken.append((a, probs[a]))
         return a
 
     turns = play(session, act, rng, number=number)
-    return [PolicyTurn(turn, p) for turn, (_, p) in zip(turns, taken, strict=True)]
+    if read is None:
+        return [PolicyTurn(turn, p) for turn, (_, p) in zip(turns, taken, strict=True)]
+    return [PolicyTurn(turn, p, r) for turn, (_, p), r in zip(turns, taken, seen, strict=True)]
 
 
 class SimulatedPerson:
