@@ -37,12 +37,17 @@ def recommend(
     settled: Annotated[Optional[float], typer.Option(
         "--settled", metavar="X", help="The share of draws in which the advice must be best to "
         "count as settled. " + _default("settled"), show_default=False)] = None,
+    hidden_draws: Annotated[Optional[int], typer.Option(
+        "--hidden-draws", metavar="N", help="Sessions: the draws (the first N) on which the "
+        "robot that cannot see engagement is solved, about half a second each. Default 10.",
+        show_default=False)] = None,
     experiment: ExperimentOption = None,
     as_json: JsonOption = False,
 ) -> None:
     """The best follow-up per engagement level, and how settled it is: the share of the
     profiles a profile's ranges (or a fitted profile's counts) allow in which it is best,
-    and what would settle it (docs/data.md)."""
+    and what would settle it (docs/data.md). On a session profile, each drawn profile's
+    session solved exactly, with its safety limit's price (docs/sessions.md)."""
     from pwdsim.data.recommend import DRAWS, SETTLED_SHARE
     from pwdsim.data.recommend import recommend as recommend_profile
     from pwdsim.profiles.check import load_profile
@@ -53,14 +58,20 @@ def recommend(
     settings = load_settings(experiment)
     loaded = load_profile(profile)
     if loaded.dynamics is not None:  # sessions: each draw solved exactly (docs/data.md)
-        from pwdsim.data.recommend_sessions import SESSION_DRAWS, recommend_sessions
+        from pwdsim.data.recommend_sessions import (
+            HIDDEN_DRAWS,
+            SESSION_DRAWS,
+            recommend_sessions,
+        )
         from pwdsim.report.recommend import (
             session_recommendation_json,
             session_recommendation_view,
         )
 
         found = recommend_sessions(loaded, settings, draws=SESSION_DRAWS if draws is None
-                                   else draws, seed=DEFAULTS["seed"] if seed is None else seed)
+                                   else draws, seed=DEFAULTS["seed"] if seed is None else seed,
+                                   hidden_draws=HIDDEN_DRAWS if hidden_draws is None
+                                   else hidden_draws)
         if as_json:
             _print_json(session_recommendation_json(found))
             return

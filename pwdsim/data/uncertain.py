@@ -97,18 +97,26 @@ def _tables(poly: Polytope, x: np.ndarray) -> np.ndarray:
 
 def uniform(poly: Polytope, n: int, rng: np.random.Generator) -> Draws:
     """``n`` points uniform on ``poly``: rejection from its box, else hit-and-run."""
-    free = poly.hi > poly.lo
-    if not free.any():
+    if not (poly.hi > poly.lo).any():
         return Draws(poly.cells, np.repeat(_tables(poly, poly.lo[None]), n, axis=0), "point",
                      "no ranges: every draw is the profile", 1.0)
+    x, sampler, acceptance = uniform_points(poly, n, rng)
+    return Draws(poly.cells, _tables(poly, x), "ranges", sampler, acceptance)
+
+
+def uniform_points(poly: Polytope, n: int, rng: np.random.Generator
+                   ) -> tuple[np.ndarray, str, float]:
+    """``n`` points (n, dim) uniform on ``poly`` (some coordinate free: ``hi > lo``), how they
+    were drawn in words, and the rejection sampler's acceptance (its pilot's, when hit-and-run
+    was used instead). ``poly.cells`` is not read: any polytope of this form will do."""
+    free = poly.hi > poly.lo
     pilot = _box(poly, free, PILOT, rng)
     accepted = poly.contains(pilot)
     acceptance = accepted.mean()
     if acceptance < MIN_ACCEPTANCE:
         x = hit_and_run(poly, n, rng)
-        return Draws(poly.cells, _tables(poly, x), "ranges",
-                     f"hit-and-run inside the rules (rejection would keep {acceptance:.2%})",
-                     float(acceptance))
+        return (x, f"hit-and-run inside the rules (rejection would keep {acceptance:.2%})",
+                float(acceptance))
     kept = [pilot[accepted]]
     tried, got = PILOT, int(accepted.sum())
     while got < n:
@@ -116,10 +124,9 @@ def uniform(poly: Polytope, n: int, rng: np.random.Generator) -> Draws:
         ok = poly.contains(batch)
         kept.append(batch[ok])
         tried, got = tried + len(batch), got + int(ok.sum())
-    x = np.concatenate(kept)[:n]
-    return Draws(poly.cells, _tables(poly, x), "ranges",
-                 f"rejection from the ranges, the rules as the test (kept {got / tried:.1%})",
-                 got / tried)
+    return (np.concatenate(kept)[:n],
+            f"rejection from the ranges, the rules as the test (kept {got / tried:.1%})",
+            got / tried)
 
 
 def _box(poly: Polytope, free: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:

@@ -322,29 +322,110 @@ def _check_distribution(given: dict[str, float]) -> None:
                          "sum to 1 (a level left out counts as 0)")
 
 
-class OutcomeRow(LevelDistribution):
-    """The next engagement after one outcome: a distribution over levels, or one per
-    difficulty asked (all three of easy, moderate and difficult)."""
+class RangeDistribution(_Strict):
+    """A distribution over engagement levels whose probabilities may be ranges (``0.6..0.8``,
+    as in a response row); levels left out are 0. Single numbers sum to 1; with ranges, the
+    lows sum to at most 1 and the highs to at least 1, so that some point inside sums to 1.
 
-    easy: LevelDistribution | None = None
-    moderate: LevelDistribution | None = None
-    difficult: LevelDistribution | None = None
+    ``given()`` is the point every command but ``pwdsim recommend`` runs: each level
+    ``low + t (high - low)`` with the one ``t`` in [0, 1] that makes them sum to 1 (the
+    midpoints when those sum to 1; the numbers themselves without ranges). ``ranges()`` is the
+    ranges as written."""
+
+    high: ProbabilityRange | None = None
+    medium: ProbabilityRange | None = None
+    low: ProbabilityRange | None = None
+
+    def ranges(self) -> dict[str, Range]:
+        """The levels written, with their ranges (width 0 for a number)."""
+        return {lvl: getattr(self, lvl) for lvl in ENGAGEMENT_LEVELS
+                if getattr(self, lvl) is not None}
+
+    @property
+    def is_range(self) -> bool:
+        """Whether any level is a range of width above 0."""
+        return any(r.width > 0 for r in self.ranges().values())
+
+    def given(self) -> dict[str, float]:
+        """The levels written, with their probabilities (the point, for ranges: see the class)."""
+        ranges = self.ranges()
+        if not any(r.width > 0 for r in ranges.values()):
+            return {lvl: float(r.low) for lvl, r in ranges.items()}
+        low = sum(float(r.low) for r in ranges.values())
+        width = sum(r.width for r in ranges.values())
+        t = min(1.0, max(0.0, (1.0 - low) / width))
+        return {lvl: float(r.low) + t * r.width for lvl, r in ranges.items()}
+
+    def vector(self, levels: tuple[str, ...]) -> tuple[float, ...]:
+        """The probabilities of ``levels``, in that order (0 for a level left out)."""
+        given = self.given()
+        return tuple(given.get(lvl, 0.0) for lvl in levels)
+
+    def written(self) -> dict[str, float | str]:
+        """As a profile writes it: ``{"high": 0.9, "medium": "0.05..0.15"}``."""
+        return {lvl: r.written() for lvl, r in self.ranges().items()}
+
+    @model_serializer(mode="wrap")
+    def _as_written(self, handler: Any) -> dict[str, Any]:
+        """Dumped as a profile writes it: ``high: 0.9`` or ``high: 0.8..0.95``."""
+        dumped = handler(self)
+        out: dict[str, Any] = {k: v for k, v in dumped.items() if k not in ENGAGEMENT_LEVELS}
+        return {**self.written(), **out}
+
+    @model_validator(mode="after")
+    def _sums_to_one(self):
+        if type(self) is RangeDistribution:
+            _check_range_distribution(self.ranges())
+        return self
+
+
+def _check_range_distribution(ranges: dict[str, Range]) -> None:
+    if not any(r.width > 0 for r in ranges.values()):
+        _check_distribution({lvl: float(r.low) for lvl, r in ranges.items()})
+        return
+    low = _exact_sum(r.low for r in ranges.values())
+    high = _exact_sum(r.high for r in ranges.values())
+    if low > 1 + SUM_TOLERANCE:
+        raise ValueError(f"the low ends sum to {low:g}, more than 1, so no numbers inside these "
+                         "ranges sum to 1; lower one of the low ends (a level left out counts "
+                         "as 0)")
+    if high < 1 - SUM_TOLERANCE:
+        raise ValueError(f"the high ends sum to {high:g}, less than 1, so no numbers inside these "
+                         "ranges sum to 1; raise one of the high ends (a level left out counts "
+                         "as 0)")
+
+
+class OutcomeRow(RangeDistribution):
+    """The next engagement after one outcome: a distribution over levels, or one per
+    difficulty asked (all three of easy, moderate and difficult). Each probability a number or
+    a range (``0.6..0.8``)."""
+
+    easy: RangeDistribution | None = None
+    moderate: RangeDistribution | None = None
+    difficult: RangeDistribution | None = None
 
     @model_validator(mode="after")
     def _one_form(self) -> OutcomeRow:
         by_difficulty = {d: getattr(self, d) for d in DIFFICULTIES if getattr(self, d) is not None}
         if by_difficulty:
-            if self.given():
+            if self.ranges():
                 raise ValueError("give either a distribution over levels or one per difficulty "
                                  "(easy, moderate, difficult), not both")
             missing = [d for d in DIFFICULTIES if d not in by_difficulty]
             if missing:
                 raise ValueError(f"a row by difficulty needs all three; add {', '.join(missing)}")
         else:
-            _check_distribution(self.given())
+            _check_range_distribution(self.ranges())
         return self
 
-    def after(self, difficulty: Difficulty) -> LevelDistribution:
+    @property
+    def is_range(self) -> bool:
+        """Whether any probability of the row (of any difficulty) is a range of width above 0."""
+        if self.easy is not None:
+            return any(getattr(self, d).is_range for d in DIFFICULTIES)
+        return super().is_range
+
+    def after(self, difficulty: Difficulty) -> RangeDistribution:
         """The distribution of the next level after a question of ``difficulty``."""
         by = getattr(self, difficulty)
         return self if by is None else by

@@ -51,6 +51,7 @@ class CarePlan:
     version: str
     source_file: str | None = None
     notes: list[str] = field(default_factory=list)
+    sessions: list[str] = field(default_factory=list)  # a session profile's plan, in words
 
 
 def care_plan(profile: Any, settings: Any, *, source_file: str | None = None,
@@ -73,11 +74,13 @@ def care_plan(profile: Any, settings: Any, *, source_file: str | None = None,
             [(label(act), float(s.q[a]), a in s.optimal) for a, act in enumerate(s.actions)],
             None if s.gap == float("inf") else float(s.gap)))
     notes = []
-    try:
-        rec = recommend(profile, settings, draws=DRAWS if draws is None else draws, seed=seed)
-    except PwdsimError as exc:
-        rec = None
-        notes.append(f"How settled: not computed ({exc}).")
+    rec = None
+    if profile.dynamics is None:  # a session profile's own plan: _session_words
+        try:
+            rec = recommend(profile, settings, draws=DRAWS if draws is None else draws,
+                            seed=seed)
+        except PwdsimError as exc:
+            notes.append(f"How settled: not computed ({exc}).")
     if rec is not None:
         exact = rec.draws.source == "point"
         by_level = {v.engagement: v for v in rec.verdicts}
@@ -95,10 +98,39 @@ def care_plan(profile: Any, settings: Any, *, source_file: str | None = None,
                f"({rec.draws.sampler}; seed {rec.seed}): settled where it is the best in at "
                f"least {verdict.threshold:.0%} of them.")
     else:
-        how = ("This profile has sessions: the advice is the best follow-up for one exchange at "
-               "each engagement level; pwdsim solve gives the whole session's plan.")
+        how = ("This profile has sessions: the bars are the best follow-up for one exchange at "
+               "each engagement level; the session's own plan is under \u201cIn a session\u201d.")
+    sessions = []
+    if profile.dynamics is not None:
+        try:
+            sessions = _session_words(profile, settings, draws, seed)
+        except PwdsimError as exc:
+            notes.append(f"The session plan: not computed ({exc}).")
     return CarePlan(profile, levels, how, (today or _dt.date.today()).isoformat(),
-                    __version__, source_file, notes)
+                    __version__, source_file, notes, sessions)
+
+
+#: A session profile's plan: profiles drawn (as the page's), and hidden solves among them.
+SESSION_DRAWS = 20
+SESSION_HIDDEN = 3
+
+
+def _session_words(profile: Any, settings: Any, draws: int | None, seed: int) -> list[str]:
+    """The session plan in a few sentences (``pwdsim recommend`` on the profile, its
+    ``session_plan_lines``): the first question, the robot that cannot see engagement, and the
+    price of the safety limit."""
+    from pwdsim.data.dynamics_draws import has_dynamics_ranges
+    from pwdsim.data.recommend_sessions import recommend_sessions
+    from pwdsim.data.uncertain import counts_of
+    from pwdsim.profiles.ranges import has_ranges
+    from pwdsim.report.recommend import session_plan_lines
+
+    exact = (counts_of(profile) is None and not has_ranges(profile)
+             and not has_dynamics_ranges(profile))
+    n = 1 if exact else (SESSION_DRAWS if draws is None else min(draws, SESSION_DRAWS))
+    rec = recommend_sessions(profile, settings, draws=n, seed=seed,
+                             hidden_draws=1 if exact else SESSION_HIDDEN)
+    return session_plan_lines(rec)
 
 
 def _bars(level: LevelPlan) -> str:
@@ -154,6 +186,7 @@ dl { display: grid; grid-template-columns: max-content 1fr; gap: 0.5mm 3mm; marg
 dt { font-weight: 600; } dd { margin: 0; }
 .small { font-size: 8.5pt; color: #5b6475; }
 .why { font-size: 8.5pt; line-height: 1.28; margin-bottom: 1mm; }
+ul.session { margin: 0 0 1.5mm; padding-left: 5mm; font-size: 9.5pt; }
 """
 
 
@@ -213,7 +246,7 @@ person is at the time. For each level: the best follow-up, computed exactly from
 numbers, and the expected reward of every follow-up (bars; the best dark and starred; E easy,
 M moderate, D difficult).</p>
 <div class="levels">{''.join(levels)}</div>
-<h2>How settled it is</h2>
+{_sessions_html(plan)}<h2>How settled it is</h2>
 <p>{e(plan.how_settled)}</p>{why}{notes}
 <h2>About this person and the numbers</h2>
 <dl>{rows}</dl>
@@ -223,6 +256,14 @@ what they allow. pwdsim simulates a robot's follow-up questions to people living
 (Yuan et al.); it is an aid to discussion, not a clinical instrument.</p>
 </body></html>
 """
+
+
+def _sessions_html(plan: CarePlan) -> str:
+    """The session plan's sentences, or nothing for a profile without sessions."""
+    if not plan.sessions:
+        return ""
+    items = "".join(f"<li>{html.escape(line)}</li>" for line in plan.sessions)
+    return f'<h2>In a session</h2><ul class="session">{items}</ul>\n'
 
 
 def chromium() -> str | None:

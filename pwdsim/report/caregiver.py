@@ -52,6 +52,45 @@ def price_words(profile: Any, refs: Any) -> str:
             f"{calls}; {seeing}")
 
 
+def limit_words(profile: Any, limits: dict[str, float]) -> str:
+    """The limits as a nurse says them: 'at low engagement for at most 3 turns a session'
+    (the profile's last level is the lowest), 'and calls the caregiver at most 2 times'."""
+    lowest = profile.levels[-1]
+    parts = []
+    if "low_turns" in limits:
+        turns = limits["low_turns"]
+        parts.append(f"at {lowest} engagement for at most {turns:g} turn"
+                     f"{'' if turns == 1 else 's'} a session")
+    if "calls" in limits:
+        parts.append(f"calling the caregiver at most {limits['calls']:g} times a session")
+    return " and ".join(parts)
+
+
+def safety_plain(profile: Any, refs: Any) -> str:
+    """The price of the safety limit in plain words, for the care team: what keeping the
+    person within it costs the robot that cannot see engagement (the robot that runs), and how
+    often it then calls the caregiver; then the same for a robot that sees engagement. Every
+    number is read from ``refs`` (``pwdsim.sim.exact.safety.SafetyReferences``)."""
+    limit = limit_words(profile, refs.limits)
+    hidden, oracle = refs.hidden, refs.oracle
+    seeing_price = refs.free_visible.value - oracle.value
+    seeing = f"a robot that could see engagement would pay {seeing_price:.1f} points"
+    if refs.caregiver:
+        seeing += f" and call {_times(oracle.expected['calls'])} a session"
+    if not hidden.feasible:
+        lo, hi = hidden.least
+        least = f"{lo:.1f}" if hidden.upper is None else f"between {lo:.1f} and {hi:.1f}"
+        return (f"The robot cannot keep {profile.name} {limit}: without seeing engagement, its "
+                f"fewest turns at {profile.levels[-1]} engagement are {least} a session; "
+                f"{seeing}.")
+    price = refs.free_interval[0] - hidden.lower
+    calls = (f"; the robot calls the caregiver {_times(hidden.counts['calls'])} a session"
+             if refs.caregiver else "")
+    return (f"Keeping {profile.name} {limit} costs {price:.1f} points a session (the robot "
+            f"earns {hidden.lower:.1f} instead of {refs.free_interval[0]:.1f}){calls}. For "
+            f"comparison, {seeing}.")
+
+
 def _mixed(refs: Any, session: Any) -> list[str]:
     """Where the visible plan randomises: 'turn 13, medium: [1.0, M] 62%, call 38%'."""
     policy = refs.oracle.policy

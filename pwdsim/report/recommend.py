@@ -34,6 +34,10 @@ def _share(share: float) -> str:
 def action_words(action: tuple[float, str]) -> str:
     """``(1.0, 'difficult')`` -> ``Ask a difficult question after every answer.``: a policy
     as a caregiver is told it."""
+    from pwdsim.vocab import CALL_ACTION
+
+    if tuple(action) == CALL_ACTION:
+        return "Call the caregiver instead of a follow-up question."
     rate, difficulty = action
     if rate <= 0:
         return "Ask no follow-up question."
@@ -142,7 +146,7 @@ def recommendation_json(rec: Any) -> dict[str, Any]:
 
 _AFTER_WORDS = {"Q": "first question of a session", "NF": "after no follow-up question",
                 "RR": "after a relevant answer", "IR": "after an irrelevant answer",
-                "NR": "after no response"}
+                "NR": "after no response", "CG": "after the caregiver's visit"}
 
 
 def _ranked(counter: Any, draws: int) -> list[tuple[int, float]]:
@@ -150,17 +154,58 @@ def _ranked(counter: Any, draws: int) -> list[tuple[int, float]]:
 
 
 def session_recommendation_json(rec: Any) -> dict[str, Any]:
-    """``{"profile", "draws", "source", "sampler", "seed", "first_question": {level: [...]},
-    "rule_after": {observation: [...]}, "rules": [...], "oracle_value_mean",
-    "memoryless_value_mean", "oracle_minus_last_outcome_mean"}``; each list of ``{"action"|"policy",
-    "share"}``, most common first."""
+    """``{"profile", "draws", "source", "sampler", "dynamics_sampler", "seed",
+    "first_question": {level: [...]}, "rule_after": {observation: [...]}, "rules": [...],
+    "oracle_value_mean", "memoryless_value_mean", "oracle_minus_last_outcome_mean", "hidden",
+    "safety"}``; each list of ``{"action"|"policy", "share"}``, most common first. Without a
+    last-outcome rule (a caregiver) its fields are empty or null; ``hidden`` (null without any
+    hidden solve): ``{"draws", "first_question": [...], "lower_mean", "upper_mean",
+    "sensing_mean", "lower", "upper"}``; ``safety`` (null without a limit): ``{"limits",
+    "draws_kept", "infeasible", "first_question", "value_mean", "low_turns_mean",
+    "calls_mean", "price_mean", "price_min", "price_max", "as_written"}``, ``as_written`` the
+    safety references of the profile as written (``pwdsim solve --json``'s ``safety``) or
+    ``{"refused": why}``."""
     from pwdsim.report.notation import label
 
     n = rec.draws
     names = [label(a) for a in rec.actions]
+    memoryless = rec.memoryless_values
+    hidden = None
+    if rec.hidden is not None:
+        h = rec.hidden
+        hidden = {"draws": rec.hidden_draws,
+                  "first_question": [{"action": names[a], "share": s}
+                                     for a, s in _ranked(h["first"], rec.hidden_draws)],
+                  "lower_mean": float(h["lower"].mean()), "upper_mean": float(h["upper"].mean()),
+                  "sensing_mean": float(h["sensing"].mean()),
+                  "lower": float(h["lower"][0]), "upper": float(h["upper"][0])}
+        if rec.exact:  # one solve: the profile's own certified interval
+            hidden["first_question_exact"] = hidden["first_question"][0]["action"]
+    safety = None
+    if rec.safety is not None:
+        sd = rec.safety
+        kept = len(sd.values)
+
+        def mean(x: np.ndarray) -> float | None:
+            return float(x.mean()) if len(x) else None
+
+        as_written: dict[str, Any] = {"refused": sd.point_refused}
+        if sd.point is not None:
+            from pwdsim.report.caregiver import safety_json
+
+            as_written = safety_json(sd.point_session, sd.point)
+        safety = {"limits": sd.limits, "draws_kept": kept, "infeasible": sd.infeasible,
+                  "first_question": {lvl: [{"action": names[a], "share": s}
+                                           for a, s in _ranked(c, max(kept, 1))]
+                                     for lvl, c in sd.first.items()},
+                  "value_mean": mean(sd.values), "low_turns_mean": mean(sd.low_turns),
+                  "calls_mean": mean(sd.calls), "price_mean": mean(sd.price),
+                  "price_min": float(sd.price.min()) if kept else None,
+                  "price_max": float(sd.price.max()) if kept else None,
+                  "as_written": as_written}
     return {
         "profile": rec.profile.name, "draws": n, "source": rec.source, "sampler": rec.sampler,
-        "seed": rec.seed,
+        "dynamics_sampler": rec.dynamics_sampler or None, "seed": rec.seed,
         "first_question": {lvl: [{"action": names[a], "share": s} for a, s in _ranked(c, n)]
                            for lvl, c in rec.first.items()},
         "rule_after": {o: [{"action": names[a], "share": s} for a, s in _ranked(c, n)]
@@ -168,12 +213,11 @@ def session_recommendation_json(rec: Any) -> dict[str, Any]:
         "rules": [{"policy": {o: names[a] for o, a in zip(rec.observations, p, strict=True)},
                    "share": s} for p, s in _ranked(rec.rules, n)],
         "oracle_value_mean": float(rec.oracle_values.mean()),
-        "memoryless_value_mean": float(rec.memoryless_values.mean()),
-        "oracle_minus_last_outcome_mean": float((rec.oracle_values
-                                                 - rec.memoryless_values).mean()),
-        "hidden": None if rec.hidden is None else {
-            "first_question": names[rec.hidden["action"]], "lower": rec.hidden["lower"],
-            "upper": rec.hidden["upper"]},
+        "memoryless_value_mean": float(memoryless.mean()) if len(memoryless) else None,
+        "oracle_minus_last_outcome_mean": (float((rec.oracle_values - memoryless).mean())
+                                           if len(memoryless) else None),
+        "hidden": hidden,
+        "safety": safety,
     }
 
 
@@ -185,13 +229,14 @@ def session_recommendation_view(rec: Any, threshold: float = 0.9) -> Group:
 def session_recommendation_lines(rec: Any, threshold: float = 0.9) -> list[str]:
     """The session advice in plain words: the first question per start level (the oracle's)
     and the rule after each outcome (the best last-outcome robot's), each with its share of
-    the draws and whether it is settled (best in at least ``threshold`` of them)."""
+    the draws and whether it is settled (best in at least ``threshold`` of them); the hidden
+    optimum's first question and the value of sensing; with a safety limit, its price."""
     from pwdsim.report.notation import label
 
     n = rec.draws
 
-    def line(counter: Any) -> str:
-        ranked = _ranked(counter, n)
+    def line(counter: Any, draws: int = n) -> str:
+        ranked = _ranked(counter, draws)
         (a, share), rest = ranked[0], ranked[1:]
         word = "settled" if share >= threshold else "not settled"
         text = (f"{action_words(rec.actions[a])[:-1]} ({label(rec.actions[a])}): best in "
@@ -201,16 +246,63 @@ def session_recommendation_lines(rec: Any, threshold: float = 0.9) -> list[str]:
                                               for b, s in rest[:3])
         return text + "."
 
-    drawn = ("its numbers are exact, so every draw is the profile itself" if rec.source == "point"
-             else f"{n:,} profiles drawn ({rec.sampler}; seed {rec.seed})")
+    drawn = ("its numbers are exact, so every draw is the profile itself" if rec.exact
+             else f"{n:,} profiles drawn ({_drawn_words(rec)}; seed {rec.seed})")
+    rows = ("" if rec.dynamics_sampler else " The changes of engagement (the dynamics rows) "
+            "are taken as written.")
+    robots = ("the robot that sees engagement (the oracle), and that robot kept to the safety "
+              "limit" if rec.caregiver or rec.safety is not None else
+              "the robot that sees engagement (the oracle) and the best robot that acts on "
+              "the last outcome alone")
     parts = [
         f"{rec.profile.name}: sessions of {rec.profile.dynamics.turns} turns; {drawn}, each "
-        "solved exactly: the robot that sees engagement (the oracle) and the best robot that "
-        "acts on the last outcome alone. The dynamics rows are taken as written.",
+        f"solved exactly: {robots}.{rows}",
         "The first question of a session, engagement seen:"]
     for level, counter in rec.first.items():
         parts.append(f"  at {level} engagement: {line(counter)}")
-    parts.append("The robot that acts on the last outcome alone:")
+    if rec.rules:
+        parts += _rule_lines(rec, line)
+    elif rec.caregiver:
+        parts.append("The best robot that acts on the last outcome alone is not computed with a "
+                     "caregiver (13^6 rules to compare, seconds a draw); pwdsim solve compares "
+                     "the care home's calling rules.")
+    if rec.hidden is not None:
+        h = rec.hidden
+        (a, share), *_ = _ranked(h["first"], rec.hidden_draws)
+        width = float((h["upper"] - h["lower"]).max())
+        over = ("" if rec.exact or rec.hidden_draws == n else
+                f" (solved on the first {rec.hidden_draws} draws only: each takes about half "
+                "a second)")
+        share_words = "" if rec.exact else f" in {_share(share)} of them"
+        parts.append(
+            f"Without seeing engagement, the best robot (exact, within {width:.1e} points)"
+            f"{over} starts with: {action_words(rec.actions[a])[:-1]} "
+            f"({label(rec.actions[a])}){share_words}; seeing engagement is worth "
+            f"{h['sensing'].mean():.3f} points per session against it (the value of sensing).")
+    if len(rec.memoryless_values):
+        more = float((rec.oracle_values - rec.memoryless_values).mean())
+        parts.append(f"Seeing engagement earns {more:.3f} points per session more than acting "
+                     "on the last outcome, on average over the draws (the oracle's "
+                     f"{rec.oracle_values.mean():.3f} against "
+                     f"{rec.memoryless_values.mean():.3f}).")
+    if rec.safety is not None:
+        parts += safety_lines(rec, line)
+    return parts
+
+
+def _drawn_words(rec: Any) -> str:
+    """How the draws were made, responses and dynamics rows."""
+    words = [] if rec.source == "point" else [f"responses: {rec.sampler}"]
+    if rec.dynamics_sampler:
+        words.append(f"changes of engagement: {rec.dynamics_sampler}")
+    return "; ".join(words) or rec.sampler
+
+
+def _rule_lines(rec: Any, line: Any) -> list[str]:
+    from pwdsim.report.notation import label
+
+    n = rec.draws
+    parts = ["The robot that acts on the last outcome alone:"]
     for o in rec.observations:
         if o == "NF" and all(rec.actions[a][0] >= 1 for p in rec.rules for a, q in
                              zip(p, rec.observations, strict=True) if q != "NF"):
@@ -224,16 +316,66 @@ def session_recommendation_lines(rec: Any, threshold: float = 0.9) -> list[str]:
                       f"{label(rec.actions[a])}" for o, a in zip(rec.observations, policy,
                                                                   strict=True))
     parts.append(f"Its whole rule ({whole}) is the best in {_share(share)} of the draws.")
-    if rec.hidden is not None:
-        a = rec.hidden["action"]
-        parts.append(
-            f"Without seeing engagement, the best robot (exact, within "
-            f"{rec.hidden['upper'] - rec.hidden['lower']:.1e} points) starts with: "
-            f"{action_words(rec.actions[a])[:-1]} ({label(rec.actions[a])}); seeing engagement "
-            f"is worth {rec.oracle_values.mean() - rec.hidden['lower']:.3f} points per session "
-            "against it (the value of sensing).")
-    more = float((rec.oracle_values - rec.memoryless_values).mean())
-    parts.append(f"Seeing engagement earns {more:.3f} points per session more than acting on "
-                 f"the last outcome, on average over the draws (the oracle's "
-                 f"{rec.oracle_values.mean():.3f} against {rec.memoryless_values.mean():.3f}).")
     return parts
+
+
+def safety_lines(rec: Any, line: Any) -> list[str]:
+    """The safety limit over the draws, and its price on the profile as written in plain words
+    (``pwdsim.report.caregiver.safety_plain`` of the library's safety references)."""
+    from pwdsim.report.caregiver import limit_words, safety_plain
+
+    sd = rec.safety
+    kept = len(sd.values)
+    limit = limit_words(rec.profile, sd.limits)
+    parts = []
+    if sd.point is not None:
+        parts.append(safety_plain(rec.profile, sd.point)
+                     + ("" if rec.exact else " (for the numbers as written: the middle of "
+                        "their ranges)"))
+    else:
+        parts.append(f"No robot keeps {limit} for the numbers as written: {sd.point_refused}")
+    if rec.exact:
+        return parts
+    if kept:
+        parts.append(f"Kept to {limit}, the robot that sees engagement, over the draws:")
+        for level, counter in sd.first.items():
+            parts.append(f"  first question at {level} engagement: {line(counter, kept)}")
+        spread = (f"{sd.price.mean():.2f} points a session on average (from {sd.price.min():.2f} "
+                  f"to {sd.price.max():.2f})")
+        calls = (f"; it calls the caregiver {sd.calls.mean():.1f} times a session on average"
+                 if rec.caregiver else "")
+        parts.append(f"  the limit costs it {spread}{calls}.")
+    if sd.infeasible:
+        parts.append(f"In {sd.infeasible} of the {rec.draws} draws no robot keeps {limit}, even "
+                     "seeing engagement: the limit is out of reach for those numbers.")
+    return parts
+
+
+def session_plan_lines(rec: Any) -> list[str]:
+    """The session plan for the care team in a few sentences: the first question at each
+    start level (the robot that sees engagement), what the robot that cannot see it starts
+    with and what seeing is worth, and the price of the safety limit (``safety_plain``)."""
+    from pwdsim.report.caregiver import safety_plain
+
+    n = rec.draws
+    out = []
+    starts = []
+    for level, counter in rec.first.items():
+        (a, share), *_ = _ranked(counter, n)
+        sure = "" if rec.exact else f", best in {_share(share)} of the profiles the numbers allow"
+        starts.append(f"at {level} engagement: {action_words(rec.actions[a])[:-1].lower()}{sure}")
+    out.append(f"Sessions of {rec.profile.dynamics.turns} turns. With engagement seen, the first "
+               "question: " + "; ".join(starts) + ".")
+    if rec.hidden is not None:
+        h = rec.hidden
+        (a, share), *_ = _ranked(h["first"], rec.hidden_draws)
+        out.append(f"Without seeing engagement, the robot starts with: "
+                   f"{action_words(rec.actions[a])[:-1].lower()}; seeing engagement would "
+                   f"earn {h['sensing'].mean():.1f} points more a session.")
+    if rec.safety is not None:
+        sd = rec.safety
+        if sd.point is not None:
+            out.append(safety_plain(rec.profile, sd.point))
+        else:
+            out.append(f"The safety limit cannot be kept: {sd.point_refused}")
+    return out

@@ -297,7 +297,7 @@ def recommendation(folder: Path, body: Any) -> dict[str, Any]:
     if report.profile.dynamics is not None:
         try:
             return {**out, **_session_plan(report.profile, name)}
-        except PwdsimError as exc:  # a caregiver's calls: not drawn yet, and said so
+        except PwdsimError as exc:  # e.g. a progression whose target cannot be read
             out["refused"] = str(exc)
             return out
     try:
@@ -311,8 +311,10 @@ def recommendation(folder: Path, body: Any) -> dict[str, Any]:
 
 
 #: Profiles drawn for a session profile's plan on the page: each is solved exactly (its best
-#: last-outcome rule takes about 0.35 s), so 20, against ``recommend``'s 100.
+#: last-outcome rule takes about 0.1 s), so 20, against ``recommend``'s 100; the robot that
+#: cannot see engagement (0.3 to 0.5 s a draw) on the first 3, against its 10.
 SESSION_PLAN_DRAWS = 20
+SESSION_PLAN_HIDDEN = 3
 
 
 def _session_plan(profile: Any, name: str) -> dict[str, Any]:
@@ -320,15 +322,20 @@ def _session_plan(profile: Any, name: str) -> dict[str, Any]:
     lines (one draw when its numbers are exact: every draw is the profile)."""
     from pwdsim.data.recommend_sessions import recommend_sessions
     from pwdsim.data.uncertain import counts_of
+    from pwdsim.data.dynamics_draws import has_dynamics_ranges
     from pwdsim.profiles.ranges import has_ranges
     from pwdsim.report.recommend import session_recommendation_json, session_recommendation_lines
     from pwdsim.sim.settings_file import load_settings
 
-    exact = counts_of(profile) is None and not has_ranges(profile)
+    exact = (counts_of(profile) is None and not has_ranges(profile)
+             and not has_dynamics_ranges(profile))
     draws = 1 if exact else SESSION_PLAN_DRAWS
-    rec = recommend_sessions(profile, load_settings(None), draws=draws, seed=RECOMMEND_SEED)
+    hidden = 1 if exact else SESSION_PLAN_HIDDEN
+    rec = recommend_sessions(profile, load_settings(None), draws=draws, seed=RECOMMEND_SEED,
+                             hidden_draws=hidden)
     return {"draws": draws, "command": f"pwdsim recommend {name} --draws {draws} --seed "
-            f"{RECOMMEND_SEED}", "session": session_recommendation_json(rec),
+            f"{RECOMMEND_SEED} --hidden-draws {hidden}",
+            "session": session_recommendation_json(rec),
             "session_lines": session_recommendation_lines(rec)}
 
 
