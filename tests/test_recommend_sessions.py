@@ -72,12 +72,16 @@ def test_exact_numbers_give_the_point_in_every_draw(run):
     assert document["hidden"]["lower"] == pytest.approx(solved["hidden"]["lower"], abs=1e-9)
     assert document["oracle_value_mean"] - document["hidden"]["lower"] == pytest.approx(
         solved["value_of_sensing"], abs=1e-9)
-    assert document["hidden"]["first_question"] == "[1.0, D]"
+    assert document["hidden"]["first_question"] == [{"action": "[1.0, D]", "share": 1.0}]
 
 
-def test_drawn_numbers_leave_the_hidden_optimum_out(tmp_path):
+def test_the_hidden_optimum_is_solved_on_the_first_draws_only(tmp_path):
     (tmp_path / "k.yaml").write_text(RANGED)
-    rec = recommend_sessions(load_profile(tmp_path / "k.yaml"), load_settings(None), draws=2)
+    profile = load_profile(tmp_path / "k.yaml")
+    rec = recommend_sessions(profile, load_settings(None), draws=3, hidden_draws=2)
+    assert rec.hidden_draws == 2 and len(rec.hidden["lower"]) == 2
+    assert session_recommendation_json(rec)["hidden"]["draws"] == 2
+    rec = recommend_sessions(profile, load_settings(None), draws=2, hidden_draws=0)
     assert rec.hidden is None and session_recommendation_json(rec)["hidden"] is None
 
 
@@ -97,6 +101,3 @@ def test_the_command_says_it_in_plain_words(run, tmp_path):
     assert "after no response:" in out and "Its whole rule" in out
 
 
-def test_a_caregiver_profile_is_told_to_use_solve(run):
-    result = run("recommend", "moderate-caregiver", "--draws", "1")
-    assert result.exit_code == 1 and "pwdsim solve gives its exact plan" in result.output
