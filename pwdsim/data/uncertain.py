@@ -84,7 +84,8 @@ def draw_profiles(profile: Any, n: int, rng: np.random.Generator) -> Draws:
     counts = counts_of(profile)
     poly = polytope(profile, profile.waivers)
     if counts is not None:
-        return posterior(poly, counts, float(profile.provenance.prior), n, rng)
+        return posterior(poly, counts, float(profile.provenance.prior), n, rng,
+                         sessions=profile.provenance.sessions)
     return uniform(poly, n, rng)
 
 
@@ -186,9 +187,11 @@ def hit_and_run(poly: Polytope, n: int, rng: np.random.Generator) -> np.ndarray:
 
 
 def posterior(poly: Polytope, counts: np.ndarray, prior: float, n: int,
-              rng: np.random.Generator) -> Draws:
+              rng: np.random.Generator, sessions: int | None = None) -> Draws:
     """``n`` profiles from the cells' Dirichlet posteriors (``counts``: (K, 3)) truncated to
-    the rules by rejection; refused if under ``MIN_POSTERIOR_ACCEPTANCE`` are kept."""
+    the rules by rejection; refused if under ``MIN_POSTERIOR_ACCEPTANCE`` are kept, saying
+    why (``refusal``): the counts too few, or against the rules. ``sessions``: how many
+    sessions the log holds, for the message."""
     rules = Polytope(poly.cells, np.zeros_like(poly.lo), np.ones_like(poly.hi), poly.a, poly.b)
     kept, tried, got = [], 0, 0
     while got < n:
@@ -198,12 +201,57 @@ def posterior(poly: Polytope, counts: np.ndarray, prior: float, n: int,
         kept.append(tables[ok])
         tried, got = tried + batch, got + int(ok.sum())
         if tried >= 50 * n + 10_000 and got / tried < MIN_POSTERIOR_ACCEPTANCE:
-            raise SettingsError(f"the counts' posterior keeps the rules in only {got / tried:.2%} "
-                                "of draws; the counts contradict the rules (waive one, or check "
-                                "the log)")
+            raise SettingsError(refusal(poly, counts, got / tried, sessions))
     return Draws(poly.cells, np.concatenate(kept)[:n], "posterior",
                  f"each cell's Dirichlet posterior (prior {prior:g} per response), the rules by "
                  f"rejection (kept {got / tried:.1%})", got / tried)
+
+
+#: A cell with fewer observed responses than this is "few" in ``refusal``'s message.
+FEW = 10
+
+
+#: The likelihood-ratio test's level: counts against the rules at this level "point against"
+#: them; otherwise they are only too few.
+AGAINST_LEVEL = 0.01
+
+
+def refusal(poly: Polytope, counts: np.ndarray, kept: float, sessions: int | None) -> str:
+    """Why the posterior of ``counts`` (K, 3) cannot be drawn from, in plain words: the counts
+    too few, or against the rules.
+
+    A likelihood-ratio test tells the two apart: ``G = 2 sum c log(p_free / p_fit)`` over the
+    observed responses, ``p_free`` each cell's observed shares and ``p_fit`` the fitted
+    profile's numbers (``poly``'s point: the fit keeps the rules). Under the rules G is
+    asymptotically a chi-bar-squared, a mixture of chi-squared laws of at most ``m`` degrees
+    of freedom for the ``m`` rules the fit holds at equality, so ``chi2(m)``'s tail is a
+    conservative p-value: below ``AGAINST_LEVEL`` the counts point against the rules; else
+    they agree with them and are only too few, their uncertainty so wide that few draws keep
+    every rule at once (a log of a few dozen sessions)."""
+    from scipy.stats import chi2
+
+    fit = _tables(poly, poly.lo[None])[0]  # (K, 3)
+    observed = counts.sum(axis=1)
+    free = counts / np.maximum(observed, 1)[:, None]
+    seen = counts > 0
+    with np.errstate(divide="ignore"):
+        g = 2.0 * float((counts[seen] * np.log(free[seen] / fit[seen])).sum())
+    active = int((np.abs(poly.a @ poly.lo - poly.b) < 1e-9).sum())
+    p_value = float(chi2.sf(g, max(1, active))) if np.isfinite(g) else 0.0
+    log = (f"the log's {sessions:,} sessions hold {int(observed.sum()):,} observed responses"
+           if sessions else f"the log holds {int(observed.sum()):,} observed responses")
+    few = int((observed < FEW).sum())
+    cells = f", {few} of its {len(observed)} cells fewer than {FEW}" if few else ""
+    if p_value >= AGAINST_LEVEL:
+        return (f"too few observed responses to say how settled the advice is: {log}{cells}. "
+                "They agree with the paper's rules, but leave the numbers so uncertain that "
+                f"only {kept:.2%} of the profiles they allow keep every rule, too few to draw "
+                "from. The fitted numbers keep the rules (pwdsim solve gives their advice); "
+                "log more sessions to say how settled it is")
+    return (f"the observed responses point against the paper's rules ({log}; a test of the "
+            f"fitted numbers against the responses gives p = {p_value:.1g}), so only "
+            f"{kept:.2%} of the profiles they allow keep the rules; check the log, or waive "
+            "the rule the fit held (pwdsim fit names the numbers it moved)")
 
 
 def dirichlet(alpha: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
