@@ -111,7 +111,8 @@ _FIELD_WORDS = {"name": "Name", "cognition": "Cognition", "description": "Descri
                 "caregiver.otherwise": "Caregiver: engagement after a call nobody answered",
                 "safety": "Safety limits",
                 "safety.low_turns": "Safety: the most turns at low engagement a session",
-                "safety.calls": "Safety: the most caregiver calls a session"}
+                "safety.calls": "Safety: the most caregiver calls a session",
+                "sensors": "Sensors"}
 _AFTER = {"no_follow_up": "after no follow-up question", "relevant": "after a relevant answer",
           "irrelevant": "after an irrelevant answer", "none": "after no response"}
 
@@ -147,7 +148,20 @@ def place_name(where: str) -> str:
             if len(parts) >= 6 and parts[5] in _LEVELS:
                 text += f", to {parts[5]} engagement"
         return text
+    if parts[0] == "sensors" and len(parts) >= 2:
+        text = f"Sensor {parts[1]}"
+        if len(parts) >= 4 and parts[2] == "reads" and parts[3] in _LEVELS:
+            text += f": what it reads when the person is at {parts[3]} engagement"
+            if len(parts) >= 5 and parts[4] in _LEVELS:
+                text += f", reading {parts[4]}"
+        elif len(parts) >= 3:
+            text += ": " + _SENSOR_WORDS.get(parts[2], parts[2])
+        return text
     return _FIELD_WORDS.get(where, where)
+
+
+_SENSOR_WORDS = {"cost": "the cost of a reading", "when": "when it is read",
+                 "source": "where its numbers come from", "reads": "what it reads"}
 
 
 def number_phrase(name: str) -> str:

@@ -98,6 +98,36 @@ def caregiver_kinds() -> dict[tuple[str, ...], str]:
 
 KINDS = {**field_kinds(), **dynamics_kinds(), **caregiver_kinds()}
 
+#: A sensor's fields other than its rows: kind, as the form edits them.
+SENSOR_FIELDS = {"source": "text", "cost": "number", "when": "text"}
+_SENSOR_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9-]*")
+
+
+def kind_of(path: tuple[str, ...]) -> str | None:
+    """The kind (``number`` or ``text``) of an editable ``path``, or None: the fixed fields of
+    ``KINDS``, and a sensor's (its name is the file's own, so its paths are matched):
+    ``sensors.NAME.source|cost|when`` and ``sensors.NAME.reads.LEVEL.NEXT``."""
+    if path in KINDS:
+        return KINDS[path]
+    if len(path) < 3 or path[0] != "sensors" or not _SENSOR_NAME.fullmatch(path[1]):
+        return None
+    if len(path) == 3:
+        return SENSOR_FIELDS.get(path[2])
+    if (len(path) == 5 and path[2] == "reads" and path[3] in ENGAGEMENT_LEVELS
+            and path[4] in ENGAGEMENT_LEVELS):
+        return "number"
+    return None
+
+
+class _Kinds(dict):
+    """``KINDS`` with the sensors' paths (``kind_of``), for ``apply_edits``."""
+
+    def __missing__(self, path: tuple[str, ...]) -> str:
+        kind = kind_of(path)
+        if kind is None:
+            raise KeyError(path)
+        return kind
+
 
 # ---- paths -----------------------------------------------------------------------------------
 
@@ -408,7 +438,22 @@ def form_of(text: str) -> dict[str, Any] | None:
         for path in (("dynamics", "turns"), ("dynamics", "source"),
                      *(("dynamics", "start", nxt) for nxt in ENGAGEMENT_LEVELS)):
             values[".".join(path)] = value(path)
+    sensors = []  # the sensors as written: their names, and a row per level of reads
+    node = at(root, ("sensors",))
+    if isinstance(node, yaml.MappingNode):
+        for key, _ in node.value:
+            name = key.value if isinstance(key, yaml.ScalarNode) else None
+            if not isinstance(name, str) or not _SENSOR_NAME.fullmatch(name):
+                continue
+            sensors.append({"name": name, "levels": list(levels)})
+            for field_name in SENSOR_FIELDS:
+                values[f"sensors.{name}.{field_name}"] = value(("sensors", name, field_name))
+            for level in levels:
+                for nxt in ENGAGEMENT_LEVELS:
+                    values[f"sensors.{name}.reads.{level}.{nxt}"] = value(
+                        ("sensors", name, "reads", level, nxt))
     return {"levels": levels, "values": values, "dynamics": dynamics is not None,
+            "sensors": sensors,
             "dynamics_text": dynamics_text, "dynamics_rows": rows, "caregiver": caregiver,
             "cognitions": list(COGNITION_LEVELS), "rules": dict(RULES)}
 
@@ -424,7 +469,7 @@ def parse_edits(edits: Any) -> list[tuple[tuple[str, ...], str | None]]:
     out = []
     for key, value in edits.items():
         path = tuple(key.split("."))
-        if path not in KINDS:
+        if kind_of(path) is None:
             raise BadRequest(f"'{key[:60]}' is not a field of the form")
         if value is not None and not isinstance(value, str):
             raise BadRequest(f"the value of '{key[:60]}' must be text (or null to remove it)")
@@ -479,7 +524,7 @@ def edited_text(text: str, edits: Any) -> tuple[str, dict[str, Any] | None]:
         return text, form_of(text)
     form = form_of(text)
     try:
-        new = apply_edits(text, with_computed_none(parsed, form), KINDS)
+        new = apply_edits(text, with_computed_none(parsed, form), _Kinds(KINDS))
     except EditError as exc:
         raise BadRequest(str(exc)) from None
     return new, form_of(new)

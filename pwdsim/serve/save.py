@@ -127,13 +127,82 @@ def apply_edits(text: str, edits: Iterable[tuple[Sequence[str], str | None]],
         else:
             structural.append((path, new))
     for start, end, new in sorted(splices, reverse=True):
-        text = text[:start] + new + text[end:]
+        text = _keep_comment(text[:start] + new + text[end:], start + len(new),
+                             len(new) - (end - start))
     for i, (path, new) in enumerate(structural):
-        lines = _by_lines(text, path, new)
-        if lines is None:  # a {...} row, or a key sharing its line: ruamel for the rest
+        lines = _in_flow(text, path, new)
+        if lines is None:
+            lines = _by_lines(text, path, new)
+        if lines is None:  # a multi-line {...}, a key sharing its line: ruamel for the rest
             return _restructure(text, structural[i:])
         text = lines
     return text
+
+
+#: The order keys are written in inside a ``{...}`` row: levels, then outcomes.
+_ROW_ORDER = ("high", "medium", "low", "relevant", "irrelevant", "none")
+
+
+def _in_flow(text: str, path: tuple[str, ...], new: str | None) -> str | None:
+    """``text`` with the key at ``path`` added to (``key: new``) or removed from its parent
+    ``{...}`` row written on one line, by splicing only inside the braces: the row's key, its
+    brace's column and every other line stay as written, and a comment after the row keeps
+    its column where the spaces before it allow. An added key goes where ``_ROW_ORDER`` puts
+    it (after the keys before it), else last. ``None`` when the parent is not such a row."""
+    import yaml
+
+    root = _compose(text)
+    parent, _ = _find(root, path[:-1])
+    if (not isinstance(parent, yaml.MappingNode) or not parent.flow_style
+            or parent.start_mark.line != parent.end_mark.line):
+        return None
+    key = path[-1]
+    pairs = [(k, v) for k, v in parent.value if isinstance(k, yaml.ScalarNode)]
+    if len(pairs) != len(parent.value):
+        return None
+    at = next((n for n, (k, _) in enumerate(pairs) if k.value == key), None)
+    if new is None:
+        if at is None:
+            return text
+        if len(pairs) == 1:
+            start, end = parent.start_mark.index + 1, parent.end_mark.index - 1
+        elif at == 0:
+            start, end = pairs[0][0].start_mark.index, pairs[1][0].start_mark.index
+        else:
+            start, end = pairs[at - 1][1].end_mark.index, pairs[at][1].end_mark.index
+        return _keep_comment(text[:start] + text[end:], parent.end_mark.index - (end - start),
+                             -(end - start))
+    if at is not None:
+        return None  # an existing key: spliced in place by apply_edits
+    rank = _ROW_ORDER.index(key) if key in _ROW_ORDER else len(_ROW_ORDER)
+    later = next((k for k, _ in pairs if k.value in _ROW_ORDER
+                  and _ROW_ORDER.index(k.value) > rank), None)
+    if not pairs:
+        where, piece = parent.start_mark.index + 1, f"{key}: {new}"
+    elif later is not None:
+        where, piece = later.start_mark.index, f"{key}: {new}, "
+    else:
+        where, piece = pairs[-1][1].end_mark.index, f", {key}: {new}"
+    return _keep_comment(text[:where] + piece + text[where:],
+                         parent.end_mark.index + len(piece), len(piece))
+
+
+def _keep_comment(text: str, end: int, grown: int) -> str:
+    """``text`` grown by ``grown`` characters (fewer when negative) just before ``end``: when
+    the rest of that line is more values and then spaces and a comment (no quotes on the way),
+    the spaces shrink (to one at least) or grow by as much, so the comment keeps its column,
+    as the columns of a profile's aligned comments are written."""
+    if grown == 0:
+        return text
+    match = _COMMENT.match(text, end)
+    if not match:
+        return text
+    spaces = max(1, len(match.group(2)) - grown)
+    return text[:match.end(1)] + " " * spaces + text[match.end(2):]
+
+
+#: The rest of a line up to a comment: values without quotes or comments, spaces, ``#``.
+_COMMENT = re.compile(r"([^#\"'\n]*?)( +)(?=#)")
 
 
 def _by_lines(text: str, path: tuple[str, ...], new: str | None) -> str | None:

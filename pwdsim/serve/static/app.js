@@ -215,6 +215,7 @@ function buildForm(form) {
   $("dynamics-text").textContent = form.dynamics_text || "";
   buildDynamics(form);
   buildCaregiver(form);
+  buildSensors(form);
   updateNone();
 }
 
@@ -303,6 +304,41 @@ function buildCaregiver(form) {
     el("caption", { text: "The person's engagement after a call" }),
     el("thead", {}, el("tr", {}, el("th", { scope: "col", text: "after" }),
       ...NEXT.map((n) => el("th", { scope: "col", text: n })))), body));
+}
+
+function buildSensors(form) {
+  // Each sensor as the file writes it: its cost, when it is read and its source as fields;
+  // what it reads at each engagement level as a table like the dynamics rows (a row per
+  // true level, a column per reading), checked as you type.
+  const sensors = form.sensors || [];
+  $("sensors").hidden = !sensors.length;
+  const v = form.values;
+  const blocks = [];
+  for (const sensor of sensors) {
+    const base = `sensors.${sensor.name}`;
+    const body = el("tbody");
+    for (const level of sensor.levels) {
+      const words = `when the person is at ${level} engagement`;
+      body.append(el("tr", {}, el("th", { scope: "row", text: words }), ...NEXT.map((n) => el("td", {},
+        ...numberInput(`${base}.reads.${level}.${n}`, `Sensor ${sensor.name}, ${words}: reads ${n}`)))));
+      body.append(el("tr", { class: "msgrow" }, el("td", { colspan: "4", class: "messages" },
+        el("div", { id: msgId(`${base}.reads.${level}`) }),
+        ...NEXT.map((n) => el("div", { id: msgId(`${base}.reads.${level}.${n}`) })))));
+    }
+    blocks.push(el("div", { class: "level-block", id: `sensor-${sensor.name}` },
+      el("h3", { text: `Sensor ${sensor.name}` }),
+      el("div", { class: "grid" },
+        fieldBlock(`${base}.cost`, "Cost of a reading (reward points)", "text", false, v[`${base}.cost`]),
+        fieldBlock(`${base}.when`, "When it is read: every-turn or on-request", "text", false, v[`${base}.when`]),
+        fieldBlock(`${base}.source`, "Where these numbers come from", "text", true, v[`${base}.source`])),
+      el("table", { class: "rates dyn", id: `t-sensor-${sensor.name}` },
+        el("caption", { text: `What ${sensor.name} reads` }),
+        el("thead", {}, el("tr", {}, el("th", { scope: "col", text: "the person is" }),
+          ...NEXT.map((n) => el("th", { scope: "col", text: `reads ${n}` })))), body),
+      el("div", { id: msgId(`${base}.reads`) }), el("div", { id: msgId(base) })));
+  }
+  blocks.push(el("div", { id: msgId("sensors") }));
+  $("sensor-tables").replaceChildren(...(sensors.length ? blocks : []));
 }
 
 function updateWaiverSummary() {
