@@ -248,8 +248,8 @@ def session_recommendation_lines(rec: Any, threshold: float = 0.9) -> list[str]:
 
     drawn = ("its numbers are exact, so every draw is the profile itself" if rec.exact
              else f"{n:,} profiles drawn ({_drawn_words(rec)}; seed {rec.seed})")
-    rows = ("" if rec.dynamics_sampler else " The changes of engagement (the dynamics rows) "
-            "are taken as written.")
+    rows = ("" if rec.dynamics_sampler or rec.exact else " The changes of engagement (the "
+            "dynamics rows) are taken as written.")
     robots = ("the robot that sees engagement (the oracle), and that robot kept to the safety "
               "limit" if rec.caregiver or rec.safety is not None else
               "the robot that sees engagement (the oracle) and the best robot that acts on "
@@ -329,15 +329,18 @@ def safety_lines(rec: Any, line: Any) -> list[str]:
     limit = limit_words(rec.profile, sd.limits)
     parts = []
     if sd.point is not None:
-        parts.append(safety_plain(rec.profile, sd.point)
-                     + ("" if rec.exact else " (for the numbers as written: the middle of "
-                        "their ranges)"))
+        words = safety_plain(rec.profile, sd.point)
+        if not rec.exact:
+            words = ("For the numbers as written (the middle of their ranges): "
+                     + words[0].lower() + words[1:])
+        parts.append(words)
     else:
         parts.append(f"No robot keeps {limit} for the numbers as written: {sd.point_refused}")
     if rec.exact:
         return parts
     if kept:
-        parts.append(f"Kept to {limit}, the robot that sees engagement, over the draws:")
+        parts.append(f"Keeping {rec.profile.name} {limit}, the robot that sees engagement, over "
+                     "the draws:")
         for level, counter in sd.first.items():
             parts.append(f"  first question at {level} engagement: {line(counter, kept)}")
         spread = (f"{sd.price.mean():.2f} points a session on average (from {sd.price.min():.2f} "

@@ -364,7 +364,7 @@ def _session_plan(profile: Any, name: str) -> dict[str, Any]:
     rec = recommend_sessions(profile, load_settings(None), draws=draws, seed=RECOMMEND_SEED,
                              hidden_draws=hidden)
     return {"draws": draws, "command": f"pwdsim recommend {name} --draws {draws} --seed "
-            f"{RECOMMEND_SEED} --hidden-draws {hidden}",
+            f"{RECOMMEND_SEED}" + ("" if exact else f" --hidden-draws {hidden}"),
             "session": session_recommendation_json(rec),
             "session_lines": session_recommendation_lines(rec)}
 
