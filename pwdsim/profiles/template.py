@@ -266,8 +266,10 @@ def dynamics_template(base: Any) -> list[str]:
     return lines
 
 
-def _flow(dist: dict[str, float]) -> str:
-    return "{" + ", ".join(f"{k}: {float(v)!r}" for k, v in dist.items()) + "}"
+def _flow(dist: dict[str, float | str]) -> str:
+    """``{high: 0.9, medium: 0.05..0.2}``: numbers as floats, ranges as written."""
+    return "{" + ", ".join(f"{k}: {v if isinstance(v, str) else repr(float(v))}"
+                           for k, v in dist.items()) + "}"
 
 
 def _restricted(rows: dict, levels: tuple[str, ...]) -> dict:
@@ -288,6 +290,6 @@ def _rows_of(level_dynamics: Any, levels: tuple[str, ...]) -> dict:
     out = {}
     for outcome in ("no_follow_up", "relevant", "irrelevant", "none"):
         row = getattr(level_dynamics, outcome)
-        out[outcome] = ({d: getattr(row, d).given() for d in DIFFICULTIES} if row.easy is not None
-                        else row.given())
+        out[outcome] = ({d: getattr(row, d).written() for d in DIFFICULTIES}
+                        if row.easy is not None else row.written())
     return out

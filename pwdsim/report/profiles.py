@@ -128,13 +128,21 @@ def dynamics_tables(profile: Any) -> list[Table]:
                            ("irrelevant", "irrelevant"), ("none", "no response")):
             row = getattr(rows, key)
             if row.easy is None:
-                table.add_row(words, *(f"{p:g}" for p in row.vector(levels)))
+                table.add_row(words, *_written(row, levels))
             else:
                 for difficulty in DIFFICULTIES:
                     table.add_row(f"{words}, {difficulty}",
-                                  *(f"{p:g}" for p in row.after(difficulty).vector(levels)))
+                                  *_written(row.after(difficulty), levels))
         tables.append(table)
     return tables
+
+
+def _written(dist: Any, levels: tuple[str, ...]) -> list[str]:
+    """A dynamics row's cells as written: ``0.9``, a range ``0.8..0.95``, 0 for a level left
+    out."""
+    ranges = dist.ranges()
+    return [ranges[lvl].text() if lvl in ranges and ranges[lvl].width > 0
+            else f"{p:g}" for lvl, p in zip(levels, dist.vector(levels), strict=True)]
 
 
 def profile_json(profile: Any) -> dict[str, Any]:
