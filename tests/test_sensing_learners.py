@@ -152,6 +152,28 @@ def test_a_sensor_that_always_reads_the_same_learns_as_no_sensor(tmp_path, agent
         assert np.allclose(a[metric].mean, b[metric].mean, rtol=0, atol=1e-9), metric
 
 
+@pytest.mark.parametrize("agent", ["q-learning", "shielded"])
+def test_with_a_caregiver_a_sensor_that_always_reads_the_same_learns_as_no_sensor(
+        tmp_path, agent):
+    """The readings and the caregiver's call together: moderate-caregiver with the same
+    uninformative camera trains draw for draw as moderate-caregiver alone (returns, regret
+    and the low turns counted against the safety limit), by the argument above: the
+    outcomes CG included, each state gains one reading that is always 'high'."""
+    from pwdsim.sim.experiment import train
+
+    text = (ROOT / "users" / "sessions" / "moderate-caregiver.yaml").read_text()
+    sensors = CAMERA[CAMERA.index("sensors:"):].replace(ROWS, DEGENERATE)
+    path = tmp_path / "caregiver-camera.yaml"
+    path.write_text(text.rstrip() + "\n" + sensors)
+    settings = Settings(agent=agent, seeds=3, epochs=4)
+    with_camera = train(pwdsim.load_profile(path), settings, workers=1)
+    without = train(pwdsim.load_profile("moderate-caregiver"), settings, workers=1)
+    a, b = with_camera.levels[0], without.levels[0]
+    for metric in ("average_return", "cumulative_regret", "low_turns"):
+        assert np.allclose(a.curves[metric].mean, b.curves[metric].mean, rtol=0,
+                           atol=1e-9), metric
+
+
 def test_observe_outcome_ignores_an_uninformative_sensor(tmp_path):
     """With --observe outcome the readings are drawn but not seen; with rows all equal
     (uniform) the next (level, outcome) block of the cumulative sums is the same as without

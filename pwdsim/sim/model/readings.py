@@ -49,10 +49,11 @@ class Sensed:
 
 def with_readings(session, every: np.ndarray, cost: float,
                   readings: tuple[str, ...], *, see: bool = True):
-    """``session`` (a ``pwdsim.sim.model.session.SessionModel``, observing the last outcome, no caregiver) with the joint every-turn
-    reading ``every`` (E, R) (row e: the reading's distribution at level e), ``cost`` paid at
-    every turn, and the readings' names (R,): true states (E * 5R), observations 5R (``see``)
-    or, without ``see``, the 5 last outcomes alone (the readings drawn and paid for, but not
+    """``session`` (a ``pwdsim.sim.model.session.SessionModel``, observing the last outcome;
+    O outcomes, 5, or 6 with the caregiver's CG) with the joint every-turn reading ``every``
+    (E, R) (row e: the reading's distribution at level e), ``cost`` paid at every turn, and
+    the readings' names (R,): true states (E * O R), observations O R (``see``) or, without
+    ``see``, the O last outcomes alone (the readings drawn and paid for, but not
     seen: ``--observe outcome`` on a profile with sensors)."""
     n_e, n_o = len(session.levels), session.n_outcomes
     n_r = int(every.shape[1])

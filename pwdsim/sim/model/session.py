@@ -251,10 +251,9 @@ def _with_readings(profile, session: SessionModel, see: bool) -> SessionModel:
     from pwdsim.sim.model.sensing import EVERY_TURN, sensor_specs, with_sensors
 
     specs = [s for s in sensor_specs(profile) if s.when == EVERY_TURN]
-    if not specs or profile.caregiver is not None:
+    if not specs:
         raise SettingsError(f"profile {profile.name!r}: observing readings needs every-turn "
-                            "sensors and no caregiver; observe 'outcome' instead "
-                            "(docs/sensing.md)")
+                            "sensors; observe 'outcome' instead (docs/sensing.md)")
     sensing = with_sensors(from_session(session), specs)
     return with_readings(session, sensing.every, sensing.every_cost, sensing.every_readings,
                          see=see)
