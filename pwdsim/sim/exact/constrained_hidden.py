@@ -29,7 +29,7 @@ turn, the counts undiscounted (a turn-t count enters the Lagrangian reward divid
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -65,11 +65,13 @@ def pomdp_costs(pomdp: Pomdp) -> dict[str, np.ndarray]:
 @dataclass(frozen=True, eq=False)
 class Plan:
     """A conditional plan from the start belief: its exact ``value`` and expected ``counts``
-    {name: count}, found for the multipliers ``multipliers``."""
+    {name: count}, found for the multipliers ``multipliers``; with sensors, ``reads`` its
+    expected reads a session of each on-request sensor {name: reads}."""
 
     value: float
     counts: dict[str, float]
     multipliers: dict[str, float]
+    reads: dict[str, float] = field(default_factory=dict)
 
     def multipliers_nonzero(self) -> bool:
         return any(m != 0 for m in self.multipliers.values())
@@ -84,7 +86,8 @@ class HiddenConstrained:
     lambda of the bound); ``feasible`` False when no plan found keeps the limits (then
     ``lower`` is None), with ``least`` the interval of the least expected low turns a blind
     robot achieves; ``upper`` is then None when that interval shows no blind robot keeps the
-    limits."""
+    limits. With sensors, ``reads`` the mixture's expected reads a session of each on-request
+    sensor."""
 
     limits: dict[str, float]
     lower: float | None
@@ -95,33 +98,30 @@ class HiddenConstrained:
     counts: dict[str, float]
     feasible: bool
     least: tuple[float, float]
+    reads: dict[str, float] = field(default_factory=dict)
 
     @property
     def gap(self) -> float:
         return float("inf") if self.lower is None else self.upper - self.lower
 
 
-class LagrangianSolver:
-    """Both bounds of a POMDP's Lagrangian relaxations, for any multipliers; the grids and
-    the upper bound's simplices are built once."""
+class Counts:
+    """What a Lagrangian solver of ``pomdp`` weighs and carries: ``counted`` every count of
+    ``pomdp_costs`` (each carried, its expected value reported), ``costs`` (K', E, A) their
+    arrays, ``limited`` the indices of the limits ``names`` (weighed by the multipliers),
+    ``scale`` (T,) gamma^t of turn t, ``reward_weight`` 1 (0 for the least count,
+    ``least_hidden``). A solver adds ``plan(lam) -> Plan`` and ``upper(lam, which) -> float``
+    (``which``: ``"search"`` or ``"final"``), as ``solve_constrained_hidden`` uses them."""
 
-    def __init__(self, pomdp: Pomdp, names: list[str], resolution: int = RESOLUTION,
-                 reach_depth: int = REACH_DEPTH, upper_resolution: int = UPPER_RESOLUTION,
-                 search_resolution: int = SEARCH_RESOLUTION):
-        n = pomdp.n_states
+    def __init__(self, pomdp: Pomdp, names: list[str]) -> None:
         all_costs = pomdp_costs(pomdp)
-        self.pomdp, self.names, self.counted = pomdp, names, list(all_costs)
-        # every count is carried (its expected value reported); the limited ones are weighed
+        self.names, self.counted = list(names), list(all_costs)
         self.costs = np.array([all_costs[name] for name in self.counted])  # (K', E, A)
         self.limited = np.array([self.counted.index(name) for name in names], dtype=np.int64)
-        self.points = np.unique(np.round(np.vstack([simplex_grid(n, resolution),
-                                                    reachable(pomdp, reach_depth)]), 12), axis=0)
         self.scale = pomdp.gamma ** np.arange(pomdp.horizon)  # gamma^t of turn t
-        self.resolutions = {"search": search_resolution, "final": upper_resolution}
-        self.reward_weight = 1.0  # 0 for the least count (``least_hidden``)
-        self._grids: dict[str, _UpperGrid] = {}
+        self.reward_weight = 1.0
 
-    def with_limits(self, names: list[str]) -> LagrangianSolver:
+    def with_limits(self, names: list[str]):
         """This solver (the same grids) for limits ``names``."""
         import copy
 
@@ -129,6 +129,22 @@ class LagrangianSolver:
         other.names = list(names)
         other.limited = np.array([self.counted.index(n) for n in names], dtype=np.int64)
         return other
+
+
+class LagrangianSolver(Counts):
+    """Both bounds of a POMDP's Lagrangian relaxations, for any multipliers; the grids and
+    the upper bound's simplices are built once."""
+
+    def __init__(self, pomdp: Pomdp, names: list[str], resolution: int = RESOLUTION,
+                 reach_depth: int = REACH_DEPTH, upper_resolution: int = UPPER_RESOLUTION,
+                 search_resolution: int = SEARCH_RESOLUTION):
+        super().__init__(pomdp, names)
+        n = pomdp.n_states
+        self.pomdp = pomdp
+        self.points = np.unique(np.round(np.vstack([simplex_grid(n, resolution),
+                                                    reachable(pomdp, reach_depth)]), 12), axis=0)
+        self.resolutions = {"search": search_resolution, "final": upper_resolution}
+        self._grids: dict[str, _UpperGrid] = {}
 
     def grid(self, which: str) -> _UpperGrid:
         """The upper bound's grid ``"search"`` (coarse, for the search over multipliers) or
@@ -234,12 +250,15 @@ def _mixture(plans: list[Plan], names: list[str], limits: np.ndarray):
 
 def solve_constrained_hidden(pomdp: Pomdp, limits: dict[str, float],
                              start_multipliers: dict[str, float] | None = None,
-                             solver: LagrangianSolver | None = None,
-                             pool: list[Plan] | None = None) -> HiddenConstrained:
+                             solver: Counts | None = None,
+                             pool: list[Plan] | None = None,
+                             improvement: float = IMPROVEMENT) -> HiddenConstrained:
     """The certified interval of the constrained optimum of ``pomdp`` under ``limits``
     ({"low_turns": L, "calls": C}); ``start_multipliers`` a first guess (the visible LP's);
-    ``solver`` one already built for these limits' names; ``pool`` plans found before (any
-    plan's mixture is a policy, whatever limits it was found for), extended in place."""
+    ``solver`` one already built for these limits' names (a ``LagrangianSolver`` by default;
+    ``pwdsim.sim.exact.constrained_sensing``'s with sensors); ``pool`` plans found before (any
+    plan's mixture is a policy, whatever limits it was found for), extended in place;
+    ``improvement`` the column generation's relative stopping tolerance."""
     names = list(limits)
     bound = np.array([limits[n] for n in names], dtype=np.float64)
     solver = solver or LagrangianSolver(pomdp, names)
@@ -264,7 +283,7 @@ def solve_constrained_hidden(pomdp: Pomdp, limits: dict[str, float],
         lagrangian = new.value - sum(d * (new.counts[n] - limits[n])
                                      for d, n in zip(duals, names, strict=True))
         plans.append(new)
-        if lagrangian <= value + IMPROVEMENT * max(1.0, abs(value)):
+        if lagrangian <= value + improvement * max(1.0, abs(value)):
             break
     found = _mixture(plans, names, bound)
     named = lambda lam: dict(zip(names, map(float, lam), strict=True))  # noqa: E731
@@ -284,11 +303,13 @@ def solve_constrained_hidden(pomdp: Pomdp, limits: dict[str, float],
         lam, upper = _minimise_upper(solver, bound, duals)
     counts = {n: float(sum(w * p.counts[n] for w, p in zip(weights, plans, strict=True)))
               for n in solver.counted}
+    reads = {n: float(sum(w * p.reads[n] for w, p in zip(weights, plans, strict=True)))
+             for n in plans[0].reads}
     return HiddenConstrained(dict(limits), value, max(upper, value), named(lam), weights,
-                             list(plans), counts, True, (float("nan"), float("nan")))
+                             list(plans), counts, True, (float("nan"), float("nan")), reads)
 
 
-def _minimise_upper(solver: LagrangianSolver, bound: np.ndarray, guess: np.ndarray):
+def _minimise_upper(solver: Counts, bound: np.ndarray, guess: np.ndarray):
     """The multipliers minimising ``U(lam) + lam . limits`` (convex), by golden-section
     searches over each multiplier in turn, from ``guess``: ``(lam, value)``."""
     def dual(lam: np.ndarray) -> float:
@@ -303,6 +324,7 @@ def _minimise_upper(solver: LagrangianSolver, bound: np.ndarray, guess: np.ndarr
                 trial[i] = x
                 return dual(trial)
 
+            start = lam[i]
             hi = max(3 * lam[i], 1.0)
             while along(hi) < along(hi / 2) and hi < 1e6:  # the minimum is past the bracket
                 hi *= 2
@@ -318,12 +340,13 @@ def _minimise_upper(solver: LagrangianSolver, bound: np.ndarray, guess: np.ndarr
                     lo, x1, f1 = x1, x2, f2
                     x2 = lo + ratio * (hi - lo)
                     f2 = along(x2)
-            candidates = [(along(x), x) for x in (lo, hi, x1, x2, 0.0)]
+            # the multiplier it started from too (the mixture's dual): never worse than it
+            candidates = [(along(x), x) for x in (lo, hi, x1, x2, 0.0, start)]
             lam[i] = min(candidates)[1]
     return lam, solver.upper(lam, "final") + float(lam @ bound)
 
 
-def least_hidden(solver: LagrangianSolver, names: list[str]) -> tuple[float, float]:
+def least_hidden(solver: Counts, names: list[str]) -> tuple[float, float]:
     """The interval of the least expected low turns a robot that cannot see engagement
     achieves (whatever it calls): minus the upper bound of the POMDP whose reward is ``-low``
     (certified: no blind robot does better), and the count of that POMDP's plan (achieved)."""

@@ -19,11 +19,17 @@ carry over, layer by layer:
 - **upper bound**: the Freudenthal triangulation (Lovejoy 1991), the same layers backed up at
   its points from the interpolation of the layer after; the start's posteriors get exact
   backups over the interpolated next turn.
+
+Both take an ``Objective``: by default the profile's reward and the sensors' costs, or any
+reward that changes from turn to turn (a Lagrangian ``r - lambda . c`` of the safety limits,
+``pwdsim.sim.exact.constrained_sensing``), with components carried beside the value (the
+reward's and each count's), so that the plan behind the lower bound has an exact value of
+each, as it has exact reads.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,12 +42,49 @@ _CHUNK = 200_000
 
 
 @dataclass(frozen=True, eq=False)
+class Objective:
+    """What the backups maximise, turn by turn, and what the plans carry beside it. T turns, E
+    levels, A actions, m on-request sensors, C components.
+
+    ``reward`` (T, E, A): turn t's reward in turn t's units (each backup discounts the turn
+    after by gamma); ``looks`` (T, m): what reading on-request sensor j costs at turn t, in
+    the same units; ``offset``: subtracted from the value at the start (the every-turn
+    readings' costs, paid whatever the robot does). ``parts`` (T, C, E, A), ``part_looks``
+    (T, C, m) and ``part_offsets`` (C,): the same for each component carried, in a session's
+    units (what a turn adds to the session's total: no discount is applied to them)."""
+
+    reward: np.ndarray
+    looks: np.ndarray
+    offset: float
+    parts: np.ndarray
+    part_looks: np.ndarray
+    part_offsets: np.ndarray
+
+    @property
+    def n_parts(self) -> int:
+        return int(self.parts.shape[1])
+
+
+def profile_objective(sensing: Sensing) -> Objective:
+    """The objective of ``sensing`` itself: its reward at every turn, each read's cost, the
+    every-turn readings' costs; no component carried."""
+    base, m = sensing.base, len(sensing.looks)
+    t_, (n_e, n_a) = base.horizon, base.reward.shape
+    return Objective(np.broadcast_to(base.reward, (t_, n_e, n_a)),
+                     np.broadcast_to(np.array([s.cost for s in sensing.looks], dtype=np.float64),
+                                     (t_, m)),
+                     sensing.every_cost * sensing.discounted_turns(),
+                     np.zeros((t_, 0, n_e, n_a)), np.zeros((t_, 0, m)), np.zeros(0))
+
+
+@dataclass(frozen=True, eq=False)
 class Layer:
     """The alpha-vectors of one turn and one set of on-request sensors read. n vectors.
 
     ``alphas`` (n, E) values; ``tags`` (n,) the first decision of each plan: an action index
-    (>= 0), or ``-(j + 1)`` to read on-request sensor j; ``reads`` (n, m, E) the plan's
-    expected reads of each on-request sensor for the rest of the session, by level."""
+    (>= 0), or ``-(j + 1)`` to read on-request sensor j; ``reads`` (n, m + C, E) the plan's
+    expected reads of each on-request sensor for the rest of the session, by level, then its
+    expected total of each component of the ``Objective`` (C = 0 for the profile's own)."""
 
     alphas: np.ndarray
     tags: np.ndarray
@@ -59,14 +102,17 @@ class SensingSolution:
     ``lower`` the value of the policy of ``layers`` at the start (every cost paid), ``upper``
     an upper bound of the optimum; ``reads`` (m,) that policy's expected reads of each
     on-request sensor a session; ``layers[t][mask]`` the ``Layer`` of turn t with the
-    on-request sensors of ``mask`` read; ``points`` (P, E) the belief points used."""
+    on-request sensors of ``mask`` read; ``points`` (P, E) the belief points used; ``parts``
+    (C,) that policy's expected total of each component of the objective (none by default).
+    ``upper`` is None when only the lower bound was asked for."""
 
     lower: float
-    upper: float
+    upper: float | None
     reads: np.ndarray
     layers: list[dict[int, Layer]]
     points: np.ndarray
     sensing: Sensing
+    parts: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def gap(self) -> float:
@@ -102,7 +148,7 @@ def _posteriors(beliefs: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.n
     return p, post
 
 
-def _points(sensing: Sensing, kernel: np.ndarray, resolution: int) -> np.ndarray:
+def belief_points(sensing: Sensing, resolution: int) -> np.ndarray:
     """The points of ``pwdsim.sim.exact.belief.solve_pomdp`` (the grid of ``resolution`` and
     the beliefs the base POMDP reaches in two turns: so that an uninformative sensor gives
     its value exactly), the start's posteriors and their posteriors after the on-request
@@ -120,11 +166,11 @@ def _points(sensing: Sensing, kernel: np.ndarray, resolution: int) -> np.ndarray
 
 
 def _act_layer(sensing: Sensing, kernel: np.ndarray, after: Layer, points: np.ndarray,
-               gamma: float) -> Layer:
-    """The point-based backup of acting now, over ``after`` (the next turn's first layer)."""
+               gamma: float, reward: np.ndarray, parts: np.ndarray) -> Layer:
+    """The point-based backup of acting now, over ``after`` (the next turn's first layer), for
+    this turn's ``reward`` (E, A) and components ``parts`` (C, E, A)."""
     n_e, n_a, n_o, _ = kernel.shape
-    m = len(sensing.looks)
-    reward = sensing.base.reward
+    m = len(sensing.looks) + len(parts)
     # g[a, o, i, e] = gamma sum_e' kernel[e, a, o, e'] alpha_i(e'); the same for the reads.
     n_i = len(after.alphas)
     g = gamma * (kernel.reshape(-1, n_e) @ after.alphas.T).reshape(n_e, n_a, n_o, n_i)
@@ -138,28 +184,35 @@ def _act_layer(sensing: Sensing, kernel: np.ndarray, after: Layer, points: np.nd
     a_idx, o_idx = np.meshgrid(np.arange(n_a), np.arange(n_o), indexing="ij")
     vectors = reward.T[None] + g[a_idx[None], o_idx[None], best].sum(axis=2)  # (P, A, E)
     if m:
-        reads = gr[a_idx[None], o_idx[None], best].sum(axis=2)  # (P, A, m, E)
+        reads = gr[a_idx[None], o_idx[None], best].sum(axis=2)  # (P, A, m + C, E)
+        if len(parts):
+            reads[:, :, m - len(parts):, :] += parts.transpose(2, 0, 1)[None]
     pick = np.einsum("pae,pe->pa", vectors, points).argmax(axis=1)
     return _unique(vectors[np.arange(n_p), pick], pick.astype(np.int64),
                    reads[np.arange(n_p), pick])
 
 
 def _look_vectors(spec_rows: np.ndarray, cost: float, j: int, m: int, after: Layer,
-                  points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                  points: np.ndarray, part_looks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """At each point, the plan: read sensor j (rows (E, R)), then the best vector of
-    ``after`` for each reading. Values (P, E) and reads (P, m, E)."""
+    ``after`` for each reading. Values (P, E) and reads (P, m + C, E) (``part_looks`` (C,):
+    what the read adds to each component)."""
     # score[p, r, i] = alpha_i . (p * rows[:, r])
     weighted = points[:, None, :] * spec_rows.T[None, :, :]  # (P, R, E)
     best = np.einsum("pre,ie->pri", weighted, after.alphas).argmax(axis=2)  # (P, R)
     values = -cost + np.einsum("er,pre->pe", spec_rows, after.alphas[best])
     reads = np.einsum("er,prje->pje", spec_rows, after.reads[best])
     reads[:, j, :] += 1.0
+    if len(part_looks):
+        reads[:, m:, :] += part_looks[None, :, None]
     return values, reads
 
 
-def _look_layers(sensing: Sensing, act: Layer, points: np.ndarray) -> dict[int, Layer]:
+def _look_layers(sensing: Sensing, act: Layer, points: np.ndarray, looks: np.ndarray,
+                 part_looks: np.ndarray) -> dict[int, Layer]:
     """Every layer of a turn, from the act layer: at each point and set of sensors read, the
-    best of acting and reading each sensor not yet read."""
+    best of acting and reading each sensor not yet read (at ``looks`` (m,) a read, adding
+    ``part_looks`` (C, m) to the components)."""
     m = len(sensing.looks)
     layers: dict[int, Layer] = {}
     act_at = act.alphas[np.einsum("ie,pe->pi", act.alphas, points).argmax(axis=1)]
@@ -171,7 +224,8 @@ def _look_layers(sensing: Sensing, act: Layer, points: np.ndarray) -> dict[int, 
         for j, spec in enumerate(sensing.looks):
             if mask & (1 << j):
                 continue
-            v, r = _look_vectors(spec.rows, spec.cost, j, m, layers[mask | (1 << j)], points)
+            v, r = _look_vectors(spec.rows, float(looks[j]), j, m, layers[mask | (1 << j)],
+                                 points, part_looks[:, j])
             cand_v.append(v)
             cand_t.append(np.full(len(points), -(j + 1), dtype=np.int64))
             cand_r.append(r)
@@ -216,10 +270,12 @@ class _Weights:
         return (values[self.vertices] * self.coef).sum(axis=1)  # pragma: no cover
 
 
-class _Upper:
-    """The Freudenthal upper bound with layers (see the module)."""
+class LayeredUpper:
+    """The Freudenthal upper bound with layers (see the module): the grid and its
+    interpolation weights built once, backed up for ``objective`` (``backup`` for another)."""
 
-    def __init__(self, sensing: Sensing, kernel: np.ndarray, resolution: int) -> None:
+    def __init__(self, sensing: Sensing, kernel: np.ndarray, resolution: int,
+                 objective: Objective | None = None) -> None:
         base = sensing.base
         self.sensing, self.kernel = sensing, kernel
         self.grid = FreudenthalBound.__new__(FreudenthalBound)
@@ -240,15 +296,18 @@ class _Upper:
         self.looks = []
         for spec in sensing.looks:
             pj, post = _posteriors(pts, spec.rows)
-            self.looks.append((_Weights(self._locate(post.reshape(-1, n)), pj, n_p, n_p),
-                               spec.cost))
-        self.immediate = pts @ base.reward  # (P, A)
-        m = len(sensing.looks)
-        values = {mask: np.zeros(n_p) for mask in range(2 ** m)}
+            self.looks.append(_Weights(self._locate(post.reshape(-1, n)), pj, n_p, n_p))
+        self.backup(objective if objective is not None else profile_objective(sensing))
+
+    def backup(self, objective: Objective) -> None:
+        """Every layer's values at the grid's points for ``objective``."""
+        horizon, pts = self.sensing.base.horizon, self.grid.points
+        self.objective = objective
+        values = {mask: np.zeros(len(pts)) for mask in range(2 ** len(self.looks))}
         self.turns = [values]  # turns[j]: the layers with j turns to go
-        for _ in range(base.horizon):
-            act = self._act(values[0])
-            values = self._layers(act)
+        for t in range(horizon - 1, -1, -1):
+            act = self._act(values[0], pts @ objective.reward[t])
+            values = self._layers(act, objective.looks[t])
             self.turns.append(values)
 
     def _locate(self, beliefs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -260,19 +319,25 @@ class _Upper:
         vertices, weights = vw
         return (values[vertices] * weights).sum(axis=1)
 
-    def _act(self, after: np.ndarray) -> np.ndarray:
-        future = self.act.apply(after).reshape(self.immediate.shape)
-        return (self.immediate + self.sensing.base.gamma * future).max(axis=1)
+    def _act(self, after: np.ndarray, immediate: np.ndarray) -> np.ndarray:
+        future = self.act.apply(after).reshape(immediate.shape)
+        return (immediate + self.sensing.base.gamma * future).max(axis=1)
 
-    def _layers(self, act: np.ndarray) -> dict[int, np.ndarray]:
+    def _layers(self, act: np.ndarray, costs: np.ndarray) -> dict[int, np.ndarray]:
         values: dict[int, np.ndarray] = {}
         for mask in _masks(len(self.looks)):
             best = act.copy()
-            for j, (weights, cost) in enumerate(self.looks):
+            for j, weights in enumerate(self.looks):
                 if not mask & (1 << j):
-                    best = np.maximum(best, -cost + weights.apply(values[mask | (1 << j)]))
+                    best = np.maximum(best, -costs[j] + weights.apply(values[mask | (1 << j)]))
             values[mask] = best
         return values
+
+    def start(self) -> float:
+        """The bound at the start, before the first every-turn reading, its costs paid."""
+        p, post = self.sensing.start_readings()
+        return sum(float(p[r]) * self.at(post[r]) for r in range(len(p)) if p[r] > 0) \
+            - self.objective.offset
 
     def at(self, belief: np.ndarray, mask: int = 0) -> float:
         """The bound at ``belief`` (E,) after the first turn's every-turn reading, with the
@@ -287,11 +352,12 @@ class _Upper:
         tau = np.where(p[..., None] > 0, joint / safe[..., None], belief[None, None, :])
         vw = self._locate(tau.reshape(-1, base.n_states))
         future = self._interp(self.turns[base.horizon - 1][0], vw).reshape(p.shape)
-        best = float((belief @ base.reward + base.gamma * (p * future).sum(axis=1)).max())
+        best = float((belief @ self.objective.reward[0]
+                      + base.gamma * (p * future).sum(axis=1)).max())
         for j, spec in enumerate(self.sensing.looks):
             if not mask & (1 << j):
                 pj, post = _posteriors(belief[None], spec.rows)
-                look = -spec.cost + sum(float(pj[0, r]) * self.at(post[0, r], mask | (1 << j))
+                look = -float(self.objective.looks[0, j]) + sum(float(pj[0, r]) * self.at(post[0, r], mask | (1 << j))
                                         for r in range(pj.shape[1]) if pj[0, r] > 0)
                 best = max(best, look)
         return best
@@ -304,35 +370,47 @@ class _Upper:
 FINE_UPPER, FINE_READINGS = 96, 3
 
 
+def upper_resolution_for(sensing: Sensing) -> int:
+    """The upper bound's default grid: ``FINE_UPPER``, halved past ``FINE_READINGS`` joint
+    every-turn readings."""
+    return FINE_UPPER if sensing.n_readings <= FINE_READINGS else FINE_UPPER // 2
+
+
 def solve_sensing(sensing: Sensing, resolution: int = 12,
-                  upper_resolution: int | None = None) -> SensingSolution:
+                  upper_resolution: int | None = None, *, objective: Objective | None = None,
+                  points: np.ndarray | None = None, upper: bool = True) -> SensingSolution:
     """The certified interval of the optimum with sensors (see the module): the lower bound by
     point-based backups over the grid of ``resolution``, the points of ``solve_pomdp`` and the
-    start's posteriors; the upper by the Freudenthal grid of ``upper_resolution`` (default:
-    ``FINE_UPPER``, halved past ``FINE_READINGS`` joint every-turn readings)."""
+    start's posteriors (or the belief ``points`` given, (P, E)); the upper by the Freudenthal
+    grid of ``upper_resolution`` (default: ``upper_resolution_for``), skipped without
+    ``upper``. ``objective``: what to maximise (default: the profile's, ``profile_objective``)."""
     base = sensing.base
     kernel = sensing.observed()
     if upper_resolution is None:
-        upper_resolution = FINE_UPPER if sensing.n_readings <= FINE_READINGS else FINE_UPPER // 2
-    points = _points(sensing, kernel, resolution)
+        upper_resolution = upper_resolution_for(sensing)
+    if objective is None:
+        objective = profile_objective(sensing)
+    if points is None:
+        points = belief_points(sensing, resolution)
     n_e, m = base.n_states, len(sensing.looks)
-    after = Layer(np.zeros((1, n_e)), np.zeros(1, dtype=np.int64), np.zeros((1, m, n_e)))
+    k = m + objective.n_parts
+    after = Layer(np.zeros((1, n_e)), np.zeros(1, dtype=np.int64), np.zeros((1, k, n_e)))
     layers: list[dict[int, Layer]] = []
-    for _ in range(base.horizon):
-        act = _act_layer(sensing, kernel, after, points, base.gamma)
-        turn = _look_layers(sensing, act, points)
+    for t in range(base.horizon - 1, -1, -1):
+        act = _act_layer(sensing, kernel, after, points, base.gamma, objective.reward[t],
+                         objective.parts[t])
+        turn = _look_layers(sensing, act, points, objective.looks[t], objective.part_looks[t])
         layers.insert(0, turn)
         after = turn[0]
-    p_start, weighted = sensing.every.T * base.start[None, :], None
-    weighted = p_start  # (R, E): start * P(reading | level), unnormalised posteriors
+    weighted = sensing.every.T * base.start[None, :]  # (R, E): unnormalised posteriors
     first = after
     best = (weighted @ first.alphas.T).argmax(axis=1)  # (R,)
-    every = sensing.every_cost * sensing.discounted_turns()
-    lower = float(np.einsum("re,re->", weighted, first.alphas[best])) - every
-    reads = np.einsum("re,rje->j", weighted, first.reads[best]) if m else np.zeros(0)
-    upper_grid = _Upper(sensing, kernel, upper_resolution)
-    p, post = sensing.start_readings()
-    upper = sum(float(p[r]) * upper_grid.at(post[r]) for r in range(len(p)) if p[r] > 0) - every
+    lower = float(np.einsum("re,re->", weighted, first.alphas[best])) - objective.offset
+    carried = np.einsum("re,rje->j", weighted, first.reads[best]) if k else np.zeros(0)
+    reads, parts = carried[:m], carried[m:] - objective.part_offsets
+    if not upper:
+        return SensingSolution(lower, None, reads, layers, points, sensing, parts)
+    bound = LayeredUpper(sensing, kernel, upper_resolution, objective).start()
     # Both bounds are exact computations in floating point: where they meet, rounding can put
     # the upper a few ulps below the lower; the interval is then the point.
-    return SensingSolution(lower, max(upper, lower), reads, layers, points, sensing)
+    return SensingSolution(lower, max(bound, lower), reads, layers, points, sensing, parts)
