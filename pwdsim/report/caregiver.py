@@ -52,6 +52,41 @@ def price_words(profile: Any, refs: Any) -> str:
             f"{calls}; {seeing}")
 
 
+def sensed_words(profile: Any, refs: Any) -> str:
+    """What the sensors save under the limit, in plain words: the limit's price and the calls
+    of the robot that reads them, against the robot without them."""
+    sensed = refs.sensed
+    names = " + ".join(sensed.names)
+    hidden, blind = sensed.hidden, refs.hidden
+    if not hidden.feasible:
+        lo, hi = hidden.least
+        certain = hidden.upper is None
+        return (f"with {names}, the robot that cannot see engagement "
+                f"{'cannot' if certain else 'was not found to'} keep the limit either: its "
+                f"least expected low turns are {'' if certain else 'between '}{lo:.3f}"
+                f"{'' if certain else f' and {hi:.3f}'}")
+    free = sensed.free_interval[0]
+    price = free - hidden.lower
+    words = (f"with {names}, the robot that cannot see engagement earns {hidden.lower:.3f} "
+             f"under the limit; the limit costs it {price:.2f} points ({free:.3f} to "
+             f"{hidden.lower:.3f})")
+    if blind.feasible:
+        blind_price = refs.free_interval[0] - blind.lower
+        words += (f" instead of {blind_price:.2f}: {names} saves {blind_price - price:.2f} "
+                  f"points of the limit's price, and is worth {hidden.lower - blind.lower:.2f} "
+                  f"under the limit against {free - refs.free_interval[0]:.2f} without it")
+    else:
+        words += "; without it no blind robot found keeps the limit"
+    if refs.caregiver:
+        calls = hidden.counts["calls"]
+        words += f"; it calls the caregiver {_times(calls)} a session"
+        if blind.feasible:
+            change = blind.counts["calls"] - calls
+            words += (f", {abs(change):.2f} {'fewer' if change >= 0 else 'more'} than without "
+                      f"{names} ({blind.counts['calls']:.3f})")
+    return words
+
+
 def _mixed(refs: Any, session: Any) -> list[str]:
     """Where the visible plan randomises: 'turn 13, medium: [1.0, M] 62%, call 38%'."""
     policy = refs.oracle.policy
@@ -108,22 +143,25 @@ def safety_view(profile: Any, session: Any, refs: Any) -> Group:
         f"          its least possible low turns {refs.least_visible:.3f}; it randomises at "
         + ("; ".join(_mixed(refs, session)) or "no state"),
     ]
+    sensed = refs.sensed
     if hidden.feasible:
-        lines += [
-            f"  hidden (sees outcomes), constrained     {hidden.lower:8.3f}  in "
-            f"[{hidden.lower:.4f}, {hidden.upper:.4f}] (gap {hidden.gap / abs(hidden.upper):.3%}); "
-            f"low turns {hidden.counts['low_turns']:.3f}, calls {hidden.counts['calls']:.3f}",
-            "          a mixture of " + str(int((hidden.mixture > 1e-9).sum())) + " plans drawn "
-            "once a session; the bound's multiplier: " + ", ".join(
-                f"{_WORDS[k]} {m:.3f}" for k, m in hidden.multipliers.items()),
-        ]
+        lines += _hidden_lines("hidden (sees outcomes" + (", no sensor" if sensed else "") + ")",
+                               hidden)
+    if sensed is not None and sensed.hidden.feasible:
+        lines += _hidden_lines(f"with {' + '.join(sensed.names)} (sees outcomes and readings)",
+                               sensed.hidden)
     free = refs.free_hidden
     lines += [
         f"  without the limits: oracle {refs.free_visible.value:.3f} (low turns "
         f"{refs.free_visible.expected['low_turns']:.3f}), hidden {refs.free_interval[0]:.3f} "
-        f"(low turns {free.counts['low_turns']:.3f}, calls {free.counts['calls']:.3f})",
+        f"(low turns {free.counts['low_turns']:.3f}, calls {free.counts['calls']:.3f})"
+        + ("" if sensed is None else
+           f", with {' + '.join(sensed.names)} {sensed.free_interval[0]:.3f} (low turns "
+           f"{sensed.free.counts['low_turns']:.3f}, calls {sensed.free.counts['calls']:.3f})"),
         price_words(profile, refs),
     ]
+    if sensed is not None:
+        lines.append(sensed_words(profile, refs))
     parts: list[Any] = [Text("\n".join(lines))]
     if refs.rules:
         table = Table(title="the care home's rule: call the caregiver after k unanswered "
@@ -146,32 +184,75 @@ def safety_view(profile: Any, session: Any, refs: Any) -> Group:
     return Group(*parts)
 
 
+def _hidden_lines(who: str, hidden: Any) -> list[str]:
+    reads = "".join(f", {name} read {r:.2f} times" for name, r in hidden.reads.items())
+    return [
+        (f"  {who}, constrained" + " ").ljust(42) + f"{hidden.lower:8.3f}  in "
+        f"[{hidden.lower:.4f}, {hidden.upper:.4f}] (gap {hidden.gap / abs(hidden.upper):.3%}); "
+        f"low turns {hidden.counts['low_turns']:.3f}, calls {hidden.counts['calls']:.3f}{reads}",
+        "          a mixture of " + str(int((hidden.mixture > 1e-9).sum())) + " plans drawn "
+        "once a session; the bound's multiplier: " + ", ".join(
+            f"{_WORDS[k]} {m:.3f}" for k, m in hidden.multipliers.items()),
+    ]
+
+
+def _hidden_json(hidden: Any) -> dict[str, Any]:
+    """The certified interval of a ``HiddenConstrained`` as JSON."""
+    document: dict[str, Any] = {
+        "value": hidden.lower, "lower": hidden.lower, "upper": hidden.upper,
+        "gap": None if hidden.lower is None else hidden.gap,
+        "feasible": hidden.feasible,
+        "multiplier": hidden.multipliers.get("low_turns"), "multipliers": hidden.multipliers}
+    if hidden.feasible:
+        document |= {"low_turns": hidden.counts["low_turns"], "calls": hidden.counts["calls"],
+                     "mixture": [{"weight": float(w), "value": p.value, **p.counts}
+                                 for w, p in zip(hidden.mixture, hidden.plans, strict=True)
+                                 if w > 1e-9]}
+        if hidden.reads:
+            document["reads_per_session"] = dict(hidden.reads)
+    else:
+        document["least_low_turns"] = list(hidden.least)
+    return document
+
+
+def _sensed_json(refs: Any) -> dict[str, Any]:
+    """``"with_sensors"``: the constrained optimum with the profile's sensors, its optimum
+    without the limits, the limit's price, and what the sensors save against the robot
+    without them (``"saves"``: points of the price and calls a session; null where either
+    robot keeps no limit)."""
+    sensed, blind = refs.sensed, refs.hidden
+    hidden = sensed.hidden
+    price = None if hidden.lower is None else sensed.free_interval[0] - hidden.lower
+    blind_price = None if blind.lower is None else refs.free_interval[0] - blind.lower
+    both = price is not None and blind_price is not None
+    return {"sensors": list(sensed.names), **_hidden_json(hidden),
+            "unconstrained": {"value": sensed.free_interval[0],
+                              "lower": sensed.free_interval[0],
+                              "upper": sensed.free_interval[1], **sensed.free.counts,
+                              **({"reads_per_session": dict(sensed.free.reads)}
+                                 if sensed.free.reads else {})},
+            "price": price,
+            "saves": {"price": blind_price - price if both else None,
+                      "calls": (blind.counts["calls"] - hidden.counts["calls"]) if both
+                      else None}}
+
+
 def safety_json(session: Any, refs: Any) -> dict[str, Any]:
     """``{"limit", "oracle": {"value", "low_turns", "calls", "multiplier", "multipliers",
     "least_low_turns", "randomised"}, "hidden": {"value", "lower", "upper", "gap",
     "low_turns", "calls", "multiplier", "multipliers", "feasible", ...}, "unconstrained":
-    {"oracle", "hidden"}, "price", "rules"}``; values are a session's expected return, counts
-    a session's expected numbers."""
+    {"oracle", "hidden"}, "price", "rules"}``, and ``"with_sensors"`` (``_sensed_json``) on a
+    profile with sensors; values are a session's expected return, counts a session's expected
+    numbers."""
     oracle, hidden = refs.oracle, refs.hidden
     randomised = [
         {"turn": t + 1, "engagement": session.levels[e], "actions": [
             {"action": label(session.actions[a]), "probability": float(p)}
             for a, p in enumerate(oracle.policy[t, e]) if p > 1e-9]}
         for t, e in oracle.randomised]
-    hidden_doc: dict[str, Any] = {
-        "value": hidden.lower, "lower": hidden.lower, "upper": hidden.upper,
-        "gap": None if hidden.lower is None else hidden.gap,
-        "feasible": hidden.feasible,
-        "multiplier": hidden.multipliers.get("low_turns"), "multipliers": hidden.multipliers}
-    if hidden.feasible:
-        hidden_doc |= {"low_turns": hidden.counts["low_turns"], "calls": hidden.counts["calls"],
-                       "mixture": [{"weight": float(w), "value": p.value, **p.counts}
-                                   for w, p in zip(hidden.mixture, hidden.plans, strict=True)
-                                   if w > 1e-9]}
-    else:
-        hidden_doc["least_low_turns"] = list(hidden.least)
+    hidden_doc = _hidden_json(hidden)
     free = refs.free_hidden
-    return {
+    document = {
         "limit": refs.limits,
         "oracle": {"value": oracle.value, "low_turns": oracle.expected["low_turns"],
                    "calls": oracle.expected["calls"],
@@ -194,3 +275,6 @@ def safety_json(session: Any, refs: Any) -> dict[str, Any]:
                                       "calls": c.visible.expected["calls"]},
                    "fewest_calls_visible": c.fewest_calls} for c in refs.rules],
     }
+    if refs.sensed is not None:
+        document["with_sensors"] = _sensed_json(refs)
+    return document

@@ -5,6 +5,8 @@
 - **hidden**: the certified interval of the constrained optimum with engagement hidden
   (``constrained_hidden``), the lambda of its bound, and, when no blind robot found keeps the
   limits, the interval of the least low turns a blind robot has;
+- **sensed** (a profile with sensors): the same interval for the robot that reads all the
+  profile's sensors (``constrained_sensing``), and its optimum without the limits;
 - **unconstrained**: both optima without the limits, with the low turns and calls they make;
 - **rules**: "call the caregiver after k unanswered follow-ups in a row" (k = 1, 2, 3) on
   the best robot on the last outcome without a caregiver (``call_rule``), each valued
@@ -47,11 +49,25 @@ class RuleComparison:
 
 
 @dataclass(frozen=True, eq=False)
+class SensedSafety:
+    """The robot with the sensors ``names`` (engagement hidden, the readings seen): its
+    constrained optimum ``hidden`` (reads per session in ``hidden.reads``), and without the
+    limits its plan ``free`` (multipliers 0) with ``free_interval`` the certified interval of
+    that optimum (``free.value`` and the upper bound at multipliers 0)."""
+
+    names: tuple[str, ...]
+    hidden: HiddenConstrained
+    free: Plan
+    free_interval: tuple[float, float]
+
+
+@dataclass(frozen=True, eq=False)
 class SafetyReferences:
     """The limits (``limits``), ``oracle`` and ``hidden`` constrained optima, the
     unconstrained ones (``free_visible``; ``free_hidden``: the blind plan without limits, its
     value ``free_interval`` certified), ``least_visible`` low turns, the ``rules``, and
-    whether there is a ``caregiver`` to call."""
+    whether there is a ``caregiver`` to call; ``sensed`` the same with the profile's sensors
+    (None without sensors)."""
 
     limits: dict[str, float]
     oracle: ConstrainedPlan
@@ -62,6 +78,7 @@ class SafetyReferences:
     least_visible: float
     rules: list[RuleComparison]
     caregiver: bool = True
+    sensed: SensedSafety | None = None
 
 
 def safety_references(profile, settings, session, hidden_solution) -> SafetyReferences:
@@ -90,11 +107,33 @@ def safety_references(profile, settings, session, hidden_solution) -> SafetyRefe
             visible = constrained_plan(model, at)
             blind = solve_constrained_hidden(pomdp, at, visible.multipliers, low_only, pool)
             rules.append(RuleComparison(rule, visible, blind, least(model, "calls", at)))
+    sensed = (sensed_safety(profile, pomdp, limits, oracle.multipliers) if profile.sensors
+              else None)
     return SafetyReferences(limits, oracle, hidden, constrained_plan(model, {}), free_hidden,
                             (hidden_solution.lower, hidden_solution.upper),
                             least(model, "low_turns", {k: v for k, v in limits.items()
                                                        if k != "low_turns"}), rules,
-                            has_call(session))
+                            has_call(session), sensed)
+
+
+def sensed_safety(profile, pomdp, limits: dict[str, float],
+                  start_multipliers: dict[str, float] | None = None) -> SensedSafety:
+    """The constrained optimum of ``pomdp`` (the profile's hidden-engagement POMDP, its
+    caregiver included) with all of ``profile``'s sensors read, and its optimum without the
+    limits, both certified."""
+    import numpy as np
+
+    from pwdsim.sim.exact.constrained_sensing import SensingLagrangianSolver
+    from pwdsim.sim.model.sensing import sensor_specs, with_sensors
+
+    specs = sensor_specs(profile)
+    solver = SensingLagrangianSolver(with_sensors(pomdp, specs), list(limits))
+    pool: list[Plan] = []
+    hidden = solve_constrained_hidden(pomdp, limits, start_multipliers, solver, pool)
+    free = pool[0]  # the plan of multipliers 0
+    upper = solver.upper(np.zeros(len(limits)))
+    return SensedSafety(tuple(s.name for s in specs), hidden, free,
+                        (free.value, max(upper, free.value)))
 
 
 def _base_policy(profile, settings):
