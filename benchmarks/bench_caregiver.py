@@ -2,7 +2,8 @@
 
 Run: ``python benchmarks/bench_caregiver.py [--profile NAME] [--repeat R]``.
 In one process, one core: the unconstrained certified POMDP solve (``solve_pomdp``, the
-reference), the visible constrained LP, the hidden constrained interval, and every safety
+reference), the visible constrained LP, the hidden constrained interval, on a profile with
+sensors the same interval with their readings (``sensed_safety``), and every safety
 reference ``pwdsim solve`` computes (the three call rules included). Each figure is the best
 of ``--repeat`` timings of process CPU time (``time.process_time``: on a shared machine, wall
 time counts the waits for a core), after one untimed run that imports scipy; each is
@@ -19,7 +20,7 @@ import pwdsim
 from pwdsim.sim.exact.belief import solve_pomdp
 from pwdsim.sim.exact.constrained import constrained_plan, level_model, safety_limits
 from pwdsim.sim.exact.constrained_hidden import solve_constrained_hidden
-from pwdsim.sim.exact.safety import safety_references
+from pwdsim.sim.exact.safety import safety_references, sensed_safety
 from pwdsim.sim.model.pomdp import from_session
 from pwdsim.sim.model.session import compile_session
 from pwdsim.sim.settings import Settings
@@ -51,6 +52,11 @@ def main() -> None:
         "visible constrained LP": best(args.repeat, lambda: constrained_plan(model, limits)),
         "hidden constrained interval": best(args.repeat, lambda: solve_constrained_hidden(
             pomdp, limits, plan.multipliers)),
+    }
+    if profile.sensors:
+        figures["constrained interval with sensors"] = best(args.repeat, lambda: sensed_safety(
+            profile, pomdp, limits, plan.multipliers))
+    figures |= {
         "every safety reference": best(args.repeat, lambda: safety_references(
             profile, settings, session, solution)),
     }

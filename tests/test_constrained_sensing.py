@@ -238,9 +238,9 @@ def test_the_shipped_profile_reports_the_optimum_with_its_camera():
     text = console.export_text()
     assert "with camera (sees outcomes and readings), constrained" in text
     assert "hidden (sees outcomes, no sensor), constrained" in text
-    assert (f"with camera, the robot that cannot see engagement earns {sensed['value']:.3f} "
+    assert (f"with the camera, the robot that cannot see engagement earns {sensed['value']:.3f} "
             "under the limit") in text
-    assert f"camera saves {sensed['saves']['price']:.2f} points of the limit's price" in text
+    assert f"the camera saves {sensed['saves']['price']:.2f} points of the limit's price" in text
 
 
 def test_the_sensing_worth_of_a_caregiver_profile_offers_the_call():

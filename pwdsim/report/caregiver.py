@@ -56,7 +56,7 @@ def sensed_words(profile: Any, refs: Any) -> str:
     """What the sensors save under the limit, in plain words: the limit's price and the calls
     of the robot that reads them, against the robot without them."""
     sensed = refs.sensed
-    names = " + ".join(sensed.names)
+    names = "the " + " + ".join(sensed.names)
     hidden, blind = sensed.hidden, refs.hidden
     if not hidden.feasible:
         lo, hi = hidden.least
