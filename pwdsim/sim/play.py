@@ -173,7 +173,8 @@ def play_session(profile, settings, policy: str | None = None, *,
         if not hasattr(load_learner(settings.agent), "robot"):
             raise SettingsError(f"{settings.agent} is trained and compared (pwdsim train, "
                                 "pwdsim compare), not yet played turn by turn by pwdsim "
-                                "session; play q-learning, belief or psrl-belief instead")
+                                "session; play q-learning, belief, psrl-belief or shielded "
+                                "instead")
         return _learner_session(profile, session, settings)
     if policy is None:
         q = trained_q(make_job(session, settings), settings.seed)

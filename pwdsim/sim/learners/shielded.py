@@ -219,3 +219,50 @@ def update(q, stats, s, a, r, s2, done, params):
     filter_belief(flat, p.kernel, p.belief, p.n_levels, p.n_actions, p.n_outcomes, a, s2 - 1)
     flat[TURN] += 1.0
     return q_update(q, s, a, r, s2, done, p.alpha, p.gamma)
+
+
+class ShieldedRobot:
+    """The trained shielded learner as a robot, for ``pwdsim session``: Q-learning's greedy
+    choice on the last outcome (``q`` (O, A), the lowest index of ties, no exploration)
+    through the same shield, its belief and charge in a copy of the learner's memory. The
+    interface of ``pwdsim.sim.exact.belief.BeliefRobot``: ``reset``, ``act``, ``observe``
+    and ``belief`` (E,), the shield's belief over the level."""
+
+    def __init__(self, params: Params, q: np.ndarray, stats: np.ndarray) -> None:
+        self.params, self.q = params, np.ascontiguousarray(q, dtype=np.float64)
+        self.flat = np.array(stats, dtype=np.float64).reshape(-1)
+        self.reset()
+
+    def reset(self) -> None:
+        """A new session: the start belief, the first turn's charge, turn 0."""
+        _start(self.flat, self.params)
+        self.seen = 0  # Q: a session's start
+
+    @property
+    def belief(self) -> np.ndarray:
+        p = self.params
+        return self.flat[p.belief:p.belief + p.n_levels]
+
+    @property
+    def charge(self) -> float:
+        """The expected low turns charged so far (the shield keeps it within the limit)."""
+        return float(self.flat[CHARGE])
+
+    def act(self, turn: int) -> int:
+        """The action at ``turn`` (0-based): the greedy one, when the shield allows it."""
+        wanted = int(np.argmax(self.q[self.seen]))
+        return int(shield(self.flat, self.params, self.q, self.seen, wanted))
+
+    def observe(self, action: int, outcome: int) -> None:
+        """The belief follows ``outcome`` (an index of the POMDP's observations: NF first)."""
+        p = self.params
+        filter_belief(self.flat, p.kernel, p.belief, p.n_levels, p.n_actions, p.n_outcomes,
+                      action, outcome)
+        self.flat[TURN] += 1.0
+        self.seen = outcome + 1
+
+
+def robot(params: Params, q, stats, session):
+    """The robot this learner is (``ShieldedRobot``), for ``pwdsim session``; its expected
+    return is not computed exactly (None: ``pwdsim session`` estimates it)."""
+    return ShieldedRobot(params, q, stats), None
