@@ -12,7 +12,6 @@ from rich.table import Table
 from rich.text import Text
 
 from pwdsim.report.runs import label
-from pwdsim.sim.model.mdp import STATES
 
 
 def turn_blocks(policy: Any) -> list[tuple[int, int]]:
@@ -60,7 +59,8 @@ def session_view(profile: Any, session: Any, refs: Any, hidden: Any = None) -> G
         lines += [
             f"value of sensing engagement (oracle - hidden): {refs.oracle_value - sol.lower:.3f}"]
         if mem is not None:
-            after = ", ".join(f"{o} {label(actions[a])}" for o, a in zip(STATES, mem.policy))
+            after = ", ".join(f"{o} {label(actions[a])}"
+                              for o, a in zip(session.outcomes, mem.policy, strict=True))
             lines[3:3] = [
                 f"  last outcome alone, the best such robot  {mem.value:8.3f}",
                 f"          ({after})"]
@@ -95,7 +95,7 @@ def session_json(session: Any, refs: Any, hidden: Any = None) -> dict[str, Any]:
             extra["last_outcome"] = {
                 "value": mem.value, "policies_valued": mem.count, "policy": [
                     {"observation": o, "rate": actions[a][0], "difficulty": actions[a][1]}
-                    for o, a in zip(STATES, map(int, mem.policy))]}
+                    for o, a in zip(session.outcomes, map(int, mem.policy), strict=True)]}
         extra["value_of_sensing"] = refs.oracle_value - sol.lower
         if mem is not None:
             extra["cost_of_forgetting"] = sol.lower - mem.value

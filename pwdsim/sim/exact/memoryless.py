@@ -69,6 +69,34 @@ def best_memoryless(session, number: int = 0) -> MemorylessBest:
     return MemorylessBest(best_policy.astype(np.int64), best_value, n_a**n_o)
 
 
+def best_memoryless_compiled(session, number: int = 0) -> MemorylessBest:
+    """``best_memoryless`` by the compiled enumeration
+    (``pwdsim.sim.exact.memoryless_kernel``): the same policies in the same order, each
+    backward pass over the successors with positive probability only, and the states whose
+    rows are the same (every state of a level: the next turn depends on the level and the
+    action) valued once per action and turn. Used where the numpy enumeration is too slow: a
+    caregiver profile's 13^6 policies (13^5 backward passes, against 12^4 without)."""
+    from pwdsim.sim.exact.memoryless_kernel import best_continuation
+
+    n_a, n_o, n_s = session.n_actions, session.n_outcomes, session.n_states
+    k = min(number, session.n_sessions - 1)
+    p = session.transition[k]
+    er = (p * session.reward).sum(axis=2)  # (S, A)
+    width = max(1, int((p > 0).sum(axis=2).max()))
+    order = np.argsort(p <= 0, axis=2, kind="stable")[..., :width]  # positive ones first
+    succ = np.ascontiguousarray(order, dtype=np.int64)
+    prob = np.ascontiguousarray(np.take_along_axis(p, order, axis=2))
+    count = np.ascontiguousarray((p > 0).sum(axis=2), dtype=np.int64)
+    rows = np.concatenate([p.reshape(n_s, -1), er], axis=1)
+    _, cls = np.unique(rows, axis=0, return_inverse=True)
+    first = np.flatnonzero(session.start > 0)
+    value, policy = best_continuation(succ, prob, count, er, np.ascontiguousarray(
+        cls.reshape(-1), dtype=np.int64), int(cls.max()) + 1, np.arange(n_s, dtype=np.int64)
+        % n_o, first.astype(np.int64), np.ascontiguousarray(session.start[first]), n_a, n_o,
+        session.turns, float(session.gamma))
+    return MemorylessBest(policy.astype(np.int64), float(value), n_a**n_o)
+
+
 def _values_from(session, p, er, policy: np.ndarray, turns: int) -> np.ndarray:
     """``V`` (B, S) of memoryless policies (B, O) over ``turns`` turns."""
     outcome = np.arange(session.n_states) % session.n_outcomes

@@ -182,9 +182,9 @@ def hidden_solution(session: SessionModel, number: int = 0):
 
 def hidden_references(session: SessionModel) -> HiddenReferences:
     """The belief-space optimum and the best memoryless policy of a session's first session
-    (None with a caregiver: 13^6 policies, too many to value here)."""
-    from pwdsim.sim.exact.memoryless import best_memoryless
+    (with a caregiver, 13^6 policies: by the compiled enumeration)."""
+    from pwdsim.sim.exact.memoryless import best_memoryless, best_memoryless_compiled
     from pwdsim.sim.model.caregiver import has_call
 
-    memoryless = None if has_call(session) else best_memoryless(session)
+    memoryless = (best_memoryless_compiled if has_call(session) else best_memoryless)(session)
     return HiddenReferences(hidden_solution(session)[1], memoryless)
