@@ -205,7 +205,8 @@ def _hidden_json(hidden: Any) -> dict[str, Any]:
         "multiplier": hidden.multipliers.get("low_turns"), "multipliers": hidden.multipliers}
     if hidden.feasible:
         document |= {"low_turns": hidden.counts["low_turns"], "calls": hidden.counts["calls"],
-                     "mixture": [{"weight": float(w), "value": p.value, **p.counts}
+                     "mixture": [{"weight": float(w), "value": p.value, **p.counts,
+                                  **({"reads_per_session": dict(p.reads)} if p.reads else {})}
                                  for w, p in zip(hidden.mixture, hidden.plans, strict=True)
                                  if w > 1e-9]}
         if hidden.reads:
