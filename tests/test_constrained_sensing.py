@@ -243,6 +243,26 @@ def test_the_shipped_profile_reports_the_optimum_with_its_camera():
     assert f"the camera saves {sensed['saves']['price']:.2f} points of the limit's price" in text
 
 
+def test_a_limit_no_blind_robot_can_keep_is_kept_with_the_camera():
+    """At most 1.1 low turns: the blind robot's certified least is above it, so no blind robot
+    keeps it; with the camera a mixture keeps it, and solve says both."""
+    from pwdsim.report.caregiver import sensed_words
+    from pwdsim.sim.exact.safety import safety_references
+
+    report = check_text(TEXT.replace("low_turns: 3 ", "low_turns: 1.1 "), "p.yaml")
+    profile = report.profile
+    session, _ = session_references(profile, Settings())
+    from pwdsim.sim.exact.oracle import hidden_solution
+
+    refs = safety_references(profile, Settings(), session, hidden_solution(session)[1])
+    assert not refs.hidden.feasible and refs.hidden.upper is None
+    assert refs.hidden.least[0] > 1.1
+    sensed = refs.sensed.hidden
+    assert sensed.feasible and sensed.counts["low_turns"] <= 1.1 + 1e-9
+    assert sensed.lower <= sensed.upper < refs.oracle.value
+    assert "a limit no robot without the camera can keep" in sensed_words(profile, refs)
+
+
 def test_the_sensing_worth_of_a_caregiver_profile_offers_the_call():
     from pwdsim.sim.exact.oracle import hidden_solution
 

@@ -75,8 +75,10 @@ def sensed_words(profile: Any, refs: Any) -> str:
         words += (f" instead of {blind_price:.2f}: {names} saves {blind_price - price:.2f} "
                   f"points of the limit's price, and is worth {hidden.lower - blind.lower:.2f} "
                   f"under the limit against {free - refs.free_interval[0]:.2f} without it")
+    elif blind.upper is None:
+        words += f": a limit no robot without {names} can keep"
     else:
-        words += "; without it no blind robot found keeps the limit"
+        words += f"; no robot without {names} was found to keep it"
     if refs.caregiver:
         calls = hidden.counts["calls"]
         words += f"; it calls the caregiver {_times(calls)} a session"
