@@ -21,22 +21,34 @@ from pwdsim.sim.settings import Settings
 TEXT = (ROOT / "users" / "sessions" / "moderate-caregiver.yaml").read_text(encoding="utf-8")
 
 
-@pytest.mark.parametrize("turns, gamma", [(3, 1.0), (4, 0.8)])
-def test_on_a_small_caregiver_model_it_is_the_best_of_every_policy(turns, gamma):
+#: A caregiver worth calling (free, always comes, the person highly engaged after): the best
+#: rule calls, so the action after CG matters.
+FREE_CALL = (TEXT.replace("cost: 1.5 ", "cost: 0 ").replace("comes: 0.9 ", "comes: 1 ")
+             .replace("after: {high: 0.6, medium: 0.4}", "after: {high: 1}"))
+
+
+@pytest.mark.parametrize("turns, gamma, text", [(3, 1.0, TEXT), (4, 0.8, TEXT),
+                                                (6, 1.0, FREE_CALL), (7, 0.95, FREE_CALL)],
+                         ids=["3-turns", "4-turns-discounted", "free-call-6", "free-call-7"])
+def test_on_a_small_caregiver_model_it_is_the_best_of_every_policy(turns, gamma, text):
     """Rest, ask easy or call (3 actions), six observations: all 3^6 = 729 policies valued
     one by one."""
-    report = check_text(TEXT.replace("turns: 20", f"turns: {turns}"), "p.yaml")
+    report = check_text(text.replace("turns: 20", f"turns: {turns}"), "p.yaml")
     assert not report.errors
     session = compile_session(report.profile, Settings(rates=(0.1, 1.0), difficulties=("easy",),
                                                        gamma=gamma))
     assert session.n_actions == 3 and session.n_outcomes == 6
-    every = np.array(list(itertools.product(range(3), repeat=6)))
+    every = np.array(list(itertools.product(range(3), repeat=6)))  # the last varies fastest
     values = policy_value(session, every)
-    best = best_memoryless_compiled(session)
+    best, tails = best_memoryless_compiled(session, tails=True)
+    # every continuation's value with its best first action: every policy checked
+    np.testing.assert_allclose(tails, values.reshape(3, -1).max(axis=0), rtol=0, atol=1e-12)
     assert best.count == 729
     assert best.value == pytest.approx(values.max(), abs=1e-12)
     assert policy_value(session, best.policy[None])[0] == pytest.approx(best.value, abs=1e-12)
     assert (best.policy == best_memoryless(session).policy).all()
+    if text is FREE_CALL:
+        assert 2 in best.policy[1:5]  # it calls, so CG is reached and its action counts
 
 
 @pytest.mark.parametrize("name", ["moderate-sessions", "moderate-caregiver"])

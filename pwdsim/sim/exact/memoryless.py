@@ -69,13 +69,16 @@ def best_memoryless(session, number: int = 0) -> MemorylessBest:
     return MemorylessBest(best_policy.astype(np.int64), best_value, n_a**n_o)
 
 
-def best_memoryless_compiled(session, number: int = 0) -> MemorylessBest:
+def best_memoryless_compiled(session, number: int = 0, *, tails: bool = False):
     """``best_memoryless`` by the compiled enumeration
     (``pwdsim.sim.exact.memoryless_kernel``): the same policies in the same order, each
     backward pass over the successors with positive probability only, and the states whose
     rows are the same (every state of a level: the next turn depends on the level and the
     action) valued once per action and turn. Used where the numpy enumeration is too slow: a
-    caregiver profile's 13^6 policies (13^5 backward passes, against 12^4 without)."""
+    caregiver profile's 13^6 policies (13^5 backward passes, against 12^4 without). With
+    ``tails``, ``(best, values)``: ``values`` (A^(O-1),) each continuation's value with its
+    best first action, the action after the last observation varying fastest (to check
+    every policy, not only the best)."""
     from pwdsim.sim.exact.memoryless_kernel import best_continuation
 
     n_a, n_o, n_s = session.n_actions, session.n_outcomes, session.n_states
@@ -90,11 +93,14 @@ def best_memoryless_compiled(session, number: int = 0) -> MemorylessBest:
     rows = np.concatenate([p.reshape(n_s, -1), er], axis=1)
     _, cls = np.unique(rows, axis=0, return_inverse=True)
     first = np.flatnonzero(session.start > 0)
-    value, policy = best_continuation(succ, prob, count, er, np.ascontiguousarray(
-        cls.reshape(-1), dtype=np.int64), int(cls.max()) + 1, np.arange(n_s, dtype=np.int64)
-        % n_o, first.astype(np.int64), np.ascontiguousarray(session.start[first]), n_a, n_o,
-        session.turns, float(session.gamma))
-    return MemorylessBest(policy.astype(np.int64), float(value), n_a**n_o)
+    outcome = np.arange(n_s, dtype=np.int64) % n_o
+    leads_last = np.ascontiguousarray((p[:, :, outcome == n_o - 1] > 0).any(axis=(0, 2)))
+    value, policy, values = best_continuation(succ, prob, count, er, np.ascontiguousarray(
+        cls.reshape(-1), dtype=np.int64), int(cls.max()) + 1, outcome, first.astype(np.int64),
+        np.ascontiguousarray(session.start[first]), n_a, n_o, session.turns,
+        float(session.gamma), leads_last)
+    best = MemorylessBest(policy.astype(np.int64), float(value), n_a**n_o)
+    return (best, values) if tails else best
 
 
 def _values_from(session, p, er, policy: np.ndarray, turns: int) -> np.ndarray:
