@@ -12,7 +12,6 @@ from rich.table import Table
 from rich.text import Text
 
 from pwdsim.report.runs import label
-from pwdsim.sim.model.mdp import STATES
 
 
 def turn_blocks(policy: Any) -> list[tuple[int, int]]:
@@ -60,7 +59,8 @@ def session_view(profile: Any, session: Any, refs: Any, hidden: Any = None) -> G
         lines += [
             f"value of sensing engagement (oracle - hidden): {refs.oracle_value - sol.lower:.3f}"]
         if mem is not None:
-            after = ", ".join(f"{o} {label(actions[a])}" for o, a in zip(STATES, mem.policy))
+            after = ", ".join(f"{o} {label(actions[a])}"
+                              for o, a in zip(session.outcomes, mem.policy, strict=True))
             lines[3:3] = [
                 f"  last outcome alone, the best such robot  {mem.value:8.3f}",
                 f"          ({after})"]
@@ -95,7 +95,7 @@ def session_json(session: Any, refs: Any, hidden: Any = None) -> dict[str, Any]:
             extra["last_outcome"] = {
                 "value": mem.value, "policies_valued": mem.count, "policy": [
                     {"observation": o, "rate": actions[a][0], "difficulty": actions[a][1]}
-                    for o, a in zip(STATES, map(int, mem.policy))]}
+                    for o, a in zip(session.outcomes, map(int, mem.policy), strict=True)]}
         extra["value_of_sensing"] = refs.oracle_value - sol.lower
         if mem is not None:
             extra["cost_of_forgetting"] = sol.lower - mem.value
@@ -119,8 +119,11 @@ def play_table(shown: Any) -> Group:
     beliefs = shown.turns and shown.turns[0].belief is not None
     columns = [("turn", "right"), ("engagement", "left"), ("robot", "left"),
                ("response", "left"), ("reward", "right"), ("then", "left")]
+    readings = shown.turns and shown.turns[0].reading is not None
     if beliefs:
         columns.insert(2, ("belief", "left"))
+    if readings:
+        columns.insert(2, ("reading", "left"))
     for column, justify in columns:
         table.add_column(column, justify=justify, no_wrap=True)
     for t in shown.turns:
@@ -128,6 +131,8 @@ def play_table(shown: Any) -> Group:
                  RESPONSE_WORDS[t.outcome], f"{t.reward:+.1f}", t.engagement_after]
         if beliefs:
             cells.insert(2, " ".join(f"{p:.2f}".lstrip("0") for p in t.belief))
+        if readings:
+            cells.insert(2, t.reading)
         table.add_row(*cells)
     summary = Text(f"'robot' is the rate and difficulty chosen, 'not asked' a turn its rate did "
                    f"not follow up; a learner does not see the engagement (the oracle and the "
@@ -145,7 +150,7 @@ RESPONSE_WORDS = {"NF": "not asked", "RR": "relevant", "IR": "irrelevant", "NR":
 def play_json(shown: Any) -> dict[str, Any]:
     """``{"profile", "policy", "seed", "return", "expected_return", "turns": [{"turn",
     "engagement", "rate", "difficulty", "followed_up", "response", "reward",
-    "engagement_after"}]}``; ``response`` is relevant, irrelevant, none, caregiver (a call the
+    "engagement_after"[, "belief"][, "reading"]}]}``; ``response`` is relevant, irrelevant, none, caregiver (a call the
     caregiver answered), or null without a follow-up."""
     words = {"NF": None, "RR": "relevant", "IR": "irrelevant", "NR": "none", "CG": "caregiver"}
     return {
@@ -155,6 +160,7 @@ def play_json(shown: Any) -> dict[str, Any]:
                    "difficulty": t.difficulty, "followed_up": t.followed_up,
                    "response": words[t.outcome], "reward": t.reward,
                    "engagement_after": t.engagement_after,
-                   **({} if t.belief is None else {"belief": list(t.belief)})}
+                   **({} if t.belief is None else {"belief": list(t.belief)}),
+                   **({} if t.reading is None else {"reading": t.reading})}
                   for t in shown.turns],
     }

@@ -70,7 +70,8 @@ class SessionModel:
     the rewards or the actions), ``profile_name``, ``cognition`` the profile's stated one (a
     Bayesian learner's prior may be centred on the built-in user of it); ``limits`` the
     profile's safety limits ({"low_turns": L[, "calls": C]}, None without a ``safety``
-    section), which a safe learner keeps.
+    section), which a safe learner keeps; ``sensed`` (``pwdsim.sim.model.readings.Sensed``)
+    what a model with every-turn readings was built from, None without them.
     """
 
     levels: tuple[str, ...]
@@ -88,6 +89,7 @@ class SessionModel:
     cognition: str = ""
     outcomes: tuple[str, ...] = STATES
     limits: dict | None = None
+    sensed: object = None
 
     @property
     def n_outcomes(self) -> int:
@@ -249,10 +251,9 @@ def _with_readings(profile, session: SessionModel, see: bool) -> SessionModel:
     from pwdsim.sim.model.sensing import EVERY_TURN, sensor_specs, with_sensors
 
     specs = [s for s in sensor_specs(profile) if s.when == EVERY_TURN]
-    if not specs or profile.caregiver is not None:
+    if not specs:
         raise SettingsError(f"profile {profile.name!r}: observing readings needs every-turn "
-                            "sensors and no caregiver; observe 'outcome' instead "
-                            "(docs/sensing.md)")
+                            "sensors; observe 'outcome' instead (docs/sensing.md)")
     sensing = with_sensors(from_session(session), specs)
     return with_readings(session, sensing.every, sensing.every_cost, sensing.every_readings,
                          see=see)
