@@ -370,3 +370,35 @@ def test_compare_reports_both_belief_learners_against_the_optimum_with_the_camer
     row = json.loads(result.stdout)["rows"][0]
     assert row["hidden"] == pytest.approx(14.620, abs=5e-4)
     assert [x["agent"] for x in row["learners"]] == ["belief", "psrl-belief"]
+
+
+def test_the_exact_value_of_a_policy_that_reads_sums_over_its_readings(run, tmp_path):
+    """`exact_value` of the exported belief policy on a 4-turn moderate-camera sums over
+    every joint history of readings and outcomes (grouped by the file's belief): it lies in
+    the certified solver's interval (its lower end is the α-vectors' value, which acting
+    greedily on them can only exceed), a camera costing 0.1 a reading lowers it by exactly
+    4 x 0.1 (the same choices, each turn paying), and the same sum with the readings left
+    out (as before readings were summed) is well below it."""
+    from pwdsim.policy.exact import _history_sum, exact_value
+    from pwdsim.policy.format import load_policy
+    from pwdsim.sim.exact.sensing import solve_sensing
+    from pwdsim.sim.model.sensing import sensor_specs, with_sensors
+
+    values = {}
+    for cost in (0.0, 0.1):
+        text = CAMERA.replace("  turns: 20", "  turns: 4").replace("    cost: 0\n",
+                                                                   f"    cost: {cost}\n")
+        path = tmp_path / f"short-camera-{cost}.yaml"
+        path.write_text(text)
+        profile = pwdsim.load_profile(path)
+        out = tmp_path / f"short-{cost}.policy.json"
+        assert run("export", path, "--policy", "belief", "--out", out).exit_code == 0
+        policy = load_policy(out)
+        value = exact_value(policy, profile)
+        pomdp = from_session(compile_session(profile, Settings()))
+        solved = solve_sensing(with_sensors(pomdp, sensor_specs(profile)))
+        assert value.exact
+        assert solved.lower - 1e-9 <= value.value <= solved.upper + 1e-9
+        values[cost] = value.value
+    assert values[0.1] == pytest.approx(values[0.0] - 0.4, abs=1e-12)
+    assert _history_sum(policy, pomdp) < values[0.0] - 0.1

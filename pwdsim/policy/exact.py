@@ -92,7 +92,7 @@ def exact_value(policy: Policy, profile, settings=None, number: int = 0) -> Poli
         raise SettingsError(f"policy {policy.id!r} has the levels {', '.join(policy.levels)}; "
                             f"profile {profile.name!r} has {', '.join(session.levels)}")
     if policy.kind == "belief":
-        return _belief_value(policy, session, number)
+        return _belief_value(policy, session, number, _true_readings(policy, profile))
     value = _markov_value(policy, session, number)
     return PolicyValue(value, value, value, True, "backward induction over the true states")
 
@@ -109,7 +109,26 @@ def _markov_value(policy: Policy, session, number: int) -> float:
     return float(session.start @ v)
 
 
-def _belief_value(policy: Policy, session, number: int) -> PolicyValue:
+def _true_readings(policy: Policy, profile) -> tuple:
+    """The sensors a belief policy's filter reads, as the person of ``profile`` gives them:
+    ``(name, rows (E, E) P(reading | level), cost)`` each, in the filter's order; empty for a
+    filter that reads none. ``SettingsError`` for a sensor the profile does not read every
+    turn (a file's robot reads each of its sensors at every turn)."""
+    from pwdsim.sim.model.sensing import EVERY_TURN, sensor_specs
+
+    names = list(policy.filter.sensors) if policy.filter is not None else []
+    if not names:
+        return ()
+    specs = {s.name: s for s in sensor_specs(profile) if s.when == EVERY_TURN}
+    missing = [n for n in names if n not in specs]
+    if missing:
+        raise SettingsError(f"policy {policy.id!r} reads the sensor {missing[0]!r} at every "
+                            f"turn, and profile {profile.name!r} has no such every-turn sensor; "
+                            "value it on the profile it was made for")
+    return tuple((n, specs[n].rows, specs[n].cost) for n in names)
+
+
+def _belief_value(policy: Policy, session, number: int, readings: tuple = ()) -> PolicyValue:
     from pwdsim.sim.model.pomdp import from_session
 
     pomdp = from_session(session, number)
@@ -122,7 +141,7 @@ def _belief_value(policy: Policy, session, number: int) -> PolicyValue:
     # fits, or when nothing else can value the policy.
     if not certifiable or len(TURN_OUTCOMES) ** (pomdp.horizon - 1) <= MAX_GROUPS:
         try:
-            value = _history_sum(policy, pomdp)
+            value = _history_sum(policy, pomdp, readings)
             return PolicyValue(value, value, value, True,
                                "the sum over histories, grouped by the robot's belief")
         except _TooMany:
@@ -145,13 +164,19 @@ class _TooMany(Exception):
     """The sum over histories would hold more than ``MAX_GROUPS`` groups."""
 
 
-def _history_sum(policy: Policy, pomdp) -> float:
-    """The exact value by the sum over histories grouped by the robot's belief (bytes)."""
+def _history_sum(policy: Policy, pomdp, readings: tuple = ()) -> float:
+    """The exact value by the sum over histories grouped by the robot's belief (bytes).
+    ``readings`` (``_true_readings``): the sensors the robot reads at the start of every turn,
+    each reading drawn from its row at the person's level at that turn, independently given
+    the level; each turn pays their costs; the groups are split by the readings first."""
     n_a = len(policy.actions)
     groups = {policy.start_belief().tobytes(): (policy.start_belief(), pomdp.start.copy())}
     total = 0.0
     for t in range(pomdp.horizon):
         discount = pomdp.gamma**t
+        if readings:
+            groups = _read(policy, groups, readings)
+            total -= discount * sum(cost for _, _, cost in readings)
         new: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
         for belief, mass in groups.values():
             probs = policy.probabilities(t + 1, belief=belief)
@@ -175,3 +200,24 @@ def _history_sum(policy: Policy, pomdp) -> float:
                 raise _TooMany
         groups = new
     return total
+
+
+def _read(policy: Policy, groups: dict, readings: tuple) -> dict:
+    """``groups`` (belief bytes -> (belief (E,), mass (E,))) split by the turn's joint reading:
+    each mass times the reading's probability at each level, each belief updated by the
+    policy's own filter (``Policy.read``), groups whose beliefs agree merged again."""
+    out: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+    for belief, mass in groups.values():
+        joint = [({}, mass)]
+        for name, rows, _ in readings:
+            joint = [({**seen, name: policy.levels[r]}, m * rows[:, r])
+                     for seen, m in joint for r in range(rows.shape[1])]
+        for seen, m in joint:
+            if m.sum() <= 0:
+                continue
+            b = policy.read(belief, seen)
+            key = b.tobytes()
+            out[key] = (b, out[key][1] + m) if key in out else (b, m)
+        if len(out) > MAX_GROUPS:
+            raise _TooMany
+    return out
