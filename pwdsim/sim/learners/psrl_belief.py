@@ -66,6 +66,7 @@ kept and scratch.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -90,6 +91,10 @@ N_OUTCOMES = 4
 
 #: Responses to a follow-up: relevant, irrelevant, none.
 N_RESPONSES = 3
+
+#: With advice: the posterior draws, besides the one it plays, that weigh a suggestion
+#: (``better_probability``); drawn with it, at each new draw.
+ADVICE_DRAWS = 16
 
 
 class Params(NamedTuple):
@@ -137,10 +142,20 @@ class Params(NamedTuple):
     size: int
     posterior: int
     capacity: int
+    # the caregiver call (``call_model``) and advice (``select_advised``); at the end, so
+    # that the fields above keep their places
+    n_outcomes: int  # the kernel's outcomes: 4, or 5 with the call (CG last)
+    call: int  # the call's action index (the last), or -1 without a caregiver
+    n_asked: int  # the counters of ``asked``: one per difficulty, and one for the call
+    c_dir: int  # the call's Dirichlet rows: comes (2), after (E), otherwise (E, E)
+    s_call: int  # their draw
+    draws: int  # the posterior draws kept for weighing advice (0 without advice)
+    ensemble: int  # their kernels (draws, E, A, O, E) and expected rewards (draws, E, A)
 
 
 def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
-           n_points: int, capacity: int) -> dict[str, int]:
+           n_points: int, capacity: int, call: bool = False,
+           draws: int = 0) -> dict[str, int]:
     """The offsets of each block of the flat memory, and its ``size``. E levels, A actions,
     D difficulties, O = 4 outcomes, T turns, P points: ``rate`` (A,), ``difficulty`` (A,)
     index, ``reward`` (A, O); the Dirichlet parameters ``resp`` (E, D, 3), ``dyn`` (E, O, D,
@@ -154,19 +169,32 @@ def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
     number at the last draw, ``asked_at`` (D,); the prior ``prior``, a sweep's new counts
     ``fresh`` and the counts of the sessions not kept ``extra``, each laid out as ``resp``,
     ``dyn``, ``start`` are (``posterior`` numbers); the sessions kept, ``sessions``
-    (capacity, T, 2)."""
+    (capacity, T, 2).
+
+    With the caregiver call (``call``; ``call_model``), A counts the call, the kernel, the
+    rewards and ``g`` have O' = 5 outcomes (CG last), the call's Dirichlet rows ``c_dir``
+    (2 + E + E * E) follow ``start`` (and are part of the posterior, so of ``prior``,
+    ``fresh``, ``extra``), their draw is ``s_call``, and ``asked``, ``asked_at`` have a slot
+    for the call (D + 1). With advice (``draws`` > 0; ``select_advised``), ``ensemble``
+    holds that many more posterior draws' kernels and expected rewards."""
     e, a, d, t, p, o = n_levels, n_actions, n_difficulties, n_turns, n_points, N_OUTCOMES
-    sizes = [("rate", a), ("difficulty", a), ("reward", a * o), ("resp", e * d * N_RESPONSES),
-             ("dyn", e * o * d * e), ("start", e), ("acting", e),
+    ko = o + 1 if call else o  # the kernel's outcomes
+    c = 2 + e + e * e if call else 0
+    n_asked = d + 1 if call else d
+    sizes = [("rate", a), ("difficulty", a), ("reward", a * ko),
+             ("resp", e * d * N_RESPONSES),
+             ("dyn", e * o * d * e), ("start", e), ("c_dir", c), ("acting", e),
              ("s_resp", e * d * N_RESPONSES), ("s_dyn", e * o * d * e), ("s_start", e),
-             ("kernel", e * a * o * e), ("expected", e * a), ("grid", p * e),
+             ("s_call", c),
+             ("kernel", e * a * ko * e), ("expected", e * a), ("grid", p * e),
              ("alphas", t * p * e), ("actions", t * p), ("counts", t), ("history", 2 * t),
              ("forward", t * e),
-             ("backward", t * e), ("xi", t * e * e), ("g", a * o * p * e), ("vec", e),
-             ("best", e), ("asked", d), ("asked_at", d)]
-    posterior = e * d * N_RESPONSES + e * o * d * e + e
+             ("backward", t * e), ("xi", t * e * e), ("g", a * ko * p * e), ("vec", e),
+             ("best", e), ("asked", n_asked), ("asked_at", n_asked)]
+    posterior = e * d * N_RESPONSES + e * o * d * e + e + c
     sizes += [("prior", posterior), ("fresh", posterior), ("extra", posterior),
-              ("sessions", capacity * 2 * t)]
+              ("sessions", capacity * 2 * t),
+              ("ensemble", draws * (e * a * ko * e + e * a))]
     offsets, at = {}, 5
     for name, n in sizes:
         offsets[name] = at
@@ -174,6 +202,7 @@ def layout(n_levels: int, n_actions: int, n_difficulties: int, n_turns: int,
     offsets["size"] = at
     offsets["posterior"] = posterior
     offsets["capacity"] = capacity
+    offsets.update(n_outcomes=ko, call=a - 1 if call else -1, n_asked=n_asked, draws=draws)
     return offsets
 
 
@@ -185,18 +214,14 @@ def params(settings, model=None) -> Params:
     from pwdsim.vocab import DIFFICULTIES
 
     check_session("psrl-belief", settings, model)
-    from pwdsim.errors import SettingsError
     from pwdsim.sim.model.caregiver import has_call
 
-    if has_call(model):
-        raise SettingsError("psrl-belief's model of the person has no caregiver call yet: "
-                            "train belief, q-learning or another learner on a profile with a "
-                            "caregiver section (docs/caregiver.md)")
     e = len(model.levels)
     p = len(simplex_grid(e, int(settings.psrl_grid))) + 1
     capacity = min(int(settings.epochs) * int(settings.episodes_per_epoch), CAPACITY)
+    draws = ADVICE_DRAWS if getattr(settings, "advice", None) is not None else 0
     offsets = layout(e, model.n_actions, len(DIFFICULTIES), model.turns, p,
-                     capacity if settings.psrl_sweeps > 0 else 0)
+                     capacity if settings.psrl_sweeps > 0 else 0, has_call(model), draws)
     return Params(e, model.n_actions, len(DIFFICULTIES), model.turns, p, float(settings.gamma),
                   float(settings.psrl_resample), float(settings.psrl_count_resample),
                   float(settings.psrl_prior_strength),
@@ -228,15 +253,19 @@ def memory(params: Params, model) -> tuple[np.ndarray, np.ndarray]:
     per_row = -(-p.size // (n_obs * n_a))
     flat = np.zeros(n_obs * n_a * per_row)
     flat[p.rate:p.rate + n_a] = [rate for rate, _ in model.actions]
-    flat[p.difficulty:p.difficulty + n_a] = [DIFFICULTIES.index(d) for _, d in model.actions]
-    flat[p.reward:p.reward + n_a * N_OUTCOMES] = model.reward[0, :, 1:1 + N_OUTCOMES].ravel()
+    flat[p.difficulty:p.difficulty + n_a] = [  # the call's slot of ``asked`` is D
+        DIFFICULTIES.index(d) if i != p.call else p.n_difficulties
+        for i, (_, d) in enumerate(model.actions)]
+    o = p.n_outcomes  # the rewards of a turn from level 0 (they depend on the outcome only)
+    flat[p.reward:p.reward + n_a * o] = model.reward[0, :, 1:1 + o].ravel()
     resp = np.ones((p.n_levels, p.n_difficulties, N_RESPONSES))
     centre = prior_centre(model)
     if centre is not None and strength > 0:
         resp += strength * np.nan_to_num(centre, nan=0.0)
     flat[p.resp:p.dyn] = resp.ravel()
     flat[p.dyn:p.start] = 1.0
-    flat[p.start:p.acting] = 1.0
+    flat[p.start:p.c_dir] = 1.0
+    flat[p.c_dir:p.acting] = 1.0  # the call's rows: flat, as the dynamics' (no user has them)
     flat[p.prior:p.prior + p.posterior] = flat[p.resp:p.resp + p.posterior]
     grid = _grid_of(p)
     flat[p.grid:p.grid + grid.size] = grid.ravel()
@@ -273,8 +302,8 @@ def _draw_row(flat, src, dst, n, rng):
 def draw_model(flat, p, rng):
     """Draw a model from the posterior into the sampled rows and build its ``kernel`` (E, A,
     O, E) ``P(o, f | e, a)`` and ``expected`` reward (E, A); the grid's last point becomes its
-    start belief."""
-    e_n, d_n, o_n = p.n_levels, p.n_difficulties, N_OUTCOMES
+    start belief. With the caregiver, the call's rows are drawn last (``call_model``)."""
+    e_n, d_n, o_n, ko = p.n_levels, p.n_difficulties, N_OUTCOMES, p.n_outcomes
     for row in range(e_n * d_n):
         _draw_row(flat, p.resp + row * N_RESPONSES, p.s_resp + row * N_RESPONSES, N_RESPONSES,
                   rng)
@@ -284,6 +313,8 @@ def draw_model(flat, p, rng):
     for e in range(e_n):
         flat[p.grid + (p.n_points - 1) * e_n + e] = flat[p.s_start + e]
         for a in range(p.n_actions):
+            if a == p.call:
+                continue
             rate = flat[p.rate + a]
             d = int(flat[p.difficulty + a])
             mean = 0.0
@@ -292,12 +323,72 @@ def draw_model(flat, p, rng):
                     po = 1.0 - rate
                 else:
                     po = rate * flat[p.s_resp + (e * d_n + d) * N_RESPONSES + o - 1]
-                mean += po * flat[p.reward + a * o_n + o]
+                mean += po * flat[p.reward + a * ko + o]
                 dyn = p.s_dyn + ((e * o_n + o) * d_n + d) * e_n
-                row = p.kernel + ((e * p.n_actions + a) * o_n + o) * e_n
+                row = p.kernel + ((e * p.n_actions + a) * ko + o) * e_n
                 for f in range(e_n):
                     flat[row + f] = po * flat[dyn + f]
             flat[p.expected + e * p.n_actions + a] = mean
+    if p.call >= 0:
+        draw_call(flat, p, rng)
+
+
+# --- the caregiver call: the model's 13th action and CG outcome --------------------------------
+#
+# ``c_dir`` holds, in this order, ``comes`` (2: the caregiver came, did not), ``after`` (E: the
+# level after a visit) and ``otherwise`` (E, E: the level after an unanswered call, by the
+# level the turn started at). The same layout holds for the draw (``s_call``) and in the
+# posterior's copies (``prior``, ``fresh``, ``extra``: it follows ``start`` in each).
+
+#: The caregiver's outcome in the kernel's and the history's outcomes (after NF, RR, IR, NR).
+CG = N_OUTCOMES
+
+
+@njit(cache=True)
+def draw_call(flat, p, rng):
+    """Draw the call's rows (``comes``, ``after``, ``otherwise``) into ``s_call`` and build
+    the call's ``kernel`` rows, ``P(CG, f | e) = comes after(f)`` and ``P(NF, f | e) = (1 -
+    comes) otherwise(e, f)``, and its ``expected`` reward (the reward of NF and of CG: the
+    robot's known price of a call)."""
+    e_n, ko, a = p.n_levels, p.n_outcomes, p.call
+    _draw_row(flat, p.c_dir, p.s_call, 2, rng)
+    _draw_row(flat, p.c_dir + 2, p.s_call + 2, e_n, rng)
+    for e in range(e_n):
+        _draw_row(flat, p.c_dir + 2 + (1 + e) * e_n, p.s_call + 2 + (1 + e) * e_n, e_n, rng)
+    comes = flat[p.s_call]
+    for e in range(e_n):
+        row = p.kernel + (e * p.n_actions + a) * ko * e_n
+        for f in range(e_n):
+            flat[row + CG * e_n + f] = comes * flat[p.s_call + 2 + f]
+            flat[row + f] = (1.0 - comes) * flat[p.s_call + 2 + (1 + e) * e_n + f]
+        flat[p.expected + e * p.n_actions + a] = (
+            (1.0 - comes) * flat[p.reward + a * ko] + comes * flat[p.reward + a * ko + CG])
+
+
+@njit(cache=True, inline="always")
+def outcome_probability(flat, p, resp, e, a, o):
+    """P(outcome ``o`` | level ``e``, action ``a``) under the mean of the Dirichlets at
+    ``flat[resp:]`` (``response_probability``); for the call, the mean of ``comes`` (the
+    call's rows follow ``start`` wherever the posterior is copied: ``resp + (c_dir - resp)``),
+    the same at every level."""
+    if a != p.call:
+        return response_probability(flat, p, resp, e, a, o)
+    c = resp + (p.c_dir - p.resp)
+    came = flat[c] / (flat[c] + flat[c + 1])
+    return came if o == CG else 1.0 - came
+
+
+@njit(cache=True, inline="always")
+def next_row(flat, p, resp, dyn, e, a, o):
+    """The offset of the Dirichlet row of the next level after level ``e``, action ``a`` and
+    outcome ``o``, in the posterior copy whose response rows are at ``resp`` and dynamics rows
+    at ``dyn``: the dynamics row (e, o, difficulty) of a follow-up; ``after`` after a visit;
+    ``otherwise[e]`` after an unanswered call."""
+    e_n = p.n_levels
+    if a != p.call:
+        return dyn + ((e * N_OUTCOMES + o) * p.n_difficulties + int(flat[p.difficulty + a])) * e_n
+    c = resp + (p.c_dir - p.resp)
+    return c + 2 if o == CG else c + 2 + (1 + e) * e_n
 
 
 @njit(cache=True)
@@ -305,7 +396,7 @@ def plan(flat, p, q):
     """Point-based value iteration on the sampled model over the grid, backward over the
     turns: each point's vector and action per turn (``alphas``, ``actions``). ``q[0, a]``
     becomes the value at the start point of asking ``a`` first."""
-    e_n, a_n, o_n, n_p = p.n_levels, p.n_actions, N_OUTCOMES, p.n_points
+    e_n, a_n, o_n, n_p = p.n_levels, p.n_actions, p.n_outcomes, p.n_points
     for t in range(p.n_turns - 1, -1, -1):
         last = t == p.n_turns - 1
         nxt = p.alphas + (t + 1) * n_p * e_n
@@ -382,7 +473,7 @@ def due(flat, p):
     if flat[DRAWS] == 0.0 or flat[SEEN] >= p.resample * flat[DRAWN_AT]:
         return True
     if p.count_resample > 0.0:
-        for d in range(p.n_difficulties):
+        for d in range(p.n_asked):
             if flat[p.asked + d] > p.count_resample * flat[p.asked_at + d]:
                 return True
     return False
@@ -394,11 +485,12 @@ def _start_session(q, flat, p, rng):
     if due(flat, p):
         for _ in range(p.sweeps if flat[STORED] > 0 else 0):
             sweep(flat, p)
+        draw_ensemble(flat, p, rng)  # with advice only, before the model it plays
         draw_model(flat, p, rng)
         plan(flat, p, q)
         flat[DRAWN_AT] = flat[SEEN]
         flat[DRAWS] += 1.0
-        for d in range(p.n_difficulties):
+        for d in range(p.n_asked):
             flat[p.asked_at + d] = flat[p.asked + d]
     flat[TURN] = 0.0
     for e in range(p.n_levels):
@@ -413,6 +505,13 @@ def select(q, stats, s, params, rng):
     flat = stats.reshape(stats.size)
     if s == 0:
         _start_session(q, flat, p, rng)
+    return planned_action(flat, p)
+
+
+@njit(cache=True, inline="always")
+def planned_action(flat, p):
+    """The sampled model's policy at the current turn and acting belief: the action of the
+    vector best there."""
     t = min(int(flat[TURN]), p.n_turns - 1)
     e_n = p.n_levels
     best = -np.inf
@@ -452,8 +551,10 @@ def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_
     ``dst_*`` (which may be the same: every posterior is computed before any is added):
     the start row gets ``P(e_0 | session)``, the response row of (level, difficulty) at each
     turn with a follow-up ``P(e_t | session)``, the dynamics row of (e_t, outcome_t,
-    difficulty_t) the pair ``P(e_t, e_t+1 | session)``."""
-    e_n, d_n, o_n = p.n_levels, p.n_difficulties, N_OUTCOMES
+    difficulty_t) the pair ``P(e_t, e_t+1 | session)``. A call's turn (``outcome_probability``,
+    ``next_row``) adds one to ``comes`` (came or not: the same at every level) and its pair to
+    ``after`` or ``otherwise``; it says nothing of the responses."""
+    e_n, d_n = p.n_levels, p.n_difficulties
     fw, bw = p.forward, p.backward
     total = 0.0
     for e in range(e_n):
@@ -463,10 +564,9 @@ def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_
     for t in range(n):  # forward, normalised at each turn
         a = int(flat[hist + 2 * t])
         o = int(flat[hist + 2 * t + 1])
-        d = int(flat[p.difficulty + a])
         norm = 0.0
         for e in range(e_n):
-            x = flat[p.vec + e] * response_probability(flat, p, src_resp, e, a, o)
+            x = flat[p.vec + e] * outcome_probability(flat, p, src_resp, e, a, o)
             flat[fw + t * e_n + e] = x
             norm += x
         for e in range(e_n):
@@ -474,7 +574,7 @@ def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_
         for f in range(e_n):
             flat[p.vec + f] = 0.0
         for e in range(e_n):
-            dyn = src_dyn + ((e * o_n + o) * d_n + d) * e_n
+            dyn = next_row(flat, p, src_resp, src_dyn, e, a, o)
             row = 0.0
             for f in range(e_n):
                 row += flat[dyn + f]
@@ -487,13 +587,12 @@ def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_
         o = int(flat[hist + 2 * t + 1])
         a2 = int(flat[hist + 2 * t + 2])
         o2 = int(flat[hist + 2 * t + 3])
-        d = int(flat[p.difficulty + a])
         for f in range(e_n):
-            flat[p.best + f] = (response_probability(flat, p, src_resp, f, a2, o2)
+            flat[p.best + f] = (outcome_probability(flat, p, src_resp, f, a2, o2)
                                 * flat[bw + (t + 1) * e_n + f])
         norm = 0.0
         for e in range(e_n):
-            dyn = src_dyn + ((e * o_n + o) * d_n + d) * e_n
+            dyn = next_row(flat, p, src_resp, src_dyn, e, a, o)
             row = 0.0
             x = 0.0
             for f in range(e_n):
@@ -509,13 +608,12 @@ def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_
         o = int(flat[hist + 2 * t + 1])
         a2 = int(flat[hist + 2 * t + 2])
         o2 = int(flat[hist + 2 * t + 3])
-        d = int(flat[p.difficulty + a])
         for f in range(e_n):
-            flat[p.best + f] = (response_probability(flat, p, src_resp, f, a2, o2)
+            flat[p.best + f] = (outcome_probability(flat, p, src_resp, f, a2, o2)
                                 * flat[bw + (t + 1) * e_n + f])
         norm = 0.0
         for e in range(e_n):
-            dyn = src_dyn + ((e * o_n + o) * d_n + d) * e_n
+            dyn = next_row(flat, p, src_resp, src_dyn, e, a, o)
             row = 0.0
             for f in range(e_n):
                 row += flat[dyn + f]
@@ -535,14 +633,16 @@ def learn_session(flat, p, hist, n, src_resp, src_dyn, src_start, dst_resp, dst_
         a = int(flat[hist + 2 * t])
         o = int(flat[hist + 2 * t + 1])
         d = int(flat[p.difficulty + a])
+        if a == p.call:
+            flat[dst_resp + (p.c_dir - p.resp) + (0 if o == CG else 1)] += 1.0
         for e in range(e_n):
             g = flat[bw + t * e_n + e]
             if t == 0:
                 flat[dst_start + e] += g
-            if o > 0:
+            if o > 0 and a != p.call:
                 flat[dst_resp + (e * d_n + d) * N_RESPONSES + o - 1] += g
             if t + 1 < n:
-                dyn = dst_dyn + ((e * o_n + o) * d_n + d) * e_n
+                dyn = next_row(flat, p, dst_resp, dst_dyn, e, a, o)
                 for f in range(e_n):
                     flat[dyn + f] += flat[xi + (t * e_n + e) * e_n + f]
 
@@ -580,6 +680,120 @@ def sweep(flat, p):
         flat[p.resp + k] = flat[p.fresh + k]
 
 
+# --- the caregiver's advice (docs/caregiver.md) ---------------------------------------------------
+
+#: It can use a caregiver's suggestions (``select_advised``).
+ADVICE = True
+
+
+@njit(cache=True)
+def draw_ensemble(flat, p, rng):
+    """``p.draws`` posterior draws (``draw_model``), each one's ``kernel`` and ``expected``
+    copied into its slot of ``ensemble``; none without advice (the draws are then those of a
+    run before advice existed). The model it plays is drawn after them."""
+    n_k = p.n_levels * p.n_actions * p.n_outcomes * p.n_levels
+    n_r = p.n_levels * p.n_actions
+    for k in range(p.draws):
+        draw_model(flat, p, rng)
+        at = p.ensemble + k * (n_k + n_r)
+        for i in range(n_k):
+            flat[at + i] = flat[p.kernel + i]
+        for i in range(n_r):
+            flat[at + n_k + i] = flat[p.expected + i]
+
+
+@njit(cache=True, inline="always")
+def lookahead(flat, p, kernel, expected, t, a):
+    """The value at the acting belief of playing ``a`` at turn ``t`` under the model whose
+    kernel and expected rewards are at ``flat[kernel:]``, ``flat[expected:]``, then following
+    the played model's plan (its vectors of turn ``t + 1``): ``sum_e b(e) r(e, a) + gamma
+    sum_o max_i alpha_{t+1,i} . sum_e b(e) K(e, a, o, .)``."""
+    e_n, a_n, ko = p.n_levels, p.n_actions, p.n_outcomes
+    value = 0.0
+    for e in range(e_n):
+        value += flat[p.acting + e] * flat[expected + e * a_n + a]
+    if t + 1 >= p.n_turns:
+        return value
+    n_next = int(flat[p.counts + t + 1])
+    nxt = p.alphas + (t + 1) * p.n_points * e_n
+    for o in range(ko):
+        for f in range(e_n):
+            flat[p.vec + f] = 0.0
+        for e in range(e_n):
+            row = kernel + ((e * a_n + a) * ko + o) * e_n
+            for f in range(e_n):
+                flat[p.vec + f] += flat[p.acting + e] * flat[row + f]
+        top = -np.inf
+        for i in range(n_next):
+            v = 0.0
+            for f in range(e_n):
+                v += flat[nxt + i * e_n + f] * flat[p.vec + f]
+            top = max(top, v)
+        value += p.gamma * (top if n_next > 0 else 0.0)
+    return value
+
+
+@njit(cache=True)
+def better_probability(flat, p, suggestion, own):
+    """The learner's posterior probability that ``suggestion`` is better than its ``own``
+    action here: over the model it plays and the ``draws`` of ``ensemble``, the difference
+    of their ``lookahead`` values has mean m and standard deviation s, and the probability is
+    Phi(m / s) (a normal approximation of the posterior of the difference; 1, 1/2 or 0 by the
+    sign of m when every draw agrees)."""
+    t = min(int(flat[TURN]), p.n_turns - 1)
+    n_k = p.n_levels * p.n_actions * p.n_outcomes * p.n_levels
+    n_r = p.n_levels * p.n_actions
+    total = 0.0
+    square = 0.0
+    n = p.draws + 1
+    for k in range(n):
+        if k == 0:
+            kernel, expected = p.kernel, p.expected
+        else:
+            kernel = p.ensemble + (k - 1) * (n_k + n_r)
+            expected = kernel + n_k
+        d = (lookahead(flat, p, kernel, expected, t, suggestion)
+             - lookahead(flat, p, kernel, expected, t, own))
+        total += d
+        square += d * d
+    mean = total / n
+    var = max(square - n * mean * mean, 0.0) / max(n - 1, 1)
+    if var <= 0.0:
+        return 1.0 if mean > 0.0 else (0.5 if mean == 0.0 else 0.0)
+    return 0.5 * math.erfc(-mean / math.sqrt(2.0 * var))
+
+
+@njit(cache=True, inline="always")
+def shaped_choice(flat, p, own, suggestion, consistency, rng):
+    """Policy shaping (Griffith et al. 2013) between its ``own`` action and the caregiver's
+    ``suggestion``: the learner's probability that each is the better, ``P`` for the
+    suggestion (``better_probability``) and ``1 - P`` for its own, times the advice's
+    likelihood that each is the best, ``C`` (``consistency``) and ``(1 - C) / (A - 1)``; the
+    action is drawn from the normalised product. Its own action when they agree, the
+    suggestion when C = 1, each without a draw; else one ``rng.random()``."""
+    if suggestion == own:
+        return own
+    if consistency >= 1.0:
+        return suggestion
+    better = better_probability(flat, p, suggestion, own)
+    follow = better * consistency
+    stay = (1.0 - better) * (1.0 - consistency) / (p.n_actions - 1)
+    if follow + stay <= 0.0:
+        return own
+    return suggestion if rng.random() * (follow + stay) < follow else own
+
+
+@njit(cache=True, inline="always")
+def select_advised(q, stats, s, suggestion, consistency, params, rng):
+    """Its own planned action (``select``) shaped by the caregiver's ``suggestion``
+    (``shaped_choice``); observation ``s == 0`` starts a session."""
+    p = params
+    flat = stats.reshape(stats.size)
+    if s == 0:
+        _start_session(q, flat, p, rng)
+    return shaped_choice(flat, p, planned_action(flat, p), suggestion, consistency, rng)
+
+
 @njit(cache=True, inline="always")
 def update(q, stats, s, a, r, s2, done, params):
     """Learn from outcome ``s2`` (1..4: NF, RR, IR, NR), filter the acting belief under the
@@ -596,7 +810,7 @@ def update(q, stats, s, a, r, s2, done, params):
         flat[p.vec + f] = 0.0
     for e in range(e_n):
         be = flat[p.acting + e]
-        row = p.kernel + ((e * p.n_actions + a) * N_OUTCOMES + o) * e_n
+        row = p.kernel + ((e * p.n_actions + a) * p.n_outcomes + o) * e_n
         for f in range(e_n):
             flat[p.vec + f] += be * flat[row + f]
     for f in range(e_n):
@@ -622,10 +836,11 @@ def sampled_pomdp(params: Params, stats, session):
     p = params
     flat = np.asarray(stats).reshape(-1)
     e, a, t, n = p.n_levels, p.n_actions, p.n_turns, p.n_points
-    kernel = flat[p.kernel:p.kernel + e * a * N_OUTCOMES * e].reshape(e, a, N_OUTCOMES, e)
+    o = p.n_outcomes
+    kernel = flat[p.kernel:p.kernel + e * a * o * e].reshape(e, a, o, e)
     pomdp = Pomdp(kernel.copy(), flat[p.expected:p.expected + e * a].reshape(e, a).copy(),
                   flat[p.s_start:p.s_start + e].copy(), t, p.gamma, session.levels,
-                  session.actions, OUTCOMES)
+                  session.actions, OUTCOMES if p.call < 0 else tuple(session.outcomes[1:]))
     alphas = flat[p.alphas:p.alphas + t * n * e].reshape(t, n, e)
     actions = flat[p.actions:p.actions + t * n].reshape(t, n).astype(np.int64)
     counts = flat[p.counts:p.counts + t].astype(np.int64)
