@@ -6,9 +6,12 @@ per arm to the folder given: per-epoch means and 95% intervals of the low turns,
 and the cumulative regret, and per replica the cumulative regret at the end and the last
 epoch's return (for the ratios' bootstrap intervals, ``summarise``).
 
-    PYTHONPATH=. python tools/measure_caregiver_learning.py OUT [ARM ...]
+    PYTHONPATH=. python tools/measure_caregiver_learning.py OUT [--profile NAME] [ARM ...]
 
-An arm is ``LEARNER`` or ``LEARNER@RATE,ACCURACY``; without arms, every arm of the docs.
+An arm is ``LEARNER`` or ``LEARNER@RATE,ACCURACY``; without arms, every arm of the docs (those
+of ``psrl-belief``, ``PSRL_ARMS``, are also measured on moderate-sessions: ``--profile
+moderate-sessions``). ``--profile`` (default moderate-caregiver) names the profile; each
+profile's arms go in the folder given, the summary compares the arms of one profile.
 """
 
 from __future__ import annotations
@@ -26,10 +29,12 @@ ARMS = (
     "q-learning@0.5,0.6",
     "sarsa", "sarsa@0.2,0.9", "sarsa@0.2,0.6",
     "shielded@0.2,0.9",
+    "psrl-belief", "psrl-belief@0.2,0.9", "psrl-belief@0.2,0.6",
 )
+PSRL_ARMS = ("psrl-belief", "psrl-belief@0.2,0.9", "psrl-belief@0.2,0.6")
 
 
-def run_arm(arm: str, seeds: int = 100) -> dict:
+def run_arm(arm: str, seeds: int = 100, profile: str = "moderate-caregiver") -> dict:
     from pwdsim.profiles.check import load_profile
     from pwdsim.sim.experiment import train
     from pwdsim.sim.settings_file import load_settings, parse_advice
@@ -37,11 +42,11 @@ def run_arm(arm: str, seeds: int = 100) -> dict:
     agent, _, advice = arm.partition("@")
     settings = load_settings(agent=agent, seeds=seeds, advice=parse_advice(advice or None))
     started = time.time()
-    level = train(load_profile("moderate-caregiver"), settings, keep_curves=True).levels[0]
+    level = train(load_profile(profile), settings, keep_curves=True).levels[0]
     curves = {m: {part: getattr(level.curves[m], part).tolist() for part in ("mean", "low", "high")}
               for m in ("low_turns", "mean_low_turns", "average_return", "cumulative_regret",
                         "choice_regret")}
-    return {"arm": arm, "seeds": seeds, "seconds": time.time() - started, "curves": curves,
+    return {"arm": arm, "profile": profile, "seeds": seeds, "seconds": time.time() - started, "curves": curves,
             "final_regret": level.per_replica["cumulative_regret"][:, -1].tolist(),
             "last_return": level.per_replica["average_return"][:, -1].tolist(),
             "last_choice_regret": level.per_replica["choice_regret"][:, -1].tolist()}
@@ -66,9 +71,9 @@ def difference_interval(a, b) -> tuple[float, float, float]:
     return float(d), float(d - 1.96 * se), float(d + 1.96 * se)
 
 
-def summarise(folder: Path) -> None:
-    arms = {json.loads(p.read_text())["arm"]: json.loads(p.read_text())
-            for p in sorted(folder.glob("*.json"))}
+def summarise(folder: Path, profile: str = "moderate-caregiver") -> None:
+    docs = [json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))]
+    arms = {d["arm"]: d for d in docs if d.get("profile", "moderate-caregiver") == profile}
     for arm, doc in arms.items():
         c = doc["curves"]
         low = np.array(c["low_turns"]["mean"])
@@ -97,14 +102,20 @@ def summarise(folder: Path) -> None:
 def main(argv: list[str]) -> None:
     folder = Path(argv[0])
     folder.mkdir(parents=True, exist_ok=True)
-    if argv[1:2] == ["--summary"]:
-        summarise(folder)
+    rest = argv[1:]
+    profile = "moderate-caregiver"
+    if rest[:1] == ["--profile"]:
+        profile, rest = rest[1], rest[2:]
+    if rest[:1] == ["--summary"]:
+        summarise(folder, profile)
         return
-    for arm in argv[1:] or ARMS:
-        doc = run_arm(arm)
-        (folder / f"{arm.replace('@', '_at_').replace(',', '_')}.json").write_text(json.dumps(doc))
+    tag = "" if profile == "moderate-caregiver" else profile + "_"
+    for arm in rest or (ARMS if profile == "moderate-caregiver" else PSRL_ARMS):
+        doc = run_arm(arm, profile=profile)
+        name = tag + arm.replace("@", "_at_").replace(",", "_")
+        (folder / f"{name}.json").write_text(json.dumps(doc))
         print(arm, f"{doc['seconds']:.0f} s", flush=True)
-    summarise(folder)
+    summarise(folder, profile)
 
 
 if __name__ == "__main__":

@@ -57,11 +57,38 @@ draw that keeps asking a question it had seldom asked before (say [1.0, D] of a 
 person) within a few sessions, not at the next doubling of all turns; at most 3 log2(turns)
 more draws, most of them early, when the sweeps are cheap.
 
+The caregiver (a profile with a ``caregiver`` section, docs/caregiver.md): the call is the last
+action, CG a fifth outcome of the kernel. Assumes, besides the above: that the call asks no
+question, that its reward is the no-follow-up reward minus ``cost`` whatever happens (the
+robot's design: known, read from the model's rewards), and the call's form: the caregiver
+comes with a probability that does not depend on the level (``comes``), the level after a
+visit does not depend on the level before it (``after``), the level after an unanswered call
+may (``otherwise``, one row per level: a profile that leaves it out uses the no-follow-up
+row of each level). It does not know those numbers: ``comes`` is a ``Dirichlet(1, 1)`` (a
+flat Beta), ``after`` and each ``otherwise`` row a flat ``Dirichlet(1, ..., 1)``, as the
+dynamics rows (no built-in user has a caregiver). A call's turn adds one to ``comes`` (came
+or not: it is seen) and its pair ``P(e_t, e_t+1 | session)`` to ``after`` or to ``otherwise``
+of ``e_t``; it says nothing of the responses. The planner and the filter use the call's rows
+of the sampled kernel like any action's; the count criterion has a slot for the call's turns.
+
+Advice (``--advice RATE,ACCURACY``, docs/caregiver.md): policy shaping (Griffith et al. 2013)
+between its own action ``a`` and the caregiver's suggestion ``s``, when they differ. Its
+policy is deterministic given the model it drew, so its own evidence of which is better is
+taken from its posterior: over the model it plays and ``ADVICE_DRAWS`` more draws (made with
+it), the value at its belief of playing each then following its plan (``lookahead``); ``P``,
+the posterior probability that ``s`` is better, is Phi(mean / sd) of their difference. It
+plays ``s`` with probability ``P C / (P C + (1 - P)(1 - C) / (A - 1))``, ``C`` the trust the
+engine gives (the chance a suggestion is the caregiver's policy's action). So it follows a
+sure caregiver (C = 1) always and an uninformative one (C = 1/A) with its own probability
+``P`` (probability matching, as posterior sampling does); as its posterior narrows a
+suggestion it knows to be worse is overridden, whatever C < 1. Without advice nothing of this
+is drawn or kept.
+
 Memory: ``q[0, a]`` the sampled model's value of asking ``a`` first at its start belief (the
 reported action is its first question); the other rows 0. ``stats`` is one flat block (read
 through ``stats.reshape(-1)``), laid out by ``layout``: the counters, the action tables, the
 Dirichlet parameters, the belief, the sampled model, the grid, the vectors, the sessions
-kept and scratch.
+kept and scratch (and, with advice, the draws that weigh a suggestion).
 """
 
 from __future__ import annotations
