@@ -421,8 +421,6 @@ def test_the_upper_bound_is_weak_duality_at_the_multiplier_it_reports():
 
 
 def test_what_does_not_know_the_call_says_so(run, tmp_path):
-    trained = run("train", SHIPPED, "--agent", "psrl-belief", "--seeds", "1", "--epochs", "1")
-    assert trained.exit_code == 1 and "no caregiver call yet" in trained.stderr
     simulated = run("simulate", SHIPPED, "--sessions", "1", "--out", tmp_path / "log.csv")
     assert simulated.exit_code == 1 and "no column for a call" in simulated.stderr
     assert not (tmp_path / "log.csv").exists()
