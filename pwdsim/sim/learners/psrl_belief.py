@@ -113,7 +113,8 @@ TURN, DRAWN_AT, SEEN, DRAWS, STORED = range(5)
 #: once, as they end, and kept as counts.
 CAPACITY = 30_000
 
-#: Outcomes: no follow-up, relevant, irrelevant, none (``pwdsim.sim.model.pomdp.OUTCOMES``).
+#: Outcomes of a follow-up: no follow-up, relevant, irrelevant, none (``pwdsim.sim.model.pomdp.
+#: OUTCOMES``); the kernel adds CG (``CG``) with the caregiver.
 N_OUTCOMES = 4
 
 #: Responses to a follow-up: relevant, irrelevant, none.
@@ -823,8 +824,9 @@ def select_advised(q, stats, s, suggestion, consistency, params, rng):
 
 @njit(cache=True, inline="always")
 def update(q, stats, s, a, r, s2, done, params):
-    """Learn from outcome ``s2`` (1..4: NF, RR, IR, NR), filter the acting belief under the
-    sampled model, count the turn; returns 0 (``q`` changes only when it plans)."""
+    """Learn from outcome ``s2`` (1..4: NF, RR, IR, NR; 5: CG, with the caregiver), filter the
+    acting belief under the sampled model, count the turn; returns 0 (``q`` changes only when
+    it plans)."""
     p = params
     flat = stats.reshape(stats.size)
     o = s2 - 1
