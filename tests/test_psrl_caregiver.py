@@ -177,7 +177,7 @@ def test_the_acting_filter_with_the_call_is_bayes_rule_under_the_draw():
         flat[psrl.TURN] = 0
         b = rng.dirichlet(np.ones(e_n))
         flat[p.acting:p.acting + e_n] = b
-        for t, (a, o) in enumerate(_history(rng, p, 6)):
+        for a, o in _history(rng, p, 6):
             joint = sum(b[e] * _likelihood(model, rates, diff, p.call, e, a, o)
                         * _next(model, diff, p.call, e, a, o) for e in range(e_n))
             if joint.sum() > 0:  # an impossible outcome (no follow-up at rate 1) keeps it
