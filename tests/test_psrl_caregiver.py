@@ -74,10 +74,10 @@ def _next(model, diff, call, e, a, o):
 
 
 def _history(rng, p, n):
-    """(n, 2) of (action, outcome): random follow-ups and calls, a visit and an unanswered
-    call among them."""
-    rows = [(p.call, psrl.CG), (p.call, 0)]
-    for _ in range(n - 2):
+    """(n, 2) of (action, outcome): random follow-ups and calls, two visits and an unanswered
+    call among them (not as many of each, so that counting one as the other shows)."""
+    rows = [(p.call, psrl.CG), (p.call, psrl.CG), (p.call, 0)]
+    for _ in range(n - 3):
         a = int(rng.integers(p.n_actions))
         rows.append((a, int(rng.choice([0, psrl.CG])) if a == p.call else int(rng.integers(4))))
     order = rng.permutation(n)
