@@ -16,6 +16,7 @@ import numpy as np
 from pwdsim.errors import SettingsError
 from pwdsim.sim.learners import load as load_learner
 from pwdsim.sim.model.mdp import cumulative
+from pwdsim.sim.model.readings import seen_readings
 from pwdsim.vocab import CAREGIVER_OUTCOME
 from pwdsim.sim.engine.seeding import check_seed, replica_generator
 
@@ -27,7 +28,8 @@ PLAY_KEY = (2**32 - 1,)
 class Turn:
     """One turn: the engagement before it (hidden from the robot), the action (the rate and
     difficulty chosen, and whether the rate's draw made the robot follow up), the outcome
-    (``NF``, ``RR``, ``IR``, ``NR``), the reward and the engagement after."""
+    (``NF``, ``RR``, ``IR``, ``NR``), the reward and the engagement after; with every-turn
+    sensors, ``reading`` what they read at the turn's start (the joint reading's name)."""
 
     turn: int
     engagement: str
@@ -38,6 +40,7 @@ class Turn:
     reward: float
     engagement_after: str
     belief: tuple[float, ...] | None = None
+    reading: str | None = None
 
 
 def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
@@ -46,6 +49,8 @@ def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
     by ``act``, drawing the start and every outcome from ``rng``. With ``robot`` (a
     ``pwdsim.sim.exact.belief.BeliefRobot``) the robot chooses from its belief instead, is told each
     outcome, and each turn records the belief it chose from."""
+    from pwdsim.sim.model.readings import robot_observation
+
     if robot is not None:
         robot.reset()
         act = lambda t, s: robot.act(t)  # noqa: E731  (the robot sees no state)
@@ -53,21 +58,35 @@ def play(session, act: Callable[[int, int], int], rng: np.random.Generator,
     cum = cumulative(session.transition[k])
     start = cumulative(session.start)
     s = int(np.searchsorted(start, rng.random(), side="right"))
+    n_r = seen_readings(session)
+    if robot is not None and n_r > 1:
+        robot.read(s % n_r)  # the first turn's reading (true state e * 5R + o * R + r)
     turns = []
     for t in range(session.turns):
         belief = None if robot is None else tuple(float(x) for x in robot.belief)
         a = int(act(t, s))
         u = rng.random()
         s2 = int(np.searchsorted(cum[s, a], u, side="right"))
-        outcome = session.outcome_of(s2)
+        outcome, _ = _outcome_reading(session, s2)
         rate, difficulty = session.actions[a]
         turns.append(Turn(t + 1, session.level_of(s), rate, difficulty,
                           outcome not in ("NF", CAREGIVER_OUTCOME), outcome,
-                          float(session.reward[s, a, s2]), session.level_of(s2), belief))
+                          float(session.reward[s, a, s2]), session.level_of(s2), belief,
+                          _outcome_reading(session, s)[1]))
         if robot is not None:
-            robot.observe(a, s2 % session.n_outcomes - 1)
+            robot.observe(a, robot_observation(session, s2))
         s = s2
     return turns
+
+
+def _outcome_reading(session, s: int) -> tuple[str, str | None]:
+    """The last outcome of true state ``s`` and, with every-turn sensors, the reading that
+    came with it (``"RR/high"``: RR, high); None without sensors."""
+    name = session.outcome_of(s)
+    if getattr(session, "sensed", None) is None:
+        return name, None
+    outcome, reading = name.split("/", 1)
+    return outcome, reading
 
 
 def constant_policy(session, text: str) -> Callable[[int, int], int]:
@@ -152,7 +171,8 @@ def play_session(profile, settings, policy: str | None = None, *,
 
     if policy == "belief":
         refuse_sensors(profile, "the belief robot")
-    observation = learner_observation(profile, settings) if policy is None else settings.observe
+    observation = learner_observation(profile, settings) \
+        if policy is None or policy == "belief" else settings.observe
     if policy is None:  # the learner trains first: one replica, settings.epochs epochs
         from pwdsim.sim.work import check_work, training_work
 
@@ -160,15 +180,13 @@ def play_session(profile, settings, policy: str | None = None, *,
     session, refs = session_references(profile, settings, observation)
     robot = None
     if policy == "belief":
-        from pwdsim.sim.model.pomdp import from_session
-        from pwdsim.sim.exact.belief import BeliefRobot, solve_pomdp
+        from pwdsim.sim.learners import belief
 
-        pomdp = from_session(session)
-        solution = solve_pomdp(pomdp)
-        robot = BeliefRobot(pomdp, solution)
+        robot, value = belief.robot(None, None, None, session)
         turns = play(session, None, play_generator(settings.seed), robot=robot)
-        name = "belief (the best plan on its belief; engagement hidden)"
-        return ShownSession(profile.name, name, int(settings.seed), turns, solution.lower)
+        name = "belief (the best plan on its belief; engagement hidden"
+        name += "; with the readings)" if seen_readings(session) > 1 else ")"
+        return ShownSession(profile.name, name, int(settings.seed), turns, value)
     if policy is None and getattr(load_learner(settings.agent), "SESSIONS", False):
         if not hasattr(load_learner(settings.agent), "robot"):
             raise SettingsError(f"{settings.agent} is trained and compared (pwdsim train, "
