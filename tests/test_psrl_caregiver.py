@@ -15,8 +15,10 @@ import math
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 import pwdsim
+from pwdsim.errors import SettingsError
 from pwdsim.sim.engine.replicas import run_replica
 from pwdsim.sim.engine.seeding import replica_generator
 from pwdsim.sim.exact.constrained import constrained_plan, level_model
@@ -277,3 +279,77 @@ def test_profiles_without_a_caregiver_give_the_numbers_they_gave(name):
     run = run_replica(job, replica_generator(7, 1))
     for metric, values in RECORDED[name].items():
         assert [x.hex() for x in run.curves[metric].tolist()] == values, metric
+
+
+# ---- with every-turn readings: refused, saying why ---------------------------------------------
+
+CAREGIVER = ROOT / "users" / "sessions" / "moderate-caregiver.yaml"
+CAMERA = ROOT / "users" / "sessions" / "moderate-camera.yaml"
+
+
+def _caregiver_with_camera(tmp_path):
+    """moderate-caregiver with moderate-camera's sensors section appended."""
+    camera = CAMERA.read_text()
+    text = CAREGIVER.read_text().replace("name: moderate-caregiver", "name: caregiver-camera")
+    path = tmp_path / "caregiver-camera.yaml"
+    path.write_text(text + camera[camera.index("\nsensors:"):])
+    return path
+
+
+def _camera_rows():
+    """The camera's joint rows (E, R) and the readings' names, from moderate-camera's session."""
+    settings = load_settings(agent="psrl-belief")
+    sensed = compile_session(pwdsim.load_profile("moderate-camera"), settings,
+                             observation="readings").sensed
+    return sensed.every, sensed.names
+
+
+def test_a_profile_with_a_caregiver_and_every_turn_sensors_is_refused_saying_why(tmp_path, run):
+    """No session with the call has readings: compiling one (readings seen or not) and the
+    command that trains on it refuse, naming both sections and what to do; the exit is 1."""
+    path = _caregiver_with_camera(tmp_path)
+    profile = pwdsim.load_profile(path)
+    assert profile.caregiver is not None and profile.sensors
+    settings = load_settings(agent="psrl-belief")
+    for observation in ("readings", "outcome, readings ignored"):
+        with pytest.raises(SettingsError, match="both a caregiver and every-turn"):
+            compile_session(profile, settings, observation=observation)
+    result = run("train", path, "--agent", "psrl-belief", "--seeds", "1", "--epochs", "1")
+    assert result.exit_code == 1
+    assert "without its sensors section" in result.output + result.stderr
+    assert "Traceback" not in result.output + result.stderr
+
+
+def test_psrl_params_refuse_the_call_with_readings_and_keep_each_alone():
+    """A caregiver session given readings directly (``with_readings``, which the profile's path
+    never builds) is refused by psrl-belief's ``params``, naming the call's CG; the caregiver
+    session without readings and the camera's session without a caregiver are not."""
+    from pwdsim.sim.model.readings import with_readings
+
+    settings = load_settings(agent="psrl-belief")
+    caregiver = compile_session(pwdsim.load_profile(SHIPPED), settings)
+    every, names = _camera_rows()
+    both = with_readings(caregiver, every, 0.0, names)
+    assert both.sensed is not None and both.sensed.see
+    with pytest.raises(SettingsError, match="CG"):
+        psrl.params(settings, both)
+    assert psrl.params(settings, caregiver).call == caregiver.n_actions - 1
+    camera = compile_session(pwdsim.load_profile("moderate-camera"), settings,
+                             observation="readings")
+    p = psrl.params(settings, camera)
+    assert p.n_readings == len(names) and p.call == -1
+
+
+def test_advice_with_readings_is_refused_saying_why():
+    """Advice on a profile with every-turn sensors: refused when the job is made (the
+    reason: the readings, not a learner that sees engagement) and by psrl-belief's
+    ``params`` itself; the same advice without sensors makes a job."""
+    settings = load_settings(agent="psrl-belief", advice=parse_advice("0.2,0.9"))
+    camera = compile_session(pwdsim.load_profile("moderate-camera"), settings,
+                             observation="readings")
+    with pytest.raises(SettingsError, match="every-turn sensors"):
+        make_job(camera, settings)
+    with pytest.raises(SettingsError, match="advice"):
+        psrl.params(settings, camera)
+    plain = compile_session(pwdsim.load_profile("moderate-sessions"), settings)
+    assert make_job(plain, settings).params.draws == psrl.ADVICE_DRAWS

@@ -171,6 +171,12 @@ def advice_table(session, settings, learner) -> np.ndarray:
         able = [n for n in LEARNERS if getattr(load_learner(n), "ADVICE", False)]
         raise SettingsError(f"advice: {settings.agent} cannot use a caregiver's suggestions; "
                             f"use {', '.join(able[:-1])} or {able[-1]} (docs/caregiver.md)")
+    if getattr(session, "sensed", None) is not None:
+        raise SettingsError("advice: on a profile with every-turn sensors no learner takes a "
+                            "caregiver's advice yet (psrl-belief's weighing of a suggestion "
+                            "does not use the readings); train with advice on the profile "
+                            "without its sensors section, or here without advice "
+                            "(docs/caregiver.md)")
     if session.observation != "outcome":
         raise SettingsError("advice: a learner that sees engagement needs no caregiver to "
                             "see it; train with observe: outcome (docs/caregiver.md)")

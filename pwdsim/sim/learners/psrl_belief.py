@@ -260,14 +260,24 @@ def params(settings, model=None) -> Params:
     from pwdsim.vocab import DIFFICULTIES
 
     check_session("psrl-belief", settings, model)
+    from pwdsim.errors import SettingsError
     from pwdsim.sim.learners.belief import reading_rows
     from pwdsim.sim.model.caregiver import has_call
 
     e = len(model.levels)
     n_r = reading_rows(model).shape[1]
+    advised = getattr(settings, "advice", None) is not None
+    if n_r > 1 and (has_call(model) or advised):
+        what = "the caregiver's call" if has_call(model) else "a caregiver's advice"
+        raise SettingsError(
+            f"psrl-belief does not yet combine every-turn readings with {what}: its readings "
+            "planner and filter know the 4 outcomes of a follow-up, not the call's CG, and its "
+            "weighing of a suggestion looks one turn ahead without the next reading. Train it "
+            "on the profile without its sensors section (it then learns the call and takes "
+            "advice), or without the caregiver and advice (docs/caregiver.md, docs/sensing.md)")
     p = len(simplex_grid(e, int(settings.psrl_grid))) + 1 + (n_r if n_r > 1 else 0)
     capacity = min(int(settings.epochs) * int(settings.episodes_per_epoch), CAPACITY)
-    draws = ADVICE_DRAWS if getattr(settings, "advice", None) is not None else 0
+    draws = ADVICE_DRAWS if advised else 0
     kept = capacity if settings.psrl_sweeps > 0 else 0
     offsets = layout(e, model.n_actions, len(DIFFICULTIES), model.turns, p, kept,
                      has_call(model), draws)

@@ -251,10 +251,17 @@ def _with_readings(profile, session: SessionModel, see: bool) -> SessionModel:
     from pwdsim.sim.model.sensing import EVERY_TURN, sensor_specs, with_sensors
 
     specs = [s for s in sensor_specs(profile) if s.when == EVERY_TURN]
-    if not specs or profile.caregiver is not None:
+    if profile.caregiver is not None:
+        raise SettingsError(f"profile {profile.name!r} has both a caregiver and every-turn "
+                            "sensors: no learner trains on the two together yet (the session "
+                            "with the call has no readings, and psrl-belief's planner, filter "
+                            "and advice do not combine them). `pwdsim solve "
+                            f"{profile.name}` gives the optimum with both; to train, use the "
+                            "profile without its sensors section or without its caregiver "
+                            "section (docs/sensing.md, docs/caregiver.md)")
+    if not specs:
         raise SettingsError(f"profile {profile.name!r}: observing readings needs every-turn "
-                            "sensors and no caregiver; observe 'outcome' instead "
-                            "(docs/sensing.md)")
+                            "sensors; observe 'outcome' instead (docs/sensing.md)")
     sensing = with_sensors(from_session(session), specs)
     return with_readings(session, sensing.every, sensing.every_cost, sensing.every_readings,
                          see=see)
