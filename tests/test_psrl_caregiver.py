@@ -15,7 +15,6 @@ import math
 
 import numpy as np
 import pytest
-from conftest import ROOT
 
 import pwdsim
 from pwdsim.errors import SettingsError
@@ -283,19 +282,6 @@ def test_profiles_without_a_caregiver_give_the_numbers_they_gave(name):
 
 # ---- with every-turn readings: refused, saying why ---------------------------------------------
 
-CAREGIVER = ROOT / "users" / "sessions" / "moderate-caregiver.yaml"
-CAMERA = ROOT / "users" / "sessions" / "moderate-camera.yaml"
-
-
-def _caregiver_with_camera(tmp_path):
-    """moderate-caregiver with moderate-camera's sensors section appended."""
-    camera = CAMERA.read_text()
-    text = CAREGIVER.read_text().replace("name: moderate-caregiver", "name: caregiver-camera")
-    path = tmp_path / "caregiver-camera.yaml"
-    path.write_text(text + camera[camera.index("\nsensors:"):])
-    return path
-
-
 def _camera_rows():
     """The camera's joint rows (E, R) and the readings' names, from moderate-camera's session."""
     settings = load_settings(agent="psrl-belief")
@@ -304,26 +290,27 @@ def _camera_rows():
     return sensed.every, sensed.names
 
 
-def test_a_profile_with_a_caregiver_and_every_turn_sensors_is_refused_saying_why(tmp_path, run):
-    """No session with the call has readings: compiling one (readings seen or not) and the
-    command that trains on it refuse, naming both sections and what to do; the exit is 1."""
-    path = _caregiver_with_camera(tmp_path)
-    profile = pwdsim.load_profile(path)
+def test_psrl_on_a_caregiver_profile_with_every_turn_sensors_is_refused_saying_why(run):
+    """moderate-caregiver-camera compiles with the readings (every learner of sessions but
+    psrl-belief trains on it); psrl-belief's job, and the command that trains it, refuse,
+    naming the call's CG and what to do; the exit is 1, no traceback."""
+    profile = pwdsim.load_profile("moderate-caregiver-camera")
     assert profile.caregiver is not None and profile.sensors
     settings = load_settings(agent="psrl-belief")
-    for observation in ("readings", "outcome, readings ignored"):
-        with pytest.raises(SettingsError, match="both a caregiver and every-turn"):
-            compile_session(profile, settings, observation=observation)
-    result = run("train", path, "--agent", "psrl-belief", "--seeds", "1", "--epochs", "1")
+    session = compile_session(profile, settings, observation="readings")
+    with pytest.raises(SettingsError, match="CG"):
+        make_job(session, settings)
+    result = run("train", "moderate-caregiver-camera", "--agent", "psrl-belief", "--seeds",
+                 "1", "--epochs", "1")
     assert result.exit_code == 1
     assert "without its sensors section" in result.output + result.stderr
     assert "Traceback" not in result.output + result.stderr
 
 
 def test_psrl_params_refuse_the_call_with_readings_and_keep_each_alone():
-    """A caregiver session given readings directly (``with_readings``, which the profile's path
-    never builds) is refused by psrl-belief's ``params``, naming the call's CG; the caregiver
-    session without readings and the camera's session without a caregiver are not."""
+    """A caregiver session given readings (``with_readings``) is refused by psrl-belief's
+    ``params``, naming the call's CG; the caregiver session without readings and the camera's
+    session without a caregiver are not."""
     from pwdsim.sim.model.readings import with_readings
 
     settings = load_settings(agent="psrl-belief")
