@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 import pwdsim
 from pwdsim.errors import SettingsError
@@ -24,6 +25,7 @@ from pwdsim.sim.exact.constrained import constrained_plan, level_model
 from pwdsim.sim.jobs import make_job
 from pwdsim.sim.learners import psrl_belief as psrl
 from pwdsim.sim.model.session import compile_session
+from pwdsim.sim.sensors import learner_observation
 from pwdsim.sim.settings_file import load_settings, parse_advice
 
 SHIPPED = "moderate-caregiver"
@@ -32,7 +34,9 @@ SHIPPED = "moderate-caregiver"
 def _job(name=SHIPPED, advice=None, **overrides):
     settings = load_settings(agent="psrl-belief", **overrides,
                              **({"advice": parse_advice(advice)} if advice else {}))
-    session = compile_session(pwdsim.load_profile(name), settings, observation=settings.observe)
+    profile = pwdsim.load_profile(name)  # with sensors, the readings seen (as pwdsim train)
+    session = compile_session(profile, settings,
+                              observation=learner_observation(profile, settings))
     return make_job(session, settings), session
 
 
@@ -280,51 +284,137 @@ def test_profiles_without_a_caregiver_give_the_numbers_they_gave(name):
         assert [x.hex() for x in run.curves[metric].tolist()] == values, metric
 
 
-# ---- with every-turn readings: refused, saying why ---------------------------------------------
+# ---- with every-turn readings ----------------------------------------------------------------
 
-def _camera_rows():
-    """The camera's joint rows (E, R) and the readings' names, from moderate-camera's session."""
-    settings = load_settings(agent="psrl-belief")
-    sensed = compile_session(pwdsim.load_profile("moderate-camera"), settings,
-                             observation="readings").sensed
-    return sensed.every, sensed.names
+CAMERA_CAREGIVER = "moderate-caregiver-camera"
 
 
-def test_psrl_on_a_caregiver_profile_with_every_turn_sensors_is_refused_saying_why(run):
-    """moderate-caregiver-camera compiles with the readings (every learner of sessions but
-    psrl-belief trains on it); psrl-belief's job, and the command that trains it, refuse,
-    naming the call's CG and what to do; the exit is 1, no traceback."""
-    profile = pwdsim.load_profile("moderate-caregiver-camera")
-    assert profile.caregiver is not None and profile.sensors
-    settings = load_settings(agent="psrl-belief")
-    session = compile_session(profile, settings, observation="readings")
-    with pytest.raises(SettingsError, match="CG"):
-        make_job(session, settings)
-    result = run("train", "moderate-caregiver-camera", "--agent", "psrl-belief", "--seeds",
-                 "1", "--epochs", "1")
-    assert result.exit_code == 1
-    assert "without its sensors section" in result.output + result.stderr
-    assert "Traceback" not in result.output + result.stderr
+def test_it_runs_with_the_call_and_the_camera_together():
+    """moderate-caregiver-camera: the call's CG and the camera's three readings in one model
+    (5 outcomes times 3 readings in the planner's scratch), the given rows the profile's, and a
+    short training gives finite returns and low turns within [0, 20]."""
+    job, session = _job(CAMERA_CAREGIVER, epochs=2, episodes_per_epoch=20)
+    p = job.params
+    assert p.call == p.n_actions - 1 and p.n_outcomes == 5 and p.n_readings == 3
+    assert p.r_hist - p.r_g == p.n_actions * 5 * 3 * p.n_points * p.n_levels
+    flat = job.stats0.reshape(-1)
+    np.testing.assert_array_equal(flat[p.r_every:p.r_every + 9].reshape(3, 3),
+                                  session.sensed.every)
+    run = run_replica(job, replica_generator(0, 0))
+    assert np.isfinite(run.curves["average_return"]).all()
+    assert ((run.curves["low_turns"] >= 0) & (run.curves["low_turns"] <= 20)).all()
 
 
-def test_psrl_params_refuse_the_call_with_readings_and_keep_each_alone():
-    """A caregiver session given readings (``with_readings``) is refused by psrl-belief's
-    ``params``, naming the call's CG; the caregiver session without readings and the camera's
-    session without a caregiver are not."""
-    from pwdsim.sim.model.readings import with_readings
+@pytest.mark.parametrize("seed", [0, 1])
+def test_session_counts_with_the_call_and_readings_are_the_posterior_over_level_paths(seed):
+    """As the test without readings, each turn's factor times the camera's row at the path's
+    level and the turn's reading: the counts of responses, dynamics, start and the call's rows
+    against the sum over all 3^5 paths."""
+    job, session = _job(CAMERA_CAREGIVER)
+    p = job.params
+    rng = np.random.default_rng(seed)
+    flat = job.stats0.reshape(-1).copy()
+    flat[p.resp:p.acting] += rng.gamma(2.0, 3.0, size=p.acting - p.resp)
+    n = 5
+    history = _history(rng, p, n)
+    readings = rng.integers(3, size=n)
+    flat[p.history:p.history + 2 * n] = history.ravel()
+    flat[p.r_hist:p.r_hist + n] = readings
+    every = session.sensed.every
+    model = _rows(flat, p, sampled=False)
+    rates = np.array([r for r, _ in session.actions])
+    diff = flat[p.difficulty:p.difficulty + p.n_actions].astype(int)
+    e_n, d_n = p.n_levels, p.n_difficulties
+    want = {"resp": np.zeros((e_n, d_n, 3)), "dyn": np.zeros((e_n, 4, d_n, e_n)),
+            "start": np.zeros(e_n), "comes": np.zeros(2), "after": np.zeros(e_n),
+            "otherwise": np.zeros((e_n, e_n))}
+    total = 0.0
+    for path in itertools.product(range(e_n), repeat=n):
+        w = model[2][path[0]]
+        for t, (a, o) in enumerate(history):
+            w *= _likelihood(model, rates, diff, p.call, path[t], a, o)
+            w *= every[path[t], readings[t]]
+            if t + 1 < n:
+                w *= _next(model, diff, p.call, path[t], a, o)[path[t + 1]]
+        total += w
+        want["start"][path[0]] += w
+        for t, (a, o) in enumerate(history):
+            if a == p.call:
+                want["comes"][0 if o == psrl.CG else 1] += w
+            elif o > 0:
+                want["resp"][path[t], diff[a], o - 1] += w
+            if t + 1 < n:
+                if a == p.call and o == psrl.CG:
+                    want["after"][path[t + 1]] += w
+                elif a == p.call:
+                    want["otherwise"][path[t], path[t + 1]] += w
+                else:
+                    want["dyn"][path[t], o, diff[a], path[t + 1]] += w
+    before = flat.copy()
+    psrl.learn_session(flat, p, p.history, n, p.resp, p.dyn, p.start, p.resp, p.dyn, p.start)
+    added = flat - before
+    call = added[p.c_dir:p.acting]
+    got = {"resp": added[p.resp:p.dyn].reshape(e_n, d_n, 3),
+           "dyn": added[p.dyn:p.start].reshape(e_n, 4, d_n, e_n),
+           "start": added[p.start:p.c_dir], "comes": call[:2], "after": call[2:2 + e_n],
+           "otherwise": call[2 + e_n:].reshape(e_n, e_n)}
+    for key in want:
+        np.testing.assert_allclose(got[key], want[key] / total, atol=1e-12, err_msg=key)
 
-    settings = load_settings(agent="psrl-belief")
-    caregiver = compile_session(pwdsim.load_profile(SHIPPED), settings)
-    every, names = _camera_rows()
-    both = with_readings(caregiver, every, 0.0, names)
-    assert both.sensed is not None and both.sensed.see
-    with pytest.raises(SettingsError, match="CG"):
-        psrl.params(settings, both)
-    assert psrl.params(settings, caregiver).call == caregiver.n_actions - 1
-    camera = compile_session(pwdsim.load_profile("moderate-camera"), settings,
-                             observation="readings")
-    p = psrl.params(settings, camera)
-    assert p.n_readings == len(names) and p.call == -1
+
+def test_the_acting_filter_with_the_call_and_readings_is_bayes_rule_under_the_draw():
+    """A session's acting belief, the first reading and then each turn's outcome (visits and
+    unanswered calls among them) and next reading, equals Bayes' rule written here from the
+    drawn rows and the camera's: ``b'(f) ∝ sum_e b(e) P(o | e, a) P(f | e, a, o) every[f,
+    r]``; and the planner keeps a value for each first reading."""
+    job, session = _job(CAMERA_CAREGIVER)
+    p = job.params
+    rng = np.random.default_rng(7)
+    q, stats = job.q0.copy(), job.stats0.copy()
+    flat = stats.reshape(-1)
+    every = session.sensed.every
+    for _ in range(5):
+        r = int(rng.integers(3))
+        psrl.select(q, stats, r, p, rng)  # a session starts: draws and plans the first time
+        assert np.isfinite(q[:3]).all() and (q[:3] != 0).any() and (q[3:] == 0).all()
+        model = _rows(flat, p, sampled=True)
+        rates = np.array([x for x, _ in session.actions])
+        diff = flat[p.difficulty:p.difficulty + p.n_actions].astype(int)
+        b = model[2] * every[:, r]
+        b = b / b.sum()
+        np.testing.assert_allclose(flat[p.acting:p.acting + 3], b, atol=1e-12)
+        for a, o in _history(rng, p, 6):
+            r = int(rng.integers(3))
+            joint = sum(b[e] * _likelihood(model, rates, diff, p.call, e, a, o)
+                        * _next(model, diff, p.call, e, a, o) for e in range(3)) * every[:, r]
+            if joint.sum() > 0:
+                b = joint / joint.sum()
+            psrl.update(q, stats, 0, a, 0.0, (o + 1) * 3 + r, False, p)
+            np.testing.assert_allclose(flat[p.acting:p.acting + 3], b, atol=1e-12)
+
+
+def test_with_the_call_a_camera_that_always_reads_the_same_learns_as_no_camera(tmp_path):
+    """moderate-caregiver with a camera that reads 'high' at every level trains as
+    moderate-caregiver, replica for replica, exactly: the reading tells nothing, the filter
+    multiplies by 1, the planner's observations (outcome, reading) other than 'high' have
+    probability 0, CG's included, so it chooses the same, and the engine draws the same."""
+    from pwdsim.sim.experiment import train
+    from pwdsim.sim.settings import Settings
+
+    camera = (ROOT / "users" / "sessions" / "moderate-camera.yaml").read_text()
+    rows = camera[camera.index("    reads:\n") + len("    reads:\n"):camera.index("    cost:")]
+    degenerate = ("      high:   {high: 1}\n      medium: {high: 1}\n"
+                  "      low:    {high: 1}\n")
+    text = (ROOT / "users" / "sessions" / "moderate-caregiver.yaml").read_text()
+    path = tmp_path / "caregiver-camera.yaml"
+    path.write_text(text.rstrip() + "\n" + camera[camera.index("sensors:"):].replace(
+        rows, degenerate))
+    settings = Settings(agent="psrl-belief", seeds=3, epochs=4)
+    with_camera = train(pwdsim.load_profile(path), settings, workers=1, keep_curves=True)
+    without = train(pwdsim.load_profile(SHIPPED), settings, workers=1, keep_curves=True)
+    for metric in ("average_return", "low_turns"):
+        np.testing.assert_array_equal(with_camera.levels[0].per_replica[metric],
+                                      without.levels[0].per_replica[metric])
 
 
 def test_advice_with_readings_is_refused_saying_why():
@@ -332,11 +422,11 @@ def test_advice_with_readings_is_refused_saying_why():
     reason: the readings, not a learner that sees engagement) and by psrl-belief's
     ``params`` itself; the same advice without sensors makes a job."""
     settings = load_settings(agent="psrl-belief", advice=parse_advice("0.2,0.9"))
-    camera = compile_session(pwdsim.load_profile("moderate-camera"), settings,
-                             observation="readings")
-    with pytest.raises(SettingsError, match="every-turn sensors"):
-        make_job(camera, settings)
-    with pytest.raises(SettingsError, match="advice"):
-        psrl.params(settings, camera)
+    for name in ("moderate-camera", CAMERA_CAREGIVER):
+        session = compile_session(pwdsim.load_profile(name), settings, observation="readings")
+        with pytest.raises(SettingsError, match="every-turn sensors"):
+            make_job(session, settings)
+        with pytest.raises(SettingsError, match="advice"):
+            psrl.params(settings, session)
     plain = compile_session(pwdsim.load_profile("moderate-sessions"), settings)
     assert make_job(plain, settings).params.draws == psrl.ADVICE_DRAWS

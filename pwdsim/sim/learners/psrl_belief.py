@@ -93,7 +93,9 @@ kept and scratch (and, with advice, the draws that weigh a suggestion).
 Readings: on a profile with every-turn sensors (``observe: readings``) it sees ``o * R + r``
 and takes each reading as evidence of the level, with the profile's rows or rows it learns
 (``psrl_readings``); what that adds (blocks after the others, a planner over the
-readings, a factor in the forward-backward pass) is in ``psrl_readings``.
+readings, a factor in the forward-backward pass) is in ``psrl_readings``. With the caregiver
+too, the planner's outcomes include the call's CG; advice with readings is refused (its
+``lookahead`` does not sum over the next reading).
 """
 
 from __future__ import annotations
@@ -267,14 +269,12 @@ def params(settings, model=None) -> Params:
     e = len(model.levels)
     n_r = reading_rows(model).shape[1]
     advised = getattr(settings, "advice", None) is not None
-    if n_r > 1 and (has_call(model) or advised):
-        what = "the caregiver's call" if has_call(model) else "a caregiver's advice"
+    if n_r > 1 and advised:
         raise SettingsError(
-            f"psrl-belief does not yet combine every-turn readings with {what}: its readings "
-            "planner and filter know the 4 outcomes of a follow-up, not the call's CG, and its "
-            "weighing of a suggestion looks one turn ahead without the next reading. Train it "
-            "on the profile without its sensors section (it then learns the call and takes "
-            "advice), or without the caregiver and advice (docs/caregiver.md, docs/sensing.md)")
+            "psrl-belief does not yet combine every-turn readings with a caregiver's advice: "
+            "its weighing of a suggestion looks one turn ahead without the next reading. Train "
+            "it with advice on the profile without its sensors section, or here without advice "
+            "(docs/caregiver.md, docs/sensing.md)")
     p = len(simplex_grid(e, int(settings.psrl_grid))) + 1 + (n_r if n_r > 1 else 0)
     capacity = min(int(settings.epochs) * int(settings.episodes_per_epoch), CAPACITY)
     draws = ADVICE_DRAWS if advised else 0
@@ -282,7 +282,7 @@ def params(settings, model=None) -> Params:
     offsets = layout(e, model.n_actions, len(DIFFICULTIES), model.turns, p, kept,
                      has_call(model), draws)
     offsets.update(readings.readings_layout(offsets["size"], e, model.n_actions, p,
-                                            model.turns, n_r, kept))
+                                            model.turns, n_r, kept, offsets["n_outcomes"]))
     return Params(e, model.n_actions, len(DIFFICULTIES), model.turns, p, float(settings.gamma),
                   float(settings.psrl_resample), float(settings.psrl_count_resample),
                   float(settings.psrl_prior_strength),
@@ -945,12 +945,13 @@ def sampled_pomdp(params: Params, stats, session):
 
     p = params
     flat = np.asarray(stats).reshape(-1)
+    own = session if getattr(session, "sensed", None) is None else session.sensed.base
     e, a, t, n = p.n_levels, p.n_actions, p.n_turns, p.n_points
     o = p.n_outcomes
     kernel = flat[p.kernel:p.kernel + e * a * o * e].reshape(e, a, o, e)
     pomdp = Pomdp(kernel.copy(), flat[p.expected:p.expected + e * a].reshape(e, a).copy(),
                   flat[p.s_start:p.s_start + e].copy(), t, p.gamma, session.levels,
-                  session.actions, OUTCOMES if p.call < 0 else tuple(session.outcomes[1:]))
+                  session.actions, OUTCOMES if p.call < 0 else tuple(own.outcomes[1:]))
     alphas = flat[p.alphas:p.alphas + t * n * e].reshape(t, n, e)
     actions = flat[p.actions:p.actions + t * n].reshape(t, n).astype(np.int64)
     counts = flat[p.counts:p.counts + t].astype(np.int64)

@@ -12,7 +12,8 @@ given the level is not used when there are several). Where the readings enter:
 - the acting belief: the first turn's reading splits the drawn start belief
   (``b(e) every[e, r]``, normalised: ``read``), each later one follows the outcome's filter;
 - the planner (``plan_readings``): the point-based backup of ``psrl_belief.plan`` over the
-  observations (outcome, next reading), ``K[e, a, (o, r), f] = K[e, a, o, f] every[f, r]``,
+  observations (outcome, next reading), ``K[e, a, (o, r), f] = K[e, a, o, f] every[f, r]``
+  (the outcomes the kernel's: CG among them with the caregiver's call),
   as the certified solver folds the readings into the observation
   (``pwdsim.sim.model.sensing.Sensing.observed``), at the grid, the drawn start and its R
   posteriors after the first reading (``q[r, a]``: the value there of asking ``a`` first);
@@ -33,20 +34,17 @@ import numpy as np
 from pwdsim.sim.jit import njit
 from pwdsim.sim.learners.posterior import gamma_variate
 
-#: Outcomes of the base model: no follow-up, relevant, irrelevant, none.
-N_OUTCOMES = 4
-
-
 def readings_layout(at: int, n_levels: int, n_actions: int, n_points: int, n_turns: int,
-                    n_readings: int, capacity: int) -> dict[str, int]:
+                    n_readings: int, capacity: int, n_outcomes: int = 4) -> dict[str, int]:
     """The reading blocks after ``at`` (``psrl_belief.layout``'s size): the rows in use
     ``r_every`` (E, R); the Dirichlet parameters ``r_dir``, their prior ``r_prior``, a sweep's
     new counts ``r_fresh`` and the counts of sessions not kept ``r_extra`` (E, R each); the
-    planner's scratch ``r_g`` (A, 4R, P, E); this session's readings ``r_hist`` (T,) and the
-    kept sessions' ``r_sessions`` (capacity, T); and the new ``size``. All empty when R = 1."""
+    planner's scratch ``r_g`` (A, O R, P, E), O the kernel's outcomes (4, or 5 with the
+    caregiver's CG); this session's readings ``r_hist`` (T,) and the kept sessions'
+    ``r_sessions`` (capacity, T); and the new ``size``. All empty when R = 1."""
     e, r = n_levels, n_readings
     sizes = [("r_every", e * r), ("r_dir", e * r), ("r_prior", e * r), ("r_fresh", e * r),
-             ("r_extra", e * r), ("r_g", n_actions * N_OUTCOMES * r * n_points * e),
+             ("r_extra", e * r), ("r_g", n_actions * n_outcomes * r * n_points * e),
              ("r_hist", n_turns), ("r_sessions", capacity * n_turns)]
     offsets = {}
     for name, n in sizes:
@@ -125,18 +123,19 @@ def plan_readings(flat, p, q):
     ``q[r, a]`` becomes the value of asking ``a`` first at the start's posterior after the
     first reading r."""
     e_n, a_n, n_p, n_r = p.n_levels, p.n_actions, p.n_points, p.n_readings
-    o_n = N_OUTCOMES * n_r
+    k_n = p.n_outcomes  # the kernel's outcomes: 4, or 5 with the call's CG
+    o_n = k_n * n_r
     for t in range(p.n_turns - 1, -1, -1):
         last = t == p.n_turns - 1
         nxt = p.alphas + (t + 1) * n_p * e_n
         n_next = 0 if last else int(flat[p.counts + t + 1])
         if not last:
             for a in range(a_n):
-                for o in range(N_OUTCOMES):
+                for o in range(k_n):
                     for r in range(n_r):
                         for i in range(n_next):
                             for e in range(e_n):
-                                row = p.kernel + ((e * a_n + a) * N_OUTCOMES + o) * e_n
+                                row = p.kernel + ((e * a_n + a) * k_n + o) * e_n
                                 v = 0.0
                                 for f in range(e_n):
                                     v += (flat[row + f] * flat[p.r_every + f * n_r + r]
