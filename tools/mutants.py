@@ -24,6 +24,10 @@ class Mutant:
     equivalent: str | None = None
     timeout: float | None = None
 
+    def __post_init__(self) -> None:
+        if isinstance(self.tests, str):  # ("a" "b") is one string, not a tuple of one
+            raise TypeError(f"mutant {self.id}: tests must be a tuple of test ids, not a string")
+
 
 CHECK = "pwdsim/profiles/check.py"
 STATS = "pwdsim/sim/stats.py"
@@ -48,6 +52,9 @@ RULE_TESTS = tuple(_PROPERTIES + name for name in (
     "test_more_responses_at_lower_engagement_breaks_engagement_order",
     "test_valid_profiles_pass_and_round_trip",
 ))
+#: The sweep folder's hold and the settling of a dead sweep's record.
+HOLD_TEST = ("tests/test_sweep.py::test_a_sweep_folder_in_use_is_refused_and_a_dead_sweeps_"
+             "record_is_settled",)
 STATS_TESTS = ("tests/test_stats.py",)
 METRIC_TESTS = ("tests/test_stats.py", "tests/test_compare.py")
 SOLVE_TESTS = ("tests/test_solve.py", "tests/test_compare.py")
@@ -794,4 +801,32 @@ MUTANTS += [
            "        for index in sorted(self.rows):\n",
            "        for index in self.rows:\n",
            "cells.csv rows in the order cells finished, not cell order", STORE_TESTS),
+    Mutant("store-folder-not-held", STORE,
+           "            self._hold()  # first: what a live sweep leaves in the folder is not",
+           "            pass  # first: what a live sweep leaves in the folder is not",
+           "a second sweep resumes a folder a live sweep holds (and deletes its temporaries)",
+           HOLD_TEST),
+    Mutant("store-settles-any-status", STORE,
+           "        if record.get(\"status\") != \"running\":\n",
+           "        if False:\n",
+           "a finished sweep's record is rewritten to say interrupted", HOLD_TEST),
+    Mutant("dask-lost-result-not-resent", "pwdsim/sweep/execute.py",
+           "            if attempts[i] < MAX_ATTEMPTS:\n",
+           "            if attempts[i] < 1:\n",
+           "a result lost on its way back fails its cell instead of being sent again",
+           ("tests/test_sweep.py::test_a_dask_result_lost_on_its_way_is_sent_again_and_a_cells"
+            "_own_fault_is_named",)),
+    # --- the robot's log and a policy's exact value with readings ---------------------------
+    Mutant("robot-log-not-held", ROBOT_LOG,
+           "            self._hold = hold(self.path)\n",
+           "            self._hold = None\n",
+           "a second runtime opens a log a live one writes",
+           ("tests/test_robot_bridge.py::test_a_second_runtime_on_the_same_log_is_refused_and"
+            "_the_first_loses_nothing",)),
+    Mutant("policy-value-readings-ignored", POLICY_EXACT,
+           "            groups = _read(policy, groups, readings)\n",
+           "            groups = groups\n",
+           "a policy that reads sensors is valued as if it read none",
+           ("tests/test_sensing_belief.py::test_the_exact_value_of_a_policy_that_reads_sums_over"
+            "_its_readings",)),
 ]
