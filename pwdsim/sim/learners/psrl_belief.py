@@ -528,24 +528,7 @@ def plan(flat, p, q):
                     for e in range(e_n):
                         flat[p.best + e] = flat[p.vec + e]
             # keep the vector unless an identical one (the same plan) is kept already
-            kept = int(flat[p.counts + t]) if j > 0 else 0
-            same = False
-            for i in range(kept):
-                other = p.alphas + (t * n_p + i) * e_n
-                same = True
-                for e in range(e_n):
-                    if flat[other + e] != flat[p.best + e]:
-                        same = False
-                        break
-                if same:
-                    break
-            if not same:
-                out = p.alphas + (t * n_p + kept) * e_n
-                for e in range(e_n):
-                    flat[out + e] = flat[p.best + e]
-                flat[p.actions + t * n_p + kept] = best_action
-                kept += 1
-            flat[p.counts + t] = kept
+            readings.keep_vector(flat, p, t, j, n_p, e_n, best_action)
 
 
 @njit(cache=True, inline="always")

@@ -175,24 +175,34 @@ def plan_readings(flat, p, q):
                     best_action = a
                     for e in range(e_n):
                         flat[p.best + e] = flat[p.vec + e]
-            kept = int(flat[p.counts + t]) if j > 0 else 0
-            same = False
-            for i in range(kept):
-                other = p.alphas + (t * n_p + i) * e_n
-                same = True
-                for e in range(e_n):
-                    if flat[other + e] != flat[p.best + e]:
-                        same = False
-                        break
-                if same:
-                    break
-            if not same:
-                out = p.alphas + (t * n_p + kept) * e_n
-                for e in range(e_n):
-                    flat[out + e] = flat[p.best + e]
-                flat[p.actions + t * n_p + kept] = best_action
-                kept += 1
-            flat[p.counts + t] = kept
+            keep_vector(flat, p, t, j, n_p, e_n, best_action)
+
+
+@njit(cache=True, inline="always")
+def keep_vector(flat, p, t, j, n_p, e_n, best_action):
+    """Keep the vector at ``p.best`` (E,) and its action among turn ``t``'s vectors
+    (``alphas`` (T, P, E), ``actions`` (T, P), the first ``counts[t]`` distinct), unless an
+    identical one (the same plan) is kept already; ``j`` the grid point it was backed up at
+    (the first, ``j == 0``, starts the turn afresh). The planners of ``psrl_belief.plan`` and
+    ``plan_readings`` both end each point's backup with it."""
+    kept = int(flat[p.counts + t]) if j > 0 else 0
+    same = False
+    for i in range(kept):
+        other = p.alphas + (t * n_p + i) * e_n
+        same = True
+        for e in range(e_n):
+            if flat[other + e] != flat[p.best + e]:
+                same = False
+                break
+        if same:
+            break
+    if not same:
+        out = p.alphas + (t * n_p + kept) * e_n
+        for e in range(e_n):
+            flat[out + e] = flat[p.best + e]
+        flat[p.actions + t * n_p + kept] = best_action
+        kept += 1
+    flat[p.counts + t] = kept
 
 
 @njit(cache=True, inline="always")
