@@ -500,26 +500,7 @@ def plan(flat, p, q):
             best_value = -np.inf
             best_action = 0
             for a in range(a_n):
-                for e in range(e_n):
-                    flat[p.vec + e] = flat[p.expected + e * a_n + a]
-                if not last:
-                    for o in range(o_n):
-                        top = -np.inf
-                        pick = 0
-                        for i in range(n_next):
-                            base = p.g + ((a * o_n + o) * n_p + i) * e_n
-                            v = 0.0
-                            for e in range(e_n):
-                                v += flat[base + e] * flat[point + e]
-                            if v > top:
-                                top = v
-                                pick = i
-                        base = p.g + ((a * o_n + o) * n_p + pick) * e_n
-                        for e in range(e_n):
-                            flat[p.vec + e] += flat[base + e]
-                value = 0.0
-                for e in range(e_n):
-                    value += flat[p.vec + e] * flat[point + e]
+                value = readings.backup(flat, p, p.g, a, o_n, n_next, point, last)
                 if t == 0 and j == n_p - 1:
                     q[0, a] = value
                 if value > best_value:

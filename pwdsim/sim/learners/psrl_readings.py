@@ -147,26 +147,7 @@ def plan_readings(flat, p, q):
             best_value = -np.inf
             best_action = 0
             for a in range(a_n):
-                for e in range(e_n):
-                    flat[p.vec + e] = flat[p.expected + e * a_n + a]
-                if not last:
-                    for o in range(o_n):
-                        top = -np.inf
-                        pick = 0
-                        for i in range(n_next):
-                            base = p.r_g + ((a * o_n + o) * n_p + i) * e_n
-                            v = 0.0
-                            for e in range(e_n):
-                                v += flat[base + e] * flat[point + e]
-                            if v > top:
-                                top = v
-                                pick = i
-                        base = p.r_g + ((a * o_n + o) * n_p + pick) * e_n
-                        for e in range(e_n):
-                            flat[p.vec + e] += flat[base + e]
-                value = 0.0
-                for e in range(e_n):
-                    value += flat[p.vec + e] * flat[point + e]
+                value = backup(flat, p, p.r_g, a, o_n, n_next, point, last)
                 slot = j - (n_p - 1 - n_r)
                 if t == 0 and 0 <= slot < n_r:
                     q[slot, a] = value
@@ -176,6 +157,38 @@ def plan_readings(flat, p, q):
                     for e in range(e_n):
                         flat[p.best + e] = flat[p.vec + e]
             keep_vector(flat, p, t, j, n_p, e_n, best_action)
+
+
+@njit(cache=True, inline="always")
+def backup(flat, p, g, a, o_n, n_next, point, last):
+    """The backup of action ``a`` at the grid point at ``flat[point:]`` (E,): into ``p.vec``
+    (E,) the expected reward plus, unless it is the ``last`` turn, for each of the ``o_n``
+    observations the next turn's vector (of ``n_next``) best there, from ``g`` (A, o_n, P, E)
+    at offset ``g``; returns that vector's value at the point. The planners of
+    ``psrl_belief.plan`` (observations: the outcomes) and ``plan_readings`` (outcome and
+    reading pairs) share it."""
+    e_n, a_n, n_p = p.n_levels, p.n_actions, p.n_points
+    for e in range(e_n):
+        flat[p.vec + e] = flat[p.expected + e * a_n + a]
+    if not last:
+        for o in range(o_n):
+            top = -np.inf
+            pick = 0
+            for i in range(n_next):
+                base = g + ((a * o_n + o) * n_p + i) * e_n
+                v = 0.0
+                for e in range(e_n):
+                    v += flat[base + e] * flat[point + e]
+                if v > top:
+                    top = v
+                    pick = i
+            base = g + ((a * o_n + o) * n_p + pick) * e_n
+            for e in range(e_n):
+                flat[p.vec + e] += flat[base + e]
+    value = 0.0
+    for e in range(e_n):
+        value += flat[p.vec + e] * flat[point + e]
+    return value
 
 
 @njit(cache=True, inline="always")
