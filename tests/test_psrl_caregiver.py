@@ -106,22 +106,11 @@ def test_it_runs_on_a_caregiver_profile_and_its_model_has_the_call():
     assert ((run.curves["low_turns"] >= 0) & (run.curves["low_turns"] <= 20)).all()
 
 
-@pytest.mark.parametrize("seed", [0, 1, 2])
-def test_session_counts_with_the_call_are_the_posterior_over_level_paths(seed):
-    """The counts one session with calls adds (a visit, an unanswered call, follow-ups) are
-    the expectations, under the posterior mean, of each path of levels' counts: summed here
-    over all 3^5 paths, the call's likelihood and next-level rows written from the rows."""
-    job, session = _job()
-    p = job.params
-    rng = np.random.default_rng(seed)
-    flat = job.stats0.reshape(-1).copy()
-    flat[p.resp:p.acting] += rng.gamma(2.0, 3.0, size=p.acting - p.resp)  # a posterior
-    n = 5
-    history = _history(rng, p, n)
-    flat[p.history:p.history + 2 * n] = history.ravel()
-    model = _rows(flat, p, sampled=False)
-    rates = np.array([r for r, _ in session.actions])
-    diff = flat[p.difficulty:p.difficulty + p.n_actions].astype(int)
+def _counts_over_paths(p, model, rates, diff, history, n, reading=None):
+    """The counts one session of ``history`` (n turns of (action, outcome)) should add, by
+    brute force: each path of levels weighted by the start row, each turn's likelihood (times
+    ``reading(t, level)``, the turn's reading's probability there, when given) and the next
+    level's row, its counts summed; returns them unnormalised, with the total weight."""
     e_n, d_n = p.n_levels, p.n_difficulties
     want = {"resp": np.zeros((e_n, d_n, 3)), "dyn": np.zeros((e_n, 4, d_n, e_n)),
             "start": np.zeros(e_n), "comes": np.zeros(2), "after": np.zeros(e_n),
@@ -131,6 +120,8 @@ def test_session_counts_with_the_call_are_the_posterior_over_level_paths(seed):
         w = model[2][path[0]]
         for t, (a, o) in enumerate(history):
             w *= _likelihood(model, rates, diff, p.call, path[t], a, o)
+            if reading is not None:
+                w *= reading(t, path[t])
             if t + 1 < n:
                 w *= _next(model, diff, p.call, path[t], a, o)[path[t + 1]]
         total += w
@@ -147,6 +138,13 @@ def test_session_counts_with_the_call_are_the_posterior_over_level_paths(seed):
                     want["otherwise"][path[t], path[t + 1]] += w
                 else:
                     want["dyn"][path[t], o, diff[a], path[t + 1]] += w
+    return want, total
+
+
+def _counts_added(flat, p, n):
+    """What the compiled ``learn_session`` adds to ``flat`` for this session's n turns: the
+    whole difference, and its blocks by name as ``_counts_over_paths`` has them."""
+    e_n, d_n = p.n_levels, p.n_difficulties
     before = flat.copy()
     psrl.learn_session(flat, p, p.history, n, p.resp, p.dyn, p.start, p.resp, p.dyn, p.start)
     added = flat - before
@@ -155,6 +153,27 @@ def test_session_counts_with_the_call_are_the_posterior_over_level_paths(seed):
            "dyn": added[p.dyn:p.start].reshape(e_n, 4, d_n, e_n),
            "start": added[p.start:p.c_dir], "comes": call[:2], "after": call[2:2 + e_n],
            "otherwise": call[2 + e_n:].reshape(e_n, e_n)}
+    return added, got
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_session_counts_with_the_call_are_the_posterior_over_level_paths(seed):
+    """The counts one session with calls adds (a visit, an unanswered call, follow-ups) are
+    the expectations, under the posterior mean, of each path of levels' counts: summed here
+    over all 3^5 paths, the call's likelihood and next-level rows written from the rows."""
+    job, session = _job()
+    p = job.params
+    rng = np.random.default_rng(seed)
+    flat = job.stats0.reshape(-1).copy()
+    flat[p.resp:p.acting] += rng.gamma(2.0, 3.0, size=p.acting - p.resp)  # a posterior
+    n = 5
+    history = _history(rng, p, n)
+    flat[p.history:p.history + 2 * n] = history.ravel()
+    model = _rows(flat, p, sampled=False)
+    rates = np.array([r for r, _ in session.actions])
+    diff = flat[p.difficulty:p.difficulty + p.n_actions].astype(int)
+    want, total = _counts_over_paths(p, model, rates, diff, history, n)
+    added, got = _counts_added(flat, p, n)
     for key in want:
         np.testing.assert_allclose(got[key], want[key] / total, atol=1e-12, err_msg=key)
     assert not (added[:p.resp] != 0).any() and not (added[p.acting:p.s_resp] != 0).any()
@@ -324,40 +343,9 @@ def test_session_counts_with_the_call_and_readings_are_the_posterior_over_level_
     model = _rows(flat, p, sampled=False)
     rates = np.array([r for r, _ in session.actions])
     diff = flat[p.difficulty:p.difficulty + p.n_actions].astype(int)
-    e_n, d_n = p.n_levels, p.n_difficulties
-    want = {"resp": np.zeros((e_n, d_n, 3)), "dyn": np.zeros((e_n, 4, d_n, e_n)),
-            "start": np.zeros(e_n), "comes": np.zeros(2), "after": np.zeros(e_n),
-            "otherwise": np.zeros((e_n, e_n))}
-    total = 0.0
-    for path in itertools.product(range(e_n), repeat=n):
-        w = model[2][path[0]]
-        for t, (a, o) in enumerate(history):
-            w *= _likelihood(model, rates, diff, p.call, path[t], a, o)
-            w *= every[path[t], readings[t]]
-            if t + 1 < n:
-                w *= _next(model, diff, p.call, path[t], a, o)[path[t + 1]]
-        total += w
-        want["start"][path[0]] += w
-        for t, (a, o) in enumerate(history):
-            if a == p.call:
-                want["comes"][0 if o == psrl.CG else 1] += w
-            elif o > 0:
-                want["resp"][path[t], diff[a], o - 1] += w
-            if t + 1 < n:
-                if a == p.call and o == psrl.CG:
-                    want["after"][path[t + 1]] += w
-                elif a == p.call:
-                    want["otherwise"][path[t], path[t + 1]] += w
-                else:
-                    want["dyn"][path[t], o, diff[a], path[t + 1]] += w
-    before = flat.copy()
-    psrl.learn_session(flat, p, p.history, n, p.resp, p.dyn, p.start, p.resp, p.dyn, p.start)
-    added = flat - before
-    call = added[p.c_dir:p.acting]
-    got = {"resp": added[p.resp:p.dyn].reshape(e_n, d_n, 3),
-           "dyn": added[p.dyn:p.start].reshape(e_n, 4, d_n, e_n),
-           "start": added[p.start:p.c_dir], "comes": call[:2], "after": call[2:2 + e_n],
-           "otherwise": call[2 + e_n:].reshape(e_n, e_n)}
+    want, total = _counts_over_paths(p, model, rates, diff, history, n,
+                                     lambda t, e: every[e, readings[t]])
+    _, got = _counts_added(flat, p, n)
     for key in want:
         np.testing.assert_allclose(got[key], want[key] / total, atol=1e-12, err_msg=key)
 
